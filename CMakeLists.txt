@@ -64,6 +64,8 @@ if(AGONIST_BUILD_TESTS)
   add_executable(agonist_tests
     tests/cpp/test_profile.cpp
     tests/cpp/test_fic.cpp
+    tests/cpp/test_fic_bound.cpp
+    tests/cpp/test_sampled_data.cpp
     tests/cpp/test_pose.cpp
     tests/cpp/test_impedance.cpp
     tests/cpp/test_vectors.cpp

@@ -42,6 +42,7 @@ class ReferenceAxis:
     profile: ReferenceProfile
     rule: str = "antagonist"
     rest_band: float = 0.0
+    rest_phase: str = "diverging"  # or "unchanged": at rest the phase of the last tick is kept
     damping: float = 0.0
     hold_period: float = 0.0
     hold_gain: float = 1.0
@@ -64,7 +65,15 @@ class ReferenceAxis:
         if not all(math.isfinite(value) for value in (e, de, v)):
             return 0.0
         step = self.hold_gain * self.hold_period * de
-        self.diverging = e * de > 0.0 or abs(de) <= self.rest_band
+        if abs(de) < self.rest_band:  # at rest (strictly inside the band)
+            diverging = True if self.rest_phase == "diverging" else self.diverging
+        else:
+            diverging = e * de > 0.0
+        # the convergence spring lives between 0 and x_max only
+        between = (e >= 0.0) == (self.x_max >= 0.0) or e == 0.0 or self.x_max == 0.0
+        if not (between and abs(e) <= abs(self.x_max)):
+            diverging = True
+        self.diverging = diverging
         if self.diverging:
             self.x_max, self.k_c = e, 0.0
             if abs(step) < 1e-9:
@@ -73,7 +82,9 @@ class ReferenceAxis:
                 h = (self.profile.energy(e + step) - self.profile.energy(e)) / step
         else:
             self.k_c = self.stiffness(self.x_max)
-            h = self.k_c * (e + step / 2.0 - self.x_max / 2.0)
+            low, high = sorted((0.0, self.x_max))
+            point = min(max(e + step / 2.0, low), high)
+            h = self.k_c * (point - self.x_max / 2.0)
             if self.rule == "original":
                 h = max(-self.profile.fmax, min(self.profile.fmax, h))
         self.e = e

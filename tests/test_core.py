@@ -83,7 +83,59 @@ def test_pose_and_position_factories():
     assert len(fic) == 6 and fic.rule == "original"
     assert [p.stiffness for p in fic.profiles] == [5000] * 3 + [100] * 3
     elbow = ag.FractalImpedance.position(ag.Sigmoid(5000, 0.01, 0.011, 50), rest_band=1e-2)
-    assert len(elbow) == 3 and elbow.rest_band == 1e-2
+    assert len(elbow) == 3 and list(elbow.rest_band) == [1e-2] * 3
+
+
+def test_options_per_axis_and_configure():
+    fic = ag.FractalImpedance.pose(ag.Sigmoid(**EE), ag.Sigmoid(100, 0.057, 0.63, 100), damping=[40] * 3 + [0.5] * 3,
+                                   rest_phase="unchanged")
+    assert list(fic.damping) == [40] * 3 + [0.5] * 3 and fic.rest_phase == "unchanged"
+    fic.update([0.004] * 6, [1.0] * 6)
+    peak = fic.peak_error.copy()
+    fic.configure(4, damping=2.0, rest_band=0.02)
+    assert fic.damping[4] == 2.0 and fic.rest_band[4] == 0.02 and fic.damping[3] == 0.5
+    assert list(fic.peak_error) == list(peak), "configuring keeps the state"
+    with pytest.raises(ag.ConfigError, match="hold_gain"):
+        fic.configure(0, hold_gain=-1.0)
+    with pytest.raises(ag.ConfigError, match="axis"):
+        fic.configure(6, damping=1.0)
+    with pytest.raises(ag.ConfigError, match="damping must have 6 entries"):
+        ag.FractalImpedance.pose(ag.Sigmoid(**EE), ag.Sigmoid(100, 0.057, 0.63, 100), damping=[1.0, 2.0])
+    with pytest.raises(ag.ConfigError, match="rest_phase"):
+        ag.FractalImpedance.position(ag.Sigmoid(**EE), rest_phase="sometimes")
+
+
+def test_bound_holds_through_python():
+    """|h| <= peak + D |v| on random and adversarial inputs, both rules, with and without the hold."""
+    rng = np.random.default_rng(7)
+    for rule in ("original", "antagonist"):
+        for hold in (0.0, 1e-3):
+            profile = ag.Sigmoid(**EE)
+            fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=2.0, hold_period=hold, hold_gain=3.0)
+            for _ in range(20000):
+                e = rng.choice([rng.uniform(-0.02, 0.02), rng.uniform(-1, 1)])
+                de = rng.choice([rng.uniform(-1, 1), 1e-2, -1e-2, -np.sign(e) * rng.uniform(0, 5)])
+                v = rng.uniform(-2, 2)
+                h = fic.update([e], [de], [v])[0]
+                assert abs(h) <= (profile.peak_force + 2.0 * abs(v)) * (1 + 1e-12)
+
+
+def test_strict_rest_band_through_python():
+    fic = ag.FractalImpedance([ag.Sigmoid(**EE)], rest_band=1e-2)
+    fic.update([0.004], [1.0])
+    fic.update([0.0039], [-1e-2])
+    assert not fic.diverging[0], "|de| = v_rest is moving"
+    fic.update([0.0038], [-0.5e-2])
+    assert fic.diverging[0], "|de| < v_rest is at rest"
+
+
+def test_widening_through_python():
+    ee = ag.Sigmoid(**EE)
+    widened = ag.widen_for_sampling(ee, "antagonist", 1e-3, 2.0, 0.02)
+    assert widened.feasible and widened.profile.saturation > ee.saturation
+    assert widened.gain_after <= 0.02 * (1 + 1e-9) < widened.gain_before
+    assert ag.loop_gain(ag.max_axis_slope(widened.profile, "antagonist"), 1e-3, 2.0) == pytest.approx(widened.gain_after)
+    assert not ag.widen_for_sampling(ee, "antagonist", 1e-3, 0.2, 0.02).feasible, "2 K0 T^2 / m = 0.05 > 0.02"
 
 
 def test_switch_force_antagonist_continuous_original_jumps():

@@ -23,8 +23,8 @@ def read_cases():
             case = {"name": words[1], "steps": []}
             cases.append(case)
         elif words[0] == "options":
-            case["options"] = dict(zip(["rule", "rest_band", "damping", "hold_period", "hold_gain"],
-                                       [words[1], *map(float, words[2:])]))
+            case["options"] = dict(zip(["rule", "rest_band", "rest_phase", "damping", "hold_period", "hold_gain"],
+                                       [words[1], float(words[2]), words[3], *map(float, words[4:])]))
         elif words[0] == "profile":
             case["profile"] = [words[1], *map(float, words[2:])]
         elif words[0] == "step":
@@ -61,8 +61,7 @@ def test_reference_still_writes_the_shared_vectors():
         profile = (ReferenceProfile("linear", numbers[0]) if kind == "linear"
                    else ReferenceProfile("sigmoid", *numbers))
         options = case["options"]
-        axis = ReferenceAxis(profile, options["rule"], options["rest_band"], options["damping"],
-                             options["hold_period"], options["hold_gain"])
+        axis = ReferenceAxis(profile, **options)
         for e, de, v, h, *_ in case["steps"]:
             assert close(axis.update(e, de, v), h), case["name"]
 

@@ -8,4 +8,5 @@
 #include "agonist/impedance.hpp"
 #include "agonist/pose.hpp"
 #include "agonist/profile.hpp"
+#include "agonist/sampled_data.hpp"
 #include "agonist/version.hpp"

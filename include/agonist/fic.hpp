@@ -26,48 +26,80 @@ enum class ConvergenceRule {
   antagonist,
 };
 
-/// Options shared by every axis of a fractal impedance controller.
+/// What the phase test does with an axis at rest (|de/dt| < v_rest).
+enum class RestPhase {
+  /// Rest counts as diverging: the axis is a plain spring F(e) there (the public implementation
+  /// of paper 000). A converging axis that comes to rest mid-way returns to F(e), with the force
+  /// step F(e) - K_c (e - x_max/2) (the papers' law).
+  diverging,
+  /// Rest keeps the phase of the last tick in motion: a hysteresis of the phase test of width
+  /// v_rest. A converging axis that comes to rest stays on its convergence spring until the error
+  /// leaves [0, x_max] or grows again faster than v_rest (the sampled-data law).
+  unchanged,
+};
+
+/// The options of one axis of a fractal impedance controller.
 struct FicOptions {
   ConvergenceRule rule = ConvergenceRule::antagonist;
-  /// v_rest [m/s or rad/s]: an axis whose error rate satisfies |de/dt| <= v_rest counts as
-  /// diverging (a plain spring). The public implementation of paper 000 uses 1e-2; a rest band
-  /// leaves a small undamped residual oscillation inside it.
+  /// v_rest [m/s or rad/s]: an axis whose error rate satisfies |de/dt| < v_rest (strictly) is at
+  /// rest, and `rest_phase` decides its phase. The public implementation of paper 000 uses 1e-2;
+  /// a rest band leaves a small undamped residual oscillation inside it.
   double rest_band = 0.0;
+  /// The phase of an axis at rest.
+  RestPhase rest_phase = RestPhase::diverging;
   /// D [N s/m or N m s/rad]: passive damping -D v on the measured velocity v (absolute, not
   /// relative to the reference), added in both phases.
   double damping = 0.0;
   /// T [s]: the control period of a zero-order hold. When > 0 the force is the hold-averaged
-  /// (discrete-gradient) force of SPEC 2.1, (E(e + h T de) - E(e)) / (h T de), which does
-  /// exactly the work E changes by along the predicted path; 0 evaluates F(e) (the papers).
+  /// (discrete-gradient) force, (E(e + h T de) - E(e)) / (h T de), which does exactly the work E
+  /// changes by along the predicted path, and the convergence spring is evaluated at
+  /// e + h T de / 2 (clamped into [0, x_max]); 0 evaluates F(e) (the papers).
   double hold_period = 0.0;
   /// h [-]: where in the hold the force is evaluated: 1 with no transport delay, 2 d + 1 with d
   /// ticks of delay.
   double hold_gain = 1.0;
 
+  /// The name of the first invalid field, or nullptr. Never throws, never allocates.
+  const char* check() const noexcept {
+    if (rule != ConvergenceRule::original && rule != ConvergenceRule::antagonist) return "rule";
+    if (!std::isfinite(rest_band) || rest_band < 0.0) return "rest_band (v_rest)";
+    if (rest_phase != RestPhase::diverging && rest_phase != RestPhase::unchanged) return "rest_phase";
+    if (!std::isfinite(damping) || damping < 0.0) return "damping (D)";
+    if (!std::isfinite(hold_period) || hold_period < 0.0) return "hold_period (T)";
+    if (!std::isfinite(hold_gain) || hold_gain <= 0.0) return "hold_gain (h)";
+    return nullptr;
+  }
+
   /// Throws ConfigError naming the first invalid field.
   void validate(const std::string& owner) const {
-    if (rule != ConvergenceRule::original && rule != ConvergenceRule::antagonist)
-      detail::throw_config_error(owner, "rule", "original or antagonist", static_cast<double>(rule));
-    if (!std::isfinite(rest_band) || rest_band < 0.0)
-      detail::throw_config_error(owner, "rest_band (v_rest)", "finite and >= 0", rest_band);
-    if (!std::isfinite(damping) || damping < 0.0)
-      detail::throw_config_error(owner, "damping (D)", "finite and >= 0", damping);
-    if (!std::isfinite(hold_period) || hold_period < 0.0)
-      detail::throw_config_error(owner, "hold_period (T)", "finite and >= 0", hold_period);
-    if (!std::isfinite(hold_gain) || hold_gain <= 0.0)
-      detail::throw_config_error(owner, "hold_gain (h)", "finite and > 0", hold_gain);
+    const char* field = check();
+    if (field == nullptr) return;
+    const std::string name(field);
+    if (name == "rule") detail::throw_config_error(owner, name, "original or antagonist", static_cast<double>(rule));
+    if (name == "rest_phase")
+      detail::throw_config_error(owner, name, "diverging or unchanged", static_cast<double>(rest_phase));
+    if (name == "rest_band (v_rest)") detail::throw_config_error(owner, name, "finite and >= 0", rest_band);
+    if (name == "damping (D)") detail::throw_config_error(owner, name, "finite and >= 0", damping);
+    if (name == "hold_period (T)") detail::throw_config_error(owner, name, "finite and >= 0", hold_period);
+    detail::throw_config_error(owner, name, "finite and > 0", hold_gain);
   }
 };
 
 /// One axis of a fractal impedance controller: the state machine of SPEC 2.
 ///
-/// With e = x_d - x and de = de/dt:
-/// - diverging (e de > 0, or |de| <= v_rest): h = F(e), and x_max := e;
-/// - converging: h = K_c (e - x_max / 2), K_c set by the ConvergenceRule from x_max;
+/// With e = x_d - x and de = de/dt, per tick:
+/// - phase: diverging while |e| grows (e de > 0); converging while it shrinks; at rest
+///   (|de| < v_rest) as `FicOptions::rest_phase` says;
+/// - bound: the convergence spring is defined only between 0 and x_max, so an axis converges
+///   only while sign(e) == sign(x_max) and |e| <= |x_max|; otherwise (a target step, a reference
+///   jump, a noisy sample that crossed zero) it diverges;
+/// - diverging: h = F(e) (or its hold average), and x_max := e;
+/// - converging: h = K_c (e' - x_max / 2), K_c set by the ConvergenceRule from x_max, at
+///   e' = e (or e + h T de / 2 with the hold, clamped into [0, x_max]);
 /// - then h -= D v.
-/// Guards of the public implementation, kept for both rules: a converging axis whose peak error
-/// satisfies |x_max / 2| < 1e-6 gives no spring force, and the original rule clamps the
-/// convergence force to |h| <= F_max.
+/// So |h| <= sup|F| + D |v| on any input sequence. Guards of the public implementation, kept for
+/// both rules: a converging axis whose peak error satisfies |x_max / 2| < 1e-6 gives no spring
+/// force, and the original rule clamps the convergence force to |h| <= F_max.
 ///
 /// A non-finite e, de or v returns h = 0 (a safe output) and latches `fault()` until
 /// `clear_fault()` or `reset()`; the state (x_max, phase) is left as it was.
@@ -93,14 +125,15 @@ class FicAxis {
       return force_;
     }
     const double step = options_.hold_gain * options_.hold_period * error_rate;
-    diverging_ = error * error_rate > 0.0 || std::abs(error_rate) <= options_.rest_band;
+    diverging_ = diverging_phase(error, error_rate);
     if (diverging_) {
       peak_error_ = error;
       convergence_stiffness_ = 0.0;
       force_ = held_force(error, step);
     } else {
       convergence_stiffness_ = convergence_stiffness_at(peak_error_);
-      force_ = convergence_stiffness_ * (error + 0.5 * step - 0.5 * peak_error_);
+      const double point = std::clamp(error + 0.5 * step, std::min(0.0, peak_error_), std::max(0.0, peak_error_));
+      force_ = convergence_stiffness_ * (point - 0.5 * peak_error_);
       if (options_.rule == ConvergenceRule::original)
         force_ = std::clamp(force_, -profile_.max_force(), profile_.max_force());
     }
@@ -141,6 +174,17 @@ class FicAxis {
     return true;
   }
 
+  /// Replaces the options between ticks; the phase and x_max are kept. Invalid options keep the
+  /// old ones, latch the fault and return false. Never throws.
+  bool configure(const FicOptions& options) noexcept {
+    if (options.check() != nullptr) {
+      fault_ = true;
+      return false;
+    }
+    options_ = options;
+    return true;
+  }
+
   /// Forgets the phase and x_max (as at construction) and clears the fault.
   void reset() noexcept {
     diverging_ = true;
@@ -162,9 +206,21 @@ class FicAxis {
   bool fault() const noexcept { return fault_; }
 
  private:
+  /// The phase test with the bound (see the class comment).
+  bool diverging_phase(double error, double error_rate) const noexcept {
+    const bool at_rest = std::abs(error_rate) < options_.rest_band;
+    bool diverging = error * error_rate > 0.0;
+    if (at_rest) diverging = options_.rest_phase == RestPhase::diverging || diverging_;
+    const bool within_spring = error * peak_error_ >= 0.0 && std::abs(error) <= std::abs(peak_error_);
+    return diverging || !within_spring;
+  }
+
   double held_force(double error, double step) const noexcept {
     if (std::abs(step) < kMinHoldStep) return profile_.force(error + 0.5 * step);
-    return (profile_.energy(error + step) - profile_.energy(error)) / step;
+    // The mean-value theorem bounds the quotient by sup|F|; the clamp only removes the rounding
+    // of a difference of large energies over a short step.
+    const double peak = profile_.peak_force();
+    return std::clamp((profile_.energy(error + step) - profile_.energy(error)) / step, -peak, peak);
   }
 
   Profile profile_;
@@ -190,14 +246,22 @@ class FractalImpedance {
  public:
   using Vector = Eigen::Matrix<double, N, 1>;
 
-  /// One profile per axis; throws ConfigError on a size mismatch or invalid options.
-  FractalImpedance(const std::vector<Profile>& profiles, const FicOptions& options = {}) {
-    options.validate("FractalImpedance");
+  /// One profile per axis, the same options on every axis; throws ConfigError on a size
+  /// mismatch or invalid options.
+  FractalImpedance(const std::vector<Profile>& profiles, const FicOptions& options = {})
+      : FractalImpedance(profiles, std::vector<FicOptions>(profiles.size(), options)) {}
+
+  /// One profile and one set of options per axis (e.g. a translation and a rotation damping).
+  FractalImpedance(const std::vector<Profile>& profiles, const std::vector<FicOptions>& options) {
+    for (const FicOptions& axis_options : options) axis_options.validate("FractalImpedance");
     if (profiles.empty()) detail::throw_size_error("FractalImpedance", "profiles", N > 0 ? N : 1, 0);
     if (N != Eigen::Dynamic && static_cast<int>(profiles.size()) != N)
       detail::throw_size_error("FractalImpedance", "profiles", N, static_cast<long>(profiles.size()));
+    if (options.size() != profiles.size())
+      detail::throw_size_error("FractalImpedance", "options", static_cast<long>(profiles.size()),
+                               static_cast<long>(options.size()));
     if constexpr (N == Eigen::Dynamic) axes_.resize(profiles.size());
-    for (std::size_t i = 0; i < profiles.size(); ++i) axes_[i] = FicAxis(profiles[i], options);
+    for (std::size_t i = 0; i < profiles.size(); ++i) axes_[i] = FicAxis(profiles[i], options[i]);
     force_ = Vector::Zero(static_cast<Eigen::Index>(profiles.size()));
   }
 

@@ -77,9 +77,40 @@ std::string profile_repr(const Profile& profile) {
   return text.str();
 }
 
-Fic make_fic(const std::vector<Profile>& profiles, const std::string& rule, double rest_band,
-             double damping, double hold_period, double hold_gain) {
-  return Fic(profiles, FicOptions{parse_rule(rule), rest_band, damping, hold_period, hold_gain});
+RestPhase parse_rest_phase(const std::string& phase) {
+  if (phase == "diverging") return RestPhase::diverging;
+  if (phase == "unchanged") return RestPhase::unchanged;
+  throw ConfigError("FractalImpedance: rest_phase must be 'diverging' or 'unchanged', got '" + phase + "'");
+}
+
+const char* rest_phase_name(RestPhase phase) {
+  return phase == RestPhase::unchanged ? "unchanged" : "diverging";
+}
+
+/// A scalar, or one value per axis, as `count` values (field names the option in errors).
+std::vector<double> per_axis_values(nb::handle values, std::size_t count, const char* field);
+
+/// One FicOptions per axis; rest_band and damping may differ per axis.
+std::vector<FicOptions> make_options(std::size_t count, const std::string& rule, nb::handle rest_band,
+                                     const std::string& rest_phase, nb::handle damping, double hold_period,
+                                     double hold_gain) {
+  const std::vector<double> bands = per_axis_values(rest_band, count, "rest_band");
+  const std::vector<double> dampings = per_axis_values(damping, count, "damping");
+  std::vector<FicOptions> options(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    options[i].rule = parse_rule(rule);
+    options[i].rest_band = bands[i];
+    options[i].rest_phase = parse_rest_phase(rest_phase);
+    options[i].damping = dampings[i];
+    options[i].hold_period = hold_period;
+    options[i].hold_gain = hold_gain;
+  }
+  return options;
+}
+
+Fic make_fic(const std::vector<Profile>& profiles, const std::string& rule, nb::handle rest_band,
+             const std::string& rest_phase, nb::handle damping, double hold_period, double hold_gain) {
+  return Fic(profiles, make_options(profiles.size(), rule, rest_band, rest_phase, damping, hold_period, hold_gain));
 }
 
 template <typename Value, typename Getter>
@@ -99,6 +130,13 @@ VectorX to_vector(nb::handle values) {
   return nb::cast<VectorX>(as_float_array(values).attr("reshape")(-1));
 }
 
+std::vector<double> per_axis_values(nb::handle values, std::size_t count, const char* field) {
+  const VectorX vector = to_vector(values);
+  if (vector.size() == 1) return std::vector<double>(count, vector[0]);
+  require_size("FractalImpedance", field, static_cast<Eigen::Index>(count), vector.size());
+  return std::vector<double>(vector.data(), vector.data() + vector.size());
+}
+
 /// A square matrix from a 1-D array-like (its diagonal) or a 2-D one.
 MatrixX to_matrix(nb::handle values, const char* field) {
   nb::object array = as_float_array(values);
@@ -107,6 +145,12 @@ MatrixX to_matrix(nb::handle values, const char* field) {
   if (ndim == 2) return nb::cast<MatrixX>(array);
   throw ConfigError(std::string("LinearImpedance: ") + field + " must be a 1-D diagonal or a 2-D matrix, got " +
                     std::to_string(ndim) + " dimensions");
+}
+
+std::size_t checked_axis(const Fic& fic, std::size_t axis, const char* owner) {
+  if (axis >= fic.size())
+    detail::throw_config_error(owner, "axis", "< " + std::to_string(fic.size()), static_cast<double>(axis));
+  return axis;
 }
 
 VectorX fic_update(Fic& fic, const VectorRef& error, const VectorRef& error_rate,
@@ -174,28 +218,34 @@ NB_MODULE(_core, m) {
   nb::class_<Fic>(m, "FractalImpedance",
                   "N independent fractal impedance axes (paper 000 Alg. 1, paper 001 Alg. 1).\n\n"
                   "rule: 'antagonist' (paper 001, no force jump) or 'original' (paper 000).\n"
-                  "rest_band v_rest [m/s or rad/s]: |de/dt| <= v_rest counts as diverging.\n"
-                  "damping D [N s/m or N m s/rad]: passive -D v on the measured velocity.\n"
-                  "hold_period T [s] > 0 enables the hold-averaged force of SPEC 2.1, with\n"
+                  "rest_band v_rest [m/s or rad/s]: |de/dt| < v_rest is at rest, a scalar or one per axis.\n"
+                  "rest_phase: 'diverging' (rest is a plain spring, the papers) or 'unchanged' (rest keeps\n"
+                  "the phase: a hysteresis of the phase test, the sampled-data law).\n"
+                  "damping D [N s/m or N m s/rad]: passive -D v on the measured velocity, a scalar or one\n"
+                  "per axis.\n"
+                  "hold_period T [s] > 0 enables the hold-averaged force (docs/theory.md), with\n"
                   "hold_gain h (1 without delay, 2 d + 1 with d ticks of delay).\n"
-                  "The public implementation of paper 000 is rule='original', rest_band=1e-2,\n"
-                  "error_rate = -measured velocity.")
+                  "An axis converges only while its error lies between 0 and x_max, so\n"
+                  "|h| <= peak_force + D |v| on any input. The public implementation of paper 000 is\n"
+                  "rule='original', rest_band=1e-2, error_rate = -measured velocity.")
       .def(nb::new_(&make_fic), "profiles"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0,
-           "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0)
+           "rest_phase"_a = "diverging", "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0)
       .def_static("pose", [](const Profile& translation, const Profile& rotation, const std::string& rule,
-                             double rest_band, double damping, double hold_period, double hold_gain) {
+                             nb::handle rest_band, const std::string& rest_phase, nb::handle damping,
+                             double hold_period, double hold_gain) {
              std::vector<Profile> profiles(3, translation);
              profiles.insert(profiles.end(), 3, rotation);
-             return make_fic(profiles, rule, rest_band, damping, hold_period, hold_gain);
+             return make_fic(profiles, rule, rest_band, rest_phase, damping, hold_period, hold_gain);
            }, "translation"_a, "rotation"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0,
-           "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0,
+           "rest_phase"_a = "diverging", "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0,
            "Six axes [x, y, z, rx, ry, rz]: the translation profile thrice, then the rotation one.")
-      .def_static("position", [](const Profile& profile, const std::string& rule, double rest_band,
-                                 double damping, double hold_period, double hold_gain) {
-             return make_fic(std::vector<Profile>(3, profile), rule, rest_band, damping, hold_period,
+      .def_static("position", [](const Profile& profile, const std::string& rule, nb::handle rest_band,
+                                 const std::string& rest_phase, nb::handle damping, double hold_period,
+                                 double hold_gain) {
+             return make_fic(std::vector<Profile>(3, profile), rule, rest_band, rest_phase, damping, hold_period,
                              hold_gain);
-           }, "profile"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0, "damping"_a = 0.0,
-           "hold_period"_a = 0.0, "hold_gain"_a = 1.0, "Three translation axes [x, y, z].")
+           }, "profile"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0, "rest_phase"_a = "diverging",
+           "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0, "Three translation axes [x, y, z].")
       .def("update", &fic_update, "error"_a, "error_rate"_a, "velocity"_a = nb::none(),
            "One tick: error e = x_d - x, its rate de/dt and the measured velocity v (default\n"
            "-de/dt, a still target). Returns the force h [N or N m]; always finite (a non-finite\n"
@@ -209,11 +259,26 @@ NB_MODULE(_core, m) {
       .def("_noop", [](Fic&, const VectorRef&, const VectorRef&) {}, "error"_a, "error_rate"_a,
            "Takes the same arguments as update and does nothing (binding-overhead baseline).")
       .def("retune", [](Fic& fic, std::size_t axis, const Profile& profile) {
-             if (axis >= fic.size())
-               detail::throw_config_error("FractalImpedance.retune", "axis", "< " + std::to_string(fic.size()),
-                                          static_cast<double>(axis));
-             fic.axis(axis).retune(profile);
+             fic.axis(checked_axis(fic, axis, "FractalImpedance.retune")).retune(profile);
            }, "axis"_a, "profile"_a, "Replaces one axis's profile; its phase and x_max are kept.")
+      .def("configure", [](Fic& fic, std::size_t axis, std::optional<std::string> rule,
+                           std::optional<double> rest_band, std::optional<std::string> rest_phase,
+                           std::optional<double> damping, std::optional<double> hold_period,
+                           std::optional<double> hold_gain) {
+             FicAxis& target = fic.axis(checked_axis(fic, axis, "FractalImpedance.configure"));
+             FicOptions options = target.options();
+             if (rule) options.rule = parse_rule(*rule);
+             if (rest_band) options.rest_band = *rest_band;
+             if (rest_phase) options.rest_phase = parse_rest_phase(*rest_phase);
+             if (damping) options.damping = *damping;
+             if (hold_period) options.hold_period = *hold_period;
+             if (hold_gain) options.hold_gain = *hold_gain;
+             options.validate("FractalImpedance.configure");
+             target.configure(options);
+           }, "axis"_a, "rule"_a = nb::none(), "rest_band"_a = nb::none(), "rest_phase"_a = nb::none(),
+           "damping"_a = nb::none(), "hold_period"_a = nb::none(), "hold_gain"_a = nb::none(),
+           "Changes one axis's options between ticks (None keeps an option); its phase and x_max\n"
+           "are kept. Invalid values raise ConfigError and change nothing.")
       .def("reset", &Fic::reset, "Forgets every axis's phase and x_max, and clears the fault.")
       .def("clear_fault", &Fic::clear_fault)
       .def_prop_ro("fault", &Fic::fault, "True once any update had a non-finite input (latched).")
@@ -237,8 +302,13 @@ NB_MODULE(_core, m) {
              return profiles;
            })
       .def_prop_ro("rule", [](const Fic& fic) { return rule_name(fic.axis(0).options().rule); })
-      .def_prop_ro("rest_band", [](const Fic& fic) { return fic.axis(0).options().rest_band; })
-      .def_prop_ro("damping", [](const Fic& fic) { return fic.axis(0).options().damping; })
+      .def_prop_ro("rest_band", [](const Fic& fic) {
+             return per_axis<double>(fic, [](const FicAxis& a) { return a.options().rest_band; });
+           }, "v_rest per axis [m/s or rad/s].")
+      .def_prop_ro("rest_phase", [](const Fic& fic) { return rest_phase_name(fic.axis(0).options().rest_phase); })
+      .def_prop_ro("damping", [](const Fic& fic) {
+             return per_axis<double>(fic, [](const FicAxis& a) { return a.options().damping; });
+           }, "D per axis [N s/m or N m s/rad].")
       .def_prop_ro("hold_period", [](const Fic& fic) { return fic.axis(0).options().hold_period; })
       .def_prop_ro("hold_gain", [](const Fic& fic) { return fic.axis(0).options().hold_gain; })
       .def("__len__", &Fic::size)
@@ -246,6 +316,30 @@ NB_MODULE(_core, m) {
              return "FractalImpedance(" + std::to_string(fic.size()) + " axes, rule='" +
                     rule_name(fic.axis(0).options().rule) + "')";
            });
+
+  m.def("loop_gain", &loop_gain, "slope"_a, "period"_a, "mass"_a,
+        "a = k T^2 / m [-]: the discrete loop gain of a slope k [N/m or N m/rad] on an effective mass\n"
+        "m [kg or kg m^2] under a zero-order hold of period T [s] (docs/theory.md).");
+  m.def("max_convergence_stiffness", [](const Profile& profile, const std::string& rule) {
+          return max_convergence_stiffness(profile, parse_rule(rule));
+        }, "profile"_a, "rule"_a = "antagonist",
+        "The largest convergence stiffness K_c(x_max) over every x_max [N/m or N m/rad].");
+  m.def("max_axis_slope", [](const Profile& profile, const std::string& rule) {
+          return max_axis_slope(profile, parse_rule(rule));
+        }, "profile"_a, "rule"_a = "antagonist",
+        "The steepest slope an FIC axis presents: its profile's or its convergence spring's.");
+  nb::class_<Widening>(m, "Widening", "The outcome of widen_for_sampling.")
+      .def_ro("profile", &Widening::profile, "The widened profile (K_0, x_0, F_max, S unchanged).")
+      .def_ro("feasible", &Widening::feasible, "False when 2 K_0 T^2 / m already breaks the bound.")
+      .def_ro("gain_before", &Widening::gain_before, "a of the steepest slope before [-].")
+      .def_ro("gain_after", &Widening::gain_after, "a of the steepest slope after [-].");
+  m.def("widen_for_sampling", [](const Profile& profile, const std::string& rule, double period, double mass,
+                                 double max_gain) {
+          return widen_for_sampling(profile, parse_rule(rule), period, mass, max_gain);
+        }, "profile"_a, "rule"_a, "period"_a, "mass"_a, "max_gain"_a,
+        "Widens the sigmoid band until every slope the axis presents meets k T^2 / m <= max_gain\n"
+        "(period T [s], effective mass m [kg or kg m^2]); K_0, x_0, F_max and S are kept.\n"
+        "Returns a Widening; `feasible` is False when the linear region's 2 K_0 breaks the bound.");
 
   nb::class_<Impedance>(m, "LinearImpedance",
                         "h = K e - B v (paper 002 eqs. 9-10; in joint space eq. 14). stiffness K\n"

@@ -32,7 +32,8 @@ FicOptions with_rule(ConvergenceRule rule) {
 
 /// Drives an axis out to x_max (diverging), then takes one converging tick at e = x_max.
 double force_at_switch(FicAxis& axis, double x_max) {
-  for (int i = 1; i <= 10; ++i) axis.update(x_max * i / 10.0, x_max, 0.0);
+  for (int i = 1; i < 10; ++i) axis.update(x_max * i / 10.0, x_max, 0.0);
+  axis.update(x_max, x_max, 0.0);
   EXPECT_TRUE(axis.diverging());
   const double converging = axis.update(x_max, -x_max, 0.0);
   EXPECT_FALSE(axis.diverging());

@@ -17,6 +17,7 @@ namespace {
 using agonist::ConvergenceRule;
 using agonist::FicAxis;
 using agonist::FicOptions;
+using agonist::RestPhase;
 using agonist::Profile;
 using agonist::ProfileKind;
 using agonist::ProfileParameters;
@@ -48,11 +49,17 @@ TEST(SharedVectors, CoreMatchesReference) {
     if (keyword == "case") {
       line >> name;
     } else if (keyword == "options") {
-      std::string rule;
-      line >> rule;
+      std::string rule, rest_phase;
+      double rest_band = 0.0;
+      line >> rule >> rest_band >> rest_phase;
       const std::vector<double> v = numbers(line);
-      options = FicOptions{rule == "original" ? ConvergenceRule::original : ConvergenceRule::antagonist, v[0], v[1],
-                           v[2], v[3]};
+      options = FicOptions{};
+      options.rule = rule == "original" ? ConvergenceRule::original : ConvergenceRule::antagonist;
+      options.rest_band = rest_band;
+      options.rest_phase = rest_phase == "unchanged" ? RestPhase::unchanged : RestPhase::diverging;
+      options.damping = v[0];
+      options.hold_period = v[1];
+      options.hold_gain = v[2];
     } else if (keyword == "profile") {
       std::string kind;
       line >> kind;
