@@ -45,7 +45,7 @@ class ReferenceAxis:
     rest_phase: str = "diverging"  # or "unchanged": at rest the phase of the last tick is kept
     damping: float = 0.0
     hold_period: float = 0.0
-    hold_gain: float = 1.0
+    delay_ticks: float = 0.0  # the measurement's age; the hold predicts the true error path
     diverging: bool = True
     x_max: float = 0.0
     k_c: float = 0.0
@@ -64,7 +64,8 @@ class ReferenceAxis:
     def update(self, e, de, v):
         if not all(math.isfinite(value) for value in (e, de, v)):
             return 0.0
-        step = self.hold_gain * self.hold_period * de
+        e = e - self.delay_ticks * self.hold_period * v  # the error now, from a d-tick-old sample
+        step = self.hold_period * de
         if abs(de) < self.rest_band:  # at rest (strictly inside the band)
             diverging = True if self.rest_phase == "diverging" else self.diverging
         else:
@@ -79,7 +80,9 @@ class ReferenceAxis:
             if abs(step) < 1e-9:
                 h = self.profile.force(e + step / 2.0)
             else:
+                peak = max(abs(self.profile.force(self.profile.x0)), self.profile.fmax)
                 h = (self.profile.energy(e + step) - self.profile.energy(e)) / step
+                h = max(-peak, min(peak, h))
         else:
             self.k_c = self.stiffness(self.x_max)
             low, high = sorted((0.0, self.x_max))

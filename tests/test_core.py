@@ -70,7 +70,7 @@ def re_escape(text):
         (dict(rest_band=-0.1), "rest_band"),
         (dict(damping=float("inf")), "damping"),
         (dict(hold_period=-1e-3), "hold_period"),
-        (dict(hold_gain=0.0), "hold_gain"),
+        (dict(delay_ticks=-1.0), "delay_ticks"),
     ],
 )
 def test_invalid_fic_options_name_the_field(kwargs, field):
@@ -95,8 +95,8 @@ def test_options_per_axis_and_configure():
     fic.configure(4, damping=2.0, rest_band=0.02)
     assert fic.damping[4] == 2.0 and fic.rest_band[4] == 0.02 and fic.damping[3] == 0.5
     assert list(fic.peak_error) == list(peak), "configuring keeps the state"
-    with pytest.raises(ag.ConfigError, match="hold_gain"):
-        fic.configure(0, hold_gain=-1.0)
+    with pytest.raises(ag.ConfigError, match="delay_ticks"):
+        fic.configure(0, delay_ticks=-1.0)
     with pytest.raises(ag.ConfigError, match="axis"):
         fic.configure(6, damping=1.0)
     with pytest.raises(ag.ConfigError, match="damping must have 6 entries"):
@@ -111,7 +111,7 @@ def test_bound_holds_through_python():
     for rule in ("original", "antagonist"):
         for hold in (0.0, 1e-3):
             profile = ag.Sigmoid(**EE)
-            fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=2.0, hold_period=hold, hold_gain=3.0)
+            fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=2.0, hold_period=hold, delay_ticks=1.0)
             for _ in range(20000):
                 e = rng.choice([rng.uniform(-0.02, 0.02), rng.uniform(-1, 1)])
                 de = rng.choice([rng.uniform(-1, 1), 1e-2, -1e-2, -np.sign(e) * rng.uniform(0, 5)])

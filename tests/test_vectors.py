@@ -23,7 +23,7 @@ def read_cases():
             case = {"name": words[1], "steps": []}
             cases.append(case)
         elif words[0] == "options":
-            case["options"] = dict(zip(["rule", "rest_band", "rest_phase", "damping", "hold_period", "hold_gain"],
+            case["options"] = dict(zip(["rule", "rest_band", "rest_phase", "damping", "hold_period", "delay_ticks"],
                                        [words[1], float(words[2]), words[3], *map(float, words[4:])]))
         elif words[0] == "profile":
             case["profile"] = [words[1], *map(float, words[2:])]

@@ -50,14 +50,16 @@ struct FicOptions {
   /// D [N s/m or N m s/rad]: passive damping -D v on the measured velocity v (absolute, not
   /// relative to the reference), added in both phases.
   double damping = 0.0;
-  /// T [s]: the control period of a zero-order hold. When > 0 the force is the hold-averaged
-  /// (discrete-gradient) force, (E(e + h T de) - E(e)) / (h T de), which does exactly the work E
-  /// changes by along the predicted path, and the convergence spring is evaluated at
-  /// e + h T de / 2 (clamped into [0, x_max]); 0 evaluates F(e) (the papers).
+  /// T [s]: the control period of a zero-order hold. When > 0 the axis works on the error now,
+  /// e_0 = e - d T v (the measurement is d ticks old, the target is current): the phase test, the
+  /// bound and x_max use e_0, and the force is the hold-averaged (discrete-gradient) force over the
+  /// hold's predicted path [e_0, e_0 + T de], (E(e_0 + T de) - E(e_0)) / (T de), which does exactly
+  /// the work E changes by along it; the convergence spring is evaluated at the path's midpoint
+  /// e_0 + T de / 2 (clamped into [0, x_max]). 0 evaluates F(e) (the papers).
   double hold_period = 0.0;
-  /// h [-]: where in the hold the force is evaluated: 1 with no transport delay, 2 d + 1 with d
-  /// ticks of delay.
-  double hold_gain = 1.0;
+  /// d [ticks]: the transport delay of the measurement the hold predicts over (>= 0). For a still
+  /// target (de = -v) the path's midpoint is e + (d + 1/2) T de.
+  double delay_ticks = 0.0;
 
   /// The name of the first invalid field, or nullptr. Never throws, never allocates.
   const char* check() const noexcept {
@@ -66,7 +68,7 @@ struct FicOptions {
     if (rest_phase != RestPhase::diverging && rest_phase != RestPhase::unchanged) return "rest_phase";
     if (!std::isfinite(damping) || damping < 0.0) return "damping (D)";
     if (!std::isfinite(hold_period) || hold_period < 0.0) return "hold_period (T)";
-    if (!std::isfinite(hold_gain) || hold_gain <= 0.0) return "hold_gain (h)";
+    if (!std::isfinite(delay_ticks) || delay_ticks < 0.0) return "delay_ticks (d)";
     return nullptr;
   }
 
@@ -81,7 +83,7 @@ struct FicOptions {
     if (name == "rest_band (v_rest)") detail::throw_config_error(owner, name, "finite and >= 0", rest_band);
     if (name == "damping (D)") detail::throw_config_error(owner, name, "finite and >= 0", damping);
     if (name == "hold_period (T)") detail::throw_config_error(owner, name, "finite and >= 0", hold_period);
-    detail::throw_config_error(owner, name, "finite and > 0", hold_gain);
+    detail::throw_config_error(owner, name, "finite and >= 0", delay_ticks);
   }
 };
 
@@ -95,7 +97,7 @@ struct FicOptions {
 ///   jump, a noisy sample that crossed zero) it diverges;
 /// - diverging: h = F(e) (or its hold average), and x_max := e;
 /// - converging: h = K_c (e' - x_max / 2), K_c set by the ConvergenceRule from x_max, at
-///   e' = e (or e + h T de / 2 with the hold, clamped into [0, x_max]);
+///   e' = e (or the hold path's midpoint, clamped into [0, x_max]; see FicOptions);
 /// - then h -= D v.
 /// So |h| <= sup|F| + D |v| on any input sequence. Guards of the public implementation, kept for
 /// both rules: a converging axis whose peak error satisfies |x_max / 2| < 1e-6 gives no spring
@@ -108,7 +110,7 @@ class FicAxis {
   /// Convergence from a peak error below this [m or rad] gives no spring force (public guard).
   static constexpr double kMinHalfPeakError = 1e-6;
   /// Below this predicted change of e over a hold [m or rad] the hold-averaged force is the
-  /// midpoint force F(e + de h T / 2) (the difference quotient would lose its digits).
+  /// midpoint force F(e_0 + T de / 2) (the difference quotient would lose its digits).
   static constexpr double kMinHoldStep = 1e-9;
 
   FicAxis() : profile_(Linear(0.0)) {}
@@ -124,20 +126,22 @@ class FicAxis {
       force_ = 0.0;
       return force_;
     }
-    const double step = options_.hold_gain * options_.hold_period * error_rate;
-    diverging_ = diverging_phase(error, error_rate);
+    // The error now: the measurement is d ticks old, the target is current (e itself without a hold).
+    const double now = error - options_.delay_ticks * options_.hold_period * velocity;
+    const double step = options_.hold_period * error_rate;
+    diverging_ = diverging_phase(now, error_rate);
     if (diverging_) {
-      peak_error_ = error;
+      peak_error_ = now;
       convergence_stiffness_ = 0.0;
-      force_ = held_force(error, step);
+      force_ = held_force(now, step);
     } else {
       convergence_stiffness_ = convergence_stiffness_at(peak_error_);
-      const double point = std::clamp(error + 0.5 * step, std::min(0.0, peak_error_), std::max(0.0, peak_error_));
+      const double point = std::clamp(now + 0.5 * step, std::min(0.0, peak_error_), std::max(0.0, peak_error_));
       force_ = convergence_stiffness_ * (point - 0.5 * peak_error_);
       if (options_.rule == ConvergenceRule::original)
         force_ = std::clamp(force_, -profile_.max_force(), profile_.max_force());
     }
-    error_ = error;
+    error_ = now;
     force_ -= options_.damping * velocity;
     return force_;
   }
@@ -199,6 +203,8 @@ class FicAxis {
   bool diverging() const noexcept { return diverging_; }
   /// x_max [m or rad]: the error at the end of the last divergence.
   double peak_error() const noexcept { return peak_error_; }
+  /// The error the last update worked on [m or rad]: e, or e_0 = e - d T v with the hold.
+  double error() const noexcept { return error_; }
   /// K_c of the current convergence (0 while diverging).
   double convergence_stiffness() const noexcept { return convergence_stiffness_; }
   /// The force returned by the last update.

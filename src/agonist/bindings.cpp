@@ -93,7 +93,7 @@ std::vector<double> per_axis_values(nb::handle values, std::size_t count, const 
 /// One FicOptions per axis; rest_band and damping may differ per axis.
 std::vector<FicOptions> make_options(std::size_t count, const std::string& rule, nb::handle rest_band,
                                      const std::string& rest_phase, nb::handle damping, double hold_period,
-                                     double hold_gain) {
+                                     double delay_ticks) {
   const std::vector<double> bands = per_axis_values(rest_band, count, "rest_band");
   const std::vector<double> dampings = per_axis_values(damping, count, "damping");
   std::vector<FicOptions> options(count);
@@ -103,14 +103,14 @@ std::vector<FicOptions> make_options(std::size_t count, const std::string& rule,
     options[i].rest_phase = parse_rest_phase(rest_phase);
     options[i].damping = dampings[i];
     options[i].hold_period = hold_period;
-    options[i].hold_gain = hold_gain;
+    options[i].delay_ticks = delay_ticks;
   }
   return options;
 }
 
 Fic make_fic(const std::vector<Profile>& profiles, const std::string& rule, nb::handle rest_band,
-             const std::string& rest_phase, nb::handle damping, double hold_period, double hold_gain) {
-  return Fic(profiles, make_options(profiles.size(), rule, rest_band, rest_phase, damping, hold_period, hold_gain));
+             const std::string& rest_phase, nb::handle damping, double hold_period, double delay_ticks) {
+  return Fic(profiles, make_options(profiles.size(), rule, rest_band, rest_phase, damping, hold_period, delay_ticks));
 }
 
 template <typename Value, typename Getter>
@@ -224,28 +224,29 @@ NB_MODULE(_core, m) {
                   "damping D [N s/m or N m s/rad]: passive -D v on the measured velocity, a scalar or one\n"
                   "per axis.\n"
                   "hold_period T [s] > 0 enables the hold-averaged force (docs/theory.md), with\n"
-                  "hold_gain h (1 without delay, 2 d + 1 with d ticks of delay).\n"
+                  "delay_ticks d, the ticks the measurement is late (the hold averages over the\n"
+                  "predicted true error path [e - d T v, e - d T v + T de]).\n"
                   "An axis converges only while its error lies between 0 and x_max, so\n"
                   "|h| <= peak_force + D |v| on any input. The public implementation of paper 000 is\n"
                   "rule='original', rest_band=1e-2, error_rate = -measured velocity.")
       .def(nb::new_(&make_fic), "profiles"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0,
-           "rest_phase"_a = "diverging", "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0)
+           "rest_phase"_a = "diverging", "damping"_a = 0.0, "hold_period"_a = 0.0, "delay_ticks"_a = 0.0)
       .def_static("pose", [](const Profile& translation, const Profile& rotation, const std::string& rule,
                              nb::handle rest_band, const std::string& rest_phase, nb::handle damping,
-                             double hold_period, double hold_gain) {
+                             double hold_period, double delay_ticks) {
              std::vector<Profile> profiles(3, translation);
              profiles.insert(profiles.end(), 3, rotation);
-             return make_fic(profiles, rule, rest_band, rest_phase, damping, hold_period, hold_gain);
+             return make_fic(profiles, rule, rest_band, rest_phase, damping, hold_period, delay_ticks);
            }, "translation"_a, "rotation"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0,
-           "rest_phase"_a = "diverging", "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0,
+           "rest_phase"_a = "diverging", "damping"_a = 0.0, "hold_period"_a = 0.0, "delay_ticks"_a = 0.0,
            "Six axes [x, y, z, rx, ry, rz]: the translation profile thrice, then the rotation one.")
       .def_static("position", [](const Profile& profile, const std::string& rule, nb::handle rest_band,
                                  const std::string& rest_phase, nb::handle damping, double hold_period,
-                                 double hold_gain) {
+                                 double delay_ticks) {
              return make_fic(std::vector<Profile>(3, profile), rule, rest_band, rest_phase, damping, hold_period,
-                             hold_gain);
+                             delay_ticks);
            }, "profile"_a, "rule"_a = "antagonist", "rest_band"_a = 0.0, "rest_phase"_a = "diverging",
-           "damping"_a = 0.0, "hold_period"_a = 0.0, "hold_gain"_a = 1.0, "Three translation axes [x, y, z].")
+           "damping"_a = 0.0, "hold_period"_a = 0.0, "delay_ticks"_a = 0.0, "Three translation axes [x, y, z].")
       .def("update", &fic_update, "error"_a, "error_rate"_a, "velocity"_a = nb::none(),
            "One tick: error e = x_d - x, its rate de/dt and the measured velocity v (default\n"
            "-de/dt, a still target). Returns the force h [N or N m]; always finite (a non-finite\n"
@@ -264,7 +265,7 @@ NB_MODULE(_core, m) {
       .def("configure", [](Fic& fic, std::size_t axis, std::optional<std::string> rule,
                            std::optional<double> rest_band, std::optional<std::string> rest_phase,
                            std::optional<double> damping, std::optional<double> hold_period,
-                           std::optional<double> hold_gain) {
+                           std::optional<double> delay_ticks) {
              FicAxis& target = fic.axis(checked_axis(fic, axis, "FractalImpedance.configure"));
              FicOptions options = target.options();
              if (rule) options.rule = parse_rule(*rule);
@@ -272,11 +273,11 @@ NB_MODULE(_core, m) {
              if (rest_phase) options.rest_phase = parse_rest_phase(*rest_phase);
              if (damping) options.damping = *damping;
              if (hold_period) options.hold_period = *hold_period;
-             if (hold_gain) options.hold_gain = *hold_gain;
+             if (delay_ticks) options.delay_ticks = *delay_ticks;
              options.validate("FractalImpedance.configure");
              target.configure(options);
            }, "axis"_a, "rule"_a = nb::none(), "rest_band"_a = nb::none(), "rest_phase"_a = nb::none(),
-           "damping"_a = nb::none(), "hold_period"_a = nb::none(), "hold_gain"_a = nb::none(),
+           "damping"_a = nb::none(), "hold_period"_a = nb::none(), "delay_ticks"_a = nb::none(),
            "Changes one axis's options between ticks (None keeps an option); its phase and x_max\n"
            "are kept. Invalid values raise ConfigError and change nothing.")
       .def("reset", &Fic::reset, "Forgets every axis's phase and x_max, and clears the fault.")
@@ -310,7 +311,7 @@ NB_MODULE(_core, m) {
              return per_axis<double>(fic, [](const FicAxis& a) { return a.options().damping; });
            }, "D per axis [N s/m or N m s/rad].")
       .def_prop_ro("hold_period", [](const Fic& fic) { return fic.axis(0).options().hold_period; })
-      .def_prop_ro("hold_gain", [](const Fic& fic) { return fic.axis(0).options().hold_gain; })
+      .def_prop_ro("delay_ticks", [](const Fic& fic) { return fic.axis(0).options().delay_ticks; })
       .def("__len__", &Fic::size)
       .def("__repr__", [](const Fic& fic) {
              return "FractalImpedance(" + std::to_string(fic.size()) + " axes, rule='" +

@@ -237,8 +237,8 @@ TEST(FractalImpedance, InvalidOptionsNameTheField) {
   options.hold_period = -1e-3;
   expect_config_error(make(options), "hold_period");
   options = {};
-  options.hold_gain = 0.0;
-  expect_config_error(make(options), "hold_gain");
+  options.delay_ticks = -1.0;
+  expect_config_error(make(options), "delay_ticks");
   expect_config_error([&] { FractalImpedance<6> fic(std::vector<Profile>(5, p)); }, "profiles");
   expect_config_error([&] { FractalImpedance<> fic(std::vector<Profile>{}); }, "profiles");
 }

@@ -30,14 +30,14 @@ std::vector<FicOptions> option_sets() {
   std::vector<FicOptions> sets;
   for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist})
     for (double hold : {0.0, 1e-3})
-      for (double gain : {1.0, 3.0})
+      for (double delay : {0.0, 1.0, 3.0})
         for (RestPhase phase : {RestPhase::diverging, RestPhase::unchanged})
           for (double band : {0.0, 1e-2}) {
-            if (hold == 0.0 && gain != 1.0) continue;
+            if (hold == 0.0 && delay != 0.0) continue;
             FicOptions options;
             options.rule = rule;
             options.hold_period = hold;
-            options.hold_gain = gain;
+            options.delay_ticks = delay;
             options.rest_phase = phase;
             options.rest_band = band;
             options.damping = band > 0.0 ? 3.0 : 0.0;
@@ -113,8 +113,8 @@ TEST(FicBound, HoldsOnMillionsOfRandomAndAdversarialInputs) {
             << "rule " << static_cast<int>(options.rule) << " hold " << options.hold_period << " e " << in.error
             << " de " << in.error_rate << " x_max " << axis.peak_error();
         if (!axis.diverging()) {
-          ASSERT_GE(in.error * axis.peak_error(), 0.0) << "converging on the wrong side of the target";
-          ASSERT_LE(std::abs(in.error), std::abs(axis.peak_error())) << "converging beyond x_max";
+          ASSERT_GE(axis.error() * axis.peak_error(), 0.0) << "converging on the wrong side of the target";
+          ASSERT_LE(std::abs(axis.error()), std::abs(axis.peak_error())) << "converging beyond x_max";
         }
         ++checked;
       }
@@ -145,7 +145,7 @@ TEST(FicBound, TargetStepGivesAtMostThePeakForce) {
 TEST(FicBound, HoldPointIsClampedIntoTheSpring) {
   FicOptions options;
   options.hold_period = 1e-3;
-  options.hold_gain = 3.0;
+  options.delay_ticks = 1.0;
   const Sigmoid ee(5000, 0.005, 0.006, 150);
   FicAxis axis(ee, options);
   axis.update(0.0055, 1.0, 0.0);
@@ -198,10 +198,10 @@ TEST(FicBound, ConfigureChangesOptionsAndKeepsTheState) {
   EXPECT_TRUE(axis.configure(options));
   EXPECT_EQ(axis.peak_error(), 0.0055);
   EXPECT_EQ(axis.options().damping, 4.0);
-  options.hold_gain = -1.0;
+  options.delay_ticks = -1.0;
   EXPECT_FALSE(axis.configure(options));
   EXPECT_TRUE(axis.fault());
-  EXPECT_EQ(axis.options().hold_gain, 1.0) << "invalid options change nothing";
+  EXPECT_EQ(axis.options().delay_ticks, 0.0) << "invalid options change nothing";
 }
 
 }  // namespace

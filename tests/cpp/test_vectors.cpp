@@ -59,7 +59,7 @@ TEST(SharedVectors, CoreMatchesReference) {
       options.rest_phase = rest_phase == "unchanged" ? RestPhase::unchanged : RestPhase::diverging;
       options.damping = v[0];
       options.hold_period = v[1];
-      options.hold_gain = v[2];
+      options.delay_ticks = v[2];
     } else if (keyword == "profile") {
       std::string kind;
       line >> kind;

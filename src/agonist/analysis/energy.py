@@ -31,20 +31,24 @@ class EnergyBalance:
     @property
     def bounded(self) -> bool:
         """True when the total never exceeds its bound by more than the tolerance."""
-        return self.excess <= self.tolerance
+        return bool(self.excess <= self.tolerance)
 
 
 def energy_balance(trace, gravity_compensated: bool = False, relative_tolerance: float = 1e-3,
-                   absolute_tolerance: float = 1e-3) -> EnergyBalance:
+                   absolute_tolerance: float = 1e-3, storage=None) -> EnergyBalance:
     """The energy balance of a trace from ``agonist.sim.simulate`` (see the module docstring).
 
-    With ``gravity_compensated`` the gravity potential is left out: the controller's model
-    then cancels gravity's work (exactly only with an exact model). The tolerance is
-    ``absolute_tolerance + relative_tolerance * scale`` [J], with scale the largest magnitude of
-    the terms (the sampled-data loop and the integrator make small errors of that order).
+    With ``gravity_compensated`` the gravity potential is left out: the arm's own compensation
+    (the hardware plant's, exact) or the controller's model (exact only with an exact model)
+    then cancels gravity's work, so the check means the same with and without it. ``storage``
+    [J per tick] replaces the controller's own storage (e.g. ``fic_storage`` of the true error,
+    docs/theory.md "Truth, not belief"). The tolerance is ``absolute_tolerance +
+    relative_tolerance * scale`` [J], with scale the largest magnitude of the terms (the
+    sampled-data loop and the integrator make small errors of that order).
     """
     kinetic = trace["energy_kinetic"]
-    storage = trace["energy_controller"] if "energy_controller" in trace else np.zeros_like(kinetic)
+    if storage is None:
+        storage = trace["energy_controller"] if "energy_controller" in trace else np.zeros_like(kinetic)
     potential = np.zeros_like(kinetic) if gravity_compensated else trace["energy_potential"] - trace["energy_potential"][0]
     total = kinetic + potential + storage
     bound = total[0] + trace["work_external"] + reference_work(trace)
@@ -60,3 +64,18 @@ def reference_work(trace) -> np.ndarray:
                 np.zeros(len(trace)))
     steps = np.diff(trace["time"], append=trace["time"][-1])
     return np.concatenate([[0.0], np.cumsum(power * steps)[:-1]])
+
+
+def fic_storage(profiles, error: np.ndarray, diverging: np.ndarray, peak_error: np.ndarray,
+                convergence_stiffness: np.ndarray) -> np.ndarray:
+    """The storage [J] per tick of an FIC with one profile per axis (columns), evaluated at
+    ``error`` (N x axes; e.g. the true error where the controller saw a noisy one) with the
+    controller's phase, x_max and K_c: E(e) while diverging, K_c e (e - x_max) / 2 while
+    converging (docs/theory.md)."""
+    error = np.atleast_2d(np.asarray(error, float))
+    total = np.zeros(len(error))
+    for axis, profile in enumerate(profiles):
+        e = error[:, axis]
+        spring = 0.5 * convergence_stiffness[:, axis] * e * (e - peak_error[:, axis])
+        total += np.where(diverging[:, axis], profile.energy(np.ascontiguousarray(e)), spring)
+    return total

@@ -60,13 +60,20 @@ class _Task:
             self._energy = float(energy.sum()) if isinstance(energy, np.ndarray) else float(energy)
         return self._energy
 
+    #: The kind of each controlled coordinate, "translation" or "rotation" (set by subclasses).
+    axis_kinds: tuple = ()
+
     def telemetry(self) -> dict:
-        """What the last tick saw: target, measured coordinates, error [m, rad], the FIC phase
-        of each axis (True = diverging), the storage [J] and the reference power h . v_d [W]:
-        a moving target does work on the storage at that rate (dS/dt = h . v_d - h . v)."""
+        """What the last tick saw: target, measured coordinates, error [m, rad], the storage [J]
+        and the reference power h . v_d [W] (a moving target does work on the storage at that
+        rate, dS/dt = h . v_d - h . v); for an FIC also, per axis, the phase (True = diverging),
+        x_max [m, rad], K_c [N/m, N m/rad] and the force h [N, N m]."""
         values = dict(self._telemetry)
         if isinstance(self.law, FractalImpedance):
             values["diverging"] = self.law.diverging
+            values["peak_error"] = self.law.peak_error
+            values["convergence_stiffness"] = self.law.convergence_stiffness
+            values["force"] = self.law.force
         values["energy"] = self.stored_energy
         return values
 
@@ -107,6 +114,7 @@ class FrameTask(_Task):
         if orientation not in ("rotation_vector", "euler_xyz"):
             raise ConfigError(f"{owner}: orientation must be 'rotation_vector' or 'euler_xyz', got '{orientation}'")
         self.axes = axes
+        self.axis_kinds = tuple("rotation" if axis.startswith("r") else "translation" for axis in axes)
         self.orientation = orientation
         self.offset = None if offset is None else as_vector(offset, 3, owner, "offset")
         self._rows = np.array([FRAME_AXES.index(axis) for axis in axes])
@@ -229,6 +237,7 @@ class JointTask(_Task):
         if len(indices) != size:
             raise ConfigError(f"{owner}: the law has {size} axes but {len(indices)} joints are named")
         self.joints = np.array(indices)
+        self.axis_kinds = ("rotation",) * size  # revolute joints: rad, N m
         self._owner = owner
         self._selection = np.eye(robot.nv)[self.joints]
         self.target: Optional[np.ndarray] = None

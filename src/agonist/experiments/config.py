@@ -30,9 +30,14 @@ def read_toml(path) -> dict:
         raise ConfigError(f"config file '{path}' is not valid TOML: {error}") from error
 
 
+#: Defaults that stand for a value chosen later (the plant's preset, the law's sizing): a field
+#: with one of these accepts any value, which the code that reads it checks.
+DEFERRED = ("auto", "preset")
+
+
 def _coerce(value: Any, default: Any, field: str, source: str) -> Any:
     """``value`` converted to the type of ``default``, or a ConfigError naming the field."""
-    if default is None or isinstance(default, dict):
+    if default is None or isinstance(default, dict) or default in DEFERRED:
         return value
     if isinstance(default, bool):
         if isinstance(value, bool):

@@ -27,7 +27,7 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     files = []
     for task, frame in (("end_effector", config["end_effector"]["frame"]), ("elbow", config["elbow"]["frame"])):
         reference = plan.references[frame].positions[:ticks]
-        executed = trace[f"task.{task}.position"]
+        executed = trace[f"truth.{task}.position"] if f"truth.{task}.position" in trace else trace[f"task.{task}.position"]
         figure = plt.figure(figsize=(11, 6))
         for axis in range(3):
             ax = figure.add_subplot(3, 2, 2 * axis + 1)
@@ -79,6 +79,33 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
         figure.savefig(files[-1], dpi=110)
         plt.close(figure)
     return files
+
+
+def torque_rate_figure(path: Path, results: dict) -> Path:
+    """The command's torque rate per run and joint after the ramp: the 99th percentile and the
+    maximum as two heat maps (log colour scale, values written in the cells; 1000 N m/s is what
+    libfranka refuses), since a solid band of chatter in a time plot is not readable."""
+    from matplotlib.colors import LogNorm
+
+    plt = _pyplot()
+    labels = list(results)
+    panels = (("p99_torque_rate_per_joint_nm_per_s", "99th percentile"),
+              ("max_torque_rate_after_ramp_per_joint_nm_per_s", "maximum"))
+    figure, axes = plt.subplots(1, 2, figsize=(13, 0.45 * len(labels) + 2), sharey=True)
+    for ax, (key, title) in zip(axes, panels):
+        values = np.array([results[name][key] for name in labels])
+        image = ax.imshow(np.maximum(values, 1.0), norm=LogNorm(vmin=10, vmax=1e5), cmap="viridis", aspect="auto")
+        for (row, column), value in np.ndenumerate(values):
+            ax.text(column, row, f"{value:.0f}", ha="center", va="center", fontsize=7,
+                    color="white" if value < 1000 else "black")
+        ax.set_xticks(range(values.shape[1]), [f"j{j + 1}" for j in range(values.shape[1])])
+        ax.set_title(f"torque rate after the ramp, {title} [N m/s]")
+    axes[0].set_yticks(range(len(labels)), labels, fontsize=8)
+    figure.colorbar(image, ax=axes, label="N m/s (1000: libfranka refuses)")
+    path = Path(path)
+    figure.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(figure)
+    return path
 
 
 def rotary_figures(directory: Path, results: list, switches: list, traces: dict) -> list:

@@ -1,7 +1,8 @@
-"""Paper 000 in simulation (SPEC 7.1): the LWR 4+ tracking a figure-of-8 or a straight line with
-an end-effector 6-D FIC and an elbow 3-D FIC superimposed, model-free, free, against an
-unsensed obstacle, or pushed at the elbow. One runner serves the four configurations; each run
-is made once per convergence rule so that the two can be compared."""
+"""Paper 000 in simulation: the LWR 4+ tracking a figure-of-8 or a straight line with an
+end-effector 6-D FIC and an elbow 3-D FIC superimposed, model-free, free, against an unsensed
+obstacle, or pushed at the elbow, on the plant and with the law of the ``[plant]`` and ``[law]``
+tables. One runner serves every configuration; each run is made once per convergence rule so that
+the two can be compared. Tracking metrics read the simulator's true state."""
 
 from __future__ import annotations
 
@@ -11,14 +12,16 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
-from agonist._core import ConfigError, FractalImpedance, Sigmoid
-from agonist.analysis import energy_balance, max_torque_rate, rmse
+from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
+from agonist.analysis import energy_balance, fic_storage, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
+from agonist.control.sampled_data import apply_sampled_data_law
+from agonist.experiments.plant_law import plant_from, papers_options, sampled_data_law, tables_as_run
 from agonist.experiments.registry import RunResult, register
 from agonist.planning import (LWR4_FIGURE_EIGHT_POSTURE, LWR4_FIGURE_EIGHT_ROTATION, FigureEight, Line,
                               PosturalOptimizer, task_references)
 from agonist.robot import Robot
-from agonist.sim import Obstacle, SensorModel, World, random_pushes, simulate, write_run
+from agonist.sim import Obstacle, World, random_pushes, simulate, write_run
 
 #: Paper 000's simulation RMSE [mm] (sec. 4), for the report.
 PAPER_RMSE_MM = {"free": (5.6, 4.6, 6.1), "obstacle": (13.2, 4.2, 5.5), "hardware line": (6.1, 4.6, 6.7)}
@@ -32,6 +35,18 @@ class Plan:
     track: object
     references: dict
     measured: np.ndarray  # mask of the measured ticks (after the ramp and the first period)
+    rate: float  # the control rate the plan is sampled at [Hz] (the plant's, snapped)
+
+
+@dataclass
+class RuleRun:
+    """One simulated run: its trace, the world (the truth), the tasks and the law's report."""
+
+    trace: object
+    world: World
+    tasks: dict  # {"end_effector": FrameTask, "elbow": FrameTask}
+    law_report: object  # LawReport, or None under the papers' law
+    tables: dict  # the [plant] and [law] tables as run
 
 
 def _sigmoid(table: dict, field: str) -> Sigmoid:
@@ -51,14 +66,20 @@ def _trajectory(config: dict):
     raise ConfigError(f"trajectory.kind must be 'figure8' or 'line', got '{kind}'")
 
 
+def control_rate(config: dict) -> float:
+    """The control rate the plant runs for ``run.rate_hz`` [Hz] (snapped to whole physics steps)."""
+    return plant_from(config["plant"]).timing(config["run"]["rate_hz"])[0]
+
+
 def plan(config: dict, robot: Robot) -> Plan:
-    """q_ref(t) by postural optimisation, and the flange's and elbow's references by FK (SPEC 6)."""
+    """q_ref(t) by postural optimisation, and the flange's and elbow's references by FK."""
     run = config["run"]
     if run["periods"] < 2:
         raise ConfigError(f"run.periods must be >= 2 (the first is not measured), got {run['periods']}")
     trajectory = _trajectory(config)
+    rate = control_rate(config)
     duration = run["duration_s"] if run["duration_s"] > 0 else run["ramp_s"] + run["periods"] * trajectory.period
-    times = np.arange(int(round(duration * run["rate_hz"]))) / run["rate_hz"]
+    times = np.arange(int(round(duration * rate))) / rate
     optimizer = PosturalOptimizer(robot, config["end_effector"]["frame"], nominal=LWR4_FIGURE_EIGHT_POSTURE)
     track = optimizer.track(trajectory, times, q_start=LWR4_FIGURE_EIGHT_POSTURE)
     frames = [config["end_effector"]["frame"], config["elbow"]["frame"]]
@@ -66,20 +87,30 @@ def plan(config: dict, robot: Robot) -> Plan:
     measured = times >= run["ramp_s"] + trajectory.period
     if not measured.any():  # a short run: measure everything after the ramp
         measured = times >= min(run["ramp_s"], times[-1])
-    return Plan(times, track, references, measured)
+    return Plan(times, track, references, measured, rate)
 
 
-def _controller(config: dict, robot: Robot, rule: str):
-    run = config["run"]
-    options = dict(rule=rule, rest_band=run["rest_band"], damping=run["damping"], hold_period=run["hold_period_s"])
+#: Postures the sampled-data law sizes over: every this many planned samples.
+LAW_POSTURE_STRIDE = 50
+
+
+def _controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
+    """The end-effector and elbow FICs superimposed, with the papers' law or sized by the
+    sampled-data law over the planned postures; returns (ee, elbow, controller, law report)."""
+    law_table = config["law"]
     ee_config, elbow_config = config["end_effector"], config["elbow"]
     ee = FrameTask(robot, ee_config["frame"], FractalImpedance.pose(
         _sigmoid(ee_config["translation"], "end_effector.translation"),
-        _sigmoid(ee_config["rotation"], "end_effector.rotation"), **options),
+        _sigmoid(ee_config["rotation"], "end_effector.rotation"), rule=rule,
+        **papers_options(law_table, ["translation"] * 3 + ["rotation"] * 3)),
         orientation=ee_config["orientation"], name="end_effector")
     elbow = FrameTask(robot, elbow_config["frame"], FractalImpedance.position(
-        _sigmoid(elbow_config["translation"], "elbow.translation"), **options), name="elbow")
-    return ee, elbow, Superposition([ee, elbow], gravity_compensation=run["gravity_compensation"])
+        _sigmoid(elbow_config["translation"], "elbow.translation"), rule=rule,
+        **papers_options(law_table, ["translation"] * 3)), name="elbow")
+    controller = Superposition([ee, elbow], gravity_compensation=config["run"]["gravity_compensation"])
+    law = sampled_data_law(law_table, plant, 1.0 / plan_.rate)
+    report = None if law is None else apply_sampled_data_law(controller, law, plan_.track.q[::LAW_POSTURE_STRIDE])
+    return ee, elbow, controller, report
 
 
 def _obstacles(config: dict) -> list:
@@ -92,13 +123,14 @@ def _obstacles(config: dict) -> list:
     return obstacles
 
 
-def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False):
-    """One run of the configured experiment with one convergence rule; returns (trace, world)."""
+def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) -> RuleRun:
+    """One run of the configured experiment with one convergence rule."""
     run = config["run"]
+    plant = plant_from(config["plant"])
     path = models.path(run["robot"])
     believed = Robot.from_mjcf(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
-    ee, elbow, controller = _controller(config, believed, rule)
-    world = World(path, obstacles=_obstacles(config), timestep=1.0 / (run["rate_hz"] * run["physics_steps"]))
+    ee, elbow, controller, law_report = _controller(config, believed, rule, plan_, plant)
+    world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     ee_reference = plan_.references[config["end_effector"]["frame"]]
     elbow_reference = plan_.references[config["elbow"]["frame"]]
     rotation = plan_.track.rotation
@@ -114,24 +146,47 @@ def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False):
         pushes = random_pushes(p["body"], plan_.times[-1], seed=run["seed"], mean_interval=p["mean_interval_s"],
                                magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
                                start=run["ramp_s"])
-    sensors = SensorModel(**config["sensors"], seed=run["seed"])
-    trace = simulate(world, controller, run["rate_hz"], len(plan_.times) / run["rate_hz"], plan_.track.q[0],
-                     sensors=sensors, pushes=pushes, before_tick=follow, progress=progress)
-    return trace, world
+    trace = simulate(world, controller, plan_.rate, len(plan_.times) / plan_.rate, plan_.track.q[0],
+                     sensors=plant.sensors(run["seed"]), pushes=pushes, before_tick=follow, progress=progress)
+    tables = tables_as_run(plant, run["rate_hz"], config["law"], law_report)
+    return RuleRun(trace, world, {"end_effector": ee, "elbow": elbow}, law_report, tables)
 
 
-def measure(config: dict, plan_: Plan, trace, world: World) -> dict:
-    """The metrics of issue 5 for one run."""
+def true_errors(config: dict, plan_: Plan, result: RuleRun) -> dict:
+    """Each task's error e = x_d - x per axis on the simulator's true state (positions [m],
+    then orientation [rad] for the end-effector), N x axes. The true positions are added to the
+    trace as ``truth.<task>.position``."""
+    trace, world = result.trace, result.world
+    ticks = len(trace)
+    errors = {}
+    for task_name, task in result.tasks.items():
+        positions, rotations = world.frame_poses(task.frame, trace["q"], task.offset)
+        trace.columns[f"truth.{task_name}.position"] = positions
+        error = plan_.references[task.frame].positions[:ticks] - positions
+        if task.rows == 6:
+            rotation_error = np.array([orientation_error(plan_.track.rotation, rotation, task.orientation)
+                                       for rotation in rotations])
+            error = np.hstack([error, rotation_error])
+        errors[task_name] = error
+    return errors
+
+
+def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
+    """The metrics of one run: tracking on the true state (the controller's belief beside it),
+    torque rates of the command, torques, energy from the true error, stability."""
+    trace, world = result.trace, result.world
     ticks = len(trace)
     window = plan_.measured[:ticks]
+    errors = true_errors(config, plan_, result)
+    ee_error = errors["end_effector"][:, :3]
+    ee_rmse = np.sqrt(np.mean(ee_error[window] ** 2, axis=0)) * 1e3
+    elbow_rmse = np.sqrt(np.mean(errors["elbow"][window] ** 2, axis=0)) * 1e3
     ee_reference = plan_.references[config["end_effector"]["frame"]].positions[:ticks]
-    elbow_reference = plan_.references[config["elbow"]["frame"]].positions[:ticks]
-    ee_error = ee_reference - trace["task.end_effector.position"]
-    ee_rmse = rmse(ee_reference, trace["task.end_effector.position"], window) * 1e3
-    elbow_rmse = rmse(elbow_reference, trace["task.elbow.position"], window) * 1e3
-    torque = trace["torque_applied"]
+    belief_rmse = rmse(ee_reference, trace["task.end_effector.position"], window) * 1e3
+    torque = trace["torque_joint"]
     limits = world.torque_limits
-    period_ticks = int(round(_trajectory(config).period * config["run"]["rate_hz"]))
+    rate = plan_.rate
+    period_ticks = int(round(_trajectory(config).period * rate))
     measured_ticks = np.flatnonzero(window)
     first = np.linalg.norm(ee_error[measured_ticks[:period_ticks]], axis=1)
     last = np.linalg.norm(ee_error[measured_ticks[-period_ticks:]], axis=1)
@@ -140,26 +195,39 @@ def measure(config: dict, plan_: Plan, trace, world: World) -> dict:
     max_error = float(np.linalg.norm(ee_error, axis=1).max())
     finite = bool(np.all(np.isfinite(trace["q"])))
     stability = config["stability"]
-    balance = energy_balance(trace, gravity_compensated=config["run"]["gravity_compensation"])
-    rate = config["run"]["rate_hz"]
+    compensated = config["run"]["gravity_compensation"] or world.robot_gravity_compensation
+    storage = sum(fic_storage(task.law.profiles, errors[name], trace[f"task.{name}.diverging"],
+                              trace[f"task.{name}.peak_error"], trace[f"task.{name}.convergence_stiffness"])
+                  for name, task in result.tasks.items())
+    balance = energy_balance(trace, gravity_compensated=compensated, storage=storage)
+    belief = energy_balance(trace, gravity_compensated=compensated)
+    rates = torque_rate_summary(trace["torque_command"], trace["time"], rate, config["run"]["ramp_s"],
+                                result.tables["plant"]["refused_torque_rate"])
     return {
+        "law": config["law"]["kind"],
+        "rule": result.tasks["end_effector"].law.rule,
+        "robot_gravity_compensation": world.robot_gravity_compensation,
+        "obstacle": bool(config["obstacles"]),
+        "control_rate_hz": round(rate, 4),
         "ee_rmse_mm": dict(zip("xyz", ee_rmse.round(3).tolist())),
+        "ee_rmse_belief_mm": dict(zip("xyz", belief_rmse.round(3).tolist())),
         "ee_max_error_mm": round(max_error * 1e3, 3),
         "elbow_rmse_mm": dict(zip("xyz", elbow_rmse.round(3).tolist())),
         "max_abs_torque_nm": np.abs(torque).max(axis=0).round(2).tolist(),
         "torque_limits_nm": limits.tolist(),
         "max_abs_torque_command_nm": np.abs(trace["torque_command"]).max(axis=0).round(2).tolist(),
         "torque_within_limits": bool(np.all(np.abs(torque) <= limits + 1e-9)),
-        "max_torque_rate_nm_per_s": round(float(max_torque_rate(torque, rate).max()), 1),
-        "max_torque_rate_per_joint_nm_per_s": max_torque_rate(torque, rate).round(1).tolist(),
+        **rates,
         "energy_bounded": balance.bounded,
         "energy_excess_j": round(balance.excess, 6),
         "energy_tolerance_j": round(balance.tolerance, 6),
+        "energy_excess_belief_j": round(belief.excess, 6),
         "contact_time_s": round(float(np.count_nonzero(trace["contact_force"] > 0) / rate), 3),
         "max_contact_force_n": round(float(trace["contact_force"].max()), 2),
         "error_growth": round(growth, 3),
         "stable": finite and max_error <= stability["max_error_m"] and not growth > stability["max_growth"],
         "interrupted": trace.meta["interrupted"],
+        **result.tables,
     }
 
 
@@ -177,6 +245,8 @@ def report(name: str, config: dict, results: dict) -> str:
     rows = [("end-effector max error [mm]", lambda m: f"{m['ee_max_error_mm']:.2f}"),
             ("elbow RMSE x / y / z [mm]", lambda m: " / ".join(f"{m['elbow_rmse_mm'][a]:.1f}" for a in "xyz")),
             ("max torque rate [N m/s]", lambda m: f"{m['max_torque_rate_nm_per_s']:.0f}"),
+            ("max / p99 torque rate after the ramp [N m/s]",
+             lambda m: f"{m['max_torque_rate_after_ramp_nm_per_s']:.0f} / {m['p99_torque_rate_nm_per_s']:.0f}"),
             ("torques within limits", lambda m: "yes" if m["torque_within_limits"] else "NO"),
             ("energy bounded (excess [J])", lambda m: f"{'yes' if m['energy_bounded'] else 'NO'} ({m['energy_excess_j']:.3g})"),
             ("stable", lambda m: "yes" if m["stable"] else "NO")]
@@ -195,14 +265,14 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False) -> RunRe
     plan_ = plan(config, robot)
     results, files = {}, []
     for rule in config["run"]["rules"]:
-        trace, world = simulate_rule(config, plan_, rule, progress)
-        metrics = measure(config, plan_, trace, world)
+        result = simulate_rule(config, plan_, rule, progress)
+        metrics = measure(config, plan_, result)
         results[rule] = metrics
         directory = out_dir / rule
-        files.append(write_run(directory, trace, {"experiment": name, **config, "run": {**config["run"], "rule": rule}},
-                               metrics))
-        files += figures.arm_figures(directory, trace, plan_, config)
-        if trace.meta["interrupted"]:
+        files.append(write_run(directory, result.trace,
+                               {"experiment": name, **config, "run": {**config["run"], "rule": rule}}, metrics))
+        files += figures.arm_figures(directory, result.trace, plan_, config)
+        if result.trace.meta["interrupted"]:
             break
     text = report(name, config, results)
     (out_dir / "report.md").write_text(text)

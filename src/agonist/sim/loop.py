@@ -4,7 +4,9 @@ zero-order hold of its torque, sensors in between, pushes and environment forces
 Per control tick k (time t_k = k / rate): the sensors read the true state, ``before_tick`` may
 move the references, the controller returns a torque from the readings only, and the torque is
 held over ``period / timestep`` physics steps. The trace keeps, per tick: time; true and
-measured q, dq; commanded and applied torque; the world's force reading; obstacle contact force
+measured q, dq; the commanded torque (what leaves the controller), the actuators' torque
+(the command as saturated) and the joint torque of the actuators (with the arm's own gravity
+compensation where the world has it); the world's force reading; obstacle contact force
 and point; the push force; the energy monitor (kinetic, gravity potential, the controller's
 storage, the work done on the robot by external and constraint forces up to t_k); and the controller's
 telemetry (each task's target, pose, error, FIC phase and storage), when it has one.
@@ -154,6 +156,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
                     put(k, "energy_kinetic", data.energy[1])
                     put(k, "energy_potential", data.energy[0])
                     put(k, "torque_applied", data.actuator_force)
+                    put(k, "torque_joint", data.qfrc_actuator)
                     contact_force, contact_point = world.obstacle_contact()
                     put(k, "contact_force", contact_force)
                     put(k, "contact_point", contact_point)
@@ -167,6 +170,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
         if bar is not None:
             bar.close()
     meta = {"rate_hz": rate, "duration_s": duration, "physics_timestep_s": world.timestep,
+            "robot_gravity_compensation": world.robot_gravity_compensation,
             "physics_steps_per_tick": steps, "ticks": ticks, "ticks_completed": completed,
             "interrupted": completed < ticks}
     return recorder.trace(completed, meta)

@@ -197,6 +197,25 @@ class RadialSpringDamper(Environment):
         return self._normal_force(r, r_rate)
 
 
+def _compensate_gravity(spec: mujoco.MjSpec) -> None:
+    """Every body's weight compensated through the actuators of its joints (MuJoCo's gravcomp
+    routed with actgravcomp), and each actuated joint's total actuator torque limited to its
+    motor's range, so that command + g(q) saturates like a real arm's torque."""
+    limits = {}
+    for actuator in spec.actuators:
+        low, high = (float(v) * abs(float(actuator.gear[0])) for v in actuator.ctrlrange)
+        if actuator.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE and high > low:
+            limits[actuator.target] = (low, high)
+    for body in spec.bodies:
+        if body.name != "world":
+            body.gravcomp = 1.0
+    for joint in spec.joints:
+        joint.actgravcomp = True
+        if joint.name in limits:
+            joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            joint.actfrcrange = list(limits[joint.name])
+
+
 def named_id(model: mujoco.MjModel, kind, name: str, what: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
@@ -215,10 +234,17 @@ class World:
         obstacles: fixed geoms added to the world body; they collide with the arm.
         environments: forces applied at every physics step (see Environment).
         timestep: the physics step [s]; default the file's (0.25 ms for the project's arms).
+        robot_gravity_compensation: the arm's own torque interface adds its exact gravity torque
+            g(q) to the command at every physics step (libfranka, KUKA FRI), through the
+            actuators, so that the total joint torque saturates at their limits; the command a
+            controller sends is then the torque beyond gravity. Model error never touches it: it
+            is the simulated arm's own g.
+        friction: joint friction (viscous [N m s/rad], Coulomb [N m]) added to every joint.
     """
 
     def __init__(self, model_path: Union[str, Path], obstacles: Sequence[Obstacle] = (),
-                 environments: Sequence[Environment] = (), timestep: Optional[float] = None):
+                 environments: Sequence[Environment] = (), timestep: Optional[float] = None,
+                 robot_gravity_compensation: bool = False, friction: Sequence[float] = (0.0, 0.0)):
         path = Path(model_path)
         if not path.is_file():
             raise ConfigError(f"World: model file '{path}' does not exist")
@@ -233,6 +259,14 @@ class World:
             spec.worldbody.add_geom(name=obstacle.name, type=geom_type, size=size, pos=list(obstacle.position),
                                     quat=list(obstacle.quaternion), friction=[obstacle.friction, 0.005, 0.0001],
                                     rgba=[0.8, 0.3, 0.2, 0.6])
+        if robot_gravity_compensation:
+            _compensate_gravity(spec)
+        friction = np.asarray(friction, dtype=float).reshape(-1)
+        if friction.size != 2 or not np.all(np.isfinite(friction)) or np.any(friction < 0):
+            raise ConfigError(f"World: friction must be (viscous >= 0, Coulomb >= 0), got {friction.tolist()}")
+        for joint in spec.joints:
+            joint.damping = joint.damping + friction[0]
+            joint.frictionloss = joint.frictionloss + friction[1]
         try:
             self.model = spec.compile()
         except ValueError as error:
@@ -243,6 +277,8 @@ class World:
         self.path = str(path)
         self.obstacles = tuple(obstacles)
         self.environments = tuple(environments)
+        self.robot_gravity_compensation = bool(robot_gravity_compensation)
+        self.friction = tuple(friction.tolist())
         for environment in self.environments:
             environment.bind(self.model)
         self._obstacle_geoms = {mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names}
@@ -311,6 +347,31 @@ class World:
                 total += normal
                 weighted += normal * contact.pos
         return total, (weighted / total if total > 0 else np.full(3, np.nan))
+
+    def frame_poses(self, name: str, q: np.ndarray, offset=None) -> tuple[np.ndarray, np.ndarray]:
+        """The true world positions [m] (N x 3) and rotations (N x 3 x 3) of a site or body
+        called ``name`` (a site first), or of a point at ``offset`` [m] in its frame, for each
+        configuration in ``q`` (N x nq [rad]): the truth that tracking metrics read."""
+        site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        body = -1 if site >= 0 else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if site < 0 and body < 0:
+            sites = [self.model.site(i).name for i in range(self.model.nsite)]
+            raise ConfigError(f"World: no site or body '{name}'; sites: {', '.join(n for n in sites if n)}; "
+                              f"bodies: {', '.join(self.body_names)}")
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        scratch = mujoco.MjData(self.model)
+        positions, rotations = np.zeros((len(q), 3)), np.zeros((len(q), 3, 3))
+        lever = np.zeros(3) if offset is None else np.asarray(offset, dtype=float).reshape(3)
+        for k, configuration in enumerate(q):
+            scratch.qpos[:] = configuration
+            mujoco.mj_kinematics(self.model, scratch)
+            if site >= 0:
+                rotation, origin = scratch.site_xmat[site].reshape(3, 3), scratch.site_xpos[site]
+            else:
+                rotation, origin = scratch.xmat[body].reshape(3, 3), scratch.xpos[body]
+            rotations[k] = rotation
+            positions[k] = origin + rotation @ lever
+        return positions, rotations
 
     def kinetic_energy(self) -> float:
         """0.5 dq^T M(q) dq [J] of the simulated robot (armature included)."""

@@ -1,0 +1,264 @@
+"""The sampled-data law (docs/theory.md, "The sampled-data law"): a tree of fractal impedance
+tasks sized once, at setup, for a real control loop of period T with d ticks of transport delay.
+
+For every FIC axis of the tree it sets:
+
+- the hold-averaged force over the hold's predicted true error path, from a measurement d ticks
+  old (for a still target its midpoint is e + (d + 1/2) T de, i.e. "h = 2 d + 1");
+- the sigmoid band, widened until every slope the axis presents (its profile's and its
+  convergence spring's) meets a = k T^2 / m_eff <= a_max, with m_eff = 1 / diag(J M^-1 J^T) of
+  that axis (translation rows for translations, rotation rows for rotations, armature
+  included), its minimum over the postures the run will visit; K_0, x_0, F_max and S never
+  change, and an axis whose linear region alone breaks the bound (2 K_0 T^2 / m_eff >= a_max)
+  is reported infeasible and left as it was;
+- a_max from the encoder noise: the noise acts through the slope, so the torque rate it causes
+  grows with k sigma_q; the default is ``MAX_GAIN_AT_REFERENCE_NOISE`` at 1e-5 rad, scaled by
+  1e-5 rad / sigma_q, and never above ``MAX_GAIN_STABLE`` (stability with a tick of delay);
+- the rest band v_rest from the velocity noise: ``REST_BAND_SIGMAS`` times the axis's
+  task-space velocity noise sigma_dq |J_row| (largest over the postures);
+- the damping per axis kind (translation [N s/m], rotation [N m s/rad]), capped where its
+  discrete gain D T / m_eff exceeds ``MAX_DAMPING_GAIN``.
+
+The model is used here only, to size the law; the tick itself stays model-free. The report
+gives, per axis, m_eff, a and x_b before and after, v_rest and D with their reasons, and the
+whole tree's loop gain a_loop = lambda_max(M^-1 sum_i J_i^T K_i J_i) T^2 before and after.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Optional
+
+import numpy as np
+
+from agonist._core import (ConfigError, FractalImpedance, LinearImpedance, loop_gain, max_axis_slope,
+                           widen_for_sampling)
+
+#: a_max at the hardware plant's encoder noise, 1e-5 rad (chosen from the a_max sweep of the
+#: figure-8 on the LWR 4+ without gravity compensation, docs/results.md).
+MAX_GAIN_AT_REFERENCE_NOISE = 0.01
+REFERENCE_POSITION_NOISE = 1e-5
+#: The a_max that stability alone allows with one tick of delay.
+MAX_GAIN_STABLE = 0.2
+#: v_rest in standard deviations of the task-space velocity noise.
+REST_BAND_SIGMAS = 5.0
+#: The largest discrete gain D T / m_eff the law lets a damping reach.
+MAX_DAMPING_GAIN = 0.1
+
+
+@dataclass(frozen=True)
+class SampledDataLaw:
+    """What a user states about the loop; the rest is sized from the robot (see the module).
+
+    Args:
+        period: the control period T [s].
+        assumed_delay_ticks: d, the whole ticks of transport delay the law assumes.
+        max_gain: a_max [-]; None sizes it from ``position_noise``.
+        position_noise: the encoder noise sigma_q the law sizes for [rad].
+        velocity_noise: the velocity noise sigma_dq [rad/s].
+        rest_band: v_rest [m/s and rad/s] for every axis; None sizes it per axis from the noise.
+        damping_translation: D of translation axes [N s/m].
+        damping_rotation: D of rotation axes (and joints) [N m s/rad].
+        rest_phase: ``"diverging"`` (rest is a plain spring, the papers) or ``"unchanged"``.
+    """
+
+    period: float
+    assumed_delay_ticks: int = 0
+    max_gain: Optional[float] = None
+    position_noise: float = REFERENCE_POSITION_NOISE
+    velocity_noise: float = 1e-3
+    rest_band: Optional[float] = None
+    damping_translation: float = 0.0
+    damping_rotation: float = 0.0
+    rest_phase: str = "diverging"
+
+    def __post_init__(self):
+        owner = "SampledDataLaw"
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ConfigError(f"{owner}: period (T) must be finite and > 0 s, got {self.period}")
+        if int(self.assumed_delay_ticks) != self.assumed_delay_ticks or self.assumed_delay_ticks < 0:
+            raise ConfigError(f"{owner}: assumed_delay_ticks (d) must be a whole number >= 0, "
+                              f"got {self.assumed_delay_ticks}")
+        if self.max_gain is not None and not (math.isfinite(self.max_gain) and self.max_gain > 0):
+            raise ConfigError(f"{owner}: max_gain (a_max) must be finite and > 0, got {self.max_gain}")
+        for name in ("position_noise", "velocity_noise", "damping_translation", "damping_rotation"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"{owner}: {name} must be finite and >= 0, got {value}")
+        if self.rest_band is not None and not (math.isfinite(self.rest_band) and self.rest_band >= 0):
+            raise ConfigError(f"{owner}: rest_band (v_rest) must be finite and >= 0, got {self.rest_band}")
+        if self.rest_phase not in ("diverging", "unchanged"):
+            raise ConfigError(f"{owner}: rest_phase must be 'diverging' or 'unchanged', got '{self.rest_phase}'")
+
+    def resolved_max_gain(self) -> tuple[float, str]:
+        """(a_max, its reason)."""
+        if self.max_gain is not None:
+            return self.max_gain, "given"
+        if self.position_noise == 0:
+            return MAX_GAIN_STABLE, "no encoder noise: the stability bound with a tick of delay"
+        scaled = MAX_GAIN_AT_REFERENCE_NOISE * REFERENCE_POSITION_NOISE / self.position_noise
+        value = min(scaled, MAX_GAIN_STABLE)
+        return value, (f"{MAX_GAIN_AT_REFERENCE_NOISE:g} x {REFERENCE_POSITION_NOISE:g} rad / sigma_q "
+                       f"({self.position_noise:g} rad)" + (", capped at the stability bound" if value < scaled else ""))
+
+
+@dataclass
+class AxisDesign:
+    """The law's choices for one FIC axis (units: SI; translations m, N; rotations rad, N m)."""
+
+    task: str
+    axis: str
+    kind: str
+    effective_mass: float  #: m_eff, the smallest over the postures [kg or kg m^2]
+    gain_before: float  #: a of the steepest slope before widening [-]
+    gain_after: float  #: a after [-]
+    saturation_before: float  #: x_b before [m or rad]
+    saturation_after: float  #: x_b after [m or rad]
+    saturation_reason: str
+    feasible: bool
+    rest_band: float  #: v_rest [m/s or rad/s]
+    rest_band_reason: str
+    damping: float  #: D [N s/m or N m s/rad]
+    damping_reason: str
+
+
+@dataclass
+class LawReport:
+    """What ``apply_sampled_data_law`` set, axis by axis, and the whole tree's loop gain."""
+
+    law: SampledDataLaw
+    max_gain: float
+    max_gain_reason: str
+    axes: list
+    loop_gain_before: float  #: a_loop over the postures before [-]
+    loop_gain_after: float  #: a_loop after [-]
+    postures: int
+
+    @property
+    def feasible(self) -> bool:
+        """False when some axis's linear region breaks the bound (widening cannot help)."""
+        return all(axis.feasible for axis in self.axes)
+
+    def table(self) -> str:
+        """The per-axis design as a Markdown table, with the law and a_loop above it."""
+        law = self.law
+        lines = [f"sampled-data law: T = {law.period * 1e3:g} ms, assumed delay d = {law.assumed_delay_ticks} "
+                 f"tick(s), a_max = {self.max_gain:.3g} ({self.max_gain_reason}), rest phase "
+                 f"{law.rest_phase}; sized over {self.postures} postures",
+                 f"a_loop = lambda_max(M^-1 sum J^T K J) T^2: {self.loop_gain_before:.3g} before, "
+                 f"{self.loop_gain_after:.3g} after",
+                 "",
+                 "| task | axis | m_eff | a before | a after | x_b before | x_b after | x_b | v_rest | v_rest from | D "
+                 "| D from |",
+                 "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for a in self.axes:
+            lines.append(f"| {a.task} | {a.axis} | {a.effective_mass:.3g} | {a.gain_before:.3g} | {a.gain_after:.3g} "
+                         f"| {a.saturation_before:.4g} | {a.saturation_after:.4g} | {a.saturation_reason} "
+                         f"| {a.rest_band:.3g} | {a.rest_band_reason} | {a.damping:.3g} | {a.damping_reason} |")
+        return "\n".join(lines) + "\n"
+
+    def as_dict(self) -> dict:
+        """The report for a summary (plain numbers and strings)."""
+        return {"law": asdict(self.law), "max_gain": self.max_gain,
+                "max_gain_reason": self.max_gain_reason, "feasible": self.feasible,
+                "loop_gain_before": self.loop_gain_before, "loop_gain_after": self.loop_gain_after,
+                "postures": self.postures, "axes": [asdict(axis) for axis in self.axes]}
+
+
+def tasks_of(controller) -> list:
+    """Every task of a composition tree, depth first (a task is its own list)."""
+    parts = getattr(controller, "parts", None)
+    if parts is None:
+        return [controller]
+    return [task for part in parts() for task in tasks_of(part)]
+
+
+def _stiffness_rows(task, slopes: Optional[dict] = None) -> np.ndarray:
+    """The diagonal (or matrix) K_i of a task for a_loop: each FIC axis's steepest slope, a
+    linear impedance's stiffness."""
+    law = task.law
+    if isinstance(law, FractalImpedance):
+        if slopes is not None and id(task) in slopes:
+            return np.diag(slopes[id(task)])
+        return np.diag([max_axis_slope(profile, law.rule) for profile in law.profiles])
+    if isinstance(law, LinearImpedance):
+        return np.asarray(law.stiffness)
+    return np.zeros((task.rows, task.rows))
+
+
+def _loop_gain(robot, tasks: list, postures: np.ndarray, period: float, slopes: Optional[dict] = None) -> float:
+    worst = 0.0
+    for q in postures:
+        robot.update(q)
+        stiffness = sum(task.jacobian().T @ _stiffness_rows(task, slopes) @ task.jacobian() for task in tasks)
+        eigenvalues = np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(), stiffness))
+        worst = max(worst, float(np.max(eigenvalues.real)) * period**2)
+    return worst
+
+
+def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> LawReport:
+    """Sizes every FIC axis of ``controller`` (a composition or a task) for ``law`` and retunes
+    it in place (phases and x_max are kept). ``postures`` (N x nq [rad]) are the configurations
+    the run will visit, e.g. the planned q_ref(t); default the robot's last configuration. Returns
+    the report; the profile of an infeasible axis is left as it was."""
+    if not isinstance(law, SampledDataLaw):
+        raise ConfigError(f"apply_sampled_data_law: law must be a SampledDataLaw, got {type(law).__name__}")
+    tasks = tasks_of(controller)
+    robot = tasks[0].robot
+    q_before, dq_before = robot.q.copy(), robot.dq.copy()
+    postures = np.atleast_2d(robot.q if postures is None else np.asarray(postures, dtype=float))
+    if postures.shape[1] != robot.nq or not np.all(np.isfinite(postures)):
+        raise ConfigError(f"apply_sampled_data_law: postures must be finite, N x {robot.nq} [rad], "
+                          f"got shape {postures.shape}")
+    fic_tasks = [task for task in tasks if isinstance(task.law, FractalImpedance)]
+    masses = {id(task): np.full(task.rows, np.inf) for task in fic_tasks}
+    velocity_noise = {id(task): np.zeros(task.rows) for task in fic_tasks}
+    for q in postures:
+        robot.update(q)
+        inverse_mass = np.linalg.inv(robot.mass_matrix())
+        for task in fic_tasks:
+            jacobian = task.jacobian()
+            masses[id(task)] = np.minimum(masses[id(task)], 1.0 / np.einsum("ij,jk,ik->i", jacobian, inverse_mass,
+                                                                            jacobian))
+            velocity_noise[id(task)] = np.maximum(velocity_noise[id(task)],
+                                                  law.velocity_noise * np.linalg.norm(jacobian, axis=1))
+    loop_before = _loop_gain(robot, tasks, postures, law.period)
+    max_gain, max_gain_reason = law.resolved_max_gain()
+    designs, slopes = [], {}
+    for task in fic_tasks:
+        fic = task.law
+        slopes[id(task)] = []
+        names = getattr(task, "axes", None) or [f"joint {j}" for j in getattr(task, "joints", range(task.rows))]
+        for i, (profile, kind) in enumerate(zip(fic.profiles, task.axis_kinds)):
+            mass = float(masses[id(task)][i])
+            widening = widen_for_sampling(profile, fic.rule, law.period, mass, max_gain)
+            if not widening.feasible:
+                reason = (f"INFEASIBLE: 2 K0 T^2/m = {loop_gain(2 * profile.stiffness, law.period, mass):.3g} "
+                          f">= a_max; kept")
+            elif widening.profile.saturation > profile.saturation:
+                reason = "widened to a_max"
+            else:
+                reason = "kept: meets a_max"
+            if law.rest_band is None:
+                rest_band = REST_BAND_SIGMAS * float(velocity_noise[id(task)][i])
+                rest_reason = f"{REST_BAND_SIGMAS:g} sigma of the velocity noise"
+            else:
+                rest_band, rest_reason = law.rest_band, "given"
+            damping = law.damping_translation if kind == "translation" else law.damping_rotation
+            damping_reason = "given" if damping > 0 else "none given (the phase switches dissipate)"
+            cap = MAX_DAMPING_GAIN * mass / law.period
+            if damping > cap:
+                damping, damping_reason = cap, f"capped at D T/m = {MAX_DAMPING_GAIN:g}"
+            chosen = widening.profile if widening.feasible else profile
+            fic.retune(i, chosen)
+            fic.configure(i, rest_band=rest_band, rest_phase=law.rest_phase, damping=damping,
+                          hold_period=law.period, delay_ticks=law.assumed_delay_ticks)
+            slopes[id(task)].append(max_axis_slope(chosen, fic.rule))
+            designs.append(AxisDesign(task.name, str(names[i]), kind, mass, widening.gain_before,
+                                      widening.gain_after if widening.feasible else widening.gain_before,
+                                      profile.saturation, chosen.saturation, reason, widening.feasible, rest_band,
+                                      rest_reason, damping, damping_reason))
+    loop_after = _loop_gain(robot, tasks, postures, law.period, slopes)
+    robot.update(q_before, dq_before)
+    return LawReport(law, max_gain, max_gain_reason, designs, loop_before, loop_after, len(postures))

@@ -1,0 +1,160 @@
+"""The figure-of-8 of paper 000 on the hardware-faithful plant: both convergence rules x the
+papers' law and the sampled-data law x the arm's own gravity compensation on and off, plus the
+unsensed obstacle with the compensation on; model-free, Table 1's K_0, x_0, F_max and S. Each
+run writes its own folder (trace.parquet, summary.json, figures); the report puts the runs side
+by side with the paper's numbers and the goals a real 1 kHz torque interface sets."""
+
+from __future__ import annotations
+
+import copy
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from pathlib import Path
+
+from agonist import models
+from agonist._core import ConfigError
+from agonist.experiments import paper000
+from agonist.experiments.config import packaged
+from agonist.experiments.plant_law import LAW_KINDS, plant_from
+from agonist.experiments.registry import RunResult, register
+from agonist.robot import Robot
+from agonist.sim import write_run
+
+#: What a real arm's torque interface asks (libfranka refuses more than 1000 N m/s).
+GOALS = {"max_torque_rate_after_ramp_nm_per_s": 1000.0, "p99_torque_rate_nm_per_s": 300.0}
+
+
+def cases(config: dict) -> list:
+    """(rule, law, robot gravity compensation, obstacle) of every run of the grid."""
+    grid = config["grid"]
+    for law in grid["laws"]:
+        if law not in LAW_KINDS:
+            raise ConfigError(f"grid.laws: each must be one of {LAW_KINDS}, got '{law}'")
+    found = [(rule, law, bool(compensated), False) for compensated in grid["robot_gravity_compensation"]
+             for law in grid["laws"] for rule in config["run"]["rules"]]
+    if grid["obstacle"]:
+        found += [(rule, law, True, True) for law in grid["laws"] for rule in config["run"]["rules"]]
+    if not found:
+        raise ConfigError("grid: no runs (grid.laws, grid.robot_gravity_compensation and run.rules are empty)")
+    return found
+
+
+def label(case) -> str:
+    rule, law, compensated, obstacle = case
+    return f"{rule}-{law}-{'gcomp' if compensated else 'no-gcomp'}{'-obstacle' if obstacle else ''}"
+
+
+def case_config(config: dict, case) -> dict:
+    """The configuration of one run of the grid."""
+    rule, law, compensated, obstacle = case
+    variant = copy.deepcopy(config)
+    variant["run"]["rules"] = [rule]
+    variant["law"]["kind"] = law
+    variant["plant"]["robot_gravity_compensation"] = compensated
+    variant["obstacles"] = packaged("figure8_obstacle")["obstacles"] if obstacle else []
+    return variant
+
+
+def _run_case(name: str, config: dict, plan_, case, out_dir: str) -> tuple:
+    """One run of the grid (a worker's job): simulate, measure, write; returns (case, metrics,
+    law table or "", files)."""
+    from agonist.experiments import figures
+
+    variant = case_config(config, case)
+    result = paper000.simulate_rule(variant, plan_, case[0])
+    metrics = paper000.measure(variant, plan_, result)
+    directory = Path(out_dir) / label(case)
+    files = [write_run(directory, result.trace, {"experiment": name, **variant}, metrics)]
+    files += figures.arm_figures(directory, result.trace, plan_, variant)
+    law_table = result.law_report.table() if result.law_report is not None else ""
+    return case, metrics, law_table, [str(f) for f in files]
+
+
+def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers: int = 2, **_options) -> RunResult:
+    """Plans once, runs the grid on ``workers`` processes, writes the report and the torque-rate
+    figure. An interrupted grid keeps the runs that finished."""
+    from agonist.experiments import figures
+
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    grid = cases(config)
+    robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
+    plan_ = paper000.plan(config, robot)
+    results, law_tables, files = {}, {}, []
+    interrupted = False
+    context = get_context("spawn")
+    try:
+        with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=context) as pool:
+            futures = [pool.submit(_run_case, name, config, plan_, case, str(out_dir)) for case in grid]
+            for future in as_completed(futures):
+                case, metrics, law_table, written = future.result()
+                results[label(case)] = metrics
+                files += [Path(f) for f in written]
+                if law_table:
+                    law_tables.setdefault(case[0], law_table)
+                if progress:
+                    print(f"  {label(case)}: done", flush=True)
+    except KeyboardInterrupt:
+        interrupted = True
+    ordered = {label(case): results[label(case)] for case in grid if label(case) in results}
+    if interrupted:
+        for metrics in ordered.values():
+            metrics["interrupted"] = True
+    text = report(name, config, ordered, law_tables)
+    if ordered:
+        files.append(figures.torque_rate_figure(out_dir / "torque_rates.png", ordered))
+    (out_dir / "report.md").write_text(text)
+    files.append(out_dir / "report.md")
+    return RunResult(ordered or {"interrupted": {"interrupted": True}}, text, files)
+
+
+def _goal_cells(metrics: dict) -> str:
+    """Which of the real arm's goals a run meets (with the robot's compensation: tracking at the
+    paper's RMSE, max rate <= 1000, p99 <= 300, energy bounded, stable; without: RMSE and max)."""
+    paper = paper000.PAPER_RMSE_MM["free"]
+    checks = {"max rate": metrics["max_torque_rate_after_ramp_nm_per_s"]
+              <= GOALS["max_torque_rate_after_ramp_nm_per_s"], "stable": metrics["stable"]}
+    if not metrics["obstacle"]:
+        checks["RMSE"] = all(metrics["ee_rmse_mm"][axis] <= paper[i] for i, axis in enumerate("xyz"))
+    if metrics["robot_gravity_compensation"] and not metrics["obstacle"]:
+        checks["p99"] = metrics["p99_torque_rate_nm_per_s"] <= GOALS["p99_torque_rate_nm_per_s"]
+        checks["energy"] = metrics["energy_bounded"]
+    failed = [goal for goal, ok in checks.items() if not ok]
+    return "all met" if not failed else "misses " + ", ".join(failed)
+
+
+def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
+    """The runs side by side with the paper's numbers and the goals, then the law's sizing."""
+    plant = plant_from(config["plant"])
+    rate, timestep = plant.timing(config["run"]["rate_hz"])
+    paper = paper000.PAPER_RMSE_MM["free"]
+    lines = [f"## {name}", "",
+             f"Plant: {plant.preset} preset, control at {rate:.6g} Hz (period {1e3 / rate:.6g} ms), physics "
+             f"{timestep * 1e3:g} ms, delay {plant.delay_ticks} tick(s), noise {plant.position_noise:g} rad / "
+             f"{plant.velocity_noise:g} rad/s, torque saturation at the actuators; model-free controller. Torque rates "
+             f"are the command's, after the {config['run']['ramp_s']:g} s ramp; refused = ticks above "
+             f"{plant.refused_torque_rate:g} N m/s (counted, not limited).", "",
+             f"| rule | law | arm's g comp. | obstacle | EE RMSE x / y / z [mm] (paper {paper[0]} / {paper[1]} / "
+             f"{paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | energy bounded | stable | goals |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for metrics in results.values():
+        if "ee_rmse_mm" not in metrics:
+            continue
+        rmse = " / ".join(f"{metrics['ee_rmse_mm'][axis]:.2f}" for axis in "xyz")
+        lines.append(f"| {metrics['rule']} | {metrics['law']} | {'on' if metrics['robot_gravity_compensation'] else 'off'} "
+                     f"| {'yes' if metrics['obstacle'] else 'no'} | {rmse} "
+                     f"| {metrics['max_torque_rate_after_ramp_nm_per_s']:.0f} | {metrics['p99_torque_rate_nm_per_s']:.0f} "
+                     f"| {metrics['refused_ticks_after_ramp']} "
+                     f"| {'yes' if metrics['energy_bounded'] else 'NO'} ({metrics['energy_excess_j']:.2g} J) "
+                     f"| {'yes' if metrics['stable'] else 'NO'} | {_goal_cells(metrics)} |")
+    lines += ["", "Goals: with the arm's compensation, RMSE at or below the paper's, max rate <= 1000 and p99 <= 300 "
+              "N m/s, energy bounded, stable (the obstacle: max rate and stable); without it, RMSE and max rate.", ""]
+    for rule, table in sorted(law_tables.items()):
+        lines += [f"### The sampled-data law, rule = {rule}", "", table]
+    return "\n".join(lines) + "\n"
+
+
+register("figure8-hardware", "paper 000's figure-of-8 on the hardware-faithful plant: rules x laws x the arm's "
+         "gravity compensation, and the obstacle", "figure8_hardware")(
+    lambda config, out_dir, progress=False, workers=2, **_options: run("figure8-hardware", config, out_dir, progress,
+                                                                       workers))

@@ -1,0 +1,70 @@
+"""The ``[plant]`` and ``[law]`` tables of an experiment's configuration, read into the library's
+:class:`~agonist.sim.plant.Plant` and :class:`~agonist.control.sampled_data.SampledDataLaw`, and
+written back as run (every summary records both)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from agonist._core import ConfigError
+from agonist.control.sampled_data import SampledDataLaw
+from agonist.sim.plant import Plant
+
+LAW_KINDS = ("papers", "sampled-data")
+#: v_rest of the public implementation of paper 000 [m/s, rad/s]: the papers' law's "auto".
+PAPERS_REST_BAND = 1e-2
+
+
+def plant_from(table: dict) -> Plant:
+    """The plant of a ``[plant]`` table: its preset, with every field that is not "preset"."""
+    changes = {name: value for name, value in table.items() if name != "preset" and value != "preset"}
+    try:
+        return Plant.preset_named(table["preset"], **changes)
+    except TypeError as error:
+        raise ConfigError(f"plant: {error}") from error
+
+
+def law_kind(table: dict) -> str:
+    kind = table["kind"]
+    if kind not in LAW_KINDS:
+        raise ConfigError(f"law.kind must be one of {LAW_KINDS}, got '{kind}'")
+    return kind
+
+
+def sampled_data_law(table: dict, plant: Plant, period: float) -> Optional[SampledDataLaw]:
+    """The SampledDataLaw of a ``[law]`` table with kind "sampled-data" (None for "papers"):
+    "auto" takes the plant's delay and sizes a_max and v_rest from the plant's noise."""
+    if law_kind(table) == "papers":
+        return None
+
+    def chosen(name, auto):
+        return auto if table[name] == "auto" else table[name]
+
+    return SampledDataLaw(period=period, assumed_delay_ticks=chosen("assumed_delay_ticks", plant.delay_ticks),
+                          max_gain=chosen("a_max", None), position_noise=plant.position_noise,
+                          velocity_noise=plant.velocity_noise, rest_band=chosen("rest_band", None),
+                          damping_translation=table["damping_translation"], damping_rotation=table["damping_rotation"],
+                          rest_phase=table["rest_phase"])
+
+
+def papers_options(table: dict, kinds) -> dict:
+    """The FractalImpedance options of the papers' law for axes of ``kinds`` ("translation" or
+    "rotation" each): v_rest (auto: 0.01), the rest phase, D per axis kind and the optional
+    hold. Under the sampled-data law these are the starting point the law then resizes."""
+    rest_band = PAPERS_REST_BAND if table["rest_band"] == "auto" else table["rest_band"]
+    damping = [table["damping_translation"] if kind == "translation" else table["damping_rotation"] for kind in kinds]
+    hold = table["hold_period_s"] if law_kind(table) == "papers" else 0.0
+    return dict(rest_band=rest_band, rest_phase=table["rest_phase"], damping=damping, hold_period=hold)
+
+
+def tables_as_run(plant: Plant, rate: float, law_table: dict, report=None) -> dict:
+    """``{"plant": ..., "law": ...}`` as the run used them: the plant's settings with the actual
+    rate and physics step, the law's table with what the sampled-data law sized."""
+    actual_rate, timestep = plant.timing(rate)
+    plant_table = {**plant.as_table(), "physics_timestep_s": timestep, "control_rate_hz": actual_rate}
+    law = dict(law_table)
+    if report is not None:
+        law.update(assumed_delay_ticks=report.law.assumed_delay_ticks, a_max=report.max_gain, a_max_reason=report.max_gain_reason, feasible=report.feasible,
+                   loop_gain_before=report.loop_gain_before, loop_gain_after=report.loop_gain_after,
+                   axes=report.as_dict()["axes"])
+    return {"plant": plant_table, "law": law}
