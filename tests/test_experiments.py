@@ -16,7 +16,7 @@ from agonist.sim import Trace
 def short_figure8(tmp_path_factory):
     """Two seconds of the figure-of-8 with both rules, the passive hold-averaged force on."""
     out = tmp_path_factory.mktemp("figure8")
-    config = registry.resolve("figure8", {"run.duration_s": 2.0, "run.hold_period_s": 0.001})
+    config = registry.resolve("figure8", {"run.duration_s": 2.0, "law.hold_period_s": 0.001})
     return config, out, registry.get("figure8").run(config, out, False)
 
 
@@ -49,9 +49,9 @@ def test_run_writes_summary_figures_and_report(short_figure8):
 
 def test_obstacle_is_touched_and_the_elbow_yields(tmp_path):
     config = registry.resolve("figure8-obstacle", {"run.rules": ["antagonist"], "run.duration_s": 4.0,
-                                                   "run.hold_period_s": 0.001})
+                                                   "law.hold_period_s": 0.001})
     free = registry.resolve("figure8", {"run.rules": ["antagonist"], "run.duration_s": 4.0,
-                                        "run.hold_period_s": 0.001})
+                                        "law.hold_period_s": 0.001})
     touched = registry.get("figure8-obstacle").run(config, tmp_path / "obstacle", False).metrics["antagonist"]
     untouched = registry.get("figure8").run(free, tmp_path / "free", False).metrics["antagonist"]
     assert touched["contact_time_s"] > 0.1 and untouched["contact_time_s"] == 0
@@ -72,7 +72,7 @@ def test_cli_list_and_help(capsys):
 def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
     assert cli.main(["reproduce", "figure9"]) == 2
     error = capsys.readouterr().err
-    assert "unknown experiment 'figure9'; experiments: " in error and "figure8, figure8-obstacle" in error
+    assert "unknown experiment 'figure9'; experiments: " in error and "figure8, figure8-hardware, figure8-obstacle" in error
     assert cli.main(["reproduce", "figure8", "--set", "elbow.stifness=10", "--out", str(tmp_path)]) == 2
     assert "unknown field 'elbow.stifness'" in capsys.readouterr().err
     assert cli.main(["reproduce", "figure8", "--set", "run.rate_hz=fast", "--out", str(tmp_path)]) == 2

@@ -10,7 +10,7 @@ EPILOG = """examples:
   agonist list                                   what can be reproduced
   agonist reproduce figure8                      paper 000's figure-of-8, both rules, table + figures
   agonist reproduce figure8 --rule antagonist --rate 333.3 --out runs/fri
-  agonist reproduce line --set run.hold_period_s=0.001 --set trajectory.peak_speed=0.7
+  agonist reproduce line --set law.hold_period_s=0.001 --set trajectory.peak_speed=0.7
   agonist reproduce crank --quick               paper 002's crank study, small grid, with ANOVA
   agonist reproduce crank --backend ray --workers 2
   agonist run my_experiment.toml                 a TOML file with experiment = "NAME" and overrides
@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _run_options(parser) -> None:
     parser.add_argument("--out", type=Path, metavar="DIR", help="output folder (default runs/NAME)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a config field, e.g. --set run.damping=2.0 (repeatable)")
+                        help="override a config field, e.g. --set law.damping_translation=20 (repeatable)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

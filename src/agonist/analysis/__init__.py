@@ -1,7 +1,8 @@
 """The analysis layer: metrics computed from traces (energy balance, errors, torque rates)."""
 
-from agonist.analysis.energy import EnergyBalance, energy_balance, fic_storage, reference_work
+from agonist.analysis.energy import EnergyBalance, energy_balance, fic_axis_storage, fic_storage, reference_work
 from agonist.analysis.metrics import max_torque_rate, rmse, torque_rate_summary, torque_rates
+from agonist.analysis.phases import phase_statistics
 
-__all__ = ["EnergyBalance", "energy_balance", "fic_storage", "max_torque_rate", "reference_work", "rmse",
-           "torque_rate_summary", "torque_rates"]
+__all__ = ["EnergyBalance", "energy_balance", "fic_axis_storage", "fic_storage", "max_torque_rate",
+           "phase_statistics", "reference_work", "rmse", "torque_rate_summary", "torque_rates"]

@@ -43,8 +43,9 @@ def energy_balance(trace, gravity_compensated: bool = False, relative_tolerance:
     then cancels gravity's work, so the check means the same with and without it. ``storage``
     [J per tick] replaces the controller's own storage (e.g. ``fic_storage`` of the true error,
     docs/theory.md "Truth, not belief"). The tolerance is ``absolute_tolerance +
-    relative_tolerance * scale`` [J], with scale the largest magnitude of the terms (the
-    sampled-data loop and the integrator make small errors of that order).
+    relative_tolerance * scale`` [J], with scale the largest magnitude of the kinetic energy, the
+    storage and the external and reference work (the sampled-data loop and the integrator make
+    small errors of that order).
     """
     kinetic = trace["energy_kinetic"]
     if storage is None:
@@ -52,8 +53,10 @@ def energy_balance(trace, gravity_compensated: bool = False, relative_tolerance:
     potential = np.zeros_like(kinetic) if gravity_compensated else trace["energy_potential"] - trace["energy_potential"][0]
     total = kinetic + potential + storage
     bound = total[0] + trace["work_external"] + reference_work(trace)
-    scale = max(np.abs(kinetic).max(), np.abs(potential).max(), np.abs(storage).max(),
-                np.abs(bound - total[0]).max())
+    # The gravity potential is a reservoir, not a measure of the loop's integration error: it stays
+    # out of the scale, so that the check means the same with and without compensation.
+    scale = max(np.abs(kinetic).max(), np.abs(storage).max(), np.abs(trace["work_external"]).max(),
+                np.abs(reference_work(trace)).max())
     return EnergyBalance(total, bound, absolute_tolerance + relative_tolerance * scale)
 
 
@@ -66,16 +69,21 @@ def reference_work(trace) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(power * steps)[:-1]])
 
 
-def fic_storage(profiles, error: np.ndarray, diverging: np.ndarray, peak_error: np.ndarray,
-                convergence_stiffness: np.ndarray) -> np.ndarray:
-    """The storage [J] per tick of an FIC with one profile per axis (columns), evaluated at
-    ``error`` (N x axes; e.g. the true error where the controller saw a noisy one) with the
-    controller's phase, x_max and K_c: E(e) while diverging, K_c e (e - x_max) / 2 while
-    converging (docs/theory.md)."""
+def fic_axis_storage(profiles, error: np.ndarray, diverging: np.ndarray, peak_error: np.ndarray,
+                     convergence_stiffness: np.ndarray) -> np.ndarray:
+    """The storage [J] per tick and axis (N x axes) of an FIC with one profile per axis,
+    evaluated at ``error`` (N x axes; e.g. the true error where the controller saw a noisy one)
+    with the controller's phase, x_max and K_c: E(e) while diverging, K_c e (e - x_max) / 2
+    while converging (docs/theory.md)."""
     error = np.atleast_2d(np.asarray(error, float))
-    total = np.zeros(len(error))
+    storage = np.zeros_like(error)
     for axis, profile in enumerate(profiles):
-        e = error[:, axis]
+        e = np.ascontiguousarray(error[:, axis])
         spring = 0.5 * convergence_stiffness[:, axis] * e * (e - peak_error[:, axis])
-        total += np.where(diverging[:, axis], profile.energy(np.ascontiguousarray(e)), spring)
-    return total
+        storage[:, axis] = np.where(diverging[:, axis], profile.energy(e), spring)
+    return storage
+
+
+def fic_storage(profiles, error, diverging, peak_error, convergence_stiffness) -> np.ndarray:
+    """The total of ``fic_axis_storage`` per tick [J]."""
+    return fic_axis_storage(profiles, error, diverging, peak_error, convergence_stiffness).sum(axis=1)

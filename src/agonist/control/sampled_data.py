@@ -11,11 +11,20 @@ For every FIC axis of the tree it sets:
   included), its minimum over the postures the run will visit; K_0, x_0, F_max and S never
   change, and an axis whose linear region alone breaks the bound (2 K_0 T^2 / m_eff >= a_max)
   is reported infeasible and left as it was;
-- a_max from the encoder noise: the noise acts through the slope, so the torque rate it causes
-  grows with k sigma_q; the default is ``MAX_GAIN_AT_REFERENCE_NOISE`` at 1e-5 rad, scaled by
-  1e-5 rad / sigma_q, and never above ``MAX_GAIN_STABLE`` (stability with a tick of delay);
-- the rest band v_rest from the velocity noise: ``REST_BAND_SIGMAS`` times the axis's
-  task-space velocity noise sigma_dq |J_row| (largest over the postures);
+- a_max per axis, the smallest of a stability bound (``MAX_GAIN_STABLE`` with a tick of delay,
+  scaled by 3 / (2 d + 1)), a noise bound: encoder noise sigma_q reaches the axis as an error
+  noise sigma_q |J_row| and leaves it, through the slope k, as a torque on joint j of
+  |J_row,j| k times that, so the torque rate it causes per tick is about k sigma_q g / T with
+  g = max_j |J_row,j| |J_row| (largest over the postures); k is kept below
+  ``NOISE_TORQUE_RATE`` T / (sigma_q g), i.e. a_noise = that k times T^2 / m_eff (a rotation's
+  tiny m_eff and lever make its noise bound loose, a translation's tight); and a motion bound,
+  ``MAX_GAIN_MOTION``, or just above the linear region's own 2 K_0 T^2 / m_eff where that is
+  steeper (a band steeper than that makes the steps at the phase switches set the loop moving,
+  measured). A given a_max replaces all three for every axis;
+- the rest band v_rest: ``REST_BAND_SIGMAS`` times the axis's task-space velocity noise
+  sigma_dq |J_row| (largest over the postures), and at least ``REST_BAND_FLOOR``: the phase
+  switches that chatter are set off by the loop's own micro-motion, not by the noise alone
+  (measured on the LWR 4+, docs/results.md);
 - the damping per axis kind (translation [N s/m], rotation [N m s/rad]), capped where its
   discrete gain D T / m_eff exceeds ``MAX_DAMPING_GAIN``.
 
@@ -35,14 +44,21 @@ import numpy as np
 from agonist._core import (ConfigError, FractalImpedance, LinearImpedance, loop_gain, max_axis_slope,
                            widen_for_sampling)
 
-#: a_max at the hardware plant's encoder noise, 1e-5 rad (chosen from the a_max sweep of the
-#: figure-8 on the LWR 4+ without gravity compensation, docs/results.md).
-MAX_GAIN_AT_REFERENCE_NOISE = 0.01
-REFERENCE_POSITION_NOISE = 1e-5
-#: The a_max that stability alone allows with one tick of delay.
+#: The torque rate [N m/s] one axis's slope may turn one sigma of encoder noise into (chosen from
+#: the a_max sweep of the figure-of-8 on the LWR 4+ without gravity compensation, docs/results.md).
+NOISE_TORQUE_RATE = 60.0
+#: The a_max that stability alone allows with one tick of delay (scaled by 3 / (2 d + 1)).
 MAX_GAIN_STABLE = 0.2
+#: The loop gain a band may reach before its steps at the phase switches set the loop moving
+#: (measured on the LWR 4+ at 1 kHz and 1000/3 Hz, docs/results.md) ...
+MAX_GAIN_MOTION = 0.02
+#: ... unless the linear region's own 2 K_0 is steeper: then the band may be this many times
+#: steeper than it (chosen from the 1000/3 Hz runs: 1.05 sagged z to 6.2 mm, 2 to 5.4 mm).
+MOTION_MARGIN = 2.0
 #: v_rest in standard deviations of the task-space velocity noise.
 REST_BAND_SIGMAS = 5.0
+#: The smallest v_rest the law sets [m/s, rad/s] (the public implementation's 1e-2).
+REST_BAND_FLOOR = 1e-2
 #: The largest discrete gain D T / m_eff the law lets a damping reach.
 MAX_DAMPING_GAIN = 0.1
 
@@ -66,7 +82,7 @@ class SampledDataLaw:
     period: float
     assumed_delay_ticks: int = 0
     max_gain: Optional[float] = None
-    position_noise: float = REFERENCE_POSITION_NOISE
+    position_noise: float = 1e-5
     velocity_noise: float = 1e-3
     rest_band: Optional[float] = None
     damping_translation: float = 0.0
@@ -91,16 +107,24 @@ class SampledDataLaw:
         if self.rest_phase not in ("diverging", "unchanged"):
             raise ConfigError(f"{owner}: rest_phase must be 'diverging' or 'unchanged', got '{self.rest_phase}'")
 
-    def resolved_max_gain(self) -> tuple[float, str]:
-        """(a_max, its reason)."""
+    def stable_gain(self) -> float:
+        """The stability bound on a [-]: ``MAX_GAIN_STABLE`` x 3 / (2 d + 1), d at least 1."""
+        return MAX_GAIN_STABLE * 3.0 / (2.0 * max(self.assumed_delay_ticks, 1) + 1.0)
+
+    def axis_max_gain(self, mass: float, noise_gain: float, linear_gain: float) -> tuple[float, str]:
+        """(a_max, its reason) for an axis of effective mass m_eff, noise gain g and linear-region
+        loop gain 2 K_0 T^2 / m_eff: the smallest of the stability, noise and motion bounds
+        (see the module docstring)."""
         if self.max_gain is not None:
             return self.max_gain, "given"
-        if self.position_noise == 0:
-            return MAX_GAIN_STABLE, "no encoder noise: the stability bound with a tick of delay"
-        scaled = MAX_GAIN_AT_REFERENCE_NOISE * REFERENCE_POSITION_NOISE / self.position_noise
-        value = min(scaled, MAX_GAIN_STABLE)
-        return value, (f"{MAX_GAIN_AT_REFERENCE_NOISE:g} x {REFERENCE_POSITION_NOISE:g} rad / sigma_q "
-                       f"({self.position_noise:g} rad)" + (", capped at the stability bound" if value < scaled else ""))
+        bounds = {f"stability, d = {self.assumed_delay_ticks}": self.stable_gain(),
+                  f"motion: {MAX_GAIN_MOTION:g}, or {MOTION_MARGIN:g} x 2 K0 T^2/m":
+                      max(MAX_GAIN_MOTION, MOTION_MARGIN * linear_gain)}
+        if self.position_noise > 0 and noise_gain > 0:
+            bounds[f"noise: {NOISE_TORQUE_RATE:g} N m/s per sigma_q"] = (
+                NOISE_TORQUE_RATE * self.period**3 / (self.position_noise * noise_gain * mass))
+        reason = min(bounds, key=bounds.get)
+        return bounds[reason], reason
 
 
 @dataclass
@@ -111,6 +135,8 @@ class AxisDesign:
     axis: str
     kind: str
     effective_mass: float  #: m_eff, the smallest over the postures [kg or kg m^2]
+    max_gain: float  #: a_max of this axis [-]
+    max_gain_reason: str
     gain_before: float  #: a of the steepest slope before widening [-]
     gain_after: float  #: a after [-]
     saturation_before: float  #: x_b before [m or rad]
@@ -128,8 +154,6 @@ class LawReport:
     """What ``apply_sampled_data_law`` set, axis by axis, and the whole tree's loop gain."""
 
     law: SampledDataLaw
-    max_gain: float
-    max_gain_reason: str
     axes: list
     loop_gain_before: float  #: a_loop over the postures before [-]
     loop_gain_after: float  #: a_loop after [-]
@@ -144,24 +168,24 @@ class LawReport:
         """The per-axis design as a Markdown table, with the law and a_loop above it."""
         law = self.law
         lines = [f"sampled-data law: T = {law.period * 1e3:g} ms, assumed delay d = {law.assumed_delay_ticks} "
-                 f"tick(s), a_max = {self.max_gain:.3g} ({self.max_gain_reason}), rest phase "
-                 f"{law.rest_phase}; sized over {self.postures} postures",
+                 f"tick(s), encoder noise {law.position_noise:g} rad, velocity noise {law.velocity_noise:g} rad/s, "
+                 f"rest phase {law.rest_phase}; sized over {self.postures} postures",
                  f"a_loop = lambda_max(M^-1 sum J^T K J) T^2: {self.loop_gain_before:.3g} before, "
                  f"{self.loop_gain_after:.3g} after",
                  "",
-                 "| task | axis | m_eff | a before | a after | x_b before | x_b after | x_b | v_rest | v_rest from | D "
-                 "| D from |",
-                 "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                 "| task | axis | m_eff | a_max | a_max from | a before | a after | x_b before | x_b after | x_b "
+                 "| v_rest | v_rest from | D | D from |",
+                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for a in self.axes:
-            lines.append(f"| {a.task} | {a.axis} | {a.effective_mass:.3g} | {a.gain_before:.3g} | {a.gain_after:.3g} "
+            lines.append(f"| {a.task} | {a.axis} | {a.effective_mass:.3g} | {a.max_gain:.3g} | {a.max_gain_reason} "
+                         f"| {a.gain_before:.3g} | {a.gain_after:.3g} "
                          f"| {a.saturation_before:.4g} | {a.saturation_after:.4g} | {a.saturation_reason} "
                          f"| {a.rest_band:.3g} | {a.rest_band_reason} | {a.damping:.3g} | {a.damping_reason} |")
         return "\n".join(lines) + "\n"
 
     def as_dict(self) -> dict:
         """The report for a summary (plain numbers and strings)."""
-        return {"law": asdict(self.law), "max_gain": self.max_gain,
-                "max_gain_reason": self.max_gain_reason, "feasible": self.feasible,
+        return {"law": asdict(self.law), "feasible": self.feasible,
                 "loop_gain_before": self.loop_gain_before, "loop_gain_after": self.loop_gain_after,
                 "postures": self.postures, "axes": [asdict(axis) for axis in self.axes]}
 
@@ -214,6 +238,7 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
     fic_tasks = [task for task in tasks if isinstance(task.law, FractalImpedance)]
     masses = {id(task): np.full(task.rows, np.inf) for task in fic_tasks}
     velocity_noise = {id(task): np.zeros(task.rows) for task in fic_tasks}
+    noise_gain = {id(task): np.zeros(task.rows) for task in fic_tasks}
     for q in postures:
         robot.update(q)
         inverse_mass = np.linalg.inv(robot.mass_matrix())
@@ -221,10 +246,10 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             jacobian = task.jacobian()
             masses[id(task)] = np.minimum(masses[id(task)], 1.0 / np.einsum("ij,jk,ik->i", jacobian, inverse_mass,
                                                                             jacobian))
-            velocity_noise[id(task)] = np.maximum(velocity_noise[id(task)],
-                                                  law.velocity_noise * np.linalg.norm(jacobian, axis=1))
+            row_norm = np.linalg.norm(jacobian, axis=1)
+            velocity_noise[id(task)] = np.maximum(velocity_noise[id(task)], law.velocity_noise * row_norm)
+            noise_gain[id(task)] = np.maximum(noise_gain[id(task)], np.abs(jacobian).max(axis=1) * row_norm)
     loop_before = _loop_gain(robot, tasks, postures, law.period)
-    max_gain, max_gain_reason = law.resolved_max_gain()
     designs, slopes = [], {}
     for task in fic_tasks:
         fic = task.law
@@ -232,10 +257,11 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
         names = getattr(task, "axes", None) or [f"joint {j}" for j in getattr(task, "joints", range(task.rows))]
         for i, (profile, kind) in enumerate(zip(fic.profiles, task.axis_kinds)):
             mass = float(masses[id(task)][i])
+            linear_gain = loop_gain(2.0 * profile.stiffness, law.period, mass)
+            max_gain, max_gain_reason = law.axis_max_gain(mass, float(noise_gain[id(task)][i]), linear_gain)
             widening = widen_for_sampling(profile, fic.rule, law.period, mass, max_gain)
             if not widening.feasible:
-                reason = (f"INFEASIBLE: 2 K0 T^2/m = {loop_gain(2 * profile.stiffness, law.period, mass):.3g} "
-                          f">= a_max; kept")
+                reason = f"INFEASIBLE: 2 K0 T^2/m = {linear_gain:.3g} >= a_max; kept"
             elif widening.profile.saturation > profile.saturation:
                 reason = "widened to a_max"
             else:
@@ -243,6 +269,8 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             if law.rest_band is None:
                 rest_band = REST_BAND_SIGMAS * float(velocity_noise[id(task)][i])
                 rest_reason = f"{REST_BAND_SIGMAS:g} sigma of the velocity noise"
+                if rest_band < REST_BAND_FLOOR:
+                    rest_band, rest_reason = REST_BAND_FLOOR, f"floor (5 sigma = {rest_band:.2g})"
             else:
                 rest_band, rest_reason = law.rest_band, "given"
             damping = law.damping_translation if kind == "translation" else law.damping_rotation
@@ -255,10 +283,10 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             fic.configure(i, rest_band=rest_band, rest_phase=law.rest_phase, damping=damping,
                           hold_period=law.period, delay_ticks=law.assumed_delay_ticks)
             slopes[id(task)].append(max_axis_slope(chosen, fic.rule))
-            designs.append(AxisDesign(task.name, str(names[i]), kind, mass, widening.gain_before,
+            designs.append(AxisDesign(task.name, str(names[i]), kind, mass, max_gain, max_gain_reason, widening.gain_before,
                                       widening.gain_after if widening.feasible else widening.gain_before,
                                       profile.saturation, chosen.saturation, reason, widening.feasible, rest_band,
                                       rest_reason, damping, damping_reason))
     loop_after = _loop_gain(robot, tasks, postures, law.period, slopes)
     robot.update(q_before, dq_before)
-    return LawReport(law, max_gain, max_gain_reason, designs, loop_before, loop_after, len(postures))
+    return LawReport(law, designs, loop_before, loop_after, len(postures))

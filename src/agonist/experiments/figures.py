@@ -108,6 +108,39 @@ def torque_rate_figure(path: Path, results: dict) -> Path:
     return path
 
 
+def max_gain_curve(path: Path, results: dict) -> Path:
+    """The a_max sweep of the sampled-data law: end-effector z RMSE against the maximum and the
+    99th-percentile torque rate after the ramp, one line per rule and gravity setting, each point
+    labelled with its a_max."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    groups: dict = {}
+    for metrics in results.values():
+        gain = metrics["tables"]["law"]["a_max"]
+        if metrics["law"] != "sampled-data" or gain == "auto":
+            continue
+        key = f"{metrics['rule']}, arm's g {'on' if metrics['robot_gravity_compensation'] else 'off'}"
+        groups.setdefault(key, []).append((gain, metrics))
+    for key, points in groups.items():
+        points.sort(key=lambda point: point[0])
+        z = [m["ee_rmse_mm"]["z"] for _, m in points]
+        for ax, field in zip(axes, ("max_torque_rate_after_ramp_nm_per_s", "p99_torque_rate_nm_per_s")):
+            rates = [m[field] for _, m in points]
+            ax.plot(rates, z, "o-", label=key)
+            for (gain, _), x, y in zip(points, rates, z):
+                ax.annotate(f"{gain:g}", (x, y), fontsize=7, textcoords="offset points", xytext=(3, 3))
+    for ax, title in zip(axes, ("maximum", "99th percentile")):
+        ax.set_xscale("log"), ax.axvline(1000, color="k", lw=0.6, ls="--")
+        ax.set_xlabel(f"torque rate after the ramp, {title} [N m/s]")
+    axes[0].set_ylabel("end-effector z RMSE [mm]"), axes[0].legend(fontsize=8)
+    figure.suptitle("sampled-data law: the a_max sweep (labels: a_max)")
+    figure.tight_layout()
+    path = Path(path)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
 def rotary_figures(directory: Path, results: list, switches: list, traces: dict) -> list:
     """Paper 001 Figs. 5-10 in spirit: NMSE per case (log scale), torque and angle against time
     for representative cases, and the switch plot. Returns the files written."""

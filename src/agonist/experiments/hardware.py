@@ -25,31 +25,42 @@ GOALS = {"max_torque_rate_after_ramp_nm_per_s": 1000.0, "p99_torque_rate_nm_per_
 
 
 def cases(config: dict) -> list:
-    """(rule, law, robot gravity compensation, obstacle) of every run of the grid."""
+    """(rule, law, robot gravity compensation, obstacle, a_max) of every run of the grid; a_max
+    ("auto" or a number) is swept under the sampled-data law only."""
     grid = config["grid"]
     for law in grid["laws"]:
         if law not in LAW_KINDS:
             raise ConfigError(f"grid.laws: each must be one of {LAW_KINDS}, got '{law}'")
-    found = [(rule, law, bool(compensated), False) for compensated in grid["robot_gravity_compensation"]
-             for law in grid["laws"] for rule in config["run"]["rules"]]
+    for value in grid["a_max"]:
+        if value != "auto" and not (isinstance(value, (int, float)) and value > 0):
+            raise ConfigError(f"grid.a_max: each must be \"auto\" or a number > 0, got {value!r}")
+
+    def gains(law):
+        return grid["a_max"] if law == "sampled-data" else [config["law"]["a_max"]]
+
+    found = [(rule, law, bool(compensated), False, gain) for compensated in grid["robot_gravity_compensation"]
+             for law in grid["laws"] for gain in gains(law) for rule in config["run"]["rules"]]
     if grid["obstacle"]:
-        found += [(rule, law, True, True) for law in grid["laws"] for rule in config["run"]["rules"]]
+        found += [(rule, law, True, True, gain) for law in grid["laws"] for gain in gains(law)
+                  for rule in config["run"]["rules"]]
     if not found:
         raise ConfigError("grid: no runs (grid.laws, grid.robot_gravity_compensation and run.rules are empty)")
     return found
 
 
 def label(case) -> str:
-    rule, law, compensated, obstacle = case
-    return f"{rule}-{law}-{'gcomp' if compensated else 'no-gcomp'}{'-obstacle' if obstacle else ''}"
+    rule, law, compensated, obstacle, gain = case
+    swept = f"-a{gain:g}" if law == "sampled-data" and gain != "auto" else ""
+    return f"{rule}-{law}{swept}-{'gcomp' if compensated else 'no-gcomp'}{'-obstacle' if obstacle else ''}"
 
 
 def case_config(config: dict, case) -> dict:
     """The configuration of one run of the grid."""
-    rule, law, compensated, obstacle = case
+    rule, law, compensated, obstacle, gain = case
     variant = copy.deepcopy(config)
     variant["run"]["rules"] = [rule]
     variant["law"]["kind"] = law
+    variant["law"]["a_max"] = gain
     variant["plant"]["robot_gravity_compensation"] = compensated
     variant["obstacles"] = packaged("figure8_obstacle")["obstacles"] if obstacle else []
     return variant
@@ -80,6 +91,9 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     grid = cases(config)
     robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
     plan_ = paper000.plan(config, robot)
+    if progress and "sampled-data" in config["grid"]["laws"]:
+        sized = case_config(config, (config["run"]["rules"][0], "sampled-data", True, False, config["grid"]["a_max"][0]))
+        print(paper000.size_law(sized, robot, plan_).table(), flush=True)
     results, law_tables, files = {}, {}, []
     interrupted = False
     context = get_context("spawn")
@@ -103,6 +117,8 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     text = report(name, config, ordered, law_tables)
     if ordered:
         files.append(figures.torque_rate_figure(out_dir / "torque_rates.png", ordered))
+    if any(gain != "auto" for gain in config["grid"]["a_max"]):
+        files.append(figures.max_gain_curve(out_dir / "a_max_sweep.png", ordered))
     (out_dir / "report.md").write_text(text)
     files.append(out_dir / "report.md")
     return RunResult(ordered or {"interrupted": {"interrupted": True}}, text, files)
@@ -134,21 +150,37 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
              f"{plant.velocity_noise:g} rad/s, torque saturation at the actuators; model-free controller. Torque rates "
              f"are the command's, after the {config['run']['ramp_s']:g} s ramp; refused = ticks above "
              f"{plant.refused_torque_rate:g} N m/s (counted, not limited).", "",
-             f"| rule | law | arm's g comp. | obstacle | EE RMSE x / y / z [mm] (paper {paper[0]} / {paper[1]} / "
-             f"{paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | energy bounded | stable | goals |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             f"| rule | law | a_max | arm's g comp. | obstacle | EE RMSE x / y / z [mm] (paper {paper[0]} / "
+             f"{paper[1]} / {paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | energy bounded | stable "
+             f"| goals |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for metrics in results.values():
         if "ee_rmse_mm" not in metrics:
             continue
         rmse = " / ".join(f"{metrics['ee_rmse_mm'][axis]:.2f}" for axis in "xyz")
-        lines.append(f"| {metrics['rule']} | {metrics['law']} | {'on' if metrics['robot_gravity_compensation'] else 'off'} "
+        gain = metrics["tables"]["law"]["a_max"] if metrics["law"] == "sampled-data" else "-"
+        lines.append(f"| {metrics['rule']} | {metrics['law']} | {gain} | {'on' if metrics['robot_gravity_compensation'] else 'off'} "
                      f"| {'yes' if metrics['obstacle'] else 'no'} | {rmse} "
                      f"| {metrics['max_torque_rate_after_ramp_nm_per_s']:.0f} | {metrics['p99_torque_rate_nm_per_s']:.0f} "
                      f"| {metrics['refused_ticks_after_ramp']} "
                      f"| {'yes' if metrics['energy_bounded'] else 'NO'} ({metrics['energy_excess_j']:.2g} J) "
                      f"| {'yes' if metrics['stable'] else 'NO'} | {_goal_cells(metrics)} |")
     lines += ["", "Goals: with the arm's compensation, RMSE at or below the paper's, max rate <= 1000 and p99 <= 300 "
-              "N m/s, energy bounded, stable (the obstacle: max rate and stable); without it, RMSE and max rate.", ""]
+              "N m/s, energy bounded, stable (the obstacle: max rate and stable); without it, RMSE and max rate.", "",
+              "Phase switches after the ramp, per axis (end-effector x y z rx ry rz; elbow x y z): switches per "
+              "second, the largest K_c converged with [N/m; N m/rad], and the storage the switches back to divergence "
+              "created in the controller's own accounting, summed over the convergences from beyond x_0 [mJ].", "",
+              "| run | EE switches/s | elbow switches/s | EE max K_c (x y z) | EE exit energy above x_0 [mJ] |",
+              "|---|---|---|---|---|"]
+    for name, metrics in results.items():
+        if "phases" not in metrics:
+            continue
+        ee, elbow = metrics["phases"]["end_effector"], metrics["phases"]["elbow"]
+        lines.append(f"| {name} | {' '.join(f'{v:.0f}' for v in ee['switches_per_s'])} "
+                     f"| {' '.join(f'{v:.0f}' for v in elbow['switches_per_s'])} "
+                     f"| {' '.join(f'{v:.3g}' for v in ee['convergence_stiffness_max'][:3])} "
+                     f"| {sum(ee['exit_energy_above_x0_j']) * 1e3:.3g} |")
+    lines.append("")
     for rule, table in sorted(law_tables.items()):
         lines += [f"### The sampled-data law, rule = {rule}", "", table]
     return "\n".join(lines) + "\n"

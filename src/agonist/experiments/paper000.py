@@ -13,7 +13,7 @@ import numpy as np
 
 from agonist import models
 from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
-from agonist.analysis import energy_balance, fic_storage, rmse, torque_rate_summary
+from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
 from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.experiments.plant_law import plant_from, papers_options, sampled_data_law, tables_as_run
@@ -113,6 +113,12 @@ def _controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
     return ee, elbow, controller, report
 
 
+def size_law(config: dict, robot: Robot, plan_: Plan):
+    """The sampled-data law's report for this configuration's controller (what a run prints at
+    start); None under the papers' law."""
+    return _controller(config, robot, config["run"]["rules"][0], plan_, plant_from(config["plant"]))[3]
+
+
 def _obstacles(config: dict) -> list:
     obstacles = []
     for index, entry in enumerate(config["obstacles"]):
@@ -203,6 +209,11 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     belief = energy_balance(trace, gravity_compensated=compensated)
     rates = torque_rate_summary(trace["torque_command"], trace["time"], rate, config["run"]["ramp_s"],
                                 result.tables["plant"]["refused_torque_rate"])
+    after_ramp = trace["time"] >= config["run"]["ramp_s"]
+    phases = {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"],
+                                     trace[f"task.{name}.diverging"], trace[f"task.{name}.peak_error"],
+                                     trace[f"task.{name}.convergence_stiffness"], rate, after_ramp)
+              for name, task in result.tasks.items()}
     return {
         "law": config["law"]["kind"],
         "rule": result.tasks["end_effector"].law.rule,
@@ -227,7 +238,8 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "error_growth": round(growth, 3),
         "stable": finite and max_error <= stability["max_error_m"] and not growth > stability["max_growth"],
         "interrupted": trace.meta["interrupted"],
-        **result.tables,
+        "phases": phases,
+        "tables": result.tables,
     }
 
 

@@ -13,6 +13,8 @@ import numpy as np
 from agonist import models
 from agonist._core import ConfigError, FractalImpedance, Sigmoid
 from agonist.control import ForceFeedback, JointTask, Superposition
+from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
+from agonist.experiments.plant_law import LAW_KINDS
 from agonist.experiments.registry import RunResult, register
 from agonist.robot import Robot
 from agonist.sim import JointSpringDamper, World, simulate, write_run
@@ -94,11 +96,23 @@ def _profile(config: dict, stiffness: float) -> Sigmoid:
     return Sigmoid(stiffness, fic["linear_limit"], fic["saturation"], fic["max_force"], fic["shape"])
 
 
+def sized_law(config: dict, task, period: float):
+    """Under ``run.law = "sampled-data"``, sizes the task's FIC for the period and the bench's
+    ideal sensors (a rest position of 0 rad); returns the law's report, or None."""
+    law = config["run"]["law"]
+    if law not in LAW_KINDS:
+        raise ConfigError(f"run.law must be one of {LAW_KINDS}, got '{law}'")
+    if law == "papers":
+        return None
+    return apply_sampled_data_law(task, SampledDataLaw(period=period, position_noise=0.0, velocity_noise=0.0), [[0.0]])
+
+
 def run_case(config: dict, case: Case):
     """Simulates one case; returns its trace."""
     robot = Robot.from_mjcf(models.path(BENCH))
     task = JointTask(robot, FractalImpedance([_profile(config, case.stiffness)], rule=case.rule),
                      target=[case.contact_angle], name="axis")
+    sized_law(config, task, case.period)
     controller = ForceFeedback(task, case.desired_torque, contact_offset=case.contact_angle,
                                sigma=config["run"]["sigma"], control_period=case.period)
     environment = JointSpringDamper("axis", case.environment_stiffness, case.environment_damping,
@@ -224,8 +238,10 @@ def _claims(results: list) -> list:
     return lines
 
 
-def report(results: list, switches: list) -> str:
+def report(results: list, switches: list, law_table: str = "") -> str:
     text = ["## rotary (paper 001)", ""]
+    if law_table:
+        text += [law_table, ""]
     if results:
         rows = [[m["kind"], f"{m['stiffness']:g}", f"{m['desired_torque']:g}",
                  f"{m['environment_stiffness']:g} / {m['environment_damping']:g}", m["rule"], f"{m['period'] * 1e3:g}",
@@ -267,7 +283,11 @@ def run(config: dict, out_dir: Path, progress: bool = False, kinds=("welded", "c
                 switches.append(measure_switch(config, rule, peak, trace))
                 traces[f"switch {rule} {peak:g}"] = trace
     files += figures.rotary_figures(out_dir, results, switches, traces)
-    text = report(results, switches)
+    period = config["run"]["control_periods_s"][0]
+    example = JointTask(Robot.from_mjcf(models.path(BENCH)),
+                        FractalImpedance([_profile(config, config["contact"]["stiffness"])]), target=[0.0], name="axis")
+    law_report = sized_law(config, example, period)
+    text = report(results, switches, "" if law_report is None else law_report.table())
     (out_dir / "report.md").write_text(text)
     files.append(out_dir / "report.md")
     return RunResult({m["case"]: m for m in results} | {f"switch {m['rule']} {m['peak_error_rad']:g}": m

@@ -14,7 +14,9 @@ from agonist import models
 from agonist._core import ConfigError, FractalImpedance, LinearImpedance, Sigmoid
 from agonist.analysis import rmse
 from agonist.control import FrameTask, JointTask, NullspaceProjection, Superposition
+from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.experiments.config import flatten
+from agonist.experiments.plant_law import LAW_KINDS
 from agonist.experiments.registry import RunResult, register
 from agonist.robot import Robot
 from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
@@ -82,6 +84,15 @@ def crank_run(config: dict):
             orientation.set_target(rotation=rotation)
             tasks.append(orientation)
         controller = Superposition(tasks, gravity_compensation=gravity)
+        fic_law = config["fic"]["law"]
+        if fic_law not in LAW_KINDS:
+            raise ConfigError(f"fic.law must be one of {LAW_KINDS}, got '{fic_law}'")
+        if fic_law == "sampled-data":
+            law = SampledDataLaw(period=1.0 / run["rate_hz"], position_noise=run["position_noise_rad"],
+                                 velocity_noise=run["velocity_noise_rad_s"], rest_band=fic["rest_band"],
+                                 damping_translation=fic["translation_damping"],
+                                 damping_rotation=fic["rotation_damping"])
+            apply_sampled_data_law(controller, law, [q0])
     else:
         controller = NullspaceProjection(end_effector, joints, WEIGHTINGS[case["composition"]],
                                          gravity_compensation=gravity)

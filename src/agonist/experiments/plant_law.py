@@ -64,7 +64,7 @@ def tables_as_run(plant: Plant, rate: float, law_table: dict, report=None) -> di
     plant_table = {**plant.as_table(), "physics_timestep_s": timestep, "control_rate_hz": actual_rate}
     law = dict(law_table)
     if report is not None:
-        law.update(assumed_delay_ticks=report.law.assumed_delay_ticks, a_max=report.max_gain, a_max_reason=report.max_gain_reason, feasible=report.feasible,
+        law.update(assumed_delay_ticks=report.law.assumed_delay_ticks, feasible=report.feasible,
                    loop_gain_before=report.loop_gain_before, loop_gain_after=report.loop_gain_after,
                    axes=report.as_dict()["axes"])
     return {"plant": plant_table, "law": law}
