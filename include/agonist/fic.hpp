@@ -1,4 +1,4 @@
-// agonist: the fractal impedance controller (paper 000 Alg. 1, paper 001 Alg. 1; SPEC 2, 2.1).
+// agonist: the fractal impedance controller (paper 000 Alg. 1, paper 001 Alg. 1; docs/theory.md, "One FIC axis").
 #pragma once
 
 #include <algorithm>
@@ -87,7 +87,7 @@ struct FicOptions {
   }
 };
 
-/// One axis of a fractal impedance controller: the state machine of SPEC 2.
+/// One axis of a fractal impedance controller: the state machine of docs/theory.md, "One FIC axis".
 ///
 /// With e = x_d - x and de = de/dt, per tick:
 /// - phase: diverging while |e| grows (e de > 0); converging while it shrinks; at rest
@@ -156,7 +156,7 @@ class FicAxis {
     return 4.0 * profile_.energy(peak_error) / (peak_error * peak_error);
   }
 
-  /// The storage function [J] at the last update (SPEC 8): E(e) while diverging, and the
+  /// The storage function [J] at the last update (docs/theory.md, "Energy"): E(e) while diverging, and the
   /// convergence spring's potential K_c e (e - x_max) / 2 while converging (zero at e = x_max
   /// and at e = 0, so the switch to convergence lowers the storage from E(x_max) to 0).
   double stored_energy() const noexcept {

@@ -1,4 +1,4 @@
-"""Passivity from a trace (SPEC 8): the robot's kinetic energy, the gravity potential and the
+"""Passivity from a trace (docs/theory.md, "Energy"): the robot's kinetic energy, the gravity potential and the
 controllers' storage must never exceed their start plus the work done by external forces
 (pushes, contacts, environment springs, joint-limit constraints) and by moving references.
 

@@ -83,7 +83,7 @@ class Controller:
 
     @property
     def stored_energy(self) -> float:
-        """The sum of the parts' storage functions at the last tick [J] (SPEC 8)."""
+        """The sum of the parts' storage functions at the last tick [J] (docs/theory.md, "Energy")."""
         return sum(part.stored_energy for part in self.parts())
 
     def telemetry(self) -> dict:

@@ -283,7 +283,8 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             fic.configure(i, rest_band=rest_band, rest_phase=law.rest_phase, damping=damping,
                           hold_period=law.period, delay_ticks=law.assumed_delay_ticks)
             slopes[id(task)].append(max_axis_slope(chosen, fic.rule))
-            designs.append(AxisDesign(task.name, str(names[i]), kind, mass, max_gain, max_gain_reason, widening.gain_before,
+            designs.append(AxisDesign(task.name, str(names[i]), kind, mass, max_gain, max_gain_reason,
+                                      widening.gain_before,
                                       widening.gain_after if widening.feasible else widening.gain_before,
                                       profile.saturation, chosen.saturation, reason, widening.feasible, rest_band,
                                       rest_reason, damping, damping_reason))

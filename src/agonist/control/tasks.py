@@ -54,7 +54,7 @@ class _Task:
 
     @property
     def stored_energy(self) -> float:
-        """The law's storage function at the last tick [J] (SPEC 8)."""
+        """The law's storage function at the last tick [J] (docs/theory.md, "Energy")."""
         if self._energy is None:
             energy = self.law.stored_energy  # per axis (FIC) or a float (linear impedance)
             self._energy = float(energy.sum()) if isinstance(energy, np.ndarray) else float(energy)

@@ -92,7 +92,8 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
     plan_ = paper000.plan(config, robot)
     if progress and "sampled-data" in config["grid"]["laws"]:
-        sized = case_config(config, (config["run"]["rules"][0], "sampled-data", True, False, config["grid"]["a_max"][0]))
+        first = (config["run"]["rules"][0], "sampled-data", True, False, config["grid"]["a_max"][0])
+        sized = case_config(config, first)
         print(paper000.size_law(sized, robot, plan_).table(), flush=True)
     results, law_tables, files = {}, {}, []
     interrupted = False
@@ -151,17 +152,19 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
              f"are the command's, after the {config['run']['ramp_s']:g} s ramp; refused = ticks above "
              f"{plant.refused_torque_rate:g} N m/s (counted, not limited).", "",
              f"| rule | law | a_max | arm's g comp. | obstacle | EE RMSE x / y / z [mm] (paper {paper[0]} / "
-             f"{paper[1]} / {paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | energy bounded | stable "
-             f"| goals |",
+             f"{paper[1]} / {paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | energy bounded "
+             f"| stable | goals |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for metrics in results.values():
         if "ee_rmse_mm" not in metrics:
             continue
         rmse = " / ".join(f"{metrics['ee_rmse_mm'][axis]:.2f}" for axis in "xyz")
         gain = metrics["tables"]["law"]["a_max"] if metrics["law"] == "sampled-data" else "-"
-        lines.append(f"| {metrics['rule']} | {metrics['law']} | {gain} | {'on' if metrics['robot_gravity_compensation'] else 'off'} "
+        compensated = "on" if metrics["robot_gravity_compensation"] else "off"
+        lines.append(f"| {metrics['rule']} | {metrics['law']} | {gain} | {compensated} "
                      f"| {'yes' if metrics['obstacle'] else 'no'} | {rmse} "
-                     f"| {metrics['max_torque_rate_after_ramp_nm_per_s']:.0f} | {metrics['p99_torque_rate_nm_per_s']:.0f} "
+                     f"| {metrics['max_torque_rate_after_ramp_nm_per_s']:.0f} "
+                     f"| {metrics['p99_torque_rate_nm_per_s']:.0f} "
                      f"| {metrics['refused_ticks_after_ramp']} "
                      f"| {'yes' if metrics['energy_bounded'] else 'NO'} ({metrics['energy_excess_j']:.2g} J) "
                      f"| {'yes' if metrics['stable'] else 'NO'} | {_goal_cells(metrics)} |")
