@@ -4,6 +4,8 @@ cannot avoid, measured in the same run: joint Jacobians, frame placements and th
 Jacobians. Also the nullspace projection tick with W = M(q). Run: python bench/bench_control.py
 """
 
+import json
+
 import numpy as np
 import pinocchio as pin
 from timing import report
@@ -41,7 +43,9 @@ def main():
         "Superposition([ee 6-D FIC, elbow 3-D FIC]).torque": lambda: superposition.torque(q, dq),
         "NullspaceProjection(ee, joints, 'mass').torque": lambda: projection.torque(q, dq),
     }
-    report("agonist control-tick benchmark", cases, ROUNDS, CALLS, unit="us")
+    ratios = report("agonist control-tick benchmark", cases, ROUNDS, CALLS, unit="us")
+    print(json.dumps({"ratios": ratios}))
+
 
 if __name__ == "__main__":
     main()

@@ -3,6 +3,8 @@ same arguments (FractalImpedance._noop) measured in the same run: what the bindi
 conversion of the arguments cost, and what the controller adds. Run: python bench/bench_python.py
 """
 
+import json
+
 import numpy as np
 from timing import report
 
@@ -23,7 +25,9 @@ def main():
         "FractalImpedance.update(list, list)": lambda: fic.update(e_list, de_list),
         "Sigmoid.force(float)": lambda: profile.force(0.0052),
     }
-    report("agonist Python benchmark", cases, ROUNDS, CALLS, unit="ns")
+    ratios = report("agonist Python benchmark", cases, ROUNDS, CALLS, unit="ns")
+    print(json.dumps({"ratios": ratios}))
+
 
 if __name__ == "__main__":
     main()

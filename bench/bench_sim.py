@@ -4,6 +4,7 @@ to stepping the same MuJoCo model the same number of steps with no controller, i
 The references (postural optimisation) are computed once before and not timed. Run:
 python bench/bench_sim.py"""
 
+import json
 import statistics
 import time
 
@@ -12,6 +13,7 @@ import mujoco
 from agonist import models
 from agonist.experiments import registry
 from agonist.experiments.paper000 import plan, simulate_rule
+from agonist.experiments.plant_law import plant_from
 from agonist.robot import Robot
 from agonist.sim import World
 
@@ -21,8 +23,9 @@ ROUNDS = 3
 def main():
     config = registry.resolve("figure8", {"run.duration_s": 10.0, "run.rules": ["antagonist"]})
     references = plan(config, Robot.from_mjcf(models.path("kuka_lwr4")))
-    world = World(models.path("kuka_lwr4"))
-    steps = len(references.times) * config["run"]["physics_steps"]
+    _, timestep = plant_from(config["plant"]).timing(references.rate)
+    world = World(models.path("kuka_lwr4"), timestep=timestep)
+    steps = len(references.times) * round(1.0 / (references.rate * timestep))
 
     def bare_stepping():
         mujoco.mj_resetData(world.model, world.data)
@@ -41,8 +44,11 @@ def main():
     baseline = statistics.median(timings["baseline: mj_step x 40000, no controller"])
     print(f"agonist simulation benchmark: 10 s simulated at 1 kHz ({steps} physics steps); median of {ROUNDS} rounds")
     print(f"{'run':<44} {'wall [s]':>9} {'ratio':>7}")
+    ratios = {}
     for name, values in timings.items():
+        ratios[name] = round(statistics.median(values) / baseline, 3)
         print(f"{name:<44} {statistics.median(values):9.3f} {statistics.median(values) / baseline:7.2f}")
+    print(json.dumps({"ratios": ratios}))
 
 
 if __name__ == "__main__":

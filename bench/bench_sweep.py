@@ -3,6 +3,7 @@ dimensions x 2 trials, 2 revolutions each): wall time with 1 and 2 local workers
 speed-up ratio measured in the same run, and on a local Ray cluster with 2 CPUs (its start-up
 included), checking that every backend gives identical numbers. Run: python bench/bench_sweep.py"""
 
+import json
 import tempfile
 import time
 from pathlib import Path
@@ -28,6 +29,8 @@ def main():
         same = tables[name][metrics].equals(reference[metrics])
         print(f"{name:<20} {seconds:9.2f} {seconds / timings['local, 1 worker']:7.2f}  {same}")
     print(f"speed-up of 2 local workers over 1: {timings['local, 1 worker'] / timings['local, 2 workers']:.2f}x")
+    print(json.dumps({"ratios": {name: round(seconds / timings["local, 1 worker"], 3)
+                                 for name, seconds in timings.items()}}))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-// agonist: composition of task controllers into joint torques (SPEC 4): superposition
+// agonist: composition of task controllers into joint torques: superposition
 // (paper 000 eq. 8, paper 002 eq. 7) and nullspace projection (paper 002 eqs. 3, 5, 15, 16),
 // with successive projection for hierarchies of more than two levels.
 #pragma once

@@ -1,4 +1,4 @@
-// agonist: force feedback by haptic exploration (paper 001 Alg. 2; SPEC 5).
+// agonist: force feedback by haptic exploration (paper 001 Alg. 2).
 #pragma once
 
 #include <cmath>
@@ -19,7 +19,7 @@ namespace agonist {
 ///   else x_d^h(t) = x_d^h(t-1)
 ///
 /// starting from x_d^h = x_d and F(-1) = 0. Paper 001 prints "F(t-1) = F_d" as the condition,
-/// under which nothing would ever adapt; SPEC 5 reads it inverted, as here. Units: positions in
+/// under which nothing would ever adapt; agonist reads it inverted. Units: positions in
 /// m or rad, forces in N or N m, with F positive when the axis pushes in its + direction.
 /// A non-finite input keeps the reference and latches `fault()`.
 class HapticExploration {

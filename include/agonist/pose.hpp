@@ -1,4 +1,4 @@
-// agonist: task-space pose errors (SPEC 3).
+// agonist: task-space pose errors.
 #pragma once
 
 #include <cmath>

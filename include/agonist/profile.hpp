@@ -1,4 +1,4 @@
-// agonist: per-axis force profiles F(e) and their energies E(e) (paper 000, eqs. 6-7; SPEC 1).
+// agonist: per-axis force profiles F(e) and their energies E(e) (paper 000, eqs. 6-7; docs/theory.md).
 #pragma once
 
 #include <algorithm>
@@ -102,7 +102,7 @@ class Profile {
   double shape() const noexcept { return parameters_.shape; }
   /// sup |F(e)|: max(F_max, K_0 x_0) for a sigmoid, +infinity for a linear profile.
   double peak_force() const noexcept { return std::max(fmax_, k0_ * x0_); }
-  /// The largest slope dF/de: max(K_0, S dF / (x_b - x_0)) for a sigmoid (SPEC 2.1's k_max), K_0
+  /// The largest slope dF/de: max(K_0, S dF / (x_b - x_0)) for a sigmoid (k_max of docs/theory.md), K_0
   /// for a linear profile. Under a zero-order hold of period T this slope acts like a negative
   /// damping k_max T / 2.
   double max_slope() const noexcept {

@@ -166,5 +166,5 @@ def _claims(results: pd.DataFrame) -> tuple:
                             "paper's projection)") + ".")
     lines.append("- Paper 002 writes that 1-D superposition conflicts by 'more than 10 cm unconstrained and more "
                  "than 10 N constrained'; 10 cm is the crank's radius and 10 N is about 1 cm at the combined "
-                 "stiffness, so 10 mm is likely meant (SPEC 7.3): compare the 1-D superposition values above.")
+                 "stiffness, so 10 mm is likely meant: compare the 1-D superposition values above.")
     return lines, summary

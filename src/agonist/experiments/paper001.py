@@ -149,7 +149,7 @@ def measure(config: dict, case: Case, trace) -> dict:
         why = f"saturation: the FIC's largest force {peak:g} N m < T_d"
     elif case.kind == "contact":
         settled = case.environment_stiffness * case.desired_torque / (case.stiffness + case.environment_stiffness)
-        why = (f"while |x_d^h - x| <= |x_d| SPEC 5 resets x_d^h = x_d + T_d/K0 instead of exploring: the force "
+        why = (f"while |x_d^h - x| <= |x_d| Alg. 2 resets x_d^h = x_d + T_d/K0 instead of exploring: the force "
                f"settles at K_env T_d / (K0 + K_env) = {settled:.3g} N m")
     elif crossings > 20:
         why = f"limit cycle: the exploration step sigma T_d/K0 = {step:.3g} rad per tick overshoots ({crossings} crossings in 5 s)"
@@ -257,7 +257,7 @@ def report(results: list, switches: list, law_table: str = "") -> str:
                  f"{m['stored_energy_j']:.4f}", f"{m['released_energy_j']:.4f}"] for m in switches]
         text += ["Switch from divergence to convergence (001 Fig. 3): the axis released at rest from x_max.", "",
                  _table(["rule", "x_max [rad]", "F before [N m]", "F at switch [N m]", "jump [N m]",
-                         "SPEC 2 jump [N m]", "stored E(x_max) [J]", "largest kinetic energy after [J]"], rows), ""]
+                         "predicted jump [N m]", "stored E(x_max) [J]", "largest kinetic energy after [J]"], rows), ""]
     return "\n".join(text)
 
 
