@@ -202,7 +202,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("shape", &Profile::shape, "S [-].")
       .def_prop_ro("peak_force", &Profile::peak_force, "sup |F| = max(F_max, K_0 x_0).")
       .def_prop_ro("max_slope", &Profile::max_slope,
-                   "The largest slope dF/de, max(K_0, S dF/(x_b - x_0)) (SPEC 2.1's k_max).")
+                   "The largest slope dF/de, max(K_0, S dF/(x_b - x_0)) (k_max of docs/theory.md).")
       .def("__repr__", &profile_repr);
 
   nb::class_<Sigmoid, Profile>(m, "Sigmoid",
@@ -296,7 +296,7 @@ NB_MODULE(_core, m) {
            }, "K_c per axis (0 while diverging).")
       .def_prop_ro("stored_energy", [](const Fic& fic) {
              return per_axis<double>(fic, [](const FicAxis& a) { return a.stored_energy(); });
-           }, "The storage function per axis [J] at the last update (SPEC 8).")
+           }, "The storage function per axis [J] at the last update (docs/theory.md, Energy).")
       .def_prop_ro("profiles", [](const Fic& fic) {
              std::vector<Profile> profiles;
              for (std::size_t i = 0; i < fic.size(); ++i) profiles.push_back(fic.axis(i).profile());
@@ -435,7 +435,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("joints", &SuccessiveProjection::joints);
 
   nb::class_<HapticExploration>(m, "HapticExploration",
-                                "Force feedback by haptic exploration (paper 001 Alg. 2, SPEC 5): adapts one\n"
+                                "Force feedback by haptic exploration (paper 001 Alg. 2): adapts one\n"
                                 "FIC axis's reference so that the sensed force tends to desired_force F_d.\n"
                                 "stiffness K_0 is the FIC's [N/m or N m/rad]; contact_offset x_d is where\n"
                                 "contact is expected [m or rad]; sigma in (0, 1] scales the exploration step.")

@@ -4,7 +4,7 @@
 a 1 kg mass released from rest 5.1 mm from its target (x_0 + 2b, in the sigmoid band) under
 that profile with each convergence rule at a 1 kHz zero-order hold: the original rule's force
 drops from F(x_max) = 133.1 N to 2 E(x_max) / x_max = 28.3 N at the switch to convergence, the
-antagonist's does not (SPEC 2). A third run adds the hold-averaged force of SPEC 2.1, which
+antagonist's does not (docs/theory.md). A third run adds the hold-averaged force (docs/theory.md), which
 removes the energy the zero-order hold injects into the stiff convergence spring.
 """
 
@@ -40,7 +40,7 @@ def simulate_mass(fic: FractalImpedance, position: float, velocity: float = 0.0,
     """Integrates m x'' = h for a still target x_d = 0 (e = -x, de/dt = -dx/dt).
 
     The force is computed once per control period [s] from the sampled state and held over
-    ``substeps`` semi-implicit Euler steps (a zero-order hold, SPEC 7). ``mass`` in kg.
+    ``substeps`` semi-implicit Euler steps (a zero-order hold). ``mass`` in kg.
     """
     ticks = int(round(duration / control_period))
     dt = control_period / substeps

@@ -1,4 +1,4 @@
-"""Metrics of SPEC 8 computed from trace columns."""
+"""Tracking and torque-rate metrics computed from trace columns."""
 
 from __future__ import annotations
 

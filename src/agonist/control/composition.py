@@ -43,7 +43,7 @@ class Controller:
         """Joint torques [N m] for the measured q [rad] and dq [rad/s]; always finite.
 
         ``force`` is the world's force reading where it has one; it is kept as
-        ``force_reading`` for the parts that use it (force feedback, SPEC 5)."""
+        ``force_reading`` for the parts that use it (force feedback, paper 001 Alg. 2)."""
         self.force_reading = force
         owner = f"{type(self).__name__}.torque"
         q = as_vector(q, self.robot.nq, owner, "q")

@@ -1,5 +1,5 @@
 """Force feedback: a task whose reference on one axis is adapted by haptic exploration from the
-world's force reading (paper 001 Alg. 2, SPEC 5), on any FIC axis (a joint, or a Cartesian
+world's force reading (paper 001 Alg. 2), on any FIC axis (a joint, or a Cartesian
 translation of a frame)."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ class ForceFeedback(Controller):
     the axis pushes in its + direction); the exploration uses the reading of the previous tick,
     F(t-1), as paper 001 does (F(-1) = 0). The reference moves at (x_d^h(t) - x_d^h(t-1)) / T,
     given to the task as its target velocity so that the FIC's phase test uses the error rate
-    (SPEC 5: the reference moves).
+    (the reference moves).
 
     Args:
         task: a JointTask or FrameTask whose law is a FractalImpedance.

@@ -1,5 +1,5 @@
-"""Paper 001 in simulation (SPEC 7.2): the 1-DoF rotary bench under a fractal impedance
-controller whose reference is adapted by haptic exploration (SPEC 5), welded to a spring-damper
+"""Paper 001 in simulation: the 1-DoF rotary bench under a fractal impedance
+controller whose reference is adapted by haptic exploration (paper 001 Alg. 2), welded to a spring-damper
 or behind a unilateral hard stop, with both convergence rules; and the divergence-to-convergence
 switch of one released axis (001 Fig. 3)."""
 
@@ -21,7 +21,7 @@ from agonist.sim import JointSpringDamper, World, simulate, write_run
 
 BENCH = "rotary_bench"
 
-#: Paper 001's claims (SPEC 7.2), checked in the report.
+#: Paper 001's claims, checked in the report.
 CLAIMS = ("welded: NMSE < 1e-1 over the whole run", "welded: NMSE < 1e-4 over the last 5 s",
           "contact: NMSE ~1e-1 at regime (last 5 s)", "contact: never lost after the impact",
           "welded, T_d = 20 N m: saturates at about 5 N m of error")
@@ -130,7 +130,7 @@ def switch_jumps(trace) -> np.ndarray:
 
 
 def measure(config: dict, case: Case, trace) -> dict:
-    """nmse, nmse_last5s (SPEC 7.2's normalisation), contact_lost_after_impact,
+    """nmse, nmse_last5s (paper 001's normalisation), contact_lost_after_impact,
     final_torque_error_nm, max_force_jump_at_switch, and what explains a miss."""
     torque = trace["force_reading"]
     max_force = config["fic"]["max_force"]

@@ -1,4 +1,4 @@
-"""Paper 002 in simulation (SPEC 7.3, 7.4): crank turning on the iiwa 7 with impedance
+"""Paper 002 in simulation: crank turning on the iiwa 7 with impedance
 superposition against nullspace projection (five weightings, 1-D vs 4-D nullspace, three
 conditions, constraint off and on, seeded trials) and its two-way ANOVAs; and the planar 3-link
 arm of Appendix B (0-D vs 1-D nullspace)."""

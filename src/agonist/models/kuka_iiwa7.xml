@@ -37,7 +37,7 @@
   - Integrator implicitfast at 0.25 ms: as cheap as Euler, and stable for any joint damping or
     velocity-dependent actuator the simulation layer may add; the controller's damping is
     computed outside MuJoCo from sampled velocities and held for a control period, so this does
-    not smooth the sampled-data behaviour (SPEC 7).
+    not smooth the sampled-data behaviour.
 
   Contact setup
   - All arm settings live in the default class "arm" (childclass of the base), so geoms,

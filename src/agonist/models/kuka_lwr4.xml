@@ -50,14 +50,14 @@
   - Integrator implicitfast at 0.25 ms: as cheap as Euler, and stable for any joint damping or
     velocity-dependent actuator the simulation layer may add; the controller's damping is
     computed outside MuJoCo from sampled velocities and held for a control period, so this does
-    not smooth the sampled-data behaviour (SPEC 7).
+    not smooth the sampled-data behaviour.
 
   Contact setup
   - All arm settings live in the default class "arm" (childclass of the base), so geoms,
     joints and sites that the simulation layer adds keep MuJoCo's defaults.
   - Every link collision geom has contype="1" conaffinity="0": arm geoms never collide with each
     other (1 & 0 = 0 both ways), so adjacent links (whose capsules overlap at the joints) and the
-    rest of the arm do not self-collide. An external geom (the obstacle box of SPEC 7.1) collides
+    rest of the arm do not self-collide. An external geom (the figure-of-8's obstacle box) collides
     with the arm when its conaffinity has bit 0 set, e.g. MuJoCo's default contype="1"
     conaffinity="1".
   - Capsules of radius 0.06-0.07 m approximate the LWR's cylindrical segments, offset towards

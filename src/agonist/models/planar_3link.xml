@@ -1,6 +1,6 @@
 <!--
   The planar 3-link arm of paper 002 (Hermus et al., "Exploiting Redundancy to Facilitate Physical
-  Interaction", IEEE T-RO 2022), Appendix B, SPEC 7.4: three thin rods of length 1/3 m and mass
+  Interaction", IEEE T-RO 2022), Appendix B: three thin rods of length 1/3 m and mass
   1/3 kg each, centre of mass at mid-length, inertia about it I_c = m l^2 / 12 = 1/324 kg m^2,
   moving in the horizontal plane (hinge axes along z, so gravity does no work), base at the
   origin. The end-effector is the site "tip" at the far end of link 3.

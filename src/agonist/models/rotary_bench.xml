@@ -1,11 +1,11 @@
 <!--
   The 1-DoF rotary bench of paper 001 (Tiseo et al., "Bio-mimetic Adaptive Force/Position Control
-  Using Fractal Impedance"), SPEC 7.2: a rotary inertia I = 10 kg m^2 about a vertical axis,
+  Using Fractal Impedance"): a rotary inertia I = 10 kg m^2 about a vertical axis,
   driven by an ideal torque source (an unlimited motor), with ideal angle and torque sensors.
   The environment (a welded spring-damper, or a unilateral hard stop in front of it) is not in
   this file: agonist.sim adds it as a JointSpringDamper on joint "axis".
 
-  Sources: I = 10 kg m^2 from paper 001 sec. IV (SPEC 7.2). The disc's radius (0.2 m) and
+  Sources: I = 10 kg m^2 from paper 001 sec. IV. The disc's radius (0.2 m) and
   thickness only shape the drawing: its inertia is given explicitly. No gravity torque acts
   (vertical axis), no friction, no armature. Timestep 0.25 ms (1 ms control / 4); the loop
   changes it for other rates.

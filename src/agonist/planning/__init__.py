@@ -1,4 +1,4 @@
-"""The planning layer (SPEC 6, 7): reference trajectories of the end-effector and the postural
+"""The planning layer (paper 000 sec. 2.6): reference trajectories of the end-effector and the postural
 optimisation that turns them into a joint reference q_ref(t), from which every task's reference
 follows by forward kinematics.
 

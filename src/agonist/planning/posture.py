@@ -1,4 +1,4 @@
-"""Postural optimisation (SPEC 6, paper 000 sec. 2.6): an end-effector trajectory turned into a
+"""Postural optimisation (paper 000 sec. 2.6): an end-effector trajectory turned into a
 joint reference q_ref(t), and every task's reference by forward kinematics of q_ref.
 
 Method: damped Gauss-Newton (Levenberg-Marquardt) on the weighted least-squares cost of the
@@ -6,7 +6,7 @@ public implementation,
 
     c(q) = w_lim |r_lim(q)|^2 + w_pose |e(q)|^2 + |q - q_prev|_W^2,
 
-with e = [p_d - p(q); log(R_d R(q)^T)] the end-effector pose error (SPEC 3; position only when
+with e = [p_d - p(q); log(R_d R(q)^T)] the end-effector pose error (position only when
 ``orientation=False``), r_lim the joint-limit cost (below), W = diag(7, 6, 5, 4, 3, 2, 1) and
 q_prev the previous iterate, so that the last term damps the step (joint 1 moves least). One
 iteration at q solves
@@ -26,7 +26,7 @@ q_ref:
 - joint limits: r_lim,i is how far q_i is inside a band of width ``limit_band`` [rad] next to
   the hard bound, and q is clamped after every step to [q_min + margin, q_max - margin]
   (``limit_margin`` [rad]), so q_ref stays strictly inside the limits.
-- nominal posture (SPEC 6: "regularised towards a nominal posture"): with a redundant arm the
+- nominal posture ("regularised towards a nominal posture"): with a redundant arm the
   damped steps alone let the self-motion drift (0.07 rad per cycle of the figure-of-8 on the
   LWR 4+), so a periodic target would not give a periodic q_ref. A step also moves q by
   gamma N (q_nom - q), N = I - C^+ C the projector onto the nullspace of C = [A; the rows of
@@ -55,7 +55,7 @@ from agonist.planning.checks import positive as _positive
 from agonist.planning.checks import vector
 from agonist.robot import Robot
 
-#: The LWR 4+'s constant flange orientation for the figure-of-8 of SPEC 7.1: pointing down,
+#: The LWR 4+'s constant flange orientation for the figure-of-8 of paper 000: pointing down,
 #: tilted 20 deg forward (a rotation of 160 deg about the world y-axis from the upright flange;
 #: the flange's z-axis is (sin 160, 0, cos 160) = (0.34, 0, -0.94)). Chosen by tracking the 8 at
 #: x = 0.6 m for pitches from 90 deg (horizontal, forward) to 180 deg (straight down): pointing
@@ -345,7 +345,7 @@ class PosturalOptimizer:
     # --- a trajectory -------------------------------------------------------------------------
 
     def track(self, trajectory, times, q_start=None, iterations_per_sample: Optional[int] = None) -> PostureTrack:
-        """q_ref along a trajectory (SPEC 6), each sample warm-started at the previous one.
+        """q_ref along a trajectory (paper 000 sec. 2.6), each sample warm-started at the previous one.
 
         Args:
             trajectory: anything with ``sample(times) -> (positions, velocities)`` and a
@@ -406,7 +406,7 @@ class PosturalOptimizer:
 
 def task_references(robot: Robot, track: PostureTrack, frames: Sequence,
                     offsets: Optional[Mapping] = None) -> dict:
-    """Every task's reference from the same posture (SPEC 6): forward kinematics of q_ref.
+    """Every task's reference from the same posture (paper 000 sec. 2.6): forward kinematics of q_ref.
 
     Args:
         robot: the model (a private copy of its data is used).

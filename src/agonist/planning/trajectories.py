@@ -1,4 +1,4 @@
-"""Reference trajectories of a point, with their velocities (SPEC 6, 7.1, 7.3, 7.4).
+"""Reference trajectories of a point, with their velocities (the papers' references).
 
 Each trajectory is an immutable dataclass, validated at construction (a bad parameter raises
 :class:`~agonist.ConfigError` naming the field and its value). All of them offer
@@ -107,7 +107,7 @@ class Trajectory:
 
 @dataclass(frozen=True, eq=False)
 class FigureEight(Trajectory):
-    """The figure-of-8 of paper 000's public implementation (SPEC 7.1), in a plane x = const:
+    """The figure-of-8 of paper 000's public implementation, in a plane x = const:
 
         x = c_x,  y = c_y + a_y sin(2 pi f_y s t),  z = c_z + a_z sin(2 pi f_z s t)
 
@@ -164,7 +164,7 @@ class FigureEight(Trajectory):
 
 @dataclass(frozen=True, eq=False)
 class Line(Trajectory):
-    """Back and forth along a straight line (SPEC 7.1: paper 000's line, along y, 0.5 m stroke
+    """Back and forth along a straight line (paper 000's line, along y, 0.5 m stroke
     about (0.6, 0, 0.5), peak speed 0.4-0.7 m/s).
 
     The profile is a cosine, the smoothest periodic stroke (continuous in every derivative):
@@ -219,7 +219,7 @@ class Line(Trajectory):
 
 @dataclass(frozen=True, eq=False)
 class Circle(Trajectory):
-    """A circle at constant angular speed in a horizontal plane (SPEC 7.3: paper 002's crank):
+    """A circle at constant angular speed in a horizontal plane (paper 002's crank):
 
         p(t) = c + r (cos phi, sin phi, 0),   phi = phi_0 + 2 pi t / T  (or minus, clockwise)
 
@@ -266,7 +266,7 @@ class Circle(Trajectory):
 
 @dataclass(frozen=True, eq=False)
 class Cosine(Trajectory):
-    """The planar 3-link arm's target (SPEC 7.4, paper 002 appendix B), a 2-D task embedded in
+    """The planar 3-link arm's target (paper 002 appendix B), a 2-D task embedded in
     3-D with z = 0:
 
         x = x_0,   y = A cos(2 pi t / T),   z = 0

@@ -139,7 +139,7 @@ class JointSpringDamper(Environment):
 
 @dataclass
 class RadialSpringDamper(Environment):
-    """The crank constraint of paper 002 (SPEC 7.3): a spring-damper that pulls a point of a body
+    """The crank constraint of paper 002: a spring-damper that pulls a point of a body
     radially towards a circle of radius R about a vertical axis through ``center``, free along
     z. The force on the point is -(K (r - R) + D dr/dt) r_hat in the horizontal plane; the
     world's force sensor reads f_n = K (r - R) + D dr/dt [N], the radial force the robot exerts
