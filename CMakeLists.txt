@@ -12,6 +12,7 @@ option(AGONIST_BUILD_PYTHON "Build the Python module agonist._core (nanobind)" O
 option(AGONIST_BUILD_TESTS "Build the GoogleTest suite" OFF)
 option(AGONIST_BUILD_BENCH "Build the C++ benchmarks" OFF)
 option(AGONIST_BUILD_EXAMPLES "Build the C++ examples" OFF)
+option(AGONIST_BUILD_MODEL "Build the model layer and control tree on Pinocchio (agonist::model)" ON)
 
 # Eigen 3.4: an installed one if CMake finds it, else the cmeel-eigen wheel of the Python in use.
 find_package(Eigen3 3.4 QUIET NO_MODULE)
@@ -32,14 +33,40 @@ target_include_directories(agonist INTERFACE
 target_link_libraries(agonist INTERFACE Eigen3::Eigen)
 target_compile_features(agonist INTERFACE cxx_std_17)
 
+# The model layer: Pinocchio C++ behind an Eigen-only interface. An installed Pinocchio if CMake
+# finds one, else the one the `pin` wheel ships under its cmeel prefix (which also provides
+# Pinocchio's own dependencies).
+if(AGONIST_BUILD_MODEL OR AGONIST_BUILD_PYTHON)
+  find_package(pinocchio QUIET)
+  if(NOT pinocchio_FOUND)
+    find_package(Python 3.9 REQUIRED COMPONENTS Interpreter)
+    execute_process(
+      COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
+      OUTPUT_VARIABLE AGONIST_CMEEL_PREFIX
+      OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    list(APPEND CMAKE_PREFIX_PATH "${AGONIST_CMEEL_PREFIX}")
+    find_package(pinocchio REQUIRED)
+  endif()
+  message(STATUS "agonist: model layer on Pinocchio ${pinocchio_VERSION}")
+  add_library(agonist_model STATIC src/model/robot_model.cpp)
+  add_library(agonist::model ALIAS agonist_model)
+  set_target_properties(agonist_model PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(agonist_model PUBLIC agonist::agonist PRIVATE pinocchio::pinocchio_default
+                        pinocchio::pinocchio_parsers)
+  target_compile_definitions(agonist_model PUBLIC AGONIST_PINOCCHIO_VERSION="${pinocchio_VERSION}")
+endif()
+
 if(AGONIST_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   execute_process(
     COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
     OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
   find_package(nanobind CONFIG REQUIRED)
-  nanobind_add_module(_core NB_STATIC src/agonist/bindings.cpp)
-  target_link_libraries(_core PRIVATE agonist::agonist)
+  file(GLOB AGONIST_BINDINGS CONFIGURE_DEPENDS src/agonist/bindings/*.cpp)
+  nanobind_add_module(_core NB_STATIC ${AGONIST_BINDINGS})
+  target_link_libraries(_core PRIVATE agonist::agonist agonist::model)
+  # Pinocchio's libraries are the `pin` wheel's, next to this package in site-packages.
+  set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
   install(TARGETS _core LIBRARY DESTINATION agonist)
   # The revision that results name (summary.json): read from git when the package is built.
   execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
@@ -52,7 +79,7 @@ if(AGONIST_BUILD_PYTHON)
     string(APPEND AGONIST_GIT_REVISION "-dirty")
   endif()
   file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/_build_info.py"
-       "\"\"\"Written when the package was built.\"\"\"\n\nGIT_REVISION = \"${AGONIST_GIT_REVISION}\"\n")
+       "\"\"\"Written when the package was built.\"\"\"\n\nGIT_REVISION = \"${AGONIST_GIT_REVISION}\"\nPINOCCHIO_VERSION = \"${pinocchio_VERSION}\"\n")
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_build_info.py" DESTINATION agonist)
 endif()
 
@@ -70,13 +97,17 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_impedance.cpp
     tests/cpp/test_vectors.cpp
     tests/cpp/test_composition.cpp
-    tests/cpp/test_haptic.cpp)
-  target_link_libraries(agonist_tests PRIVATE agonist::agonist GTest::gtest GTest::gtest_main)
+    tests/cpp/test_haptic.cpp
+    tests/cpp/test_tree.cpp)
+  target_link_libraries(agonist_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
   target_compile_options(agonist_tests PRIVATE ${AGONIST_WARNINGS})
   target_compile_definitions(agonist_tests PRIVATE
-    AGONIST_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors")
+    AGONIST_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors"
+    AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
   add_executable(agonist_allocation_tests tests/cpp/test_allocation.cpp)
-  target_link_libraries(agonist_allocation_tests PRIVATE agonist::agonist GTest::gtest GTest::gtest_main)
+  target_link_libraries(agonist_allocation_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
+  target_compile_definitions(agonist_allocation_tests PRIVATE
+    AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
   # The counting operator new of this test pairs malloc with free on purpose.
   target_compile_options(agonist_allocation_tests PRIVATE ${AGONIST_WARNINGS} -Wno-mismatched-new-delete)
   include(GoogleTest)

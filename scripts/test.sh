@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs every test: installs the package with its test requirements, builds and runs the C++
+# Runs every test: installs the package with its test requirements (and the headers that
+# Pinocchio's CMake config asks for when the C++ tests build on the model layer), builds and runs the C++
 # GoogleTest suite (ctest), builds the C++ example and checks that it prints exactly what the
 # Python example prints, and runs pytest. Usage, from anywhere: bash scripts/test.sh
 set -euo pipefail
@@ -8,7 +9,7 @@ PYTHON=${PYTHON:-python3}
 JOBS=${JOBS:-2}
 
 echo "== installing agonist with its test requirements"
-"$PYTHON" -m pip install --quiet --disable-pip-version-check ".[test]" cmeel-eigen
+"$PYTHON" -m pip install --quiet --disable-pip-version-check ".[test]" cmeel-eigen cmeel-urdfdom-headers
 
 echo "== building the C++ tests, example and benchmark"
 cmake -S . -B build/tests -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE="$(command -v "$PYTHON")" \

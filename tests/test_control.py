@@ -65,9 +65,9 @@ def test_projection_identities_for_every_weighting(robot, weighting, primary_row
         controller = ag.NullspaceProjection(ee, joints, weighting=weighting)
         tau = controller.torque(q, dq)
         n = controller.nullspace
-        jsharp_t = controller.projector.generalized_inverse_transpose
+        jsharp_t = controller.generalized_inverse_transpose
         scale = 1 + np.abs(n).max()
-        if controller.projector.damping > 0:  # near-singular: the identities hold only approximately
+        if controller.damping > 0:  # near-singular: the identities hold only approximately
             continue
         exact += 1
         np.testing.assert_allclose(jsharp_t @ n, 0, atol=1e-8 * scale)
@@ -114,7 +114,7 @@ def test_singular_postures_give_finite_bounded_torques(robot, posture):
             projection = ag.NullspaceProjection(ee, joints, weighting=weighting)
             tau = projection.torque(q, rng.normal(size=7))
             assert np.all(np.isfinite(tau)) and not projection.fault
-            assert projection.conditioning > 1e6 and projection.projector.damping > 0
+            assert projection.conditioning > 1e6 and projection.damping > 0
 
 
 def test_hierarchy_protects_each_level(robot):
@@ -131,7 +131,7 @@ def test_hierarchy_protects_each_level(robot):
     robot.update(q)
     m_inv = np.linalg.inv(robot.mass_matrix())
     below_1 = tau - position.torque()
-    below_2 = below_1 - hierarchy.projector.nullspace(0) @ rotation.torque()
+    below_2 = below_1 - hierarchy.nullspace(0) @ rotation.torque()
     np.testing.assert_allclose(position.jacobian() @ m_inv @ below_1, 0, atol=1e-9)
     np.testing.assert_allclose(np.vstack([position.jacobian(), rotation.jacobian()]) @ m_inv @ below_2, 0, atol=1e-9)
     with pytest.raises(ag.ConfigError, match="more than the 7 joints"):
@@ -202,3 +202,46 @@ def test_bad_input_is_refused_clearly(robot):
     other = ag.Robot.from_mjcf(models.path("kuka_lwr4"))
     with pytest.raises(ag.ConfigError, match="same Robot"):
         ag.Superposition([task, ag.JointTask(other, ag.LinearImpedance(K_Q, B_Q), target=np.zeros(7))])
+
+
+def test_nested_gravity_compensation_is_kept(robot):
+    q_target = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
+    alone = ag.Superposition([make_tasks(robot, q_target)[1]], gravity_compensation=True)
+    wrapped = ag.Superposition([ag.Superposition([make_tasks(robot, q_target)[1]], gravity_compensation=True)])
+    tau_alone, tau_wrapped = alone.torque(q_target, np.zeros(7)), wrapped.torque(q_target, np.zeros(7))
+    robot.update(q_target)
+    assert np.linalg.norm(robot.gravity()) > 10.0
+    np.testing.assert_allclose(tau_wrapped, tau_alone, atol=1e-12)
+    np.testing.assert_allclose(tau_wrapped, robot.gravity(), atol=1e-9)
+    explicit = ag.Superposition([make_tasks(robot, q_target)[1], ag.GravityCompensation(robot)])
+    np.testing.assert_allclose(explicit.torque(q_target, np.zeros(7)), tau_alone, atol=1e-12)
+
+
+def test_nested_force_feedback_reads_the_ticks_force_reading(robot):
+    q_target = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
+
+    def feedback():
+        elbow = make_tasks(robot, q_target)[1]
+        return ag.ForceFeedback(elbow, desired_force=5.0, contact_offset=float(elbow.target_position[0]), axis=0)
+
+    top, nested = feedback(), feedback()
+    start = nested.haptic.reference
+    root = ag.Superposition([ag.Superposition([nested]), make_tasks(robot, q_target)[2]])
+    for force in (0.0, 1.0, 2.0, 3.0):
+        top.torque(q_target, np.zeros(7), force=force)
+        root.torque(q_target, np.zeros(7), force=force)
+    assert top.haptic.reference == nested.haptic.reference != start, "the nested exploration saw every reading"
+    np.testing.assert_allclose(nested.task.target_position, top.task.target_position, atol=1e-15)
+    with pytest.raises(ag.ConfigError, match="no force sensor"):
+        ag.Superposition([feedback()]).torque(q_target, np.zeros(7))
+
+
+def test_fault_reasons_are_named(robot):
+    q_target = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
+    controller = ag.Controller(ag.Superposition(make_tasks(robot, q_target)))
+    controller.torque(q_target, np.zeros(7))
+    assert controller.fault_reason == ag.FaultReason.none
+    tau = controller.torque(q_target, np.full(7, np.nan))
+    assert controller.fault_reason == ag.FaultReason.non_finite_input and np.all(tau == 0)
+    controller.reset()
+    assert controller.fault_reason == ag.FaultReason.none

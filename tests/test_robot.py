@@ -69,21 +69,8 @@ def test_description_from_the_model_file():
     assert {"flange", "elbow", "link4", "link7"} <= set(robot.frame_names)
 
 
-def test_one_kinematics_update_per_tick_shared_by_every_task(monkeypatch):
+def test_one_kinematics_update_per_tick_shared_by_every_task():
     robot = ag.Robot.from_mjcf(models.path("kuka_lwr4"))
-    calls = {"kinematics": 0, "crba": 0}
-    kinematics, crba = pin.computeJointJacobians, pin.crba
-
-    def counted_kinematics(*args):
-        calls["kinematics"] += 1
-        return kinematics(*args)
-
-    def counted_crba(*args):
-        calls["crba"] += 1
-        return crba(*args)
-
-    monkeypatch.setattr(pin, "computeJointJacobians", counted_kinematics)
-    monkeypatch.setattr(pin, "crba", counted_crba)
     q = random_configurations(robot, 1, seed=4)[0]
     robot.update(q)
     tasks = [ag.FrameTask(robot, frame, ag.FractalImpedance.position(ag.Sigmoid(500, 0.01, 0.02, 20)))
@@ -92,10 +79,10 @@ def test_one_kinematics_update_per_tick_shared_by_every_task(monkeypatch):
         task.set_target(robot.frame_position(task.frame) + 0.01)
     joints = ag.JointTask(robot, ag.LinearImpedance(np.ones(7), np.ones(7)), target=q)
     controller = ag.NullspaceProjection(tasks[:2], [tasks[2], joints], weighting="mass")
-    calls.update(kinematics=0, crba=0)
+    before = robot.model.updates
     for _ in range(5):
         controller.torque(q, np.zeros(7))
-    assert calls == {"kinematics": 5, "crba": 5}
+    assert robot.model.updates - before == 5, "one model update per tick, shared by every task and W = M(q)"
 
 
 def test_bad_model_files_and_frames(tmp_path):
@@ -132,7 +119,7 @@ def test_scaled_model_for_model_error_studies():
                                1.2 * (robot.frame_position("flange") - shoulder), atol=1e-12)
     np.testing.assert_allclose(heavier.gravity(), 2.0 * robot.gravity(), atol=1e-9)
     np.testing.assert_allclose(robot.frame_position("flange"), heavier.frame_position("flange"), atol=1e-12)
-    with pytest.raises(ag.ConfigError, match="masses must be a factor > 0"):
+    with pytest.raises(ag.ConfigError, match="masses must have 7 entries, got 2"):
         robot.scaled(masses=[1.0, 2.0])
-    with pytest.raises(ag.ConfigError, match="lengths must be a factor > 0"):
+    with pytest.raises(ag.ConfigError, match="lengths\\[0\\] must be finite and > 0"):
         robot.scaled(lengths=-1.0)

@@ -151,7 +151,8 @@ def test_energy_monitor_agrees_with_pinocchio():
     trace = sim.simulate(world, ag.Superposition([ag.JointTask(robot, ag.LinearImpedance(np.full(7, 20.0), np.ones(7)),
                                                                target=Q0 + 0.2)]), rate=1000, duration=0.5,
                          initial_q=Q0, initial_dq=np.full(7, 0.3))
-    model, data = robot.model, robot.data
+    model = pin.buildModelFromMJCF(str(ag.models.path("kuka_lwr4")))  # Pinocchio's Python, independently
+    data = model.createData()
     for k in range(0, len(trace), 50):
         q, dq = trace["q"][k], trace["dq"][k]
         robot.update(q, dq)
@@ -192,7 +193,7 @@ def test_radial_constraint_reads_the_outward_force():
     flange = robot.frame_position("flange")
     center = flange - np.array([0.1, 0.0, 0.0])  # the flange 0.1 m outside a 0.08 m circle
     constraint = sim.RadialSpringDamper("link7", center=center, radius=0.08, stiffness=2500.0, damping=40.0,
-                                        offset=robot.model.frames[robot.frame_id("flange")].placement.translation)
+                                        offset=robot.frame_in_joint("flange").translation)
     world = sim.World(ag.models.path("kuka_iiwa7"), environments=[constraint])
     trace = sim.simulate(world, hold_still_controller_for(robot, q), rate=1000, duration=0.01, initial_q=q)
     assert trace["force_reading"][0] == pytest.approx(2500.0 * 0.02, rel=1e-6)

@@ -2,11 +2,38 @@
 
 Layers, each importing only those below it: the C++ core (force profiles, the fractal impedance
 controller, linear impedance, pose errors, composition; ``agonist._core``), the model
-(:class:`Robot`, Pinocchio), and the control layer (tasks and compositions).
+(:class:`Robot`, Pinocchio C++), and the control layer (tasks and compositions, a tree ticked
+in C++).
 """
+
+from importlib import metadata as _metadata
+
+from agonist import _build_info
+
+
+def _check_pinocchio() -> None:
+    """The extension links the Pinocchio libraries of the `pin` wheel it was built against."""
+    try:
+        installed = _metadata.version("pin")
+    except _metadata.PackageNotFoundError:
+        return
+    if installed != _build_info.PINOCCHIO_VERSION:
+        raise ImportError(f"agonist was built against Pinocchio {_build_info.PINOCCHIO_VERSION} but pin {installed} "
+                          f"is installed: reinstall agonist (pip install --force-reinstall agonist) or install "
+                          f"pin=={_build_info.PINOCCHIO_VERSION}")
+
+
+_check_pinocchio()
 
 from agonist._core import (
     ConfigError,
+    ConvergenceRule,
+    FaultReason,
+    FicOptions,
+    OrientationError,
+    RestPhase,
+    RobotModel,
+    Weighting,
     FractalImpedance,
     HapticExploration,
     Linear,
@@ -29,10 +56,20 @@ from agonist._core import (
 )
 from agonist import models
 from agonist.robot import Robot
-from agonist.control import ForceFeedback, FrameTask, Hierarchy, JointTask, NullspaceProjection, Superposition
+from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointTask,
+                             NullspaceProjection, Superposition)
 
 __all__ = [
     "ConfigError",
+    "Controller",
+    "ConvergenceRule",
+    "FaultReason",
+    "FicOptions",
+    "GravityCompensation",
+    "OrientationError",
+    "RestPhase",
+    "RobotModel",
+    "Weighting",
     "ForceFeedback",
     "FractalImpedance",
     "FrameTask",

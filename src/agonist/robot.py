@@ -1,24 +1,32 @@
-"""The model layer: the controller's belief about the robot, from Pinocchio.
+"""The model layer: the controller's belief about the robot.
 
-A :class:`Robot` is loaded from an MJCF or URDF file. Once per control tick, ``update(q, dq)``
-computes the kinematics that every task then reads (frame placements and Jacobians); the mass
-matrix, gravity torques and nonlinear effects are computed on first request in a tick and kept
-until the next update. Units: SI, angles in rad; Jacobians are geometric, in the world-aligned
-frame (Pinocchio's LOCAL_WORLD_ALIGNED), rows [linear; angular].
+A :class:`Robot` wraps the C++ model (:class:`agonist._core.RobotModel`, Pinocchio C++) read from
+an MJCF or URDF file; the control tree ticks on that very model, so a task's kinematics and the
+user's reads agree. Once per control tick, ``update(q, dq)`` computes the kinematics every task
+then reads (frame placements and Jacobians); M(q), g(q) and the nonlinear effects are computed
+on first request in a tick. Units: SI, angles in rad; Jacobians are geometric, in the
+world-aligned frame (Pinocchio's LOCAL_WORLD_ALIGNED), rows [linear; angular]. Everything is
+NumPy: no Pinocchio Python object crosses this API.
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
-from typing import Optional, Union
+from typing import NamedTuple, Optional, Union
 
 import numpy as np
-import pinocchio as pin
 
-from agonist._core import ConfigError
+from agonist._core import ConfigError, RobotModel
 
 FrameRef = Union[str, int]
+
+
+class Placement(NamedTuple):
+    """A rigid placement: ``translation`` [m] (3,) and ``rotation`` (3 x 3)."""
+
+    translation: np.ndarray
+    rotation: np.ndarray
 
 
 def as_vector(values, size: int, owner: str, field: str) -> np.ndarray:
@@ -29,15 +37,14 @@ def as_vector(values, size: int, owner: str, field: str) -> np.ndarray:
     return array
 
 
-def _skew(vector: np.ndarray) -> np.ndarray:
-    x, y, z = vector
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def _mjcf_torque_limits(path: Path, joint_names: list[str]) -> np.ndarray:
+def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
     """|tau| limits [N m] from the MJCF's motor actuators' ctrlrange (inf where none)."""
     limits = dict.fromkeys(joint_names, np.inf)
-    for motor in ElementTree.parse(path).getroot().iter("motor"):
+    try:
+        motors = list(ElementTree.parse(path).getroot().iter("motor"))
+    except ElementTree.ParseError as error:
+        raise ConfigError(f"Robot: cannot read the MJCF file '{path}': {error}") from error
+    for motor in motors:
         joint, ctrlrange = motor.get("joint"), motor.get("ctrlrange")
         if joint in limits and ctrlrange:
             low, high = (float(v) for v in ctrlrange.split())
@@ -46,26 +53,22 @@ def _mjcf_torque_limits(path: Path, joint_names: list[str]) -> np.ndarray:
 
 
 class Robot:
-    """A fixed-base arm as the controller models it (Pinocchio model and data).
+    """A fixed-base arm as the controller models it.
 
     Args:
-        model: a Pinocchio model (see :meth:`load`, :meth:`from_mjcf`, :meth:`from_urdf`).
+        model: the C++ model (see :meth:`load`, :meth:`from_mjcf`, :meth:`from_urdf`).
         torque_limits: |tau| limits per joint [N m]; default the model's effort limits.
-        source: the file the model was read from, for messages.
     """
 
-    def __init__(self, model: pin.Model, torque_limits: Optional[np.ndarray] = None, source: str = "model"):
+    def __init__(self, model: RobotModel, torque_limits: Optional[np.ndarray] = None):
+        if not isinstance(model, RobotModel):
+            raise ConfigError(f"Robot: model must be an agonist RobotModel (see Robot.load), got {type(model).__name__}")
         self.model = model
-        self.data = model.createData()
-        self.source = source
-        self.joint_names = [model.names[i] for i in range(1, model.njoints)]
-        self.torque_limits = np.asarray(model.effortLimit if torque_limits is None else torque_limits, float)
-        self.frame_names = [frame.name for frame in model.frames]
+        self.joint_names = list(model.joint_names)
+        self.frame_names = list(model.frame_names)
+        self.torque_limits = as_vector(model.effort_limits if torque_limits is None else torque_limits, model.nv,
+                                       "Robot", "torque_limits")
         self._frame_ids = {name: i for i, name in reversed(list(enumerate(self.frame_names)))}
-        self._q = pin.neutral(model)
-        self._dq = np.zeros(model.nv)
-        self._cache: dict = {}
-        self.update(self._q)
 
     @classmethod
     def load(cls, path: Union[str, Path]) -> "Robot":
@@ -78,23 +81,13 @@ class Robot:
     @classmethod
     def from_mjcf(cls, path: Union[str, Path]) -> "Robot":
         """Loads an MJCF file; torque limits come from its motor actuators' ctrlrange."""
-        path = cls._existing(path)
-        try:
-            model = pin.buildModelFromMJCF(str(path))
-            limits = _mjcf_torque_limits(path, [model.names[i] for i in range(1, model.njoints)])
-        except (RuntimeError, ValueError, ElementTree.ParseError) as error:
-            raise ConfigError(f"Robot: cannot read the MJCF file '{path}': {error}") from error
-        return cls(model, limits, source=str(path))
+        model = RobotModel.load(str(cls._existing(path)))
+        return cls(model, _mjcf_torque_limits(Path(path), list(model.joint_names)))
 
     @classmethod
     def from_urdf(cls, path: Union[str, Path]) -> "Robot":
         """Loads a URDF file; torque limits come from its joints' effort limits."""
-        path = cls._existing(path)
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except (RuntimeError, ValueError) as error:
-            raise ConfigError(f"Robot: cannot read the URDF file '{path}': {error}") from error
-        return cls(model, source=str(path))
+        return cls(RobotModel.load(str(cls._existing(path))))
 
     @staticmethod
     def _existing(path: Union[str, Path]) -> Path:
@@ -103,31 +96,21 @@ class Robot:
             raise ConfigError(f"Robot: model file '{path}' does not exist")
         return path
 
+    @property
+    def source(self) -> str:
+        """The file the model was read from (and any scaling)."""
+        return self.model.source
+
     def scaled(self, lengths=1.0, masses=1.0) -> "Robot":
         """A copy whose model is wrong on purpose (model-error studies): every link's offsets,
         centre of mass and frame placements scaled by ``lengths`` and its mass and rotational
         inertia by ``masses``. Each is a factor, or one factor per joint (the link it moves).
         The inertia is scaled by masses x lengths^2, as for a link stretched uniformly."""
-        joints = self.model.njoints - 1
-        factors = {}
-        for name, value in (("lengths", lengths), ("masses", masses)):
-            array = np.broadcast_to(np.asarray(value, dtype=float), (joints,)) if np.ndim(value) == 0 else \
-                np.asarray(value, dtype=float).reshape(-1)
-            if array.size != joints or not np.all(np.isfinite(array)) or np.any(array <= 0):
-                raise ConfigError(f"Robot.scaled: {name} must be a factor > 0 or {joints} of them, got {value}")
-            factors[name] = np.concatenate([[1.0], array])
-        model = self.model.copy()
-        length, mass = factors["lengths"], factors["masses"]
-        for j in range(1, model.njoints):
-            placement = model.jointPlacements[j]
-            model.jointPlacements[j] = pin.SE3(placement.rotation, placement.translation * length[model.parents[j]])
-            inertia = model.inertias[j]
-            model.inertias[j] = pin.Inertia(inertia.mass * mass[j], inertia.lever * length[j],
-                                            inertia.inertia * mass[j] * length[j] ** 2)
-        for i, frame in enumerate(model.frames):
-            frame.placement = pin.SE3(frame.placement.rotation, frame.placement.translation * length[frame.parentJoint])
-            model.frames[i] = frame
-        return Robot(model, self.torque_limits.copy(), source=f"{self.source} (lengths x {lengths}, masses x {masses})")
+        return Robot(self.model.scaled(lengths, masses), self.torque_limits.copy())
+
+    def copy(self) -> "Robot":
+        """An independent copy (its own state): planning on it never disturbs this one's tick."""
+        return Robot(self.model.copy(), self.torque_limits.copy())
 
     # --- description -------------------------------------------------------------------------
 
@@ -144,12 +127,12 @@ class Robot:
     @property
     def lower_limits(self) -> np.ndarray:
         """Joint position lower limits [rad]."""
-        return self.model.lowerPositionLimit.copy()
+        return self.model.lower_limits
 
     @property
     def upper_limits(self) -> np.ndarray:
         """Joint position upper limits [rad]."""
-        return self.model.upperPositionLimit.copy()
+        return self.model.upper_limits
 
     def frame_id(self, frame: FrameRef) -> int:
         """The index of a frame given by name (or already an index); the error lists the frames."""
@@ -163,6 +146,21 @@ class Robot:
             raise ConfigError(f"Robot: unknown frame '{frame}' in {self.source}; frames: "
                               f"{', '.join(self.frame_names)}") from None
 
+    def joint_index(self, joint: Union[str, int]) -> int:
+        """The index (0 .. nv-1) of a joint given by name or index; the error lists the joints."""
+        if isinstance(joint, str):
+            if joint not in self.joint_names:
+                raise ConfigError(f"Robot: unknown joint '{joint}'; joints: {', '.join(self.joint_names)}")
+            return self.joint_names.index(joint)
+        if not 0 <= int(joint) < self.nv:
+            raise ConfigError(f"Robot: joint index {joint} out of range [0, {self.nv})")
+        return int(joint)
+
+    def frame_in_joint(self, frame: FrameRef) -> Placement:
+        """A frame's fixed placement in the frame of the joint that moves it."""
+        matrix = self.model.frame_in_joint(self.frame_id(frame))
+        return Placement(matrix[:3, 3].copy(), matrix[:3, :3].copy())
+
     # --- one update per tick ------------------------------------------------------------------
 
     def update(self, q, dq=None) -> None:
@@ -170,74 +168,56 @@ class Robot:
         the kinematics shared by every task this tick."""
         q = as_vector(q, self.nq, "Robot.update", "q")
         dq = np.zeros(self.nv) if dq is None else as_vector(dq, self.nv, "Robot.update", "dq")
-        self._q, self._dq = q, dq
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        self._cache.clear()
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            raise ConfigError("Robot.update: q and dq must be finite")
+        self.model.update(q, dq)
 
     @property
     def q(self) -> np.ndarray:
         """The configuration of the last update [rad]."""
-        return self._q
+        return self.model.q
 
     @property
     def dq(self) -> np.ndarray:
         """The joint velocity of the last update [rad/s]."""
-        return self._dq
+        return self.model.dq
 
-    def frame_placement(self, frame: FrameRef) -> pin.SE3:
+    def frame_placement(self, frame: FrameRef) -> Placement:
         """The world placement of a frame at the last update."""
-        return self.data.oMf[self.frame_id(frame)]
+        frame_id = self.frame_id(frame)
+        return Placement(self.model.frame_position(frame_id), self.model.frame_rotation(frame_id))
 
     def frame_position(self, frame: FrameRef, offset=None) -> np.ndarray:
         """World position [m] of a frame's origin, or of a point at ``offset`` [m] (in the
         frame's own axes) fixed on it."""
-        placement = self.frame_placement(frame)
-        if offset is None:
-            return placement.translation.copy()
-        return placement.translation + placement.rotation @ np.asarray(offset, float)
+        offset = np.zeros(3) if offset is None else as_vector(offset, 3, "Robot.frame_position", "offset")
+        return self.model.frame_position(self.frame_id(frame), offset)
 
     def frame_rotation(self, frame: FrameRef) -> np.ndarray:
         """World orientation of a frame (3 x 3 rotation matrix)."""
-        return self.frame_placement(frame).rotation.copy()
+        return self.model.frame_rotation(self.frame_id(frame))
 
     def frame_jacobian(self, frame: FrameRef, offset=None) -> np.ndarray:
         """Geometric Jacobian (6 x nv) of a frame, or of a point at ``offset`` [m] fixed on it,
         in the world-aligned frame: [v; w] = J dq with v the point's linear velocity."""
-        frame_id = self.frame_id(frame)
-        key = ("J", frame_id)
-        if key not in self._cache:
-            self._cache[key] = pin.getFrameJacobian(self.model, self.data, frame_id, pin.LOCAL_WORLD_ALIGNED)
-        jacobian = self._cache[key]
-        if offset is None:
-            return jacobian
-        lever = self.data.oMf[frame_id].rotation @ np.asarray(offset, float)
-        shifted = jacobian.copy()
-        shifted[:3] -= _skew(lever) @ jacobian[3:]
-        return shifted
+        offset = np.zeros(3) if offset is None else as_vector(offset, 3, "Robot.frame_jacobian", "offset")
+        return self.model.frame_jacobian(self.frame_id(frame), offset)
 
     def frame_velocity(self, frame: FrameRef, offset=None) -> np.ndarray:
         """[v; w] [m/s; rad/s] of a frame (or point) at the last update, world-aligned."""
-        return self.frame_jacobian(frame, offset) @ self._dq
+        return self.frame_jacobian(frame, offset) @ self.dq
 
     def mass_matrix(self) -> np.ndarray:
         """The joint-space mass matrix M(q) [kg m^2], symmetric, with the model's armature."""
-        if "M" not in self._cache:
-            upper = pin.crba(self.model, self.data, self._q)
-            self._cache["M"] = np.triu(upper) + np.triu(upper, 1).T
-        return self._cache["M"]
+        return self.model.mass_matrix()
 
     def gravity(self) -> np.ndarray:
         """Gravity torques g(q) [N m]: tau = g(q) holds the arm still."""
-        if "g" not in self._cache:
-            self._cache["g"] = pin.computeGeneralizedGravity(self.model, self.data, self._q).copy()
-        return self._cache["g"]
+        return self.model.gravity()
 
     def nonlinear_effects(self) -> np.ndarray:
         """Coriolis, centrifugal and gravity torques C(q, dq) dq + g(q) [N m]."""
-        if "nle" not in self._cache:
-            self._cache["nle"] = pin.nonLinearEffects(self.model, self.data, self._q, self._dq).copy()
-        return self._cache["nle"]
+        return self.model.nonlinear_effects()
 
     def __repr__(self) -> str:
         return f"Robot('{self.source}', {self.nv} joints)"

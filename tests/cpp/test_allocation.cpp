@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "agonist/agonist.hpp"
+#include "tree_fixture.hpp"
 
 namespace {
 std::atomic<long> allocations{0};
@@ -104,6 +105,38 @@ TEST(Allocation, UpdatesDoNotAllocate) {
   EXPECT_EQ(after - before, 0) << "allocations inside the control loop";
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_TRUE(fixed.fault());
+}
+
+TEST(Allocation, TheWholeTickDoesNotAllocate) {
+  agonist::testing::TreeFixture f;
+  using agonist::NodePtr;
+  auto superposition = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints}, true);
+  auto projection = std::make_shared<agonist::NullspaceProjectionNode>(
+      std::vector<agonist::TaskPtr>{f.ee}, std::vector<NodePtr>{f.elbow, f.joints}, agonist::Weighting::mass);
+  auto hierarchy = std::make_shared<agonist::Hierarchy>(std::vector<std::vector<agonist::TaskPtr>>{{f.elbow}},
+                                                        std::vector<NodePtr>{f.ee, f.joints}, agonist::Weighting::identity);
+  auto feedback = std::make_shared<agonist::ForceFeedback>(f.elbow, 5.0);
+  std::vector<agonist::Controller> controllers;
+  for (const NodePtr& root : std::vector<NodePtr>{superposition, projection, hierarchy, feedback})
+    controllers.emplace_back(f.model, root);
+  agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7)), bad = state, short_state = state;
+  bad.q[1] = std::nan("");
+  short_state.q.resize(5);
+  state.has_force = true;
+  double sink = 0.0;
+  const long before = allocations.load();
+  for (int k = 0; k < 50; ++k) {
+    state.q[0] = f.q0[0] + 0.01 * std::sin(0.1 * k);
+    state.dq[0] = 0.1 * std::cos(0.1 * k);
+    state.force = 0.1 * k;
+    for (agonist::Controller& controller : controllers) {
+      sink += controller.torque(state).sum() + controller.telemetry().sum();
+      sink += controller.torque(bad).sum() + controller.torque(short_state).sum();
+      controller.reset();
+    }
+  }
+  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
 }
 
 TEST(Allocation, CounterSeesAllocations) {

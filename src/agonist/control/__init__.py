@@ -1,8 +1,10 @@
-"""The control layer: tasks on frames or joints, and compositions into joint torques."""
+"""The control layer: tasks on frames or joints, compositions into joint torques, and the
+per-tick root controller, all nodes of the C++ control tree."""
 
-from agonist.control.composition import Controller, Hierarchy, NullspaceProjection, Superposition, WEIGHTINGS
+from agonist.control.composition import GravityCompensation, Hierarchy, NullspaceProjection, Superposition, WEIGHTINGS
+from agonist.control.controller import Controller
 from agonist.control.force import ForceFeedback
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask
 
-__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "Hierarchy", "JointTask", "NullspaceProjection",
-           "Superposition", "WEIGHTINGS"]
+__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy", "JointTask",
+           "NullspaceProjection", "Superposition", "WEIGHTINGS"]

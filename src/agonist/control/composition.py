@@ -1,145 +1,110 @@
-"""Compositions: tasks turned into one joint-torque vector, one call per control tick.
+"""Compositions: tasks turned into one joint-torque vector, one C++ call per control tick.
 
 - :class:`Superposition`: tau = sum_i J_i^T h_i + joint torques (paper 000 eq. 8, paper 002
   eq. 7); no model, no inverse.
 - :class:`NullspaceProjection`: tau = tau_1 + N tau_2 with N = I - J^T (J#)^T and a weighting
   W in {I, M(q), B_q, K_q} or W^-1 = 0 (paper 002 eqs. 3, 5, 15, 16).
 - :class:`Hierarchy`: more than two levels by successive projection.
+- :class:`GravityCompensation`: tau = g(q) of the model, a node like any other.
 
-Every composition is a controller: ``torque(q, dq)`` updates the robot model once, asks each
-task for its torque, composes, and optionally adds the model's gravity torques. A non-finite
-input or result returns a safe torque (the gravity torque of the last good configuration when
-gravity compensation is on, zero otherwise) and latches ``fault``. A composition can also be
-the secondary part of a NullspaceProjection.
+Each is a node of the C++ control tree and may be nested in another. Each is also a controller:
+``torque(q, dq, force=None)`` runs the tree below it as a root :class:`Controller` does (the
+model updated once, the context passed down, the safe output and the latched fault reason).
 """
 
 from __future__ import annotations
 
-import math
-from typing import Sequence, Union
+from typing import Optional, Sequence, Union
 
 import numpy as np
 
-from agonist._core import ConfigError, LinearImpedance, NullspaceProjector, SuccessiveProjector
-from agonist.control.tasks import FrameTask, JointTask
-from agonist.robot import Robot, as_vector
+from agonist import _core
+from agonist._core import ConfigError, FaultReason, LinearImpedance, Weighting
+from agonist.control.controller import Controller
+from agonist.control.tasks import JointTask
+from agonist.robot import Robot
 
 WEIGHTINGS = ("none", "identity", "mass", "damping", "stiffness")
 
 
-class Controller:
-    """The per-tick wrapper shared by every composition (see the module docstring)."""
+def _listed(parts, owner: str) -> list:
+    """A node or a sequence of nodes, as a non-empty list."""
+    parts = [parts] if isinstance(parts, _core.Node) else list(parts)
+    if not parts:
+        raise ConfigError(f"{owner}: needs at least one task")
+    for part in parts:
+        if not isinstance(part, _core.Node):
+            raise ConfigError(f"{owner}: parts must be tasks or compositions, got {type(part).__name__}")
+    robot = parts[0].robot
+    if any(part.robot is not robot for part in parts):
+        raise ConfigError(f"{owner}: every task must use the same Robot")
+    return parts
 
-    name = "composition"
 
-    def __init__(self, robot: Robot, gravity_compensation: bool = False):
-        self.robot = robot
-        self.force_reading = None
-        self.gravity_compensation = bool(gravity_compensation)
-        self._fault = False
-        self._safe_torque = np.zeros(robot.nv)
+def _tasks(parts: list, owner: str) -> list:
+    """The parts of a projected level: nodes with a Jacobian (checked once, at construction)."""
+    for part in parts:
+        if not isinstance(part, _core.Task):
+            raise ConfigError(f"{owner}: a projected level must be made of tasks, got {type(part).__name__}")
+    return parts
 
-    def torque(self, q, dq, force=None) -> np.ndarray:
-        """Joint torques [N m] for the measured q [rad] and dq [rad/s]; always finite.
 
-        ``force`` is the world's force reading where it has one; it is kept as
-        ``force_reading`` for the parts that use it (force feedback, paper 001 Alg. 2)."""
-        self.force_reading = force
-        owner = f"{type(self).__name__}.torque"
-        q = as_vector(q, self.robot.nq, owner, "q")
-        dq = as_vector(dq, self.robot.nv, owner, "dq")
-        if not math.isfinite(q.sum() + dq.sum()):  # any NaN or Inf makes the sum non-finite
-            self._fault = True
-            return self._safe_torque.copy()
-        self.robot.update(q, dq)
-        tau = self.compose()
-        if self.gravity_compensation:
-            gravity = self.robot.gravity()
-            tau = tau + gravity
-            self._safe_torque = gravity.copy()
-        if not math.isfinite(tau.sum()):
-            self._fault = True
-            return self._safe_torque.copy()
-        return tau
+class _Composed:
+    """What every composition adds in Python: its robot and parts, and the controller calls."""
 
-    def compose(self) -> np.ndarray:
-        """The composed task torque at the robot's current state (without gravity)."""
-        raise NotImplementedError
+    robot: Robot
+    gravity_compensation: bool
 
     def parts(self) -> list:
         """The tasks and compositions this one is made of."""
-        raise NotImplementedError
+        return list(self._parts)
+
+    def _controller(self) -> Controller:
+        controller = self.__dict__.get("_own_controller")
+        if controller is None:
+            controller = self._own_controller = Controller(self, _borrowed=True)
+        return controller
+
+    def torque(self, q, dq, force: Optional[float] = None) -> np.ndarray:
+        """Joint torques [N m] for the measured q [rad] and dq [rad/s]; always finite. ``force``
+        is the world's force reading where it has one (force feedback)."""
+        return self._controller().torque(q, dq, force)
 
     @property
     def fault(self) -> bool:
-        """Latched: a non-finite input or output, or a fault of any part."""
-        return self._fault or any(part.fault for part in self.parts())
+        """Latched: a tick fell back to the safe output, or a part has a fault."""
+        return self._controller().fault or self.fault_reason != FaultReason.none
 
     def reset(self) -> None:
         """Resets every part's state and clears the fault."""
-        self._fault = False
-        for part in self.parts():
-            part.reset()
+        self._controller().reset()
 
     @property
-    def stored_energy(self) -> float:
-        """The sum of the parts' storage functions at the last tick [J] (docs/theory.md, "Energy")."""
-        return sum(part.stored_energy for part in self.parts())
+    def telemetry_vector(self) -> np.ndarray:
+        return self._controller().telemetry_vector
+
+    @property
+    def telemetry_layout(self) -> list:
+        return self._controller().telemetry_layout
 
     def telemetry(self) -> dict:
-        """Every part's telemetry, keyed ``task.<name>.<field>`` (a repeated name gets ``#2``...)."""
-        values = {}
-        for part, prefix in self._telemetry_prefixes():
-            for key, value in part.telemetry().items():
-                values[key if key.startswith("task.") else prefix + key] = value
-        return values
-
-    def _telemetry_prefixes(self) -> list:
-        if getattr(self, "_prefixes", None) is None:
-            self._prefixes, seen = [], {}
-            for part in self.parts():
-                seen[part.name] = seen.get(part.name, 0) + 1
-                name = part.name if seen[part.name] == 1 else f"{part.name}#{seen[part.name]}"
-                self._prefixes.append((part, f"task.{name}."))
-        return self._prefixes
+        """Every part's telemetry, keyed ``task.<name>.<field>`` (see Controller.telemetry)."""
+        return self._controller().telemetry()
 
 
-def _listed(parts, owner: str) -> list:
-    """A task, a composition or a sequence of them, as a non-empty list."""
-    parts = [parts] if isinstance(parts, (FrameTask, JointTask, Controller)) else list(parts)
-    if not parts:
-        raise ConfigError(f"{owner}: needs at least one task")
-    return parts
+class GravityCompensation(_core.GravityCompensation):
+    """tau = g(q) of the robot's model: superimpose it to hold the arm against gravity."""
+
+    def __init__(self, robot: Robot):
+        super().__init__(robot.model)
+        self.robot = robot
+
+    def parts(self) -> list:
+        return []
 
 
-def _as_parts(parts, robot: Robot, owner: str) -> list:
-    parts = _listed(parts, owner)
-    for part in parts:
-        if not isinstance(part, (FrameTask, JointTask, Controller)):
-            raise ConfigError(f"{owner}: parts must be tasks or compositions, got {type(part).__name__}")
-        if part.robot is not robot:
-            raise ConfigError(f"{owner}: every task must use the same Robot")
-    return parts
-
-
-def _task_rows(parts: list, owner: str) -> int:
-    """The rows a projected level stacks; its parts must be tasks (checked once, at construction)."""
-    for part in parts:
-        if not isinstance(part, (FrameTask, JointTask)):
-            raise ConfigError(f"{owner}: a projected level must be made of tasks, got {type(part).__name__}")
-    return sum(part.rows for part in parts)
-
-
-def _stacked_jacobian(tasks: list) -> np.ndarray:
-    return np.vstack([task.jacobian() for task in tasks])
-
-
-def _part_torque(part) -> np.ndarray:
-    return part.compose() if isinstance(part, Controller) else part.torque()
-
-
-class Superposition(Controller):
-    """tau = sum_i J_i^T h_i (+ g(q) with gravity_compensation): paper 000 eq. 8.
+class Superposition(_Composed, _core.Superposition):
+    """tau = sum_i tau_i (+ g(q) with gravity_compensation): paper 000 eq. 8.
 
     Args:
         tasks: frame tasks, joint tasks or other compositions, all on the same Robot.
@@ -147,18 +112,9 @@ class Superposition(Controller):
     """
 
     def __init__(self, tasks: Sequence, gravity_compensation: bool = False):
-        tasks = _listed(tasks, "Superposition")
-        super().__init__(tasks[0].robot, gravity_compensation)
-        self.tasks = _as_parts(tasks, self.robot, "Superposition")
-
-    def compose(self) -> np.ndarray:
-        tau = np.zeros(self.robot.nv)
-        for task in self.tasks:
-            tau += _part_torque(task)
-        return tau
-
-    def parts(self) -> list:
-        return self.tasks
+        parts = _listed(tasks, "Superposition")
+        super().__init__(parts, bool(gravity_compensation))
+        self.robot, self.tasks, self._parts = parts[0].robot, parts, parts
 
 
 def _joint_impedance(secondary: list, weighting: str) -> LinearImpedance:
@@ -170,47 +126,20 @@ def _joint_impedance(secondary: list, weighting: str) -> LinearImpedance:
                       f"LinearImpedance over all joints (its {'B_q' if weighting == 'damping' else 'K_q'} is W)")
 
 
-def _configure(projector, weighting, secondary: list, owner: str) -> bool:
-    """Sets a projector's weighting; returns True when W is the mass matrix (per tick)."""
-    if isinstance(weighting, str):
-        if weighting not in WEIGHTINGS:
-            raise ConfigError(f"{owner}: weighting must be one of {WEIGHTINGS} or a matrix, got '{weighting}'")
-        if weighting == "none":
-            projector.set_no_weighting()
-        elif weighting == "damping":
-            projector.set_weighting(_joint_impedance(secondary, weighting).damping)
-        elif weighting == "stiffness":
-            projector.set_weighting(_joint_impedance(secondary, weighting).stiffness)
-        return weighting == "mass"
-    projector.set_weighting(np.asarray(weighting, dtype=float))
-    return False
+def _weighting(weighting, secondary: list, owner: str) -> tuple:
+    """(Weighting, matrix or None) from a name or a constant matrix."""
+    if not isinstance(weighting, str):
+        return Weighting.matrix, np.asarray(weighting, dtype=float)
+    if weighting not in WEIGHTINGS:
+        raise ConfigError(f"{owner}: weighting must be one of {WEIGHTINGS} or a matrix, got '{weighting}'")
+    if weighting == "damping":
+        return Weighting.matrix, _joint_impedance(secondary, weighting).damping
+    if weighting == "stiffness":
+        return Weighting.matrix, _joint_impedance(secondary, weighting).stiffness
+    return Weighting.__members__[weighting], None
 
 
-class _Projected(Controller):
-    """What nullspace projection and hierarchies share: a core projector whose weighting may be
-    the per-tick mass matrix, and whose fault is the composition's too."""
-
-    def _configure(self, projector, weighting, secondary: list, owner: str) -> None:
-        self.projector = projector
-        self.weighting = weighting
-        self._per_tick_mass = _configure(projector, weighting, secondary, owner)
-
-    def _update_projector(self, jacobian: np.ndarray) -> None:
-        if self._per_tick_mass:
-            self.projector.update(jacobian, self.robot.mass_matrix())
-        else:
-            self.projector.update(jacobian)
-
-    @property
-    def fault(self) -> bool:
-        return super().fault or self.projector.fault
-
-    def reset(self) -> None:
-        super().reset()
-        self.projector.clear_fault()
-
-
-class NullspaceProjection(_Projected):
+class NullspaceProjection(_Composed, _core.NullspaceProjection):
     """tau = tau_1 + N tau_2, N = I - J^T (J#)^T, J# = W^-1 J^T (J W^-1 J^T)^-1 (paper 002).
 
     Args:
@@ -229,35 +158,22 @@ class NullspaceProjection(_Projected):
     def __init__(self, primary, secondary, weighting: Union[str, np.ndarray] = "identity",
                  gravity_compensation: bool = False, singular_threshold: float = 1e-6, max_damping: float = 1e-6):
         owner = "NullspaceProjection"
-        primary_parts = _listed(primary, owner)
-        super().__init__(primary_parts[0].robot, gravity_compensation)
-        self.primary = _as_parts(primary_parts, self.robot, owner)
-        self.secondary = _as_parts(secondary, self.robot, owner)
-        rows = _task_rows(self.primary, owner)
-        self._configure(NullspaceProjector(rows, self.robot.nv, singular_threshold, max_damping), weighting,
-                        self.secondary, owner)
-
-    def compose(self) -> np.ndarray:
-        self._update_projector(_stacked_jacobian(self.primary))
-        primary = sum(_part_torque(part) for part in self.primary)
-        secondary = sum(_part_torque(part) for part in self.secondary)
-        return self.projector.project(primary, secondary)
+        primary = _tasks(_listed(primary, owner), owner)
+        secondary = _listed(secondary, owner)
+        if secondary[0].robot is not primary[0].robot:
+            raise ConfigError(f"{owner}: every task must use the same Robot")
+        kind, matrix = _weighting(weighting, secondary, owner)
+        super().__init__(primary, secondary, kind, matrix, bool(gravity_compensation), singular_threshold, max_damping)
+        self.robot, self.primary, self.secondary = primary[0].robot, primary, secondary
+        self._parts = primary + secondary
 
     @property
     def nullspace(self) -> np.ndarray:
         """N of the last tick."""
-        return self.projector.nullspace
-
-    @property
-    def conditioning(self) -> float:
-        """sigma_max / sigma_min of J W^-1 J^T at the last tick."""
-        return self.projector.conditioning
-
-    def parts(self) -> list:
-        return self.primary + self.secondary
+        return super().nullspace()
 
 
-class Hierarchy(_Projected):
+class Hierarchy(_Composed, _core.Hierarchy):
     """Successive projection over levels: tau = tau_1 + N_1 tau_2 + N_12 tau_3 + ..., each level
     projected into the nullspace of all higher ones together (N_1..k of [J_1; ...; J_k]).
 
@@ -273,20 +189,16 @@ class Hierarchy(_Projected):
         levels = list(levels)
         if len(levels) < 2:
             raise ConfigError(f"Hierarchy: needs at least 2 levels, got {len(levels)}")
-        super().__init__(_listed(levels[0], "Hierarchy")[0].robot, gravity_compensation)
-        self.levels = [_as_parts(level, self.robot, "Hierarchy") for level in levels]
-        level_rows = [_task_rows(level, "Hierarchy") for level in self.levels[:-1]]
-        self._projected = [task for level in self.levels[:-1] for task in level]
-        if sum(level_rows) > self.robot.nv:
-            raise ConfigError(f"Hierarchy: the levels above the last stack {sum(level_rows)} task rows, more than "
-                              f"the {self.robot.nv} joints")
-        self._configure(SuccessiveProjector(level_rows, self.robot.nv, singular_threshold, max_damping), weighting,
-                        self.levels[-1], "Hierarchy")
-
-    def compose(self) -> np.ndarray:
-        self._update_projector(_stacked_jacobian(self._projected))
-        torques = np.column_stack([sum(_part_torque(part) for part in level) for level in self.levels])
-        return self.projector.torque(torques)
-
-    def parts(self) -> list:
-        return [part for level in self.levels for part in level]
+        levels = [_listed(level, "Hierarchy") for level in levels]
+        upper = [_tasks(level, "Hierarchy") for level in levels[:-1]]
+        robot = levels[0][0].robot
+        if any(level[0].robot is not robot for level in levels):
+            raise ConfigError("Hierarchy: every task must use the same Robot")
+        rows = sum(task.rows for level in upper for task in level)
+        if rows > robot.nv:
+            raise ConfigError(f"Hierarchy: the levels above the last stack {rows} task rows, more than the "
+                              f"{robot.nv} joints")
+        kind, matrix = _weighting(weighting, levels[-1], "Hierarchy")
+        super().__init__(upper, levels[-1], kind, matrix, bool(gravity_compensation), singular_threshold, max_damping)
+        self.robot, self.levels = robot, levels
+        self._parts = [part for level in levels for part in level]

@@ -1,15 +1,16 @@
 """Force feedback: a task whose reference on one axis is adapted by haptic exploration from the
 world's force reading (paper 001 Alg. 2), on any FIC axis (a joint, or a Cartesian
-translation of a frame)."""
+translation of a frame). The reading comes with each tick's context, so the node works at any
+depth of a tree."""
 
 from __future__ import annotations
 
-from agonist._core import ConfigError, FractalImpedance, HapticExploration
-from agonist.control.composition import Controller
-from agonist.control.tasks import FrameTask, JointTask
+from agonist import _core
+from agonist._core import ConfigError, FractalImpedance
+from agonist.control.composition import _Composed
 
 
-class ForceFeedback(Controller):
+class ForceFeedback(_Composed, _core.ForceFeedback):
     """``task`` with the reference of its ``axis`` moved each tick so that the sensed force tends
     to ``desired_force``.
 
@@ -29,41 +30,12 @@ class ForceFeedback(Controller):
     """
 
     def __init__(self, task, desired_force: float, contact_offset: float = 0.0, axis: int = 0,
-                 sigma: float = 0.01, control_period: float = 1e-3, gravity_compensation: bool = False):
-        if not isinstance(task, (JointTask, FrameTask)) or not isinstance(task.law, FractalImpedance):
+                 sigma: float = 0.01, control_period: float = 1e-3):
+        if not isinstance(task, _core.LawTask) or not isinstance(task.law, FractalImpedance):
             raise ConfigError("ForceFeedback: task must be a JointTask or FrameTask with a FractalImpedance law")
         if not control_period > 0:
             raise ConfigError(f"ForceFeedback: control_period must be > 0 s, got {control_period}")
-        super().__init__(task.robot, gravity_compensation)
-        self.task, self.axis, self.control_period = task, axis, float(control_period)
         task.coordinate(axis)  # checks the axis
-        stiffness = task.law.profiles[axis].stiffness
-        self.haptic = HapticExploration(desired_force, stiffness, contact_offset, sigma)
-        self.name = task.name
-        self._previous_force = 0.0
-
-    def compose(self):
-        if self.force_reading is None:
-            raise ConfigError("ForceFeedback: the world has no force sensor (torque() got no force reading)")
-        before = self.haptic.reference
-        reference = self.haptic.update(self.task.coordinate(self.axis), self._previous_force)
-        self.task.set_axis_target(self.axis, reference, (reference - before) / self.control_period)
-        self._previous_force = float(self.force_reading)
-        return self.task.torque()
-
-    def parts(self) -> list:
-        return [self.task]
-
-    def telemetry(self) -> dict:
-        values = super().telemetry()
-        values[f"task.{self.name}.haptic_reference"] = self.haptic.reference
-        return values
-
-    @property
-    def fault(self) -> bool:
-        return super().fault or self.haptic.fault
-
-    def reset(self) -> None:
-        super().reset()
-        self.haptic.reset()
-        self._previous_force = 0.0
+        super().__init__(task, desired_force, contact_offset, axis, sigma, control_period)
+        self.robot, self.task, self.control_period = task.robot, task, float(control_period)
+        self._parts = [task]

@@ -38,8 +38,8 @@ def _check_case(case: dict) -> None:
 
 def _tool_point(robot: Robot, config: dict) -> np.ndarray:
     """The U-joint centre in link 7's frame: the flange frame's origin plus the tool offset."""
-    frame = robot.model.frames[robot.frame_id("flange")]
-    return frame.placement.translation + frame.placement.rotation @ np.array([0.0, 0.0, config["run"]["tool_offset_m"]])
+    flange = robot.frame_in_joint("flange")
+    return flange.translation + flange.rotation @ np.array([0.0, 0.0, config["run"]["tool_offset_m"]])
 
 
 def crank_run(config: dict):

@@ -117,7 +117,7 @@ class _Evaluation(NamedTuple):
 def _private_copy(robot: Robot) -> Robot:
     """A Robot on the same model with its own data, so planning never disturbs the state that
     the controller's Robot holds for the current tick."""
-    return Robot(robot.model, robot.torque_limits, source=robot.source)
+    return robot.copy()
 
 
 def _format(vector: np.ndarray) -> str:

@@ -25,6 +25,7 @@ from agonist.sim.perturbations import Push, PushSchedule
 from agonist.sim.sensors import SensorModel
 from agonist.sim.trace import Trace
 from agonist.sim.world import World
+from agonist.telemetry import split_telemetry
 
 
 def physics_steps_per_tick(rate: float, timestep: float) -> int:
@@ -57,8 +58,18 @@ class _Recorder:
                                                   dtype=dtype)
         column[k] = value
 
-    def trace(self, completed: int, meta: dict) -> Trace:
-        return Trace({name: values[:completed] for name, values in self.columns.items()}, meta)
+    def trace(self, completed: int, meta: dict, telemetry_layout: Optional[list] = None) -> Trace:
+        columns = {name: values[:completed] for name, values in self.columns.items()}
+        packed = columns.pop(_PACKED_TELEMETRY, None)
+        if packed is not None:
+            columns.update(split_telemetry(packed, telemetry_layout))
+        return Trace(columns, meta)
+
+
+#: The column that holds a controller's whole telemetry vector per tick until the trace is built.
+_PACKED_TELEMETRY = "_telemetry"
+
+
 
 
 def simulate(world: World, controller, rate: float, duration: float, initial_q, initial_dq=None, *,
@@ -69,8 +80,9 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     Args:
         world: the simulated world (its timestep must divide the control period).
         controller: any object with ``torque(q, dq)`` (and ``torque(q, dq, force=...)`` when
-            the world has a force sensor); optional ``telemetry()`` -> dict of arrays and
-            ``stored_energy`` [J] are recorded too.
+            the world has a force sensor); its ``stored_energy`` [J] is recorded when it has one,
+            and its telemetry: ``telemetry_vector`` with ``telemetry_layout`` (an agonist
+            controller: one array write per tick) or else ``telemetry()`` -> dict of arrays.
         rate: control rate [Hz]; the controller is called exactly round(duration * rate) times.
         initial_q, initial_dq: the start state [rad, rad/s].
         sensors: noise, delay and drops (default ideal).
@@ -97,7 +109,8 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     fresh_kinematics = bool(world.environments)  # environment forces need this step's kinematics
     applies_forces = bool(world.environments) or bool(pushes)
     with_force = world.has_force_sensor
-    telemetry = getattr(controller, "telemetry", None)
+    layout = getattr(controller, "telemetry_layout", None)
+    telemetry = None if layout is not None else getattr(controller, "telemetry", None)
     recorder = _Recorder(ticks)
     put = recorder.put
     external_work = 0.0
@@ -126,7 +139,9 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
             if with_force:
                 put(k, "force_reading", force)
                 put(k, "force_measured", readings.force)
-            if telemetry is not None:
+            if layout is not None:
+                put(k, _PACKED_TELEMETRY, controller.telemetry_vector)
+            elif telemetry is not None:
                 for name, value in telemetry().items():
                     put(k, name, value)
             if hasattr(controller, "stored_energy"):
@@ -173,7 +188,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
             "robot_gravity_compensation": world.robot_gravity_compensation,
             "physics_steps_per_tick": steps, "ticks": ticks, "ticks_completed": completed,
             "interrupted": completed < ticks}
-    return recorder.trace(completed, meta)
+    return recorder.trace(completed, meta, layout)
 
 
 def _progress_bar(total: int):

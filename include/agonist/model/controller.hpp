@@ -1,0 +1,135 @@
+// agonist control tree, part 3: the root that runs one tick: the model update, the tree, the
+// fault checks and the telemetry, in one noexcept, allocation-free call.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "agonist/model/compositions.hpp"
+
+namespace agonist {
+
+/// What a tick reads: the measured joint state and the readings beside it.
+struct RobotState {
+  Eigen::VectorXd q;   ///< [rad]
+  Eigen::VectorXd dq;  ///< [rad/s]
+  /// The world's force reading [N or N m] for force feedback, valid when has_force.
+  double force = 0.0;
+  bool has_force = false;
+  /// Advances with every new measurement (the output stage's watchdog reads it).
+  std::uint64_t sequence = 0;
+};
+
+/// Where a block of the telemetry vector lives: telemetry()[offset, offset + size).
+struct TelemetrySlot {
+  std::string name;  ///< "task.<node name>.<field>", a repeated node name gets "#2", "#3"...
+  Eigen::Index offset;
+  Eigen::Index size;
+  bool boolean;
+  bool scalar;
+};
+
+/// The per-tick root over a tree: torque(state) updates the model, ticks the tree, and returns
+/// the composed torque, or the safe output with a latched fault reason:
+/// - the safe output is g(q) of the last good tick when the tree compensates gravity, else 0;
+/// - a fault latches until reset(): the first reason found is kept.
+/// The telemetry of every task lands in one preallocated vector per tick (telemetry()), laid
+/// out by telemetry_layout().
+class Controller {
+ public:
+  Controller(std::shared_ptr<RobotModel> model, NodePtr root) : model_(std::move(model)), root_(std::move(root)) {
+    if (!model_) throw ConfigError("Controller: model must not be null");
+    if (!root_) throw ConfigError("Controller: root must not be null");
+    if (root_->joints() != model_->nv()) detail::throw_size_error("Controller", "root joints", model_->nv(), root_->joints());
+    torque_ = safe_torque_ = Eigen::VectorXd::Zero(model_->nv());
+    compensates_gravity_ = root_->compensates_gravity();
+    std::vector<const Node*> nodes;
+    root_->telemetry_nodes(nodes);
+    Eigen::Index offset = 0;
+    std::vector<std::pair<std::string, int>> seen;
+    for (const Node* node : nodes) {
+      int count = 1;
+      for (auto& [name, times] : seen)
+        if (name == node->name()) count = ++times;
+      if (count == 1) seen.emplace_back(node->name(), 1);
+      const std::string prefix = "task." + node->name() + (count > 1 ? "#" + std::to_string(count) : "") + ".";
+      for (const TelemetryField& field : node->telemetry_fields()) {
+        layout_.push_back({prefix + field.name, offset, field.size, field.boolean, field.scalar});
+        offset += field.size;
+      }
+      writers_.push_back({node, offset - slot_size(node)});
+    }
+    telemetry_ = Eigen::VectorXd::Zero(offset);
+  }
+
+  /// One tick: the joint torque [N m], always finite.
+  const Eigen::VectorXd& torque(const RobotState& state) noexcept {
+    if (state.q.size() != model_->nq() || state.dq.size() != model_->nv()) return fail(FaultReason::size_mismatch);
+    if (!state.q.allFinite() || !state.dq.allFinite() || (state.has_force && !std::isfinite(state.force)))
+      return fail(FaultReason::non_finite_input);
+    model_->update(state.q, state.dq);
+    const TickContext context{*model_, state.force, state.has_force};
+    root_->update(context);
+    write_telemetry();
+    if (const FaultReason reason = root_->fault(); reason != FaultReason::none) return fail(reason);
+    if (!root_->torque().allFinite()) return fail(FaultReason::non_finite_output);
+    if (compensates_gravity_) safe_torque_ = model_->gravity();
+    if (fault_ != FaultReason::none) return torque_ = safe_torque_;
+    return torque_ = root_->torque();
+  }
+
+  /// The latched fault reason (none while healthy).
+  FaultReason fault() const noexcept { return fault_; }
+  /// Clears the fault and resets every law's state.
+  void reset() noexcept {
+    fault_ = FaultReason::none;
+    root_->reset();
+  }
+  /// Clears the latched reason only (the laws keep their state).
+  void clear_fault() noexcept { fault_ = FaultReason::none; }
+  /// The torque of the last tick.
+  const Eigen::VectorXd& last_torque() const noexcept { return torque_; }
+  double stored_energy() const noexcept { return root_->stored_energy(); }
+  const Eigen::VectorXd& telemetry() const noexcept { return telemetry_; }
+  const std::vector<TelemetrySlot>& telemetry_layout() const noexcept { return layout_; }
+  const RobotModel& model() const noexcept { return *model_; }
+  const std::shared_ptr<RobotModel>& shared_model() const noexcept { return model_; }
+  const NodePtr& root() const noexcept { return root_; }
+  bool compensates_gravity() const noexcept { return compensates_gravity_; }
+
+ private:
+  struct Writer {
+    const Node* node;
+    Eigen::Index offset;
+  };
+
+  static Eigen::Index slot_size(const Node* node) {
+    Eigen::Index size = 0;
+    for (const TelemetryField& field : node->telemetry_fields()) size += field.size;
+    return size;
+  }
+
+  void write_telemetry() noexcept {
+    for (const Writer& writer : writers_) writer.node->write_telemetry(telemetry_.data() + writer.offset);
+  }
+
+  const Eigen::VectorXd& fail(FaultReason reason) noexcept {
+    if (fault_ == FaultReason::none) fault_ = reason;
+    return torque_ = safe_torque_;
+  }
+
+  std::shared_ptr<RobotModel> model_;
+  NodePtr root_;
+  bool compensates_gravity_ = false;
+  FaultReason fault_ = FaultReason::none;
+  Eigen::VectorXd torque_, safe_torque_, telemetry_;
+  std::vector<TelemetrySlot> layout_;
+  std::vector<Writer> writers_;
+};
+
+}  // namespace agonist

@@ -1,0 +1,222 @@
+// agonist._core: the bindings of include/agonist/model/{tasks,compositions,controller}.hpp:
+// the control tree's nodes and its per-tick root. The Python control layer subclasses these.
+#include <cstdint>
+#include <limits>
+#include <memory>
+
+#include <nanobind/stl/shared_ptr.h>
+
+#include "agonist/model/controller.hpp"
+#include "common.hpp"
+
+namespace agonist::bindings {
+
+namespace {
+
+using Fic = FractalImpedance<Eigen::Dynamic>;
+using Impedance = LinearImpedance<Eigen::Dynamic>;
+
+/// A read-only NumPy view of a vector owned by `owner` (no copy).
+nb::ndarray<nb::numpy, const double> view(const Eigen::VectorXd& vector, nb::handle owner) {
+  const std::size_t shape[1] = {static_cast<std::size_t>(vector.size())};
+  return nb::ndarray<nb::numpy, const double>(vector.data(), 1, shape, owner);
+}
+
+RobotState make_state(const VectorRef& q, const VectorRef& dq, std::optional<double> force, std::uint64_t sequence) {
+  RobotState state;
+  state.q = q;
+  state.dq = dq;
+  state.has_force = force.has_value();
+  state.force = force.value_or(0.0);
+  state.sequence = sequence;
+  return state;
+}
+
+}  // namespace
+
+void bind_control(nb::module_& m) {
+  nb::enum_<FaultReason>(m, "FaultReason", "Why a tick fell back to its safe output (latched until reset).")
+      .value("none", FaultReason::none)
+      .value("non_finite_input", FaultReason::non_finite_input)
+      .value("size_mismatch", FaultReason::size_mismatch)
+      .value("non_finite_output", FaultReason::non_finite_output)
+      .value("law_fault", FaultReason::law_fault)
+      .value("projection_fault", FaultReason::projection_fault)
+      .value("missing_target", FaultReason::missing_target)
+      .value("missing_reading", FaultReason::missing_reading)
+      .value("stale_state", FaultReason::stale_state);
+
+  nb::enum_<Weighting>(m, "Weighting", "The weighting W of a nullspace projection (paper 002 Table I).")
+      .value("none", Weighting::none, "W^-1 = 0: N = I (a superposition).")
+      .value("identity", Weighting::identity, "W = I.")
+      .value("mass", Weighting::mass, "W = M(q) of the model, per tick.")
+      .value("matrix", Weighting::matrix, "A constant symmetric positive definite W (B_q, K_q, ...).");
+
+  nb::enum_<FrameAxis>(m, "FrameAxis", "A coordinate of a frame task, world-aligned.")
+      .value("x", FrameAxis::x).value("y", FrameAxis::y).value("z", FrameAxis::z)
+      .value("rx", FrameAxis::rx).value("ry", FrameAxis::ry).value("rz", FrameAxis::rz);
+
+  nb::class_<Node>(m, "Node", "A node of the control tree (a task or a composition).")
+      .def_prop_ro("name", &Node::name)
+      .def_prop_ro("nv", &Node::joints, "The number of joints its torque spans.")
+      .def_prop_ro("fault_reason", &Node::fault, "The first fault of this node or its parts.")
+      .def_prop_ro("stored_energy", &Node::stored_energy, "The storage of its laws at the last tick [J].")
+      .def_prop_ro("compensates_gravity", &Node::compensates_gravity)
+      .def("reset", &Node::reset, "Forgets the laws' state and clears faults.")
+      .def("last_torque", [](const Node& node) { return VectorX(node.torque()); },
+           "This node's torque at the last tick [N m].")
+      .def("own_telemetry", [](const Node& node) {
+             nb::list layout;
+             Eigen::Index size = 0;
+             for (const TelemetryField& field : node.telemetry_fields()) {
+               layout.append(nb::make_tuple(field.name, size, field.size, field.boolean, field.scalar));
+               size += field.size;
+             }
+             VectorX values = VectorX::Zero(size);
+             node.write_telemetry(values.data());
+             return nb::make_tuple(layout, values);
+           }, "(layout, values) of this node's own telemetry at the last tick (a copy).")
+      .def("tick", [](Node& node, const RobotModel& model, std::optional<double> force) {
+             node.update(TickContext{model, force.value_or(0.0), force.has_value()});
+             return VectorX(node.torque());
+           }, "model"_a, "force"_a = nb::none(),
+           "Ticks this node alone on the model's current state (after model.update) and returns its\n"
+           "torque [N m]; a Controller does this for a whole tree, with the fault checks.");
+
+  nb::class_<Task, Node>(m, "Task", "A node with a Jacobian: its torque is J^T h.")
+      .def_prop_ro("rows", &Task::rows, "The number of controlled coordinates.")
+      .def("jacobian", [](const Task& task) { return MatrixX(task.jacobian()); }, "J of the last tick (rows x nv).");
+
+  nb::class_<detail::LawTask, Task>(m, "LawTask", "A task driven by a core law.")
+      .def("error", [](const detail::LawTask& task) { return VectorX(task.error()); }, "e = x_d - x of the last tick.")
+      .def_prop_ro("reference_power", &detail::LawTask::reference_power, "h . v_d [W] of the last tick.");
+
+  nb::class_<FrameTask, detail::LawTask>(m, "FrameTask", "A law on a frame's (or a point's) coordinates.")
+      .def(nb::init<const RobotModel&, const std::string&, std::shared_ptr<Fic>, const std::vector<FrameAxis>&,
+                    const Vector3d&, OrientationError, std::string>(),
+           "model"_a, "frame"_a, "law"_a, "axes"_a, "offset"_a, "orientation"_a, "name"_a)
+      .def(nb::init<const RobotModel&, const std::string&, std::shared_ptr<Impedance>, const std::vector<FrameAxis>&,
+                    const Vector3d&, OrientationError, std::string>(),
+           "model"_a, "frame"_a, "law"_a, "axes"_a, "offset"_a, "orientation"_a, "name"_a)
+      .def("set_target_position", &FrameTask::set_target_position, "position"_a)
+      .def("set_target_rotation", &FrameTask::set_target_rotation, "rotation"_a)
+      .def("set_target_velocity", &FrameTask::set_target_velocity, "linear"_a, "angular"_a)
+      .def("set_axis_target", &FrameTask::set_axis_target, "axis"_a, "value"_a, "velocity"_a)
+      .def_prop_ro("target_position", [](const FrameTask& t) -> std::optional<Vector3d> {
+             if (!t.has_target_position()) return std::nullopt;
+             return t.target_position();
+           })
+      .def_prop_ro("target_rotation", [](const FrameTask& t) -> std::optional<Matrix3d> {
+             if (!t.has_target_rotation()) return std::nullopt;
+             return t.target_rotation();
+           })
+      .def_prop_ro("target_velocity", [](const FrameTask& t) { return Vector6d(t.target_twist()); },
+                   "[v_d; w_d] [m/s; rad/s].")
+      .def("measured_position", [](const FrameTask& t) { return Vector3d(t.position()); },
+           "The controlled point's position at the last tick [m].")
+      .def_prop_ro("frame_index", &FrameTask::frame);
+
+  nb::class_<JointTask, detail::LawTask>(m, "JointTask", "A law on joint coordinates.")
+      .def(nb::init<const RobotModel&, std::shared_ptr<Fic>, const std::vector<Eigen::Index>&, std::string>(),
+           "model"_a, "law"_a, "joints"_a, "name"_a)
+      .def(nb::init<const RobotModel&, std::shared_ptr<Impedance>, const std::vector<Eigen::Index>&, std::string>(),
+           "model"_a, "law"_a, "joints"_a, "name"_a)
+      .def("set_target_position", &JointTask::set_target, "position"_a)
+      .def("set_target_velocity", &JointTask::set_target_velocity, "velocity"_a)
+      .def("set_axis_target", &JointTask::set_axis_target, "axis"_a, "value"_a, "velocity"_a)
+      .def_prop_ro("target_position", [](const JointTask& t) -> std::optional<VectorX> {
+             if (!t.has_target()) return std::nullopt;
+             return t.target();
+           })
+      .def_prop_ro("target_velocity", [](const JointTask& t) { return VectorX(t.target_velocity()); });
+
+  nb::class_<GravityCompensation, Node>(m, "GravityCompensation", "tau = g(q) of the model.")
+      .def(nb::init<const RobotModel&>(), "model"_a);
+
+  nb::class_<detail::Composition, Node>(m, "Composition", "A node made of other nodes.")
+      .def_prop_ro("gravity_compensation", &detail::Composition::gravity_compensation);
+
+  nb::class_<Superposition, detail::Composition>(m, "Superposition", "tau = sum_i tau_i (+ g(q)).")
+      .def(nb::init<std::vector<NodePtr>, bool>(), "parts"_a, "gravity_compensation"_a = false);
+
+  using Projection = NullspaceProjectionNode;
+  nb::class_<detail::Projected<NullspaceProjection<>>, detail::Composition>(m, "_ProjectedOne");
+  nb::class_<Projection, detail::Projected<NullspaceProjection<>>>(
+      m, "NullspaceProjection", "tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T (paper 002).")
+      .def("__init__", [](Projection* self, std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
+                          Weighting weighting, std::optional<MatrixX> matrix, bool gravity_compensation,
+                          double singular_threshold, double max_damping) {
+             new (self) Projection(std::move(primary), std::move(secondary), weighting, matrix.value_or(MatrixX()),
+                                   gravity_compensation, ProjectionOptions{singular_threshold, max_damping});
+           }, "primary"_a, "secondary"_a, "weighting"_a, "matrix"_a = nb::none(), "gravity_compensation"_a = false,
+           "singular_threshold"_a = ProjectionOptions{}.singular_threshold,
+           "max_damping"_a = ProjectionOptions{}.max_damping)
+      .def("nullspace", [](const Projection& p) { return MatrixX(p.projector().nullspace()); }, "N of the last tick.")
+      .def_prop_ro("conditioning", [](const Projection& p) { return p.projector().conditioning(); },
+                   "sigma_max / sigma_min of J W^-1 J^T at the last tick.")
+      .def_prop_ro("generalized_inverse_transpose",
+                   [](const Projection& p) { return MatrixX(p.projector().generalized_inverse_transpose()); },
+                   "(J#)^T of the last tick (rows x nv).")
+      .def_prop_ro("damping", [](const Projection& p) { return p.projector().damping(); },
+                   "lambda^2 of the last tick (0 away from singularities).")
+      .def_prop_ro("weighting", &Projection::weighting);
+
+  nb::class_<detail::Projected<SuccessiveProjection>, detail::Composition>(m, "_ProjectedLevels");
+  nb::class_<Hierarchy, detail::Projected<SuccessiveProjection>>(
+      m, "Hierarchy", "Successive projection: tau = tau_1 + N_1 tau_2 + N_12 tau_3 + ... (+ g(q)).")
+      .def("__init__", [](Hierarchy* self, std::vector<std::vector<TaskPtr>> upper, std::vector<NodePtr> last,
+                          Weighting weighting, std::optional<MatrixX> matrix, bool gravity_compensation,
+                          double singular_threshold, double max_damping) {
+             new (self) Hierarchy(std::move(upper), std::move(last), weighting, matrix.value_or(MatrixX()),
+                                  gravity_compensation, ProjectionOptions{singular_threshold, max_damping});
+           }, "upper_levels"_a, "last_level"_a, "weighting"_a, "matrix"_a = nb::none(),
+           "gravity_compensation"_a = false, "singular_threshold"_a = ProjectionOptions{}.singular_threshold,
+           "max_damping"_a = ProjectionOptions{}.max_damping)
+      .def("nullspace", [](const Hierarchy& h, std::size_t k) {
+             if (static_cast<Eigen::Index>(k) + 1 >= h.projector().levels())
+               detail::throw_config_error("Hierarchy.nullspace", "k", "< levels - 1", static_cast<double>(k));
+             return MatrixX(h.projector().projector(k).nullspace());
+           }, "k"_a, "The projector into the nullspace of levels 1..k+1 at the last tick.")
+      .def_prop_ro("weighting", &Hierarchy::weighting);
+
+  nb::class_<ForceFeedback, Node>(m, "ForceFeedback",
+                                  "A task whose axis reference is adapted by haptic exploration (paper 001 Alg. 2).")
+      .def(nb::init<TaskPtr, double, double, Eigen::Index, double, double>(), "task"_a, "desired_force"_a,
+           "contact_offset"_a = 0.0, "axis"_a = 0, "sigma"_a = 0.01, "period"_a = 1e-3)
+      .def_prop_ro("period", &ForceFeedback::period)
+      .def_prop_ro("haptic", nb::overload_cast<>(&ForceFeedback::haptic), nb::rv_policy::reference_internal)
+      .def_prop_ro("axis", &ForceFeedback::axis);
+
+  nb::class_<Controller>(m, "Controller",
+                         "The per-tick root over a tree: torque(q, dq, force, sequence) updates the model,\n"
+                         "ticks the tree and returns the torque [N m], or the safe output (g(q) of the last\n"
+                         "good tick when the tree compensates gravity, else 0) with a latched fault_reason.")
+      .def(nb::init<std::shared_ptr<RobotModel>, NodePtr>(), "model"_a, "root"_a)
+      .def_static("_borrowing", [](std::shared_ptr<RobotModel> model, Node& root) {
+             return Controller(std::move(model), NodePtr(NodePtr(), &root));
+           }, "model"_a, "root"_a,
+           "A controller that does not own its root (the root must outlive it: for a composition that\n"
+           "keeps its own controller without a reference cycle).")
+      .def("torque", [](Controller& c, const VectorRef& q, const VectorRef& dq, std::optional<double> force,
+                        std::uint64_t sequence) {
+             return VectorX(c.torque(make_state(q, dq, force, sequence)));
+           }, "q"_a, "dq"_a, "force"_a = nb::none(), "sequence"_a = 0,
+           "One tick: q [rad], dq [rad/s], the force reading (None when the world has none) and the\n"
+           "state's sequence number. Returns the joint torque [N m]; always finite.")
+      .def_prop_ro("fault_reason", &Controller::fault)
+      .def("reset", &Controller::reset, "Clears the fault and resets every law.")
+      .def("clear_fault", &Controller::clear_fault, "Clears the latched reason only.")
+      .def_prop_ro("stored_energy", &Controller::stored_energy)
+      .def_prop_ro("compensates_gravity", &Controller::compensates_gravity)
+      .def_prop_ro("telemetry", [](nb::handle self) {
+             return view(nb::cast<const Controller&>(self).telemetry(), self);
+           }, "This tick's telemetry, one vector (a view, not a copy), laid out by telemetry_layout.")
+      .def_prop_ro("telemetry_layout", [](const Controller& c) {
+             nb::list layout;
+             for (const TelemetrySlot& slot : c.telemetry_layout())
+               layout.append(nb::make_tuple(slot.name, slot.offset, slot.size, slot.boolean, slot.scalar));
+             return layout;
+           }, "(name, offset, size, boolean, scalar) per block of the telemetry vector.");
+}
+
+}  // namespace agonist::bindings

@@ -1,0 +1,32 @@
+// agonist._core: the nanobind module. One bindings file per header (see this folder).
+#include "common.hpp"
+
+namespace agonist::bindings {
+void bind_profile(nb::module_& m);
+void bind_fic(nb::module_& m);
+void bind_sampled_data(nb::module_& m);
+void bind_impedance(nb::module_& m);
+void bind_composition(nb::module_& m);
+void bind_haptic(nb::module_& m);
+void bind_pose(nb::module_& m);
+void bind_robot_model(nb::module_& m);
+void bind_control(nb::module_& m);
+}  // namespace agonist::bindings
+
+NB_MODULE(_core, m) {
+  using namespace agonist;
+  using namespace agonist::bindings;
+  m.doc() = "agonist's C++ core, model layer and control tree.";
+  m.attr("__version__") = kVersion;
+  m.attr("PINOCCHIO_VERSION") = AGONIST_PINOCCHIO_VERSION;
+  nb::exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  bind_profile(m);
+  bind_fic(m);
+  bind_sampled_data(m);
+  bind_impedance(m);
+  bind_composition(m);
+  bind_haptic(m);
+  bind_pose(m);
+  bind_robot_model(m);
+  bind_control(m);
+}

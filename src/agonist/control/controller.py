@@ -1,0 +1,110 @@
+"""The per-tick root: one C++ call per control tick over a whole tree of tasks and compositions.
+
+A :class:`Controller` passes each tick's context (the model updated with the measured q, dq,
+and the readings beside them, such as the world's force reading) down the tree, so every node
+sees the same state however deeply it is nested. Its output is always finite: on any bad input
+or a fault of a part it returns the safe output (the model's g(q) of the last good tick when the
+tree compensates gravity, zero otherwise) and latches a :class:`~agonist.FaultReason`.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from agonist import _core
+from agonist._core import ConfigError, FaultReason
+from agonist.robot import as_vector
+from agonist.telemetry import split_telemetry
+
+
+def _nodes(node) -> list:
+    """The node and every part below it, in tree order."""
+    found = [node]
+    for part in getattr(node, "parts", lambda: [])():
+        found.extend(_nodes(part))
+    return found
+
+
+class Controller:
+    """Runs a tree (a task or a composition) once per tick.
+
+    Args:
+        root: the tree's root; every part must be built on the same Robot.
+
+    ``torque(q, dq, force=None, sequence=0)`` returns the joint torque [N m]. A task without a
+    target or a force feedback without a force reading raise ConfigError (a programming error,
+    not a fault of the robot); every other failure is a latched ``fault_reason``.
+    """
+
+    def __init__(self, root, _borrowed: bool = False):
+        self.root = None if _borrowed else root
+        self.robot = root.robot
+        self._nodes = _nodes(root)
+        for node in self._nodes:
+            if getattr(node, "robot", self.robot) is not self.robot:
+                raise ConfigError("Controller: every task must use the same Robot")
+        make = _core.Controller._borrowing if _borrowed else _core.Controller
+        self._tick = make(self.robot.model, root)
+        self._layout = [tuple(slot) for slot in self._tick.telemetry_layout]
+
+    def torque(self, q, dq, force: Optional[float] = None, sequence: int = 0) -> np.ndarray:
+        """Joint torques [N m] for the measured q [rad] and dq [rad/s]; always finite.
+
+        ``force`` is the world's force reading where it has one (force feedback, paper 001
+        Alg. 2); ``sequence`` numbers the measurement (the output stage's watchdog reads it)."""
+        owner = "Controller.torque"
+        q = as_vector(q, self.robot.nq, owner, "q")
+        dq = as_vector(dq, self.robot.nv, owner, "dq")
+        tau = self._tick.torque(q, dq, None if force is None else float(force), int(sequence))
+        reason = self._tick.fault_reason
+        if reason in (FaultReason.missing_target, FaultReason.missing_reading):
+            self._tick.clear_fault()
+            self._raise_for(reason)
+        return tau
+
+    def _raise_for(self, reason: FaultReason) -> None:
+        for node in self._nodes:
+            if node.fault_reason == reason and hasattr(node, "_require_target"):
+                node._require_target()
+        if reason == FaultReason.missing_reading:
+            raise ConfigError("ForceFeedback: the world has no force sensor (torque() got no force reading)")
+        raise ConfigError(f"Controller: a task has no target ({reason.name})")
+
+    @property
+    def fault_reason(self) -> FaultReason:
+        """The latched reason (``FaultReason.none`` while healthy)."""
+        return self._tick.fault_reason
+
+    @property
+    def fault(self) -> bool:
+        """True once a tick fell back to the safe output (latched until reset)."""
+        return self._tick.fault_reason != FaultReason.none
+
+    def reset(self) -> None:
+        """Clears the fault and resets every law's state."""
+        self._tick.reset()
+
+    @property
+    def stored_energy(self) -> float:
+        """The sum of the laws' storage functions at the last tick [J] (docs/theory.md, "Energy")."""
+        return self._tick.stored_energy
+
+    @property
+    def telemetry_vector(self) -> np.ndarray:
+        """This tick's telemetry as one float vector (a view into the C++ buffer, no copy): a
+        recorder writes it once per tick and splits it with ``telemetry_layout`` afterwards."""
+        return self._tick.telemetry
+
+    @property
+    def telemetry_layout(self) -> list:
+        """(name, offset, size, boolean, scalar) per block of ``telemetry_vector``."""
+        return self._layout
+
+    def telemetry(self) -> dict:
+        """Every task's telemetry, keyed ``task.<name>.<field>`` (a repeated name gets ``#2``...):
+        target and measured coordinates, error [m, rad], the storage [J] and the reference power
+        h . v_d [W]; for an FIC also, per axis, the phase (diverging), x_max (peak_error),
+        K_c (convergence_stiffness) and the force h [N, N m]."""
+        return split_telemetry(self._tick.telemetry, self._layout)
