@@ -1,6 +1,7 @@
 // Cost of the per-tick core calls, as ratios to a baseline measured in the same run: the bare
 // 6x7 J^T h product that every task-space controller pays anyway (the machine is shared and
-// noisy, so only ratios are meaningful). Rounds are interleaved and the median is reported.
+// noisy, so only ratios are meaningful). Rounds are interleaved and the median is reported; the
+// last line is one JSON object {"ratios": {call: ratio}}, as every benchmark of the project ends.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -34,6 +35,25 @@ double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
+/// `text` as a JSON string.
+std::string json_string(const std::string& text) {
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') quoted += '\\';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+/// `value` rounded to 3 decimals, written as Python's json writes a float (3.2, 1.0, 321.457).
+std::string json_ratio(double value) {
+  char digits[64];
+  std::snprintf(digits, sizeof digits, "%.3f", value);
+  std::string text = digits;
+  while (text.back() == '0' && text[text.size() - 2] != '.') text.pop_back();
+  return text;
+}
+
 }  // namespace
 
 int main() {
@@ -51,6 +71,17 @@ int main() {
   Eigen::Matrix<double, 7, 7> mass = Eigen::Matrix<double, 7, 7>::Identity();
   mass.topLeftCorner<3, 3>() += 0.2 * Eigen::Matrix3d::Ones();
   agonist::NullspaceProjection<6, 7> projection(6, 7);
+  agonist::ProjectionOptions eigen_path_only;
+  eigen_path_only.fast_path = false;
+  agonist::NullspaceProjection<6, 7> projection_eigen(6, 7, eigen_path_only);
+  for (int offset = 0; offset < 8; ++offset) {  // the Jacobians the projection cases cycle through
+    projection.update(jacobian + 1e-3 * offset * Matrix67::Ones(), mass);
+    projection_eigen.update(jacobian + 1e-3 * offset * Matrix67::Ones(), mass);
+    if (!projection.conditioning_is_estimate() || projection_eigen.conditioning_is_estimate()) {
+      std::fprintf(stderr, "bench_core: the projection cases would not time the paths they name\n");
+      return 1;
+    }
+  }
   const Vector7d joint_torque = Vector7d::Ones();
   Vector7d tau;
   // Inputs cycle through every branch of the profile and both phases.
@@ -84,8 +115,11 @@ int main() {
                               elbow.update(errors[i & 255].head<3>(), rates[i & 255].head<3>()));
          keep(tau);
        }, {}},
-      {"NullspaceProjection<6,7> update, W = M(q)", [&](int i) {
+      {"NullspaceProjection<6,7> update, W = M(q), fast path", [&](int i) {
          keep(projection.update(jacobian + 1e-3 * (i & 7) * Matrix67::Ones(), mass));
+       }, {}},
+      {"NullspaceProjection<6,7> update, W = M(q), eigen path forced", [&](int i) {
+         keep(projection_eigen.update(jacobian + 1e-3 * (i & 7) * Matrix67::Ones(), mass));
        }, {}},
       {"NullspaceProjection<6,7> update + project, W = I", [&](int i) {
          projection.update(jacobian + 1e-3 * (i & 7) * Matrix67::Ones());
@@ -100,7 +134,12 @@ int main() {
 
   const double baseline = median(cases[0].ns);
   std::printf("agonist core benchmark: median of %d rounds of %d calls; ratio = time / baseline\n", kRounds, kCalls);
-  std::printf("%-52s %10s %8s\n", "call", "ns/call", "ratio");
-  for (const Case& c : cases) std::printf("%-52s %10.2f %8.2f\n", c.name.c_str(), median(c.ns), median(c.ns) / baseline);
+  std::printf("%-62s %10s %8s\n", "call", "ns/call", "ratio");
+  std::string ratios;
+  for (const Case& c : cases) {
+    std::printf("%-62s %10.2f %8.2f\n", c.name.c_str(), median(c.ns), median(c.ns) / baseline);
+    ratios += (ratios.empty() ? "" : ", ") + json_string(c.name) + ": " + json_ratio(median(c.ns) / baseline);
+  }
+  std::printf("{\"ratios\": {%s}}\n", ratios.c_str());
   return 0;
 }

@@ -39,6 +39,12 @@ struct ProjectionOptions {
   /// singularities, continuous across the threshold, and bounded (never NaN) at them. With
   /// lambda^2_max = epsilon (the default) no damped eigenvalue falls below epsilon sigma_max.
   double max_damping = 1e-6;
+  /// Invert J W^-1 J^T through its Cholesky factor, skipping the eigen-decomposition, whenever
+  /// its 1-norm condition number (an upper bound of sigma_max / sigma_min) is below
+  /// 1 / (2 epsilon), where the damping is 0 anyway (NullspaceProjection::conditioning_is_estimate()
+  /// says which path ran). The projector is the same either way; false forces the
+  /// eigen-decomposition on every update (for comparisons).
+  bool fast_path = true;
 
   void validate(const std::string& owner) const {
     if (!std::isfinite(singular_threshold) || singular_threshold <= 0.0 || singular_threshold >= 1.0)
@@ -56,7 +62,20 @@ struct ProjectionOptions {
 /// The weighting is constant (set_weighting), per tick (update(J, W), e.g. the mass matrix), or
 /// given as its inverse (update_with_inverse). A non-finite input or a per-tick W that is not
 /// positive definite gives N = 0 (the secondary torque is dropped: a safe output) and latches
-/// fault(). Fixed sizes allocate nothing; the dynamic size allocates only at construction.
+/// fault(). Fixed sizes allocate nothing on either path below; the dynamic size allocates at
+/// construction and, on the eigen path only, Eigen's tridiagonalization takes a work vector of
+/// `rows` doubles from the heap on each update.
+///
+/// Two ways to the inverse of A = J W^-1 J^T share everything else (ProjectionOptions):
+/// - fast path: A = L L^T (Cholesky), A^-1 from the factor, and the 1-norm condition number
+///   kappa_1 = ||A||_1 ||A^-1||_1. A is symmetric, so sigma_max = rho(A) <= ||A||_1 and
+///   1 / sigma_min = rho(A^-1) <= ||A^-1||_1: kappa_2 = sigma_max / sigma_min <= kappa_1 (and
+///   kappa_1 <= rows kappa_2, the norms of a rows x rows matrix differing by at most sqrt(rows)).
+///   While kappa_1 is below 1 / epsilon by a margin, kappa_2 < 1 / epsilon, the damping is 0 and
+///   A^-1 is the exact inverse the eigen path would give.
+/// - eigen path: A = V diag(sigma) V^T and (A + lambda^2 I)^-1 = V diag(1 / (sigma + lambda^2)) V^T
+///   with the damping rule of ProjectionOptions, used when the Cholesky factor fails or kappa_1 is
+///   near or above 1 / epsilon.
 template <int Rows = Eigen::Dynamic, int Joints = Eigen::Dynamic>
 class NullspaceProjection {
  public:
@@ -68,7 +87,7 @@ class NullspaceProjection {
 
   /// A projector for `rows` task rows and `joints` joints, with W = I until told otherwise.
   NullspaceProjection(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options = {})
-      : options_(options), eigen_solver_(rows), llt_(joints) {
+      : options_(options), eigen_solver_(rows), task_llt_(rows), weighting_llt_(joints) {
     const std::string owner = "NullspaceProjection";
     options_.validate(owner);
     if (rows <= 0 || (Rows != Eigen::Dynamic && rows != Rows)) detail::throw_size_error(owner, "rows", Rows, rows);
@@ -147,9 +166,15 @@ class NullspaceProjection {
   const JointMatrix& nullspace() const noexcept { return nullspace_; }
   /// (J#)^T = (J W^-1 J^T)^-1 J W^-1 of the last update (rows x joints).
   const JacobianMatrix& generalized_inverse_transpose() const noexcept { return generalized_inverse_transpose_; }
-  /// sigma_max / sigma_min of J W^-1 J^T at the last update (inf when singular or faulted).
+  /// sigma_max / sigma_min of J W^-1 J^T at the last update (inf when singular or faulted); on
+  /// the fast path the 1-norm condition number instead (see conditioning_is_estimate()).
   double conditioning() const noexcept { return conditioning_; }
-  /// The damping lambda^2 used at the last update (0 away from singularities).
+  /// True when the last update took the fast path, so conditioning() is the 1-norm condition
+  /// number ||A||_1 ||A^-1||_1 of A = J W^-1 J^T (1 / rcond): an upper bound of sigma_max / sigma_min
+  /// and at most rows times it. False when conditioning() is sigma_max / sigma_min from the
+  /// eigenvalues (the eigen path) or inf after a fault.
+  bool conditioning_is_estimate() const noexcept { return conditioning_is_estimate_; }
+  /// The damping lambda^2 used at the last update (0 away from singularities, always 0 on the fast path).
   double damping() const noexcept { return damping_; }
   bool fault() const noexcept { return fault_; }
   void clear_fault() noexcept { fault_ = false; }
@@ -161,10 +186,10 @@ class NullspaceProjection {
  private:
   template <typename Matrix>
   bool invert(const Matrix& weighting) noexcept {
-    llt_.compute(weighting);
-    if (llt_.info() != Eigen::Success) return false;
+    weighting_llt_.compute(weighting);
+    if (weighting_llt_.info() != Eigen::Success) return false;
     inverse_weighting_.setIdentity();
-    llt_.solveInPlace(inverse_weighting_);
+    weighting_llt_.solveInPlace(inverse_weighting_);
     return inverse_weighting_.allFinite();
   }
 
@@ -177,23 +202,69 @@ class NullspaceProjection {
     fault_ = true;
     nullspace_.setZero();
     conditioning_ = std::numeric_limits<double>::infinity();
+    conditioning_is_estimate_ = false;
     return nullspace_;
   }
 
+  /// A = J W^-1 J^T, its (damped) inverse by either path, then (J#)^T = A^-1 J W^-1 and
+  /// N = I - J^T (J#)^T.
   const JointMatrix& compute(const Eigen::Ref<const JacobianMatrix>& jacobian) noexcept {
     if (!sizes_match(jacobian) || !jacobian.allFinite()) return fail();
     weighted_jacobian_.noalias() = jacobian * inverse_weighting_;
     task_matrix_.noalias() = weighted_jacobian_ * jacobian.transpose();
+    const bool inverted = (options_.fast_path && invert_well_conditioned_task_matrix()) ||
+                          invert_task_matrix_by_eigenvalues();
+    if (!inverted) return fail();
+    generalized_inverse_transpose_.noalias() = task_inverse_ * weighted_jacobian_;
+    nullspace_.setIdentity();
+    nullspace_.noalias() -= jacobian.transpose() * generalized_inverse_transpose_;
+    return nullspace_;
+  }
+
+  /// How far below 1 / epsilon the 1-norm condition number kappa_1 of A must stay for the fast
+  /// path. kappa_2 <= kappa_1 holds exactly for the symmetric A (class comment), and kappa_1 is
+  /// computed from A^-1 (formed anyway), not estimated, so kappa_1 < 1 / epsilon already implies
+  /// zero damping. What remains is rounding: both paths see the same computed A, and kappa_1 and
+  /// the eigenvalue ratio the eigen path would compare with epsilon are each accurate to about
+  /// rows kappa u (u = 1.1e-16: about 1e-9 relative at kappa = 1e6), which a factor of 2 covers
+  /// many times over. The price of the margin: kappa_1 in [1 / (2 epsilon), 1 / epsilon), where
+  /// the damping is certainly 0, still takes the eigen path. By kappa_1 <= rows kappa_2 the fast
+  /// path is certain for kappa_2 < 1 / (2 rows epsilon), 8e4 for a 6-D task at epsilon = 1e-6.
+  /// Eigen's LLT::rcond() is not used: it estimates ||A^-1||_1 from below (so it would need a
+  /// wider margin for its error), its triangular solves would add about the cost of forming A^-1
+  /// again, and it allocates its work vectors on every call for dynamic sizes.
+  static constexpr double fast_path_margin = 2.0;
+
+  /// The fast path: A^-1 from A = L L^T when kappa_1 = ||A||_1 ||A^-1||_1 < 1 / (margin epsilon).
+  /// False, leaving the decision to the eigen path, when the factor fails (A not numerically
+  /// positive definite, e.g. J = 0 or rank-deficient) or A is too close to the threshold.
+  bool invert_well_conditioned_task_matrix() noexcept {
+    task_llt_.compute(task_matrix_);
+    if (task_llt_.info() != Eigen::Success) return false;
+    task_inverse_.setIdentity();
+    task_llt_.solveInPlace(task_inverse_);
+    const double one_norm_conditioning = one_norm(task_matrix_) * one_norm(task_inverse_);
+    const bool well_conditioned = fast_path_margin * options_.singular_threshold * one_norm_conditioning < 1.0;
+    if (!well_conditioned) return false;  // a NaN kappa_1 too
+    conditioning_ = one_norm_conditioning;
+    conditioning_is_estimate_ = true;
+    damping_ = 0.0;
+    return true;
+  }
+
+  /// The eigen path: (A + lambda^2 I)^-1 from A = V diag(sigma) V^T with the damping rule of
+  /// ProjectionOptions; A^-1 = 0 (N = I) when A = 0. False when the decomposition fails.
+  bool invert_task_matrix_by_eigenvalues() noexcept {
+    conditioning_is_estimate_ = false;
     eigen_solver_.compute(task_matrix_);
-    if (eigen_solver_.info() != Eigen::Success) return fail();
+    if (eigen_solver_.info() != Eigen::Success) return false;
     const auto& eigenvalues = eigen_solver_.eigenvalues();  // ascending
     const double largest = eigenvalues[eigenvalues.size() - 1];
     if (!(largest > 0.0)) {  // J = 0: nothing to protect
-      generalized_inverse_transpose_.setZero();
-      nullspace_.setIdentity();
+      task_inverse_.setZero();
       conditioning_ = std::numeric_limits<double>::infinity();
       damping_ = 0.0;
-      return nullspace_;
+      return true;
     }
     const double smallest = std::max(eigenvalues[0], 0.0);
     const double threshold = options_.singular_threshold * largest;
@@ -204,17 +275,18 @@ class NullspaceProjection {
       inverse_eigenvalues_[i] = 1.0 / (std::max(eigenvalues[i], 0.0) + damping_);
     eigenvectors_scaled_.noalias() = eigen_solver_.eigenvectors() * inverse_eigenvalues_.asDiagonal();
     task_inverse_.noalias() = eigenvectors_scaled_ * eigen_solver_.eigenvectors().transpose();
-    generalized_inverse_transpose_.noalias() = task_inverse_ * weighted_jacobian_;
-    nullspace_.setIdentity();
-    nullspace_.noalias() -= jacobian.transpose() * generalized_inverse_transpose_;
-    return nullspace_;
+    return true;
   }
+
+  /// ||X||_1, the largest column sum of |X|.
+  static double one_norm(const TaskMatrix& matrix) noexcept { return matrix.cwiseAbs().colwise().sum().maxCoeff(); }
 
   ProjectionOptions options_;
   bool superposition_ = false;
   bool fault_ = false;
   double conditioning_ = 1.0;
   double damping_ = 0.0;
+  bool conditioning_is_estimate_ = false;
   JointMatrix inverse_weighting_;
   JointMatrix nullspace_;
   JacobianMatrix weighted_jacobian_;
@@ -224,14 +296,16 @@ class NullspaceProjection {
   TaskMatrix eigenvectors_scaled_;
   TaskVector inverse_eigenvalues_;
   Eigen::SelfAdjointEigenSolver<TaskMatrix> eigen_solver_;
-  Eigen::LLT<JointMatrix> llt_;
+  Eigen::LLT<TaskMatrix> task_llt_;
+  Eigen::LLT<JointMatrix> weighting_llt_;
 };
 
 /// A hierarchy of L levels by successive projection: each level's torque is projected into the
 /// nullspace of all higher levels together,
 ///   tau = tau_1 + N_{1} tau_2 + N_{1,2} tau_3 + ...,
 /// where N_{1..k} is the projector of the stacked Jacobian [J_1; ...; J_k]. The last level needs
-/// no Jacobian (it may be a joint-space task). Dynamic sizes; allocates only at construction.
+/// no Jacobian (it may be a joint-space task). Dynamic sizes; allocates at construction and
+/// only on levels that take the eigen path (NullspaceProjection), each level choosing its path.
 class SuccessiveProjection {
  public:
   /// `level_rows[k]`: the task rows of level k (k = 0 .. L-2); the last level has none.

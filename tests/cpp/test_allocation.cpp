@@ -1,8 +1,11 @@
 // No heap allocation inside a per-tick call: the global operator new is replaced by one that
-// counts, and every update path (fixed and dynamic sizes, faults, wrong sizes) runs between two
-// readings of the counter.
+// counts, and every update path (fixed and dynamic sizes, faults, wrong sizes, the projection's
+// fast path and its eigen-decomposition fallback) runs between two readings of the counter.
+// Eigen takes its buffers from malloc, not from operator new, so on glibc malloc is counted too,
+// for the projection's paths (the other calls are counted through operator new only).
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <new>
 
@@ -12,7 +15,32 @@
 
 namespace {
 std::atomic<long> allocations{0};
+std::atomic<long> mallocs{0};
 }
+
+#if defined(__GLIBC__)
+// glibc lets the executable define the malloc family and forward to its own implementation.
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* memory, std::size_t size);
+void* malloc(std::size_t size) noexcept {
+  ++mallocs;
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) noexcept {
+  ++mallocs;
+  return __libc_calloc(count, size);
+}
+void* realloc(void* memory, std::size_t size) noexcept {
+  ++mallocs;
+  return __libc_realloc(memory, size);
+}
+}
+constexpr bool counts_mallocs = true;
+#else
+constexpr bool counts_mallocs = false;
+#endif
 
 void* operator new(std::size_t size) {
   ++allocations;
@@ -62,8 +90,11 @@ TEST(Allocation, UpdatesDoNotAllocate) {
   agonist::NullspaceProjection<6, 7> projection(6, 7);
   agonist::NullspaceProjection<> projection_dynamic(6, 7);
   agonist::NullspaceProjection<3, 7> translation(3, 7);
+  agonist::NullspaceProjection<6, 7> near_singular(6, 7);
+  Eigen::Matrix<double, 6, 7> parallel_rows = jacobian;  // rows 4 and 5 nearly parallel: the eigen path
   agonist::SuccessiveProjection hierarchy({3, 2}, 7);
   level_torques.setOnes();
+  int fast_runs = 0, eigen_runs = 0;
 
   const long before = allocations.load();
   for (int k = 0; k < 2000; ++k) {
@@ -96,6 +127,10 @@ TEST(Allocation, UpdatesDoNotAllocate) {
     sink += projection_dynamic.update(jacobian_dynamic).sum();
     projection_dynamic.project(tau, tau2, tau_dynamic);
     sink += translation.update(jacobian.topRows<3>(), mass).sum() + tau_dynamic.sum();
+    fast_runs += projection.conditioning_is_estimate() + translation.conditioning_is_estimate();
+    parallel_rows.row(5) = parallel_rows.row(4) + 1e-6 * std::sin(t) * jacobian.row(0);
+    sink += near_singular.update(parallel_rows, mass).sum() + near_singular.damping();
+    eigen_runs += !near_singular.conditioning_is_estimate();
     hierarchy.update(stacked, mass_dynamic);
     sink += hierarchy.torque(level_torques).sum();
     fixed.axis(1).retune(agonist::ProfileParameters{agonist::ProfileKind::sigmoid, 4000.0 + k, 0.005, 0.006, 150, 20});
@@ -104,6 +139,46 @@ TEST(Allocation, UpdatesDoNotAllocate) {
   EXPECT_EQ(after - before, 0) << "allocations inside the control loop";
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_TRUE(fixed.fault());
+  EXPECT_EQ(fast_runs, 2 * 2000) << "the projections of a well-conditioned J take the fast path";
+  EXPECT_EQ(eigen_runs, 2000) << "nearly parallel rows take the eigen path";
+}
+
+TEST(Allocation, ProjectionPathsDoNotMalloc) {
+  // Both paths with fixed sizes and the fast path with dynamic sizes take nothing from malloc
+  // either. (The dynamic-size eigen path does: Eigen's tridiagonalization allocates a work vector.)
+  if (!counts_mallocs) GTEST_SKIP() << "malloc is counted on glibc only";
+  using Matrix67 = Eigen::Matrix<double, 6, 7>;
+  const Matrix67 jacobian = Matrix67::Random();
+  Matrix67 parallel_rows = jacobian;
+  Eigen::Matrix<double, 7, 7> mass = Eigen::Matrix<double, 7, 7>::Identity() * 2.0;
+  mass(0, 1) = mass(1, 0) = 0.3;
+  Eigen::MatrixXd jacobian_dynamic = jacobian, stacked = jacobian.topRows<5>();
+  const Eigen::MatrixXd mass_dynamic = mass;
+  agonist::NullspaceProjection<6, 7> fast(6, 7), near_singular(6, 7);
+  agonist::NullspaceProjection<3, 7> translation(3, 7);
+  agonist::NullspaceProjection<> fast_dynamic(6, 7);
+  agonist::SuccessiveProjection hierarchy({3, 2}, 7);
+  double sink = 0.0;
+  int fast_runs = 0, eigen_runs = 0;
+  const long before = mallocs.load();
+  for (int k = 0; k < 500; ++k) {
+    const double s = std::sin(1e-3 * k);
+    jacobian_dynamic(0, 0) = s;
+    parallel_rows.row(5) = parallel_rows.row(4) + 1e-6 * s * jacobian.row(0);
+    sink += fast.update(jacobian, mass).sum() + fast.update(jacobian).sum() +
+            translation.update(jacobian.topRows<3>(), mass).sum();
+    fast_runs += fast.conditioning_is_estimate() + translation.conditioning_is_estimate();
+    sink += near_singular.update(parallel_rows, mass).sum() + near_singular.update(parallel_rows).sum();
+    eigen_runs += !near_singular.conditioning_is_estimate();
+    sink += fast_dynamic.update(jacobian_dynamic, mass_dynamic).sum() + fast_dynamic.update(jacobian_dynamic).sum();
+    hierarchy.update(stacked, mass_dynamic);
+    fast_runs += fast_dynamic.conditioning_is_estimate() + hierarchy.projector(1).conditioning_is_estimate();
+  }
+  const long after = mallocs.load();
+  EXPECT_EQ(after - before, 0) << "mallocs inside the control loop";
+  EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_EQ(fast_runs, 4 * 500);
+  EXPECT_EQ(eigen_runs, 500);
 }
 
 TEST(Allocation, CounterSeesAllocations) {
@@ -111,6 +186,11 @@ TEST(Allocation, CounterSeesAllocations) {
   auto* vector = new Eigen::VectorXd(100);
   delete vector;
   EXPECT_GT(allocations.load() - before, 0) << "the counting operator new is in use";
+  if (!counts_mallocs) return;
+  const long mallocs_before = mallocs.load();
+  const Eigen::VectorXd buffer = Eigen::VectorXd::Zero(100);
+  EXPECT_GT(mallocs.load() - mallocs_before, 0) << "the counting malloc sees Eigen's buffers";
+  EXPECT_EQ(buffer.sum(), 0.0);
 }
 
 }  // namespace

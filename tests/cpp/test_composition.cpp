@@ -1,10 +1,14 @@
 // Identities of the compositions (SPEC 4): superposition is the sum of J^T h; for every
 // weighting (J#)^T N = 0 and N N = N; with W = M, J M^-1 N = 0; W^-1 = 0 gives N = I; the
 // damped inverse stays finite at singular Jacobians; successive projection protects every
-// higher level.
+// higher level. The fast path (Cholesky, 1-norm condition number) gives the projector of the
+// eigen path wherever it runs and hands near-singular task matrices to the damped eigen path.
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -44,6 +48,85 @@ MatrixXd random_spd(std::mt19937& rng, Eigen::Index n, double scale = 1.0) {
   VectorXd d(n);
   for (Eigen::Index i = 0; i < n; ++i) d[i] = scale * eigenvalue(rng);
   return q * d.asDiagonal() * q.transpose();
+}
+
+/// A random mass-matrix-like W: symmetric positive definite, largest eigenvalue in [1, 4] (kg m^2)
+/// and eigenvalues spread log-uniformly down to largest / `conditioning`.
+MatrixXd random_mass_matrix(std::mt19937& rng, Eigen::Index n, double conditioning) {
+  const MatrixXd q = random_matrix(rng, n, n).householderQr().householderQ();
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double largest = 1.0 + 3.0 * unit(rng);
+  VectorXd d(n);
+  d[0] = largest;
+  d[n - 1] = largest / conditioning;
+  for (Eigen::Index i = 1; i + 1 < n; ++i) d[i] = largest * std::pow(conditioning, -unit(rng));
+  return q * d.asDiagonal() * q.transpose();
+}
+
+/// J with rows `a` and `b` at a small angle: J(b) = J(a) + tilt * (a random row).
+MatrixXd nearly_parallel_rows(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols, Eigen::Index a,
+                              Eigen::Index b, double tilt) {
+  MatrixXd j = random_jacobian(rng, rows, cols);
+  j.row(b) = j.row(a) + tilt * random_matrix(rng, 1, cols);
+  return j;
+}
+
+double max_abs_difference(const MatrixXd& a, const MatrixXd& b) { return (a - b).cwiseAbs().maxCoeff(); }
+
+agonist::ProjectionOptions eigen_path_only() {
+  agonist::ProjectionOptions options;
+  options.fast_path = false;
+  return options;
+}
+
+/// Compares both paths on random J (singular values in [0.5, 2]) with the constant W = I and a
+/// per-tick mass-like W of conditioning up to 1e4, and returns the largest |N_fast - N_eigen|.
+/// kappa_2 <= kappa_1 <= rows kappa_2, so the fast path must run whenever the eigen path's
+/// kappa_2 < 1 / (2 rows epsilon), and wherever it runs the eigen path needs no damping.
+template <int Rows, int Joints>
+double compare_paths(std::mt19937& rng, Eigen::Index rows, Eigen::Index joints) {
+  SCOPED_TRACE(std::to_string(rows) + "x" + std::to_string(joints) +
+               (Rows == Eigen::Dynamic ? " dynamic" : " fixed"));
+  std::uniform_real_distribution<double> log_conditioning(0.0, 4.0);
+  const double epsilon = agonist::ProjectionOptions{}.singular_threshold;
+  const double certain_fast = 1.0 / (2.0 * static_cast<double>(rows) * epsilon);
+  double largest_difference = 0.0;
+  int trials = 0, fast_runs = 0;
+  const auto check = [&](const NullspaceProjection<Rows, Joints>& fast, const MatrixXd& n_fast,
+                         const NullspaceProjection<Rows, Joints>& eigen, const MatrixXd& n_eigen,
+                         const std::string& weighting) {
+    SCOPED_TRACE(weighting);
+    ++trials;
+    EXPECT_FALSE(fast.fault());
+    EXPECT_FALSE(eigen.fault());
+    EXPECT_FALSE(eigen.conditioning_is_estimate());
+    const double kappa_2 = eigen.conditioning();
+    if (kappa_2 < certain_fast) {
+      EXPECT_TRUE(fast.conditioning_is_estimate()) << "kappa_2 = " << kappa_2;
+    }
+    if (!fast.conditioning_is_estimate()) return;
+    ++fast_runs;
+    EXPECT_EQ(eigen.damping(), 0.0) << "the fast path ran where the eigen path damps";
+    EXPECT_EQ(fast.damping(), 0.0);
+    const double kappa_1 = fast.conditioning();
+    EXPECT_GE(kappa_1, kappa_2 * (1.0 - 1e-9)) << "kappa_2 <= kappa_1";
+    EXPECT_LE(kappa_1, static_cast<double>(rows) * kappa_2 * (1.0 + 1e-9)) << "kappa_1 <= rows kappa_2";
+    const double difference = max_abs_difference(n_fast, n_eigen);
+    EXPECT_LT(difference, 1e-9) << "kappa_2 = " << kappa_2;
+    EXPECT_LT(max_abs_difference(fast.generalized_inverse_transpose(), eigen.generalized_inverse_transpose()), 1e-9);
+    largest_difference = std::max(largest_difference, difference);
+  };
+  for (int trial = 0; trial < 100; ++trial) {
+    const MatrixXd j = random_jacobian(rng, rows, joints);
+    const MatrixXd mass = random_mass_matrix(rng, joints, std::pow(10.0, log_conditioning(rng)));
+    NullspaceProjection<Rows, Joints> fast(rows, joints), eigen(rows, joints, eigen_path_only());
+    const MatrixXd n_identity_fast = fast.update(j), n_identity_eigen = eigen.update(j);
+    check(fast, n_identity_fast, eigen, n_identity_eigen, "W = I");
+    const MatrixXd n_mass_fast = fast.update(j, mass), n_mass_eigen = eigen.update(j, mass);
+    check(fast, n_mass_fast, eigen, n_mass_eigen, "W = M");
+  }
+  EXPECT_GT(fast_runs, trials * 3 / 4) << "most of these J and W are far from singular";
+  return largest_difference;
 }
 
 TEST(Superposition, EqualsTheSumOfEachTasksTorque) {
@@ -123,6 +206,80 @@ TEST(NullspaceProjection, DampedInverseStaysFiniteAtSingularities) {
   EXPECT_GT(near.damping(), 0.0);
 }
 
+TEST(NullspaceProjection, FastPathMatchesTheEigenPath) {
+  std::mt19937 rng(8);
+  const double largest_difference = std::max({compare_paths<6, 7>(rng, 6, 7), compare_paths<3, 7>(rng, 3, 7),
+                                              compare_paths<Eigen::Dynamic, Eigen::Dynamic>(rng, 6, 7),
+                                              compare_paths<Eigen::Dynamic, Eigen::Dynamic>(rng, 3, 7),
+                                              compare_paths<Eigen::Dynamic, Eigen::Dynamic>(rng, 4, 9)});
+  std::ostringstream observed;
+  observed << largest_difference;
+  RecordProperty("max_abs_N_fast_minus_N_eigen", observed.str());
+}
+
+TEST(NullspaceProjection, FastPathIsAnExactProjector) {
+  // kappa_2 of A <= (sigma_max(J) / sigma_min(J))^2 kappa(M) <= 16e3 < 1 / (2 rows epsilon): the
+  // fast path is certain.
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 50; ++trial) {
+    for (Eigen::Index rows : {6, 3}) {
+      const MatrixXd j = random_jacobian(rng, rows, 7), mass = random_mass_matrix(rng, 7, 1e3);
+      NullspaceProjection<> projection(rows, 7);
+      const MatrixXd n = projection.update(j, mass);
+      ASSERT_TRUE(projection.conditioning_is_estimate());
+      EXPECT_EQ(projection.damping(), 0.0);
+      const MatrixXd jsharp_t = projection.generalized_inverse_transpose();
+      const double scale = 1.0 + n.norm();
+      EXPECT_LT((n * n - n).norm(), 1e-9 * scale) << "N N = N";
+      EXPECT_LT((jsharp_t * n).norm(), 1e-9 * scale) << "(J#)^T N = 0";
+      EXPECT_LT((jsharp_t * j.transpose() - MatrixXd::Identity(rows, rows)).norm(), 1e-9) << "(J#)^T J^T = I";
+      EXPECT_LT((j * mass.inverse() * n).norm(), 1e-9 * scale * mass.inverse().norm()) << "J M^-1 N = 0";
+    }
+  }
+}
+
+TEST(NullspaceProjection, NearlyParallelRowsTakeTheDampedEigenPath) {
+  std::mt19937 rng(10);
+  for (double tilt : {1e-4, 1e-6, 1e-9}) {
+    const MatrixXd j = nearly_parallel_rows(rng, 6, 7, 4, 5, tilt), mass = random_mass_matrix(rng, 7, 1e2);
+    NullspaceProjection<6, 7> fixed(6, 7), fixed_eigen(6, 7, eigen_path_only());
+    NullspaceProjection<> dynamic(6, 7);
+    const MatrixXd n = fixed.update(j, mass);
+    EXPECT_FALSE(fixed.conditioning_is_estimate()) << "tilt " << tilt;
+    EXPECT_GT(fixed.damping(), 0.0);
+    EXPECT_GT(fixed.conditioning(), 1.0 / fixed.options().singular_threshold);
+    EXPECT_TRUE(n.allFinite());
+    EXPECT_TRUE(fixed.generalized_inverse_transpose().allFinite());
+    EXPECT_FALSE(fixed.fault());
+    EXPECT_EQ(max_abs_difference(n, fixed_eigen.update(j, mass)), 0.0) << "the fallback is the eigen path itself";
+    EXPECT_LT(max_abs_difference(n, dynamic.update(j, mass)), 1e-12);
+    EXPECT_FALSE(dynamic.conditioning_is_estimate());
+  }
+}
+
+TEST(NullspaceProjection, TheFastPathHandsOverBeforeTheDampingStarts) {
+  // Tilting two rows together drives kappa_2 of A from about 1e2 to 1e12: the projector starts
+  // on the fast path, leaves it once (before the eigen path would damp) and never returns.
+  std::mt19937 rng(11);
+  const MatrixXd base = random_jacobian(rng, 6, 7), direction = random_matrix(rng, 1, 7);
+  const MatrixXd mass = random_mass_matrix(rng, 7, 10.0);
+  NullspaceProjection<6, 7> projection(6, 7), eigen(6, 7, eigen_path_only());
+  std::vector<bool> fast;
+  for (double log_tilt = 0.0; log_tilt >= -6.0; log_tilt -= 0.1) {
+    MatrixXd j = base;
+    j.row(5) = j.row(4) + std::pow(10.0, log_tilt) * direction;
+    const MatrixXd n = projection.update(j, mass), n_eigen = eigen.update(j, mass);
+    fast.push_back(projection.conditioning_is_estimate());
+    if (fast.back()) {
+      EXPECT_EQ(eigen.damping(), 0.0) << "tilt 1e" << log_tilt;
+    }
+    EXPECT_LT(max_abs_difference(n, n_eigen), 1e-6 * (1.0 + n_eigen.cwiseAbs().maxCoeff())) << "tilt 1e" << log_tilt;
+  }
+  ASSERT_TRUE(fast.front());
+  EXPECT_FALSE(fast.back());
+  EXPECT_TRUE(std::is_sorted(fast.rbegin(), fast.rend())) << "one hand-over from the fast to the eigen path";
+}
+
 TEST(NullspaceProjection, BadInputsFaultWithNullProjector) {
   std::mt19937 rng(6);
   const MatrixXd j = random_matrix(rng, 6, 7);
@@ -181,6 +338,23 @@ TEST(SuccessiveProjection, EachLevelIsProtectedFromAllLowerOnes) {
   EXPECT_LT((hierarchy.torque(torques) - torques.rowwise().sum()).norm(), 1e-12);
   EXPECT_EQ(hierarchy.torque(MatrixXd::Ones(7, 2)).norm(), 0.0);
   EXPECT_TRUE(hierarchy.fault());
+}
+
+TEST(SuccessiveProjection, LevelsTakeTheFastPathWithTheEigenPathsProjectors) {
+  // Every prefix of the stacked J keeps its singular values in [0.5, 2], so each level's kappa_2
+  // <= 16e3 < 1 / (2 rows epsilon): every level takes the fast path.
+  std::mt19937 rng(12);
+  const MatrixXd stacked = random_jacobian(rng, 5, 7), mass = random_mass_matrix(rng, 7, 1e3);
+  SuccessiveProjection fast({3, 2}, 7), eigen({3, 2}, 7, eigen_path_only());
+  fast.update(stacked, mass);
+  eigen.update(stacked, mass);
+  const MatrixXd torques = random_matrix(rng, 7, 3);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_TRUE(fast.projector(k).conditioning_is_estimate()) << "level " << k;
+    EXPECT_FALSE(eigen.projector(k).conditioning_is_estimate());
+    EXPECT_LT(max_abs_difference(fast.projector(k).nullspace(), eigen.projector(k).nullspace()), 1e-9);
+  }
+  EXPECT_LT(max_abs_difference(fast.torque(torques), eigen.torque(torques)), 1e-9);
 }
 
 }  // namespace
