@@ -133,13 +133,27 @@ class FicAxis {
     if (diverging_) {
       peak_error_ = now;
       convergence_stiffness_ = 0.0;
+      convergence_stiffness_current_ = false;
       force_ = held_force(now, step);
     } else {
-      convergence_stiffness_ = convergence_stiffness_at(peak_error_);
-      const double point = std::clamp(now + 0.5 * step, std::min(0.0, peak_error_), std::max(0.0, peak_error_));
+      // K_c depends only on x_max, the profile and the rule, which change only on a diverging
+      // tick, a retune or a configure: it is computed on the first converging tick after those.
+      if (!convergence_stiffness_current_) {
+        convergence_stiffness_ = convergence_stiffness_at(peak_error_);
+        convergence_stiffness_current_ = true;
+      }
+      // The spring's point clamped into [min(0, x_max), max(0, x_max)], and the original rule's
+      // |h| <= F_max, written with min/max of values so that they compile without branches.
+      const double low = peak_error_ < 0.0 ? peak_error_ : 0.0, high = peak_error_ > 0.0 ? peak_error_ : 0.0;
+      const double path_midpoint = now + 0.5 * step;
+      const double below_high = path_midpoint > high ? high : path_midpoint;
+      const double point = below_high < low ? low : below_high;
       force_ = convergence_stiffness_ * (point - 0.5 * peak_error_);
-      if (options_.rule == ConvergenceRule::original)
-        force_ = std::clamp(force_, -profile_.max_force(), profile_.max_force());
+      if (options_.rule == ConvergenceRule::original) {
+        const double limit = profile_.max_force();
+        const double below_limit = force_ > limit ? limit : force_;
+        force_ = below_limit < -limit ? -limit : below_limit;
+      }
     }
     error_ = now;
     force_ -= options_.damping * velocity;
@@ -165,7 +179,10 @@ class FicAxis {
   }
 
   /// Replaces the profile between ticks; the phase and x_max are kept.
-  void retune(const Profile& profile) noexcept { profile_ = profile; }
+  void retune(const Profile& profile) noexcept {
+    profile_ = profile;
+    convergence_stiffness_current_ = false;
+  }
 
   /// Replaces the profile from raw numbers without throwing (for a real-time loop). Invalid
   /// numbers keep the old profile, latch the fault and return false.
@@ -175,6 +192,7 @@ class FicAxis {
       return false;
     }
     profile_ = Profile(parameters);
+    convergence_stiffness_current_ = false;
     return true;
   }
 
@@ -186,6 +204,7 @@ class FicAxis {
       return false;
     }
     options_ = options;
+    convergence_stiffness_current_ = false;
     return true;
   }
 
@@ -193,6 +212,7 @@ class FicAxis {
   void reset() noexcept {
     diverging_ = true;
     peak_error_ = error_ = force_ = convergence_stiffness_ = 0.0;
+    convergence_stiffness_current_ = false;
     fault_ = false;
   }
 
@@ -213,12 +233,15 @@ class FicAxis {
 
  private:
   /// The phase test with the bound (see the class comment).
+  /// The tests are combined with & and | rather than && and ||: on noisy inputs each of them is
+  /// unpredictable, and one branch on the result costs less than a branch per test.
   bool diverging_phase(double error, double error_rate) const noexcept {
     const bool at_rest = std::abs(error_rate) < options_.rest_band;
-    bool diverging = error * error_rate > 0.0;
-    if (at_rest) diverging = options_.rest_phase == RestPhase::diverging || diverging_;
-    const bool within_spring = error * peak_error_ >= 0.0 && std::abs(error) <= std::abs(peak_error_);
-    return diverging || !within_spring;
+    const bool growing = error * error_rate > 0.0;
+    const bool rest_diverging = (options_.rest_phase == RestPhase::diverging) | diverging_;
+    const bool diverging = (at_rest & rest_diverging) | (!at_rest & growing);
+    const bool within_spring = (error * peak_error_ >= 0.0) & (std::abs(error) <= std::abs(peak_error_));
+    return diverging | !within_spring;
   }
 
   double held_force(double error, double step) const noexcept {
@@ -236,6 +259,8 @@ class FicAxis {
   double error_ = 0.0;
   double force_ = 0.0;
   double convergence_stiffness_ = 0.0;
+  /// Whether convergence_stiffness_ is K_c of the current x_max, profile and rule.
+  bool convergence_stiffness_current_ = false;
   bool fault_ = false;
 };
 

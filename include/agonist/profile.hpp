@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -61,21 +62,45 @@ class Profile {
   }
 
   /// F(e) [N or N m] for an error e [m or rad]. NaN in gives NaN out.
+  ///
+  /// The linear branch is one rounding of K0 e, the saturated one exact. The sigmoid branch uses
+  /// plain exp: with u = (|e| - x0)/b, F = dF (1 - exp(-u)) + K0 x0 is well conditioned in
+  /// absolute terms. With the unit roundoff r = 2^-53 and exp within one ulp:
+  /// u carries a relative error <= 3r (the subtraction, the rounded 1/b, the product), which moves
+  /// 1 - exp(-u) by at most u exp(-u) 3r <= 3r/e; exp(-u) adds <= 2r; 1 - exp(-u) is exact for
+  /// exp(-u) >= 1/2 (Sterbenz) and adds <= r otherwise, so 1 - exp(-u) is within 4r absolutely.
+  /// With |dF| <= max(F_max, K0 x0) = peak_force(), the roundings of dF (2r), of dF (1 - exp(-u))
+  /// (r), of K0 x0 (r) and of the sum (r, as |F| <= peak_force() on this branch):
+  ///   |F_computed - F(e)| <= 9 r peak_force() < 1e-15 peak_force().
+  /// Where u is tiny, 1 - exp(-u) has lost its relative precision, but there F is dominated by
+  /// K0 x0 and the absolute bound still holds; relative to F it is 9 r peak_force() / (K0 x0)
+  /// near x0. expm1 (about twice the cost of exp) would only restore the relative precision of
+  /// the small term dF (1 - exp(-u)) there.
+  ///
+  /// The sigmoid branch is chosen by one comparison (in_sigmoid_branch), and the linear or
+  /// saturated value is then selected: on inputs that jump between branches from tick to tick each
+  /// mispredicted branch costs about as much as the arithmetic. A NaN takes K0 e (NaN).
   double force(double e) const noexcept {
-    if (std::isnan(e) || parameters_.kind == ProfileKind::linear) return k0_ * e;
+    if (parameters_.kind == ProfileKind::linear) return k0_ * e;
     const double magnitude = std::abs(e);
-    if (magnitude < x0_) return k0_ * e;
-    if (magnitude < xb_) return std::copysign(df_ * -std::expm1(-(magnitude - x0_) / b_) + k0_ * x0_, e);
-    return std::copysign(fmax_, e);
+    if (in_sigmoid_branch(magnitude))
+      return std::copysign(df_ * (1.0 - std::exp((x0_ - magnitude) * inverse_b_)) + k0x0_, e);
+    const double linear = k0_ * e, saturated = std::copysign(fmax_, e);
+    return magnitude >= x0_ ? saturated : linear;
   }
 
   /// E(e) [J], the exact integral of F from 0 to e (paper 000 eq. 7). NaN in gives NaN out.
+  ///
+  /// Written as F_max |e| + (K0 x0^2 / 2 - F_max x0) + b dF expm1(-u), u = (min(|e|, xb) - x0)/b:
+  /// expm1 keeps the last term's relative precision where u is tiny, which the storage and energy
+  /// balance (differences of E over one tick) need. Beyond xb the last term is the constant
+  /// b dF expm1(-(xb - x0)/b), computed once by the same operations.
   double energy(double e) const noexcept {
     if (std::isnan(e) || parameters_.kind == ProfileKind::linear) return 0.5 * k0_ * e * e;
     const double magnitude = std::abs(e);
     if (magnitude < x0_) return 0.5 * k0_ * e * e;
-    const double excess = std::min(magnitude, xb_) - x0_;
-    return fmax_ * magnitude + energy_offset_ + std::expm1(-excess / b_) * b_ * df_;
+    if (magnitude >= xb_) return fmax_ * magnitude + energy_offset_ + saturated_energy_term_;
+    return fmax_ * magnitude + energy_offset_ + std::expm1(-(magnitude - x0_) / b_) * b_ * df_;
   }
 
   /// F applied elementwise to an Eigen array or vector expression.
@@ -111,6 +136,15 @@ class Profile {
   }
 
  private:
+  /// x0 <= magnitude < xb for a magnitude >= 0 (false for a NaN), with one unsigned comparison
+  /// and so one branch: non-negative doubles are ordered like their bit patterns read as unsigned
+  /// integers, and bits(magnitude) - bits(x0) wraps to a huge value below x0.
+  bool in_sigmoid_branch(double magnitude) const noexcept {
+    std::uint64_t bits;
+    std::memcpy(&bits, &magnitude, sizeof bits);
+    return bits - linear_limit_bits_ < sigmoid_width_bits_;
+  }
+
   static const char* owner_name(ProfileKind kind) noexcept {
     return kind == ProfileKind::sigmoid ? "Sigmoid" : "Linear";
   }
@@ -141,8 +175,15 @@ class Profile {
     xb_ = p.saturation;
     fmax_ = p.max_force;
     b_ = (xb_ - x0_) / p.shape;
-    df_ = fmax_ - k0_ * x0_;
+    inverse_b_ = 1.0 / b_;
+    std::uint64_t saturation_bits;
+    std::memcpy(&linear_limit_bits_, &x0_, sizeof linear_limit_bits_);
+    std::memcpy(&saturation_bits, &xb_, sizeof saturation_bits);
+    sigmoid_width_bits_ = saturation_bits - linear_limit_bits_;
+    k0x0_ = k0_ * x0_;
+    df_ = fmax_ - k0x0_;
     energy_offset_ = -fmax_ * x0_ + 0.5 * k0_ * x0_ * x0_;
+    saturated_energy_term_ = std::expm1(-(xb_ - x0_) / b_) * b_ * df_;
   }
 
   ProfileParameters parameters_;
@@ -150,9 +191,14 @@ class Profile {
   double x0_ = 0.0;
   double xb_ = 0.0;
   double fmax_ = 0.0;
-  double b_ = 1.0;
-  double df_ = 0.0;
+  double b_ = 1.0;          ///< b = (x_b - x_0) / S
+  double inverse_b_ = 1.0;  ///< 1 / b, so that F multiplies instead of dividing
+  double k0x0_ = 0.0;       ///< K_0 x_0, the force at the end of the linear region
+  double df_ = 0.0;         ///< dF = F_max - K_0 x_0
+  std::uint64_t linear_limit_bits_ = 0;   ///< the bit pattern of x_0
+  std::uint64_t sigmoid_width_bits_ = 0;  ///< bits(x_b) - bits(x_0); 0 (no sigmoid) for a linear profile
   double energy_offset_ = 0.0;
+  double saturated_energy_term_ = 0.0;  ///< b dF expm1(-(x_b - x_0)/b), the last term of E beyond x_b
 };
 
 /// The sigmoidal profile of paper 000 eq. 6 (see Profile).

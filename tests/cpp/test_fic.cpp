@@ -207,6 +207,37 @@ TEST(FractalImpedance, RetuningKeepsTheState) {
   EXPECT_EQ(axis.peak_error(), 0.0055);
 }
 
+TEST(FractalImpedance, ConvergenceStiffnessFollowsARetuneOrConfigureDuringConvergence) {
+  // K_c is computed on the first converging tick and kept while x_max stays; a retune or a
+  // configure in the middle of a convergence gives the new profile's or rule's K_c on the next tick.
+  const Sigmoid first(5000, 0.005, 0.006, 150), second(2000, 0.004, 0.008, 100);
+  const double x_max = 0.0055;
+  FicAxis axis(first, with_rule(ConvergenceRule::antagonist));
+  force_at_switch(axis, x_max);
+  const double first_stiffness = axis.convergence_stiffness();
+  EXPECT_EQ(first_stiffness, axis.convergence_stiffness_at(x_max));
+  EXPECT_EQ(axis.update(0.004, -x_max, 0.0), first_stiffness * (0.004 - 0.5 * x_max));
+  EXPECT_EQ(axis.convergence_stiffness(), first_stiffness);
+
+  axis.retune(second);
+  double h = axis.update(0.0035, -x_max, 0.0);
+  ASSERT_FALSE(axis.diverging());
+  EXPECT_EQ(axis.convergence_stiffness(), 2.0 * second.force(x_max) / x_max);
+  EXPECT_EQ(h, axis.convergence_stiffness() * (0.0035 - 0.5 * x_max));
+
+  ASSERT_TRUE(axis.configure(with_rule(ConvergenceRule::original)));
+  axis.update(0.003, -x_max, 0.0);
+  ASSERT_FALSE(axis.diverging());
+  EXPECT_EQ(axis.convergence_stiffness(), 4.0 * second.energy(x_max) / (x_max * x_max));
+
+  const ProfileParameters third{ProfileKind::sigmoid, 1000.0, 0.002, 0.01, 50.0, 20.0};
+  ASSERT_TRUE(axis.retune(third));
+  h = axis.update(0.0025, -x_max, 0.0);
+  ASSERT_FALSE(axis.diverging());
+  EXPECT_EQ(axis.convergence_stiffness(), 4.0 * Profile(third).energy(x_max) / (x_max * x_max));
+  EXPECT_EQ(h, axis.convergence_stiffness() * (0.0025 - 0.5 * x_max));
+}
+
 TEST(FractalImpedance, HoldAveragedForceDoesTheWorkOfTheEnergyChange) {
   const Sigmoid p(5000, 0.005, 0.006, 150);
   FicOptions options;

@@ -1,6 +1,8 @@
 // Properties of the force profiles (SPEC 1): energy is the integral of force, continuity, the
-// documented jump at x_b, the bound on |F|, symmetry, and validation messages.
+// documented jump at x_b, the bound on |F|, symmetry, the rounding bound of the exp form of F,
+// and validation messages.
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -45,6 +47,79 @@ TEST(Profile, EnergyDerivativeIsForceInEveryBranch) {
       const double derivative = (p.energy(e + step) - p.energy(e - step)) / (2.0 * step);
       EXPECT_NEAR(derivative, p.force(e), 1e-6 * p.peak_force()) << "e = " << e;
     }
+  }
+}
+
+/// A dense grid over [-1.5 xb, 1.5 xb] (every branch, both signs), plus errors x0 + u b for u
+/// from 1e-13 to S (where 1 - exp(-u) has lost its relative precision), x0 itself, and the
+/// doubles next to x0 and xb.
+std::vector<double> dense_grid(const Profile& p) {
+  const double x0 = p.linear_limit(), xb = p.saturation(), b = (xb - x0) / p.shape();
+  std::vector<double> grid;
+  constexpr int kPoints = 20000;
+  for (int i = 0; i <= kPoints; ++i) grid.push_back(1.5 * xb * (2.0 * i / kPoints - 1.0));
+  for (double u = 1e-13; u < p.shape(); u *= 1.1) grid.push_back(x0 + u * b);
+  for (double edge : {x0, xb})
+    for (double e : {std::nextafter(edge, 0.0), edge, std::nextafter(edge, 2.0 * edge)}) grid.push_back(e);
+  const std::size_t positive = grid.size();
+  for (std::size_t i = 0; i < positive; ++i) grid.push_back(-grid[i]);
+  return grid;
+}
+
+/// F(e) of eq. 6 in long double from the same double parameters, with the branch chosen by the
+/// same double comparisons as Profile::force.
+long double reference_force(const Profile& p, double e) {
+  const long double k0 = p.stiffness(), x0 = p.linear_limit(), xb = p.saturation(), f_max = p.max_force();
+  const long double magnitude = std::abs(static_cast<long double>(e)), sign = e < 0.0 ? -1.0L : 1.0L;
+  if (std::abs(e) < p.linear_limit()) return k0 * e;
+  if (std::abs(e) >= p.saturation()) return sign * f_max;
+  const long double b = (xb - x0) / static_cast<long double>(p.shape());
+  return sign * ((f_max - k0 * x0) * -std::expm1(-(magnitude - x0) / b) + k0 * x0);
+}
+
+TEST(Profile, ForceWithinItsRoundingBoundOfALongDoubleReference) {
+  // The bound stated at Profile::force: 9 r peak_force() with r = 2^-53, plus the reference's
+  // own rounding (a few long double epsilons of peak_force()).
+  const double r = std::numeric_limits<double>::epsilon() / 2.0;
+  const long double reference_rounding = 8.0L * std::numeric_limits<long double>::epsilon();
+  for (const Profile& p : table_profiles()) {
+    const long double tolerance = (9.0L * r + reference_rounding) * p.peak_force();
+    for (double e : dense_grid(p)) {
+      const long double error = std::abs(static_cast<long double>(p.force(e)) - reference_force(p, e));
+      ASSERT_LE(error, tolerance) << "e = " << e << ", K0 = " << p.stiffness() << ", x0 = " << p.linear_limit();
+    }
+  }
+}
+
+TEST(Profile, ForceIsTheDerivativeOfEnergyOnADenseGrid) {
+  // Central difference over [e - h, e + h]: (E(e + h) - E(e - h)) / 2h = F(e) + h^2 F''(xi) / 6,
+  // with |F''| <= |dF| / b^2 on the sigmoid branch and 0 on the others. In floating point, each
+  // E is within c r E_scale (E_scale = F_max |e| + |K0 x0^2 / 2 - F_max x0| + b |dF|, or
+  // K0 e^2 / 2 on the linear branch: a few roundings of terms of at most that size, c = 8);
+  // rounding e +- h moves each E by at most peak_force() r |e +- h|; F is within 9 r
+  // peak_force(). h = 1e-5 b keeps the truncation term small against the rounding terms.
+  // Points whose [|e| - h, |e| + h] straddles x0 (a kink of E) or xb (the jump dF exp(-S) of F)
+  // are skipped.
+  const double r = std::numeric_limits<double>::epsilon() / 2.0, c = 8.0;
+  for (const Profile& p : table_profiles()) {
+    const double k0 = p.stiffness(), x0 = p.linear_limit(), xb = p.saturation(), f_max = p.max_force();
+    const double b = (xb - x0) / p.shape(), delta_f = f_max - k0 * x0, h = 1e-5 * b;
+    const double curvature = std::abs(delta_f) / (b * b);
+    int checked = 0;
+    for (double e : dense_grid(p)) {
+      const double magnitude = std::abs(e), reach = magnitude + h;
+      if ((magnitude - h < x0 && reach >= x0) || (magnitude - h < xb && reach >= xb)) continue;
+      const bool linear = reach < x0, sigmoid = !linear && reach < xb;
+      const double energy_scale = linear ? 0.5 * k0 * reach * reach
+                                         : f_max * reach + std::abs(0.5 * k0 * x0 * x0 - f_max * x0) + b * std::abs(delta_f);
+      const double truncation = sigmoid ? h * h * curvature / 6.0 : 0.0;
+      const double rounding = (2.0 * c * r * energy_scale + 2.0 * p.peak_force() * r * reach) / (2.0 * h);
+      const double derivative = (p.energy(e + h) - p.energy(e - h)) / (2.0 * h);
+      ASSERT_NEAR(derivative, p.force(e), truncation + rounding + 9.0 * r * p.peak_force())
+          << "e = " << e << ", K0 = " << k0 << ", x0 = " << x0;
+      ++checked;
+    }
+    EXPECT_GT(checked, 20000) << "most of the grid is away from x0 and xb";
   }
 }
 
