@@ -111,10 +111,10 @@ int main() {
   const Eigen::Matrix<double, 3, 7> elbow_jacobian = Eigen::Matrix<double, 3, 7>::Random();
   Eigen::Matrix<double, 7, 7> mass = Eigen::Matrix<double, 7, 7>::Identity();
   mass.topLeftCorner<3, 3>() += 0.2 * Eigen::Matrix3d::Ones();
-  agonist::NullspaceProjection<6, 7> projection(6, 7);
+  agonist::NullspaceProjector<6, 7> projection(6, 7);
   agonist::ProjectionOptions eigen_path_only;
   eigen_path_only.fast_path = false;
-  agonist::NullspaceProjection<6, 7> projection_eigen(6, 7, eigen_path_only);
+  agonist::NullspaceProjector<6, 7> projection_eigen(6, 7, eigen_path_only);
   for (int offset = 0; offset < 8; ++offset) {  // the Jacobians the projection cases cycle through
     projection.update(jacobian + 1e-3 * offset * Matrix67::Ones(), mass);
     projection_eigen.update(jacobian + 1e-3 * offset * Matrix67::Ones(), mass);
@@ -219,13 +219,13 @@ int main() {
                               elbow.update(errors[i & 255].head<3>(), rates[i & 255].head<3>()));
          keep(tau);
        }, {}},
-      {"NullspaceProjection<6,7> update, W = M(q), fast path", [&](int i) {
+      {"NullspaceProjector<6,7> update, W = M(q), fast path", [&](int i) {
          keep(projection.update(jacobian + 1e-3 * (i & 7) * Matrix67::Ones(), mass));
        }, {}},
-      {"NullspaceProjection<6,7> update, W = M(q), eigen path forced", [&](int i) {
+      {"NullspaceProjector<6,7> update, W = M(q), eigen path forced", [&](int i) {
          keep(projection_eigen.update(jacobian + 1e-3 * (i & 7) * Matrix67::Ones(), mass));
        }, {}},
-      {"NullspaceProjection<6,7> update + project, W = I", [&](int i) {
+      {"NullspaceProjector<6,7> update + project, W = I", [&](int i) {
          projection.update(jacobian + 1e-3 * (i & 7) * Matrix67::Ones());
          projection.project(tau, joint_torque, tau);
          keep(tau);

@@ -13,6 +13,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Jacobi>
 
 #include "agonist/errors.hpp"
 
@@ -25,6 +26,62 @@ inline void superimpose(Eigen::MatrixBase<Torque>& tau, const Eigen::MatrixBase<
                         const Eigen::MatrixBase<Wrench>& wrench) noexcept {
   tau.noalias() += jacobian.transpose() * wrench;
 }
+
+namespace detail {
+
+/// The eigen-decomposition A = V diag(sigma) V^T of a small symmetric matrix by cyclic Jacobi
+/// rotations, in place on preallocated storage: unlike Eigen's tridiagonalising solver it
+/// allocates nothing at any size, so the projection's damped path stays real-time safe with
+/// dynamic sizes too. Each sweep rotates away every off-diagonal entry once; it stops when the
+/// off-diagonal part is below 1e-15 of A's Frobenius norm (quadratic convergence: a handful of
+/// sweeps for the sizes of a task, at most 6 x 6 here).
+template <int Size>
+class SymmetricEigen {
+ public:
+  using Matrix = Eigen::Matrix<double, Size, Size>;
+  using Vector = Eigen::Matrix<double, Size, 1>;
+  static constexpr int kMaxSweeps = 50;
+
+  explicit SymmetricEigen(Eigen::Index size)
+      : work_(Matrix::Zero(size, size)), vectors_(Matrix::Identity(size, size)), values_(Vector::Zero(size)) {}
+
+  /// Decomposes a symmetric A; false when A is not finite or the sweeps do not converge.
+  bool compute(const Matrix& matrix) noexcept {
+    if (!matrix.allFinite()) return false;
+    work_ = matrix;
+    vectors_.setIdentity();
+    const double tolerance = 1e-15 * matrix.norm();
+    const Eigen::Index n = work_.rows();
+    bool converged = false;
+    for (int sweep = 0; sweep < kMaxSweeps && !converged; ++sweep) {
+      for (Eigen::Index p = 0; p < n; ++p)
+        for (Eigen::Index q = p + 1; q < n; ++q) {
+          Eigen::JacobiRotation<double> rotation;
+          if (!rotation.makeJacobi(work_, p, q)) continue;
+          work_.applyOnTheLeft(p, q, rotation.adjoint());
+          work_.applyOnTheRight(p, q, rotation);
+          vectors_.applyOnTheRight(p, q, rotation);
+        }
+      double off_diagonal = 0.0;
+      for (Eigen::Index q = 1; q < n; ++q) off_diagonal += work_.col(q).head(q).squaredNorm();
+      converged = std::sqrt(2.0 * off_diagonal) <= tolerance;
+    }
+    values_ = work_.diagonal();
+    return converged;
+  }
+
+  /// sigma, in no particular order.
+  const Vector& eigenvalues() const noexcept { return values_; }
+  /// V, one eigenvector per column (the order of eigenvalues()).
+  const Matrix& eigenvectors() const noexcept { return vectors_; }
+
+ private:
+  Matrix work_;
+  Matrix vectors_;
+  Vector values_;
+};
+
+}  // namespace detail
 
 /// How the damped inverse of J W^-1 J^T treats near-singular postures.
 struct ProjectionOptions {
@@ -41,7 +98,7 @@ struct ProjectionOptions {
   double max_damping = 1e-6;
   /// Invert J W^-1 J^T through its Cholesky factor, skipping the eigen-decomposition, whenever
   /// its 1-norm condition number (an upper bound of sigma_max / sigma_min) is below
-  /// 1 / (2 epsilon), where the damping is 0 anyway (NullspaceProjection::conditioning_is_estimate()
+  /// 1 / (2 epsilon), where the damping is 0 anyway (NullspaceProjector::conditioning_is_estimate()
   /// says which path ran). The projector is the same either way; false forces the
   /// eigen-decomposition on every update (for comparisons).
   bool fast_path = true;
@@ -62,9 +119,8 @@ struct ProjectionOptions {
 /// The weighting is constant (set_weighting), per tick (update(J, W), e.g. the mass matrix), or
 /// given as its inverse (update_with_inverse). A non-finite input or a per-tick W that is not
 /// positive definite gives N = 0 (the secondary torque is dropped: a safe output) and latches
-/// fault(). Fixed sizes allocate nothing on either path below; the dynamic size allocates at
-/// construction and, on the eigen path only, Eigen's tridiagonalization takes a work vector of
-/// `rows` doubles from the heap on each update.
+/// fault(). An update allocates nothing on either path below, at any size (the dynamic size
+/// allocates at construction only).
 ///
 /// Two ways to the inverse of A = J W^-1 J^T share everything else (ProjectionOptions):
 /// - fast path: A = L L^T (Cholesky), A^-1 from the factor, and the 1-norm condition number
@@ -77,7 +133,7 @@ struct ProjectionOptions {
 ///   with the damping rule of ProjectionOptions, used when the Cholesky factor fails or kappa_1 is
 ///   near or above 1 / epsilon.
 template <int Rows = Eigen::Dynamic, int Joints = Eigen::Dynamic>
-class NullspaceProjection {
+class NullspaceProjector {
  public:
   using JacobianMatrix = Eigen::Matrix<double, Rows, Joints>;
   using JointMatrix = Eigen::Matrix<double, Joints, Joints>;
@@ -86,9 +142,9 @@ class NullspaceProjection {
   using TaskVector = Eigen::Matrix<double, Rows, 1>;
 
   /// A projector for `rows` task rows and `joints` joints, with W = I until told otherwise.
-  NullspaceProjection(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options = {})
+  NullspaceProjector(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options = {})
       : options_(options), eigen_solver_(rows), task_llt_(rows), weighting_llt_(joints) {
-    const std::string owner = "NullspaceProjection";
+    const std::string owner = "NullspaceProjector";
     options_.validate(owner);
     if (rows <= 0 || (Rows != Eigen::Dynamic && rows != Rows)) detail::throw_size_error(owner, "rows", Rows, rows);
     if (joints <= 0 || (Joints != Eigen::Dynamic && joints != Joints))
@@ -111,7 +167,7 @@ class NullspaceProjection {
   /// A constant weighting W (I, B_q, K_q...); throws ConfigError unless W is symmetric
   /// positive definite of size joints x joints.
   void set_weighting(const JointMatrix& weighting) {
-    const std::string owner = "NullspaceProjection";
+    const std::string owner = "NullspaceProjector";
     if (weighting.rows() != joints() || weighting.cols() != joints())
       detail::throw_size_error(owner, "weighting (W) rows and columns", joints(), weighting.rows());
     if (!weighting.allFinite()) throw ConfigError(owner + ": weighting (W) must be finite");
@@ -256,17 +312,16 @@ class NullspaceProjection {
   /// ProjectionOptions; A^-1 = 0 (N = I) when A = 0. False when the decomposition fails.
   bool invert_task_matrix_by_eigenvalues() noexcept {
     conditioning_is_estimate_ = false;
-    eigen_solver_.compute(task_matrix_);
-    if (eigen_solver_.info() != Eigen::Success) return false;
-    const auto& eigenvalues = eigen_solver_.eigenvalues();  // ascending
-    const double largest = eigenvalues[eigenvalues.size() - 1];
+    if (!eigen_solver_.compute(task_matrix_)) return false;
+    const TaskVector& eigenvalues = eigen_solver_.eigenvalues();
+    const double largest = eigenvalues.maxCoeff();
     if (!(largest > 0.0)) {  // J = 0: nothing to protect
       task_inverse_.setZero();
       conditioning_ = std::numeric_limits<double>::infinity();
       damping_ = 0.0;
       return true;
     }
-    const double smallest = std::max(eigenvalues[0], 0.0);
+    const double smallest = std::max(eigenvalues.minCoeff(), 0.0);
     const double threshold = options_.singular_threshold * largest;
     const double ratio = smallest / threshold;
     damping_ = smallest < threshold ? (1.0 - ratio * ratio) * options_.max_damping * largest : 0.0;
@@ -295,7 +350,7 @@ class NullspaceProjection {
   TaskMatrix task_inverse_;
   TaskMatrix eigenvectors_scaled_;
   TaskVector inverse_eigenvalues_;
-  Eigen::SelfAdjointEigenSolver<TaskMatrix> eigen_solver_;
+  detail::SymmetricEigen<Rows> eigen_solver_;
   Eigen::LLT<TaskMatrix> task_llt_;
   Eigen::LLT<JointMatrix> weighting_llt_;
 };
@@ -304,14 +359,14 @@ class NullspaceProjection {
 /// nullspace of all higher levels together,
 ///   tau = tau_1 + N_{1} tau_2 + N_{1,2} tau_3 + ...,
 /// where N_{1..k} is the projector of the stacked Jacobian [J_1; ...; J_k]. The last level needs
-/// no Jacobian (it may be a joint-space task). Dynamic sizes; allocates at construction and
-/// only on levels that take the eigen path (NullspaceProjection), each level choosing its path.
-class SuccessiveProjection {
+/// no Jacobian (it may be a joint-space task). Dynamic sizes; allocates at construction only,
+/// each level choosing its path (NullspaceProjector).
+class SuccessiveProjector {
  public:
   /// `level_rows[k]`: the task rows of level k (k = 0 .. L-2); the last level has none.
-  SuccessiveProjection(const std::vector<Eigen::Index>& level_rows, Eigen::Index joints,
+  SuccessiveProjector(const std::vector<Eigen::Index>& level_rows, Eigen::Index joints,
                        const ProjectionOptions& options = {}) {
-    if (level_rows.empty()) detail::throw_size_error("SuccessiveProjection", "level_rows", 1, 0);
+    if (level_rows.empty()) detail::throw_size_error("SuccessiveProjector", "level_rows", 1, 0);
     Eigen::Index stacked = 0;
     for (Eigen::Index rows : level_rows) {
       stacked += rows;
@@ -366,7 +421,7 @@ class SuccessiveProjection {
   }
 
   /// The projector into the nullspace of levels 1..k+1 (k = 0 .. L-2).
-  const NullspaceProjection<>& projector(std::size_t k) const noexcept { return projectors_[k]; }
+  const NullspaceProjector<>& projector(std::size_t k) const noexcept { return projectors_[k]; }
   Eigen::Index levels() const noexcept { return static_cast<Eigen::Index>(projectors_.size()) + 1; }
   Eigen::Index stacked_rows() const noexcept { return projectors_.back().rows(); }
   Eigen::Index joints() const noexcept { return projectors_.back().joints(); }
@@ -383,7 +438,7 @@ class SuccessiveProjection {
     for (auto& projector : projectors_) projector.invalidate();
   }
 
-  std::vector<NullspaceProjection<>> projectors_;
+  std::vector<NullspaceProjector<>> projectors_;
   Eigen::MatrixXd inverse_weighting_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::VectorXd total_;

@@ -304,21 +304,13 @@ class FractalImpedance {
   /// One tick with the measured velocity v taken as -de/dt (a still target).
   const Vector& update(const Eigen::Ref<const Vector>& error,
                        const Eigen::Ref<const Vector>& error_rate) noexcept {
-    return update(error, error_rate, -error_rate);
+    return update_axes(error, error_rate, -error_rate);
   }
 
   /// One tick: e = x_d - x, de/dt, and the measured velocity v (used by the damping only).
   const Vector& update(const Eigen::Ref<const Vector>& error, const Eigen::Ref<const Vector>& error_rate,
                        const Eigen::Ref<const Vector>& velocity) noexcept {
-    const Eigen::Index n = force_.size();
-    if (error.size() != n || error_rate.size() != n || velocity.size() != n) {
-      force_.setZero();
-      size_fault_ = true;
-      return force_;
-    }
-    for (Eigen::Index i = 0; i < n; ++i)
-      force_[i] = axes_[static_cast<std::size_t>(i)].update(error[i], error_rate[i], velocity[i]);
-    return force_;
+    return update_axes(error, error_rate, velocity);
   }
 
   /// Sum over axes of the storage function [J] at the last update.
@@ -352,6 +344,22 @@ class FractalImpedance {
   const Vector& force() const noexcept { return force_; }
 
  private:
+  /// The axes' updates; `velocity` may be an expression (-de/dt), read entry by entry so that
+  /// nothing is materialised (a dynamic-size temporary would allocate).
+  template <typename Velocity>
+  const Vector& update_axes(const Eigen::Ref<const Vector>& error, const Eigen::Ref<const Vector>& error_rate,
+                            const Velocity& velocity) noexcept {
+    const Eigen::Index n = force_.size();
+    if (error.size() != n || error_rate.size() != n || velocity.size() != n) {
+      force_.setZero();
+      size_fault_ = true;
+      return force_;
+    }
+    for (Eigen::Index i = 0; i < n; ++i)
+      force_[i] = axes_[static_cast<std::size_t>(i)].update(error[i], error_rate[i], velocity.coeff(i));
+    return force_;
+  }
+
   Axes axes_{};
   Vector force_;
   bool size_fault_ = false;

@@ -2,7 +2,7 @@
 // counts, and every update path (fixed and dynamic sizes, faults, wrong sizes, the projection's
 // fast path and its eigen-decomposition fallback) runs between two readings of the counter.
 // Eigen takes its buffers from malloc, not from operator new, so on glibc malloc is counted too,
-// for the projection's paths (the other calls are counted through operator new only).
+// for the projection's paths and the whole control tick.
 #include <atomic>
 #include <cmath>
 #include <cstddef>
@@ -88,12 +88,12 @@ TEST(Allocation, UpdatesDoNotAllocate) {
   const Eigen::MatrixXd mass_dynamic = mass;
   Eigen::Matrix<double, 7, 1> tau, tau2 = Eigen::Matrix<double, 7, 1>::Ones();
   Eigen::VectorXd tau_dynamic(7);
-  agonist::NullspaceProjection<6, 7> projection(6, 7);
-  agonist::NullspaceProjection<> projection_dynamic(6, 7);
-  agonist::NullspaceProjection<3, 7> translation(3, 7);
-  agonist::NullspaceProjection<6, 7> near_singular(6, 7);
+  agonist::NullspaceProjector<6, 7> projection(6, 7);
+  agonist::NullspaceProjector<> projection_dynamic(6, 7);
+  agonist::NullspaceProjector<3, 7> translation(3, 7);
+  agonist::NullspaceProjector<6, 7> near_singular(6, 7);
   Eigen::Matrix<double, 6, 7> parallel_rows = jacobian;  // rows 4 and 5 nearly parallel: the eigen path
-  agonist::SuccessiveProjection hierarchy({3, 2}, 7);
+  agonist::SuccessiveProjector hierarchy({3, 2}, 7);
   level_torques.setOnes();
   int fast_runs = 0, eigen_runs = 0;
 
@@ -155,10 +155,10 @@ TEST(Allocation, ProjectionPathsDoNotMalloc) {
   mass(0, 1) = mass(1, 0) = 0.3;
   Eigen::MatrixXd jacobian_dynamic = jacobian, stacked = jacobian.topRows<5>();
   const Eigen::MatrixXd mass_dynamic = mass;
-  agonist::NullspaceProjection<6, 7> fast(6, 7), near_singular(6, 7);
-  agonist::NullspaceProjection<3, 7> translation(3, 7);
-  agonist::NullspaceProjection<> fast_dynamic(6, 7);
-  agonist::SuccessiveProjection hierarchy({3, 2}, 7);
+  agonist::NullspaceProjector<6, 7> fast(6, 7), near_singular(6, 7);
+  agonist::NullspaceProjector<3, 7> translation(3, 7);
+  agonist::NullspaceProjector<> fast_dynamic(6, 7);
+  agonist::SuccessiveProjector hierarchy({3, 2}, 7);
   double sink = 0.0;
   int fast_runs = 0, eigen_runs = 0;
   const long before = mallocs.load();
@@ -186,7 +186,7 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
   agonist::testing::TreeFixture f;
   using agonist::NodePtr;
   auto superposition = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints}, true);
-  auto projection = std::make_shared<agonist::NullspaceProjectionNode>(
+  auto projection = std::make_shared<agonist::NullspaceProjection>(
       std::vector<agonist::TaskPtr>{f.ee}, std::vector<NodePtr>{f.elbow, f.joints}, agonist::Weighting::mass);
   auto hierarchy = std::make_shared<agonist::Hierarchy>(std::vector<std::vector<agonist::TaskPtr>>{{f.elbow}},
                                                         std::vector<NodePtr>{f.ee, f.joints}, agonist::Weighting::identity);
@@ -199,7 +199,7 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
   short_state.q.resize(5);
   state.has_force = true;
   double sink = 0.0;
-  const long before = allocations.load();
+  const long before = allocations.load(), mallocs_before = mallocs.load();
   for (int k = 0; k < 50; ++k) {
     state.q[0] = f.q0[0] + 0.01 * std::sin(0.1 * k);
     state.dq[0] = 0.1 * std::cos(0.1 * k);
@@ -211,12 +211,15 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
     }
   }
   EXPECT_EQ(allocations.load() - before, 0);
+  if (counts_mallocs) {
+    EXPECT_EQ(mallocs.load() - mallocs_before, 0) << "Eigen's or Pinocchio's buffers";
+  }
   EXPECT_TRUE(std::isfinite(sink));
 }
 
 TEST(Allocation, CounterSeesAllocations) {
   const long before = allocations.load();
-  auto* vector = new Eigen::VectorXd(100);
+  Eigen::VectorXd* volatile vector = new Eigen::VectorXd(100);  // volatile: the pair may not be elided
   delete vector;
   EXPECT_GT(allocations.load() - before, 0) << "the counting operator new is in use";
   if (!counts_mallocs) return;

@@ -19,8 +19,8 @@
 namespace {
 
 using agonist_test::expect_config_error;
-using agonist::NullspaceProjection;
-using agonist::SuccessiveProjection;
+using agonist::NullspaceProjector;
+using agonist::SuccessiveProjector;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
@@ -92,8 +92,8 @@ double compare_paths(std::mt19937& rng, Eigen::Index rows, Eigen::Index joints) 
   const double certain_fast = 1.0 / (2.0 * static_cast<double>(rows) * epsilon);
   double largest_difference = 0.0;
   int trials = 0, fast_runs = 0;
-  const auto check = [&](const NullspaceProjection<Rows, Joints>& fast, const MatrixXd& n_fast,
-                         const NullspaceProjection<Rows, Joints>& eigen, const MatrixXd& n_eigen,
+  const auto check = [&](const NullspaceProjector<Rows, Joints>& fast, const MatrixXd& n_fast,
+                         const NullspaceProjector<Rows, Joints>& eigen, const MatrixXd& n_eigen,
                          const std::string& weighting) {
     SCOPED_TRACE(weighting);
     ++trials;
@@ -119,7 +119,7 @@ double compare_paths(std::mt19937& rng, Eigen::Index rows, Eigen::Index joints) 
   for (int trial = 0; trial < 100; ++trial) {
     const MatrixXd j = random_jacobian(rng, rows, joints);
     const MatrixXd mass = random_mass_matrix(rng, joints, std::pow(10.0, log_conditioning(rng)));
-    NullspaceProjection<Rows, Joints> fast(rows, joints), eigen(rows, joints, eigen_path_only());
+    NullspaceProjector<Rows, Joints> fast(rows, joints), eigen(rows, joints, eigen_path_only());
     const MatrixXd n_identity_fast = fast.update(j), n_identity_eigen = eigen.update(j);
     check(fast, n_identity_fast, eigen, n_identity_eigen, "W = I");
     const MatrixXd n_mass_fast = fast.update(j, mass), n_mass_eigen = eigen.update(j, mass);
@@ -139,7 +139,7 @@ TEST(Superposition, EqualsTheSumOfEachTasksTorque) {
   EXPECT_LT((tau - (j1.transpose() * h1 + j2.transpose() * h2 + joint)).norm(), 1e-12);
 }
 
-TEST(NullspaceProjection, IdentitiesForEveryWeighting) {
+TEST(NullspaceProjector, IdentitiesForEveryWeighting) {
   std::mt19937 rng(2);
   for (int trial = 0; trial < 50; ++trial) {
     for (Eigen::Index rows : {6, 3}) {
@@ -148,7 +148,7 @@ TEST(NullspaceProjection, IdentitiesForEveryWeighting) {
       const VectorXd damping = VectorXd::LinSpaced(7, 0.1, 3.6), stiffness = VectorXd::LinSpaced(7, 1.0, 10.0);
       for (const MatrixXd& w : {MatrixXd(MatrixXd::Identity(7, 7)), mass, MatrixXd(damping.asDiagonal()),
                                 MatrixXd(stiffness.asDiagonal())}) {
-        NullspaceProjection<> projection(rows, 7);
+        NullspaceProjector<> projection(rows, 7);
         projection.set_weighting(w);
         const MatrixXd n = projection.update(j);
         ASSERT_FALSE(projection.fault());
@@ -160,16 +160,16 @@ TEST(NullspaceProjection, IdentitiesForEveryWeighting) {
         EXPECT_LT((jsharp_t * j.transpose() - MatrixXd::Identity(rows, rows)).norm(), 1e-9) << "(J#)^T J^T = I";
         EXPECT_EQ(projection.damping(), 0.0);
       }
-      NullspaceProjection<> per_tick(rows, 7);
+      NullspaceProjector<> per_tick(rows, 7);
       const MatrixXd n = per_tick.update(j, mass);
       EXPECT_LT((j * mass.inverse() * n).norm(), 1e-9 * (1.0 + mass.inverse().norm())) << "J M^-1 N = 0";
     }
   }
 }
 
-TEST(NullspaceProjection, NoWeightingIsSuperposition) {
+TEST(NullspaceProjector, NoWeightingIsSuperposition) {
   std::mt19937 rng(3);
-  NullspaceProjection<6, 7> projection(6, 7);
+  NullspaceProjector<6, 7> projection(6, 7);
   projection.set_no_weighting();
   const Eigen::Matrix<double, 6, 7> j = random_matrix(rng, 6, 7);
   EXPECT_EQ((projection.update(j) - Eigen::Matrix<double, 7, 7>::Identity()).norm(), 0.0);
@@ -178,22 +178,22 @@ TEST(NullspaceProjection, NoWeightingIsSuperposition) {
   EXPECT_LT((out - tau1 - tau2).norm(), 1e-15);
 }
 
-TEST(NullspaceProjection, FixedAndDynamicSizesAgree) {
+TEST(NullspaceProjector, FixedAndDynamicSizesAgree) {
   std::mt19937 rng(4);
   const MatrixXd j = random_matrix(rng, 6, 7), m = random_spd(rng, 7);
-  NullspaceProjection<6, 7> fixed(6, 7);
-  NullspaceProjection<> dynamic(6, 7);
+  NullspaceProjector<6, 7> fixed(6, 7);
+  NullspaceProjector<> dynamic(6, 7);
   EXPECT_LT((fixed.update(j, m) - dynamic.update(j, m)).norm(), 1e-12);
 }
 
-TEST(NullspaceProjection, DampedInverseStaysFiniteAtSingularities) {
+TEST(NullspaceProjector, DampedInverseStaysFiniteAtSingularities) {
   std::mt19937 rng(5);
   MatrixXd j = random_matrix(rng, 6, 7);
   j.row(5) = j.row(4);  // rank 5: two task directions coincide
   MatrixXd zero_row = random_matrix(rng, 6, 7);
   zero_row.row(2).setZero();
   for (const MatrixXd& singular : {j, zero_row, MatrixXd(MatrixXd::Zero(6, 7))}) {
-    NullspaceProjection<> projection(6, 7);
+    NullspaceProjector<> projection(6, 7);
     const MatrixXd n = projection.update(singular, random_spd(rng, 7));
     EXPECT_TRUE(n.allFinite());
     EXPECT_TRUE(projection.generalized_inverse_transpose().allFinite());
@@ -201,12 +201,12 @@ TEST(NullspaceProjection, DampedInverseStaysFiniteAtSingularities) {
     EXPECT_GT(projection.conditioning(), 1e8);
     EXPECT_LT(n.norm(), 1e6);
   }
-  NullspaceProjection<> near(6, 7);
+  NullspaceProjector<> near(6, 7);
   near.update(j);
   EXPECT_GT(near.damping(), 0.0);
 }
 
-TEST(NullspaceProjection, FastPathMatchesTheEigenPath) {
+TEST(NullspaceProjector, FastPathMatchesTheEigenPath) {
   std::mt19937 rng(8);
   const double largest_difference = std::max({compare_paths<6, 7>(rng, 6, 7), compare_paths<3, 7>(rng, 3, 7),
                                               compare_paths<Eigen::Dynamic, Eigen::Dynamic>(rng, 6, 7),
@@ -217,14 +217,14 @@ TEST(NullspaceProjection, FastPathMatchesTheEigenPath) {
   RecordProperty("max_abs_N_fast_minus_N_eigen", observed.str());
 }
 
-TEST(NullspaceProjection, FastPathIsAnExactProjector) {
+TEST(NullspaceProjector, FastPathIsAnExactProjector) {
   // kappa_2 of A <= (sigma_max(J) / sigma_min(J))^2 kappa(M) <= 16e3 < 1 / (2 rows epsilon): the
   // fast path is certain.
   std::mt19937 rng(9);
   for (int trial = 0; trial < 50; ++trial) {
     for (Eigen::Index rows : {6, 3}) {
       const MatrixXd j = random_jacobian(rng, rows, 7), mass = random_mass_matrix(rng, 7, 1e3);
-      NullspaceProjection<> projection(rows, 7);
+      NullspaceProjector<> projection(rows, 7);
       const MatrixXd n = projection.update(j, mass);
       ASSERT_TRUE(projection.conditioning_is_estimate());
       EXPECT_EQ(projection.damping(), 0.0);
@@ -238,12 +238,12 @@ TEST(NullspaceProjection, FastPathIsAnExactProjector) {
   }
 }
 
-TEST(NullspaceProjection, NearlyParallelRowsTakeTheDampedEigenPath) {
+TEST(NullspaceProjector, NearlyParallelRowsTakeTheDampedEigenPath) {
   std::mt19937 rng(10);
   for (double tilt : {1e-4, 1e-6, 1e-9}) {
     const MatrixXd j = nearly_parallel_rows(rng, 6, 7, 4, 5, tilt), mass = random_mass_matrix(rng, 7, 1e2);
-    NullspaceProjection<6, 7> fixed(6, 7), fixed_eigen(6, 7, eigen_path_only());
-    NullspaceProjection<> dynamic(6, 7);
+    NullspaceProjector<6, 7> fixed(6, 7), fixed_eigen(6, 7, eigen_path_only());
+    NullspaceProjector<> dynamic(6, 7);
     const MatrixXd n = fixed.update(j, mass);
     EXPECT_FALSE(fixed.conditioning_is_estimate()) << "tilt " << tilt;
     EXPECT_GT(fixed.damping(), 0.0);
@@ -257,13 +257,13 @@ TEST(NullspaceProjection, NearlyParallelRowsTakeTheDampedEigenPath) {
   }
 }
 
-TEST(NullspaceProjection, TheFastPathHandsOverBeforeTheDampingStarts) {
+TEST(NullspaceProjector, TheFastPathHandsOverBeforeTheDampingStarts) {
   // Tilting two rows together drives kappa_2 of A from about 1e2 to 1e12: the projector starts
   // on the fast path, leaves it once (before the eigen path would damp) and never returns.
   std::mt19937 rng(11);
   const MatrixXd base = random_jacobian(rng, 6, 7), direction = random_matrix(rng, 1, 7);
   const MatrixXd mass = random_mass_matrix(rng, 7, 10.0);
-  NullspaceProjection<6, 7> projection(6, 7), eigen(6, 7, eigen_path_only());
+  NullspaceProjector<6, 7> projection(6, 7), eigen(6, 7, eigen_path_only());
   std::vector<bool> fast;
   for (double log_tilt = 0.0; log_tilt >= -6.0; log_tilt -= 0.1) {
     MatrixXd j = base;
@@ -280,12 +280,12 @@ TEST(NullspaceProjection, TheFastPathHandsOverBeforeTheDampingStarts) {
   EXPECT_TRUE(std::is_sorted(fast.rbegin(), fast.rend())) << "one hand-over from the fast to the eigen path";
 }
 
-TEST(NullspaceProjection, BadInputsFaultWithNullProjector) {
+TEST(NullspaceProjector, BadInputsFaultWithNullProjector) {
   std::mt19937 rng(6);
   const MatrixXd j = random_matrix(rng, 6, 7);
   MatrixXd indefinite = MatrixXd::Identity(7, 7);
   indefinite(3, 3) = -1.0;
-  NullspaceProjection<> projection(6, 7);
+  NullspaceProjector<> projection(6, 7);
   EXPECT_EQ(projection.update(j, indefinite).norm(), 0.0);
   EXPECT_TRUE(projection.fault());
   projection.clear_fault();
@@ -298,30 +298,30 @@ TEST(NullspaceProjection, BadInputsFaultWithNullProjector) {
   EXPECT_TRUE(projection.fault());
 }
 
-TEST(NullspaceProjection, InvalidConfigurationsNameTheField) {
+TEST(NullspaceProjector, InvalidConfigurationsNameTheField) {
   MatrixXd indefinite = MatrixXd::Identity(7, 7);
   indefinite(0, 0) = -2.0;
   MatrixXd asymmetric = MatrixXd::Identity(7, 7);
   asymmetric(0, 1) = 0.5;
-  expect_config_error([&] { NullspaceProjection<>(6, 7).set_weighting(indefinite); }, "weighting (W) must be positive definite");
-  expect_config_error([&] { NullspaceProjection<>(6, 7).set_weighting(asymmetric); }, "weighting (W) must be symmetric");
-  expect_config_error([&] { NullspaceProjection<>(6, 7).set_weighting(MatrixXd::Identity(6, 6)); }, "weighting (W)");
-  expect_config_error([&] { NullspaceProjection<>(8, 7); }, "rows");
-  expect_config_error([&] { NullspaceProjection<6, 7>(5, 7); }, "rows");
+  expect_config_error([&] { NullspaceProjector<>(6, 7).set_weighting(indefinite); }, "weighting (W) must be positive definite");
+  expect_config_error([&] { NullspaceProjector<>(6, 7).set_weighting(asymmetric); }, "weighting (W) must be symmetric");
+  expect_config_error([&] { NullspaceProjector<>(6, 7).set_weighting(MatrixXd::Identity(6, 6)); }, "weighting (W)");
+  expect_config_error([&] { NullspaceProjector<>(8, 7); }, "rows");
+  expect_config_error([&] { NullspaceProjector<6, 7>(5, 7); }, "rows");
   agonist::ProjectionOptions options;
   options.singular_threshold = 0.0;
-  expect_config_error([&] { NullspaceProjection<>(6, 7, options); }, "singular_threshold");
+  expect_config_error([&] { NullspaceProjector<>(6, 7, options); }, "singular_threshold");
   options = {};
   options.max_damping = -1.0;
-  expect_config_error([&] { NullspaceProjection<>(6, 7, options); }, "max_damping");
+  expect_config_error([&] { NullspaceProjector<>(6, 7, options); }, "max_damping");
 }
 
-TEST(SuccessiveProjection, EachLevelIsProtectedFromAllLowerOnes) {
+TEST(SuccessiveProjector, EachLevelIsProtectedFromAllLowerOnes) {
   std::mt19937 rng(7);
   const MatrixXd j1 = random_jacobian(rng, 3, 7), j2 = random_jacobian(rng, 2, 7), mass = random_spd(rng, 7);
   MatrixXd stacked(5, 7);
   stacked << j1, j2;
-  SuccessiveProjection hierarchy({3, 2}, 7);
+  SuccessiveProjector hierarchy({3, 2}, 7);
   hierarchy.update(stacked, mass);
   ASSERT_FALSE(hierarchy.fault());
   const MatrixXd torques = random_matrix(rng, 7, 3);
@@ -340,12 +340,12 @@ TEST(SuccessiveProjection, EachLevelIsProtectedFromAllLowerOnes) {
   EXPECT_TRUE(hierarchy.fault());
 }
 
-TEST(SuccessiveProjection, LevelsTakeTheFastPathWithTheEigenPathsProjectors) {
+TEST(SuccessiveProjector, LevelsTakeTheFastPathWithTheEigenPathsProjectors) {
   // Every prefix of the stacked J keeps its singular values in [0.5, 2], so each level's kappa_2
   // <= 16e3 < 1 / (2 rows epsilon): every level takes the fast path.
   std::mt19937 rng(12);
   const MatrixXd stacked = random_jacobian(rng, 5, 7), mass = random_mass_matrix(rng, 7, 1e3);
-  SuccessiveProjection fast({3, 2}, 7), eigen({3, 2}, 7, eigen_path_only());
+  SuccessiveProjector fast({3, 2}, 7), eigen({3, 2}, 7, eigen_path_only());
   fast.update(stacked, mass);
   eigen.update(stacked, mass);
   const MatrixXd torques = random_matrix(rng, 7, 3);

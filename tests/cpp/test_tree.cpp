@@ -53,7 +53,7 @@ TEST(Tree, SuperpositionIsTheSumOfJTransposeH) {
 TEST(Tree, ProjectionKeepsThePrimaryFreeOfTheSecondary) {
   for (auto weighting : {agonist::Weighting::identity, agonist::Weighting::mass}) {
     TreeFixture f;
-    auto root = std::make_shared<agonist::NullspaceProjectionNode>(std::vector<agonist::TaskPtr>{f.ee},
+    auto root = std::make_shared<agonist::NullspaceProjection>(std::vector<agonist::TaskPtr>{f.ee},
                                                                    std::vector<NodePtr>{f.joints}, weighting);
     Controller controller(f.model, root);
     const Eigen::VectorXd q = perturbed(f.q0, 0.05, 3), dq = Eigen::VectorXd::Zero(7);

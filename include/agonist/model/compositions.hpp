@@ -194,20 +194,20 @@ inline Eigen::Index stacked_rows(const std::vector<TaskPtr>& tasks) {
 /// torques summed into tau_1; the secondary parts are summed into tau_2. A singular
 /// J W^-1 J^T is inverted with the documented damping (ProjectionOptions); a per-tick W that
 /// is not positive definite drops tau_2 and raises projection_fault.
-class NullspaceProjectionNode
-    : public detail::Projected<NullspaceProjection<Eigen::Dynamic, Eigen::Dynamic>> {
+class NullspaceProjection
+    : public detail::Projected<NullspaceProjector<Eigen::Dynamic, Eigen::Dynamic>> {
  public:
-  NullspaceProjectionNode(std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
+  NullspaceProjection(std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
                           Weighting weighting = Weighting::identity, const Eigen::MatrixXd& matrix = {},
                           bool gravity_compensation = false, const ProjectionOptions& options = {})
       : Projected("projection", detail::concatenated(detail::as_nodes(primary), secondary), primary,
-                  NullspaceProjection<>(std::max<Eigen::Index>(detail::stacked_rows(primary), 1),
+                  NullspaceProjector<>(std::max<Eigen::Index>(detail::stacked_rows(primary), 1),
                                         primary.empty() || !primary.front() ? 1 : primary.front()->joints(), options),
                   weighting, matrix, gravity_compensation),
         primary_count_(primary.size()) {
-    detail::require_parts(detail::as_nodes(primary), "NullspaceProjection", "primary");
-    detail::require_parts(secondary, "NullspaceProjection", "secondary");
-    detail::require_parts(parts_, "NullspaceProjection", "parts");
+    detail::require_parts(detail::as_nodes(primary), "NullspaceProjector", "primary");
+    detail::require_parts(secondary, "NullspaceProjector", "secondary");
+    detail::require_parts(parts_, "NullspaceProjector", "parts");
     primary_torque_ = secondary_torque_ = Eigen::VectorXd::Zero(joints());
   }
 
@@ -230,13 +230,13 @@ class NullspaceProjectionNode
 /// Successive projection over levels: tau = tau_1 + N_1 tau_2 + N_12 tau_3 + ... (+ g(q)), each
 /// level projected into the nullspace of all higher ones together. Every level but the last is
 /// made of tasks; the last may hold any nodes.
-class Hierarchy : public detail::Projected<SuccessiveProjection> {
+class Hierarchy : public detail::Projected<SuccessiveProjector> {
  public:
   Hierarchy(std::vector<std::vector<TaskPtr>> upper_levels, std::vector<NodePtr> last_level,
             Weighting weighting = Weighting::identity, const Eigen::MatrixXd& matrix = {},
             bool gravity_compensation = false, const ProjectionOptions& options = {})
       : Projected("hierarchy", flattened(upper_levels, last_level), stacked(upper_levels),
-                  SuccessiveProjection(level_rows(upper_levels), joints_of(last_level), options), weighting, matrix,
+                  SuccessiveProjector(level_rows(upper_levels), joints_of(last_level), options), weighting, matrix,
                   gravity_compensation) {
     for (const auto& level : upper_levels) {
       detail::require_parts(detail::as_nodes(level), "Hierarchy", "level");

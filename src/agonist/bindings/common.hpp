@@ -29,7 +29,7 @@ using DoubleArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 using NumpyArray = nb::ndarray<nb::numpy, double>;
 using Fic = FractalImpedance<Eigen::Dynamic>;
 using Impedance = LinearImpedance<Eigen::Dynamic>;
-using Projector = NullspaceProjection<Eigen::Dynamic, Eigen::Dynamic>;
+using Projector = NullspaceProjector<Eigen::Dynamic, Eigen::Dynamic>;
 using MatrixRef = Eigen::Ref<const MatrixX>;
 
 /// Applies f elementwise to an array of any shape, returning a new NumPy array of that shape.

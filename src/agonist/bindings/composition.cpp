@@ -44,36 +44,36 @@ void bind_composition(nb::module_& m) {
       .def_prop_ro("rows", &Projector::rows)
       .def_prop_ro("joints", &Projector::joints);
 
-  nb::class_<SuccessiveProjection>(m, "SuccessiveProjector",
+  nb::class_<SuccessiveProjector>(m, "SuccessiveProjector",
                                    "A hierarchy by successive projection: tau = tau_1 + N_1 tau_2 +\n"
                                    "N_12 tau_3 + ..., N_1..k the projector of [J_1; ...; J_k].")
-      .def("__init__", [](SuccessiveProjection* self, const std::vector<Eigen::Index>& level_rows,
+      .def("__init__", [](SuccessiveProjector* self, const std::vector<Eigen::Index>& level_rows,
                           Eigen::Index joints, double singular_threshold, double max_damping) {
-             new (self) SuccessiveProjection(level_rows, joints, ProjectionOptions{singular_threshold, max_damping});
+             new (self) SuccessiveProjector(level_rows, joints, ProjectionOptions{singular_threshold, max_damping});
            }, "level_rows"_a, "joints"_a, "singular_threshold"_a = ProjectionOptions{}.singular_threshold,
            "max_damping"_a = ProjectionOptions{}.max_damping)
-      .def("set_weighting", [](SuccessiveProjection& p, nb::handle weighting) {
+      .def("set_weighting", [](SuccessiveProjector& p, nb::handle weighting) {
              p.set_weighting(nb::cast<MatrixX>(as_float_array(weighting)));
            }, "weighting"_a)
-      .def("set_no_weighting", &SuccessiveProjection::set_no_weighting)
-      .def("update", [](SuccessiveProjection& p, const MatrixRef& jacobian) { p.update(jacobian); }, "jacobian"_a)
-      .def("update", [](SuccessiveProjection& p, const MatrixRef& jacobian, const MatrixRef& weighting) {
+      .def("set_no_weighting", &SuccessiveProjector::set_no_weighting)
+      .def("update", [](SuccessiveProjector& p, const MatrixRef& jacobian) { p.update(jacobian); }, "jacobian"_a)
+      .def("update", [](SuccessiveProjector& p, const MatrixRef& jacobian, const MatrixRef& weighting) {
              p.update(jacobian, weighting);
            }, "jacobian"_a, "weighting"_a)
-      .def("torque", [](SuccessiveProjection& p, const MatrixRef& level_torques) {
+      .def("torque", [](SuccessiveProjector& p, const MatrixRef& level_torques) {
              require_size("SuccessiveProjector.torque", "level_torques rows", p.joints(), level_torques.rows());
              require_size("SuccessiveProjector.torque", "level_torques columns", p.levels(), level_torques.cols());
              return VectorX(p.torque(level_torques));
            }, "level_torques"_a, "level_torques: joints x levels, one column per level.")
-      .def("nullspace", [](const SuccessiveProjection& p, std::size_t k) {
+      .def("nullspace", [](const SuccessiveProjector& p, std::size_t k) {
              if (static_cast<Eigen::Index>(k) + 1 >= p.levels())
                detail::throw_config_error("SuccessiveProjector.nullspace", "k", "< levels - 1", static_cast<double>(k));
              return MatrixX(p.projector(k).nullspace());
            }, "k"_a, "The projector into the nullspace of levels 1..k+1.")
-      .def("clear_fault", &SuccessiveProjection::clear_fault)
-      .def_prop_ro("fault", &SuccessiveProjection::fault)
-      .def_prop_ro("levels", &SuccessiveProjection::levels)
-      .def_prop_ro("joints", &SuccessiveProjection::joints);
+      .def("clear_fault", &SuccessiveProjector::clear_fault)
+      .def_prop_ro("fault", &SuccessiveProjector::fault)
+      .def_prop_ro("levels", &SuccessiveProjector::levels)
+      .def_prop_ro("joints", &SuccessiveProjector::joints);
 }
 
 }  // namespace agonist::bindings

@@ -139,10 +139,10 @@ void bind_control(nb::module_& m) {
   nb::class_<Superposition, detail::Composition>(m, "Superposition", "tau = sum_i tau_i (+ g(q)).")
       .def(nb::init<std::vector<NodePtr>, bool>(), "parts"_a, "gravity_compensation"_a = false);
 
-  using Projection = NullspaceProjectionNode;
-  nb::class_<detail::Projected<NullspaceProjection<>>, detail::Composition>(m, "_ProjectedOne");
-  nb::class_<Projection, detail::Projected<NullspaceProjection<>>>(
-      m, "NullspaceProjection", "tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T (paper 002).")
+  using Projection = NullspaceProjection;
+  nb::class_<detail::Projected<NullspaceProjector<>>, detail::Composition>(m, "_ProjectedOne");
+  nb::class_<Projection, detail::Projected<NullspaceProjector<>>>(
+      m, "NullspaceProjector", "tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T (paper 002).")
       .def("__init__", [](Projection* self, std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
                           Weighting weighting, std::optional<MatrixX> matrix, bool gravity_compensation,
                           double singular_threshold, double max_damping) {
@@ -161,8 +161,8 @@ void bind_control(nb::module_& m) {
                    "lambda^2 of the last tick (0 away from singularities).")
       .def_prop_ro("weighting", &Projection::weighting);
 
-  nb::class_<detail::Projected<SuccessiveProjection>, detail::Composition>(m, "_ProjectedLevels");
-  nb::class_<Hierarchy, detail::Projected<SuccessiveProjection>>(
+  nb::class_<detail::Projected<SuccessiveProjector>, detail::Composition>(m, "_ProjectedLevels");
+  nb::class_<Hierarchy, detail::Projected<SuccessiveProjector>>(
       m, "Hierarchy", "Successive projection: tau = tau_1 + N_1 tau_2 + N_12 tau_3 + ... (+ g(q)).")
       .def("__init__", [](Hierarchy* self, std::vector<std::vector<TaskPtr>> upper, std::vector<NodePtr> last,
                           Weighting weighting, std::optional<MatrixX> matrix, bool gravity_compensation,
