@@ -125,6 +125,37 @@ if(AGONIST_BUILD_EXAMPLES)
   add_executable(fic_mass examples/fic_mass.cpp)
   target_link_libraries(fic_mass PRIVATE agonist::agonist)
   target_compile_options(fic_mass PRIVATE ${AGONIST_WARNINGS})
+
+  # figure8_loop: the robot loop with no Python, on the MuJoCo C API that the `mujoco` wheel ships
+  # (the very library the Python simulation steps, so both sides step the same physics).
+  if(TARGET agonist_model)
+    find_package(Python 3.9 COMPONENTS Interpreter)
+    if(Python_Interpreter_FOUND)
+      execute_process(
+        COMMAND "${Python_EXECUTABLE}" -c "import mujoco, os; print(os.path.dirname(mujoco.__file__))"
+        OUTPUT_VARIABLE AGONIST_MUJOCO_DIR
+        OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    endif()
+    set(AGONIST_MUJOCO_LIBRARY "")
+    if(AGONIST_MUJOCO_DIR)
+      file(GLOB AGONIST_MUJOCO_LIBRARY "${AGONIST_MUJOCO_DIR}/libmujoco.so*")
+    endif()
+    if(AGONIST_MUJOCO_LIBRARY AND EXISTS "${AGONIST_MUJOCO_DIR}/include/mujoco/mujoco.h")
+      list(GET AGONIST_MUJOCO_LIBRARY 0 AGONIST_MUJOCO_LIBRARY)
+      message(STATUS "agonist: figure8_loop on MuJoCo ${AGONIST_MUJOCO_LIBRARY}")
+      add_library(agonist_mujoco SHARED IMPORTED)
+      set_target_properties(agonist_mujoco PROPERTIES
+        IMPORTED_LOCATION "${AGONIST_MUJOCO_LIBRARY}"
+        INTERFACE_INCLUDE_DIRECTORIES "${AGONIST_MUJOCO_DIR}/include")
+      add_executable(figure8_loop examples/figure8_loop.cpp)
+      target_link_libraries(figure8_loop PRIVATE agonist::agonist agonist::model agonist_mujoco)
+      target_compile_options(figure8_loop PRIVATE ${AGONIST_WARNINGS})
+      # Runs from the build tree: the wheel's libmujoco and the `pin` wheel's Pinocchio libraries.
+      set_target_properties(figure8_loop PROPERTIES BUILD_RPATH "${AGONIST_MUJOCO_DIR}")
+    else()
+      message(STATUS "agonist: figure8_loop not built (no `mujoco` wheel with its C headers for ${Python_EXECUTABLE})")
+    endif()
+  endif()
 endif()
 
 # A C++ user may add_subdirectory() this tree and link agonist::agonist, or install the headers.

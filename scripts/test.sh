@@ -23,5 +23,26 @@ echo "== examples: C++ and Python print the same trajectory"
 diff <(build/tests/fic_mass) <("$PYTHON" examples/fic_mass.py)
 echo "identical output"
 
+echo "== examples: the figure-of-8 loop in C++ (no Python) and in Python give the same RMSE"
+plan=$(mktemp)
+python_rmse=$("$PYTHON" examples/figure8_plan.py --duration 2 --out "$plan")
+cpp_output=$(build/tests/figure8_loop "$plan")
+rm -f "$plan"
+echo "$cpp_output" | grep latency_us
+"$PYTHON" - "$python_rmse" "$cpp_output" <<'EOF'
+import sys
+
+def rmse(output):
+    rows = [line.split() for line in output.splitlines() if line.startswith("rmse_mm ")]
+    return {row[1].split("=")[1]: [float(field.split("=")[1]) for field in row[2:]] for row in rows}
+
+python, cpp = (rmse(output) for output in sys.argv[1:])
+if not python or python.keys() != cpp.keys():
+    sys.exit(f"the laws differ: Python {sorted(python)}, C++ {sorted(cpp)}")
+worst = max(abs(a - b) for law in python for a, b in zip(python[law], cpp[law]))
+print(f"largest RMSE difference {worst:.3g} mm over the laws {', '.join(python)} (tolerance 1e-6 mm)")
+sys.exit(0 if worst <= 1e-6 else 1)
+EOF
+
 echo "== Python tests (pytest)"
 "$PYTHON" -m pytest -q tests
