@@ -119,6 +119,12 @@ if(AGONIST_BUILD_BENCH)
   add_executable(bench_core bench/bench_core.cpp)
   target_link_libraries(bench_core PRIVATE agonist::agonist)
   target_compile_options(bench_core PRIVATE -O3)
+  # The whole C++ tick against the Pinocchio work it needs (the bench calls Pinocchio directly).
+  add_executable(bench_tick bench/bench_tick.cpp)
+  target_link_libraries(bench_tick PRIVATE agonist::agonist agonist::model pinocchio::pinocchio_default
+                        pinocchio::pinocchio_parsers)
+  target_compile_options(bench_tick PRIVATE -O3)
+  target_compile_definitions(bench_tick PRIVATE AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
 endif()
 
 if(AGONIST_BUILD_EXAMPLES)

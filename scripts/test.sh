@@ -1,32 +1,35 @@
 #!/usr/bin/env bash
-# Runs every test: installs the package with its test requirements (and the headers that
-# Pinocchio's CMake config asks for when the C++ tests build on the model layer), builds and runs the C++
-# GoogleTest suite (ctest), builds the C++ example and checks that it prints exactly what the
-# Python example prints, and runs pytest. Usage, from anywhere: bash scripts/test.sh
+# Runs every test. One CMake build tree (build/tree) builds the Python extension, the C++
+# GoogleTest suite, the examples and the benchmark once, as the package is installed; then it
+# runs ctest, checks that the C++ and Python examples print the same results, and runs pytest.
+# Usage, from anywhere: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
 JOBS=${JOBS:-2}
 
-echo "== installing agonist with its test requirements"
-"$PYTHON" -m pip install --quiet --disable-pip-version-check ".[test]" cmeel-eigen cmeel-urdfdom-headers
+TREE=build/tree
 
-echo "== building the C++ tests, example and benchmark"
-cmake -S . -B build/tests -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE="$(command -v "$PYTHON")" \
-  -DAGONIST_BUILD_TESTS=ON -DAGONIST_BUILD_EXAMPLES=ON -DAGONIST_BUILD_BENCH=ON >/dev/null
-cmake --build build/tests --parallel "$JOBS"
+echo "== the build requirements (the build runs in this environment, so that the tests link the same Pinocchio)"
+"$PYTHON" -m pip install --quiet --disable-pip-version-check scikit-build-core nanobind cmeel-eigen \
+  cmeel-urdfdom-headers "pin==4.1.0"
+
+echo "== building and installing agonist, its C++ tests, examples and benchmark in $TREE"
+CMAKE_BUILD_PARALLEL_LEVEL=$JOBS "$PYTHON" -m pip install --quiet --disable-pip-version-check --no-build-isolation \
+  ".[test]" -C build-dir="$TREE" -C cmake.define.AGONIST_BUILD_TESTS=ON -C cmake.define.AGONIST_BUILD_EXAMPLES=ON \
+  -C cmake.define.AGONIST_BUILD_BENCH=ON
 
 echo "== C++ tests (ctest)"
-ctest --test-dir build/tests --output-on-failure --parallel "$JOBS"
+ctest --test-dir "$TREE" --output-on-failure --parallel "$JOBS"
 
 echo "== examples: C++ and Python print the same trajectory"
-diff <(build/tests/fic_mass) <("$PYTHON" examples/fic_mass.py)
+diff <("$TREE"/fic_mass) <("$PYTHON" examples/fic_mass.py)
 echo "identical output"
 
 echo "== examples: the figure-of-8 loop in C++ (no Python) and in Python give the same RMSE"
 plan=$(mktemp)
 python_rmse=$("$PYTHON" examples/figure8_plan.py --duration 2 --out "$plan")
-cpp_output=$(build/tests/figure8_loop "$plan")
+cpp_output=$("$TREE"/figure8_loop "$plan")
 rm -f "$plan"
 echo "$cpp_output" | grep latency_us
 "$PYTHON" - "$python_rmse" "$cpp_output" <<'EOF'

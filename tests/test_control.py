@@ -245,3 +245,40 @@ def test_fault_reasons_are_named(robot):
     assert controller.fault_reason == ag.FaultReason.non_finite_input and np.all(tau == 0)
     controller.reset()
     assert controller.fault_reason == ag.FaultReason.none
+
+
+class _PythonSpring(ag.Task):
+    """A task written in Python: a spring of stiffness k [N/m] on a frame's position."""
+
+    def __init__(self, robot, frame, target, stiffness):
+        super().__init__(robot, 3, name="python_spring")
+        self.frame, self.target, self.stiffness = frame, np.asarray(target, float), stiffness
+
+    def jacobian(self):
+        return self.robot.frame_jacobian(self.frame)[:3]
+
+    def wrench(self):
+        return self.stiffness * (self.target - self.robot.frame_position(self.frame))
+
+
+def test_a_task_written_in_python_plugs_into_every_composition(robot):
+    q_target = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
+    q = q_target + 0.02
+    robot.update(q_target)
+    target = robot.frame_position("link4")
+    same = ag.FrameTask(robot, "link4", ag.LinearImpedance(np.full(3, 300.0), np.zeros(3)))
+    same.set_target(target)
+    np.testing.assert_allclose(ag.Superposition([_PythonSpring(robot, "link4", target, 300.0)]).torque(q, np.zeros(7)),
+                               ag.Superposition([same]).torque(q, np.zeros(7)), atol=1e-12)
+    ee, _, joints = make_tasks(robot, q_target)
+    projected = ag.NullspaceProjection([_PythonSpring(robot, "link4", target, 300.0)], [ee, joints], "mass")
+    tau = projected.torque(q, np.zeros(7))
+    assert np.all(np.isfinite(tau)) and not projected.fault
+    assert "task.python_spring.wrench" in projected.telemetry()
+
+    class Broken(_PythonSpring):
+        def wrench(self):
+            raise RuntimeError("sensor unplugged")
+
+    with pytest.raises(RuntimeError, match="sensor unplugged"):
+        ag.Superposition([Broken(robot, "link4", target, 300.0)]).torque(q, np.zeros(7))

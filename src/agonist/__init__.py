@@ -56,7 +56,7 @@ from agonist._core import (
 )
 from agonist import models
 from agonist.robot import Robot
-from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointTask,
+from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointTask, Task,
                              NullspaceProjection, Superposition)
 
 __all__ = [
@@ -84,6 +84,7 @@ __all__ = [
     "Robot",
     "Sigmoid",
     "SuccessiveProjector",
+    "Task",
     "Superposition",
     "Widening",
     "__version__",

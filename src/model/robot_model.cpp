@@ -74,9 +74,15 @@ struct RobotModel::Implementation {
     compute_kinematics();
   }
 
+  pinocchio::SE3 placement_of(Eigen::Index frame) const noexcept {
+    const pinocchio::Frame& f = model.frames[static_cast<std::size_t>(frame)];
+    return data.oMi[f.parentJoint] * f.placement;
+  }
+
   void compute_kinematics() {
+    // The joints' placements and Jacobians; a frame's placement is formed when it is asked for
+    // (placement_of), so a tick pays only for the frames its tasks read.
     pinocchio::computeJointJacobians(model, data, q);
-    pinocchio::updateFramePlacements(model, data);
     mass_matrix_fresh = gravity_fresh = nonlinear_effects_fresh = false;
   }
 };
@@ -183,16 +189,16 @@ const Eigen::VectorXd& RobotModel::dq() const noexcept { return implementation_-
 std::uint64_t RobotModel::updates() const noexcept { return implementation_->updates; }
 
 Eigen::Vector3d RobotModel::frame_position(Eigen::Index frame) const noexcept {
-  return implementation_->data.oMf[static_cast<std::size_t>(frame)].translation();
+  return implementation_->placement_of(frame).translation();
 }
 
 Eigen::Vector3d RobotModel::frame_position(Eigen::Index frame, const Eigen::Vector3d& offset) const noexcept {
-  const pinocchio::SE3& placement = implementation_->data.oMf[static_cast<std::size_t>(frame)];
+  const pinocchio::SE3 placement = implementation_->placement_of(frame);
   return placement.translation() + placement.rotation() * offset;
 }
 
 Eigen::Matrix3d RobotModel::frame_rotation(Eigen::Index frame) const noexcept {
-  return implementation_->data.oMf[static_cast<std::size_t>(frame)].rotation();
+  return implementation_->placement_of(frame).rotation();
 }
 
 Eigen::Matrix4d RobotModel::frame_in_joint(Eigen::Index frame) const noexcept {
@@ -209,7 +215,7 @@ bool RobotModel::frame_jacobian(Eigen::Index frame, const Eigen::Vector3d& offse
   out = self.frame_jacobian;
   if (!offset.isZero(0.0)) {
     // v_p = v + w x (R offset): the linear rows gain -[R offset]x times the angular rows.
-    const Eigen::Vector3d lever = self.data.oMf[static_cast<std::size_t>(frame)].rotation() * offset;
+    const Eigen::Vector3d lever = self.placement_of(frame).rotation() * offset;
     out.topRows<3>().noalias() -= skew(lever) * self.frame_jacobian.bottomRows<3>();
   }
   return true;

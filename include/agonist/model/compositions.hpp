@@ -205,9 +205,9 @@ class NullspaceProjection
                                         primary.empty() || !primary.front() ? 1 : primary.front()->joints(), options),
                   weighting, matrix, gravity_compensation),
         primary_count_(primary.size()) {
-    detail::require_parts(detail::as_nodes(primary), "NullspaceProjector", "primary");
-    detail::require_parts(secondary, "NullspaceProjector", "secondary");
-    detail::require_parts(parts_, "NullspaceProjector", "parts");
+    detail::require_parts(detail::as_nodes(primary), "NullspaceProjection", "primary");
+    detail::require_parts(secondary, "NullspaceProjection", "secondary");
+    detail::require_parts(parts_, "NullspaceProjection", "parts");
     primary_torque_ = secondary_torque_ = Eigen::VectorXd::Zero(joints());
   }
 

@@ -37,7 +37,11 @@ void bind_composition(nb::module_& m) {
       .def_prop_ro("generalized_inverse_transpose",
                    [](const Projector& p) { return MatrixX(p.generalized_inverse_transpose()); },
                    "(J#)^T of the last update (rows x joints).")
-      .def_prop_ro("conditioning", &Projector::conditioning, "sigma_max / sigma_min of J W^-1 J^T.")
+      .def_prop_ro("conditioning", &Projector::conditioning,
+                   "The conditioning of J W^-1 J^T: sigma_max / sigma_min on the eigen path, the 1-norm\n"
+                   "condition number ||A||_1 ||A^-1||_1 (an upper bound of it) on the Cholesky fast path.")
+      .def_prop_ro("conditioning_is_estimate", &Projector::conditioning_is_estimate,
+                   "True when `conditioning` is the fast path's 1-norm bound.")
       .def_prop_ro("damping", &Projector::damping, "lambda^2 of the last update (0 when not near-singular).")
       .def_prop_ro("fault", &Projector::fault)
       .def_prop_ro("superposition", &Projector::superposition)

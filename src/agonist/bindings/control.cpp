@@ -4,7 +4,9 @@
 #include <limits>
 #include <memory>
 
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/shared_ptr.h>
+#include <nanobind/trampoline.h>
 
 #include "agonist/model/controller.hpp"
 #include "common.hpp"
@@ -31,6 +33,57 @@ RobotState make_state(const VectorRef& q, const VectorRef& dq, std::optional<dou
   state.sequence = sequence;
   return state;
 }
+
+/// A task written in Python: each tick the tree calls its evaluate(), which returns (J, h) at the
+/// model's current state, and its torque is J^T h. An exception, a wrong size or a non-finite
+/// value gives zero torque and law_fault (the Python side re-raises the exception after the tick).
+/// Not real-time: the call goes through the interpreter.
+class PythonTask : public Task {
+ public:
+  PythonTask(std::string name, Eigen::Index rows, Eigen::Index joints)
+      : Task(std::move(name), check_positive(rows, "rows"), check_positive(joints, "joints")),
+        wrench_(VectorX::Zero(rows)) {}
+
+  virtual std::pair<MatrixX, VectorX> evaluate() = 0;
+
+  void update(const TickContext&) noexcept override {
+    failed_ = true;
+    torque_.setZero();
+    try {
+      auto [jacobian, wrench] = evaluate();
+      if (jacobian.rows() != jacobian_.rows() || jacobian.cols() != jacobian_.cols() || wrench.size() != wrench_.size() ||
+          !jacobian.allFinite() || !wrench.allFinite())
+        return;
+      jacobian_ = jacobian;
+      wrench_ = wrench;
+    } catch (...) {
+      return;
+    }
+    failed_ = false;
+    torque_.noalias() = jacobian_.transpose() * wrench_;
+  }
+  FaultReason fault() const noexcept override { return failed_ ? FaultReason::law_fault : FaultReason::none; }
+  void reset() noexcept override {
+    failed_ = false;
+    torque_.setZero();
+  }
+  double stored_energy() const noexcept override { return 0.0; }
+  std::vector<TelemetryField> telemetry_fields() const override { return {{"wrench", wrench_.size()}}; }
+  void write_telemetry(double* out) const noexcept override { VectorX::Map(out, wrench_.size()) = wrench_; }
+
+ private:
+  static Eigen::Index check_positive(Eigen::Index value, const char* field) {
+    if (value <= 0) detail::throw_config_error("Task", field, "> 0", static_cast<double>(value));
+    return value;
+  }
+  VectorX wrench_;
+  bool failed_ = false;
+};
+
+struct PythonTaskTrampoline : PythonTask {
+  NB_TRAMPOLINE(PythonTask, 1);
+  std::pair<MatrixX, VectorX> evaluate() override { NB_OVERRIDE_PURE(evaluate); }
+};
 
 }  // namespace
 
@@ -87,6 +140,10 @@ void bind_control(nb::module_& m) {
       .def_prop_ro("rows", &Task::rows, "The number of controlled coordinates.")
       .def("jacobian", [](const Task& task) { return MatrixX(task.jacobian()); }, "J of the last tick (rows x nv).");
 
+  nb::class_<PythonTask, Task, PythonTaskTrampoline>(m, "PythonTask",
+                                                     "The base of a task written in Python (see agonist.control.Task).")
+      .def(nb::init<std::string, Eigen::Index, Eigen::Index>(), "name"_a, "rows"_a, "nv"_a);
+
   nb::class_<detail::LawTask, Task>(m, "LawTask", "A task driven by a core law.")
       .def("error", [](const detail::LawTask& task) { return VectorX(task.error()); }, "e = x_d - x of the last tick.")
       .def_prop_ro("reference_power", &detail::LawTask::reference_power, "h . v_d [W] of the last tick.");
@@ -142,7 +199,7 @@ void bind_control(nb::module_& m) {
   using Projection = NullspaceProjection;
   nb::class_<detail::Projected<NullspaceProjector<>>, detail::Composition>(m, "_ProjectedOne");
   nb::class_<Projection, detail::Projected<NullspaceProjector<>>>(
-      m, "NullspaceProjector", "tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T (paper 002).")
+      m, "NullspaceProjection", "tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T (paper 002).")
       .def("__init__", [](Projection* self, std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
                           Weighting weighting, std::optional<MatrixX> matrix, bool gravity_compensation,
                           double singular_threshold, double max_damping) {
@@ -153,7 +210,9 @@ void bind_control(nb::module_& m) {
            "max_damping"_a = ProjectionOptions{}.max_damping)
       .def("nullspace", [](const Projection& p) { return MatrixX(p.projector().nullspace()); }, "N of the last tick.")
       .def_prop_ro("conditioning", [](const Projection& p) { return p.projector().conditioning(); },
-                   "sigma_max / sigma_min of J W^-1 J^T at the last tick.")
+                   "The conditioning of J W^-1 J^T at the last tick (see NullspaceProjector.conditioning).")
+      .def_prop_ro("conditioning_is_estimate", [](const Projection& p) { return p.projector().conditioning_is_estimate(); },
+                   "True when `conditioning` is the Cholesky fast path's 1-norm bound.")
       .def_prop_ro("generalized_inverse_transpose",
                    [](const Projection& p) { return MatrixX(p.projector().generalized_inverse_transpose()); },
                    "(J#)^T of the last tick (rows x nv).")

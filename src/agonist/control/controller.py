@@ -58,11 +58,20 @@ class Controller:
         q = as_vector(q, self.robot.nq, owner, "q")
         dq = as_vector(dq, self.robot.nv, owner, "dq")
         tau = self._tick.torque(q, dq, None if force is None else float(force), int(sequence))
+        self._raise_python_errors()
         reason = self._tick.fault_reason
         if reason in (FaultReason.missing_target, FaultReason.missing_reading):
             self._tick.clear_fault()
             self._raise_for(reason)
         return tau
+
+    def _raise_python_errors(self) -> None:
+        """A task written in Python that raised during the tick: raise its exception here."""
+        for node in self._nodes:
+            error = getattr(node, "error_raised", None)
+            if error is not None:
+                node.error_raised = None
+                raise error
 
     def _raise_for(self, reason: FaultReason) -> None:
         for node in self._nodes:

@@ -234,3 +234,48 @@ class JointTask(_TaskProtocol, _core.JointTask):
 
     def __repr__(self) -> str:
         return f"JointTask(joints={self.joints.tolist()}, law={self.law!r})"
+
+
+class Task(_core.PythonTask):
+    """The base of a task written in Python: subclass it and define ``jacobian()`` (rows x nv)
+    and ``wrench()`` (rows,) at the robot's current state; its torque is J^T h, and it plugs into
+    any composition like the built-in tasks (the tree calls it once per tick). Not real-time: the
+    tree calls back into the interpreter. An exception in either method is raised again by the
+    controller after the tick (the tick itself returns the safe output).
+
+    Args:
+        robot: the controller's model (read its state in ``jacobian`` and ``wrench``).
+        rows: the number of coordinates the task controls.
+        name: the task's name in traces.
+    """
+
+    def __init__(self, robot: Robot, rows: int, name: str = "task"):
+        super().__init__(name, int(rows), robot.nv)
+        self.robot = robot
+        self.error_raised: Optional[BaseException] = None
+
+    def evaluate(self):
+        """(J, h) for the tree: called once per tick."""
+        try:
+            return np.asarray(self.jacobian(), dtype=float), np.asarray(self.wrench(), dtype=float).reshape(-1)
+        except BaseException as error:
+            self.error_raised = error
+            raise
+
+    def jacobian(self) -> np.ndarray:
+        """J (rows x nv) at the robot's current state."""
+        raise NotImplementedError(f"{type(self).__name__} must define jacobian()")
+
+    def wrench(self) -> np.ndarray:
+        """h (rows,) [N, N m] at the robot's current state."""
+        raise NotImplementedError(f"{type(self).__name__} must define wrench()")
+
+    def torque(self) -> np.ndarray:
+        """J^T h [N m] at the robot's current state."""
+        jacobian, wrench = self.evaluate()
+        return jacobian.T @ wrench
+
+    @property
+    def fault(self) -> bool:
+        return self.fault_reason != _core.FaultReason.none
+
