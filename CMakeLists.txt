@@ -98,6 +98,7 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_vectors.cpp
     tests/cpp/test_composition.cpp
     tests/cpp/test_haptic.cpp
+    tests/cpp/test_posture.cpp
     tests/cpp/test_tree.cpp)
   target_link_libraries(agonist_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
   target_compile_options(agonist_tests PRIVATE ${AGONIST_WARNINGS})

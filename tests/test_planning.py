@@ -12,6 +12,7 @@ import pytest
 
 import agonist as ag
 from agonist import models
+from agonist._core import rotation_log_jacobian
 from agonist.planning import (
     LWR4_FIGURE_EIGHT_POSTURE,
     LWR4_FIGURE_EIGHT_ROTATION,
@@ -269,6 +270,85 @@ def test_task_references_come_from_the_same_posture(lwr4, figure_eight_track):
     lwr4.update(track.q[10])
     np.testing.assert_allclose(elbow.positions[10], lwr4.frame_position("link4", offset))
     np.testing.assert_allclose(elbow.rotations[10], lwr4.frame_rotation("link4"))
+
+
+# --- the C++ iterations against the Python formulas ----------------------------------------------
+
+def numpy_step(optimizer, q, error, A, nominal, pull):
+    """One damped Gauss-Newton step with the pull and the clamp as the module docstring writes
+    it, with numpy.linalg.pinv for C^+ (the oracle of PostureSolver.step)."""
+    above = q - (optimizer.upper - optimizer.limit_band)
+    below = (optimizer.lower + optimizer.limit_band) - q
+    limit_residual = np.where(above > 0, above, 0.0) - np.where(below > 0, below, 0.0)
+    active = (limit_residual != 0.0).astype(float)
+    hessian = optimizer.pose_weight * A.T @ A + np.diag(optimizer.limit_weight * active + optimizer.posture_weights
+                                                        + optimizer.regularisation)
+    gradient = optimizer.pose_weight * A.T @ error - optimizer.limit_weight * active * limit_residual
+    step = np.linalg.solve(hessian, gradient)
+    constraints = np.vstack([A, np.eye(q.size)[active > 0]])
+    step += pull * (np.eye(q.size) - np.linalg.pinv(constraints, rcond=1e-6) @ constraints) @ (nominal - q)
+    step *= min(1.0, optimizer.max_step / np.max(np.abs(step)))
+    return np.clip(q + step, optimizer.lower, optimizer.upper)
+
+
+def random_axis(rng):
+    axis = rng.normal(size=3)
+    return axis / np.linalg.norm(axis)
+
+
+@pytest.mark.parametrize("angle", [1e-7, 1e-4, 1e-3, 0.02, 1.0, 3.0])
+def test_rotation_log_jacobian_is_jlog3_and_the_derivative_of_the_log(angle):
+    log = angle * random_axis(np.random.default_rng(1))
+    jacobian = rotation_log_jacobian(log)
+    np.testing.assert_allclose(jacobian, pin.Jlog3(pin.exp3(log)), rtol=0, atol=1e-9)  # Jlog3 is 1e-10 off at 1e-3 rad
+    step, rotation = 1e-6, pin.exp3(log)
+    differences = np.column_stack([(pin.log3(rotation @ pin.exp3(step * axis))
+                                    - pin.log3(rotation @ pin.exp3(-step * axis))) / (2 * step) for axis in np.eye(3)])
+    np.testing.assert_allclose(jacobian, differences, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("orientation, offset", [(True, None), (True, (0.0, 0.02, 0.1)), (False, (0.0, 0.0, 0.1))])
+def test_solver_residual_is_the_python_formula_and_minus_the_error_derivative(lwr4, orientation, offset):
+    optimizer = PosturalOptimizer(lwr4, orientation=orientation, offset=offset)
+    solver, robot, rng = optimizer._solver, lwr4.copy(), np.random.default_rng(3)
+    target, rotation = np.array([0.5, 0.1, 0.4]), LWR4_FIGURE_EIGHT_ROTATION
+    for _ in range(10):
+        q = rng.uniform(0.8 * lwr4.lower_limits, 0.8 * lwr4.upper_limits)
+        error, A, position_error, orientation_error = solver.evaluate(q, target, rotation)
+        robot.update(q)
+        jacobian = robot.frame_jacobian("flange", offset)
+        expected_error = target - robot.frame_position("flange", offset)
+        expected_A = jacobian[:3]
+        if orientation:
+            deviation = rotation @ robot.frame_rotation("flange").T
+            expected_error = np.concatenate([expected_error, pin.log3(deviation)])
+            expected_A = np.vstack([expected_A, pin.Jlog3(deviation) @ jacobian[3:]])
+        np.testing.assert_allclose(error, expected_error, rtol=0, atol=1e-12)  # up to 1e-14 near pi rad
+        np.testing.assert_allclose(A, expected_A, rtol=0, atol=1e-9)
+        assert position_error == pytest.approx(np.linalg.norm(expected_error[:3]), abs=1e-15)
+        assert orientation_error == pytest.approx(np.linalg.norm(expected_error[3:]), abs=1e-12)
+        step = 1e-6
+        differences = np.column_stack([(solver.evaluate(q + step * e, target, rotation)[0]
+                                        - solver.evaluate(q - step * e, target, rotation)[0]) / (2 * step)
+                                       for e in np.eye(lwr4.nv)])
+        np.testing.assert_allclose(A, -differences, rtol=0, atol=1e-6)
+
+
+def test_solver_step_is_the_python_formula_near_the_limits_with_the_pull(lwr4):
+    optimizer = PosturalOptimizer(lwr4, nominal=LWR4_FIGURE_EIGHT_POSTURE)
+    solver, rng = optimizer._solver, np.random.default_rng(5)
+    for trial in range(40):
+        q = rng.uniform(0.8 * optimizer.lower, 0.8 * optimizer.upper)
+        joints = rng.choice(lwr4.nv, size=trial % 3, replace=False)  # 0, 1 or 2 joints in their limit band
+        q[joints] = np.where(rng.random(joints.size) < 0.5, optimizer.lower[joints], optimizer.upper[joints]) \
+            + rng.uniform(-0.04, 0.04, joints.size)
+        q = np.clip(q, optimizer.lower, optimizer.upper)
+        target = np.array([0.6, 0.0, 0.5]) + rng.normal(0.0, 0.01 if trial % 2 else 0.2, 3)  # small and scaled steps
+        pull = (0.0, 0.005, 0.1)[trial % 3]
+        error, A, _, _ = solver.evaluate(q, target, LWR4_FIGURE_EIGHT_ROTATION)
+        expected = numpy_step(optimizer, q, error, A, optimizer.nominal, pull)
+        np.testing.assert_allclose(solver.step(q, target, LWR4_FIGURE_EIGHT_ROTATION, optimizer.nominal, pull),
+                                   expected, rtol=0, atol=1e-12)
 
 
 # --- bad input ---------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ void bind_composition(nb::module_& m);
 void bind_haptic(nb::module_& m);
 void bind_pose(nb::module_& m);
 void bind_robot_model(nb::module_& m);
+void bind_posture(nb::module_& m);
 void bind_control(nb::module_& m);
 }  // namespace agonist::bindings
 
@@ -28,5 +29,6 @@ NB_MODULE(_core, m) {
   bind_haptic(m);
   bind_pose(m);
   bind_robot_model(m);
+  bind_posture(m);
   bind_control(m);
 }

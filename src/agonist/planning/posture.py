@@ -38,6 +38,11 @@ q_ref:
 - local minima: a single target that stays unreachable from the start is retried from
   ``restarts`` seeded random configurations before it is declared unreachable.
 
+The iterations (e and A, the step, the stopping rules, the loop over a trajectory's samples) run
+in C++ (:class:`agonist._core.PostureSolver`, include/agonist/model/posture.hpp), as do the task
+references' forward kinematics; this module checks the settings, draws the restarts and maps the
+task velocities to dq_ref.
+
 Units: SI, angles in rad.
 """
 
@@ -49,11 +54,11 @@ from typing import Mapping, NamedTuple, Optional, Sequence
 import numpy as np
 import pinocchio as pin
 
-from agonist._core import ConfigError
+from agonist._core import ConfigError, PostureSolver, frame_references
 from agonist.planning.checks import non_negative as _non_negative
 from agonist.planning.checks import positive as _positive
 from agonist.planning.checks import vector
-from agonist.robot import Robot
+from agonist.robot import Robot, as_vector
 
 #: The LWR 4+'s constant flange orientation for the figure-of-8 of paper 000: pointing down,
 #: tilted 20 deg forward (a rotation of 160 deg about the world y-axis from the upright flange;
@@ -205,6 +210,18 @@ class PosturalOptimizer:
         self.upper = self.robot.upper_limits - self.limit_margin
         if np.any(self.lower >= self.upper):
             raise ConfigError(f"{owner}: limit_margin {limit_margin} rad leaves no room inside the joint limits")
+        self._solver = self._make_solver()
+
+    def _make_solver(self) -> PostureSolver:
+        """The C++ iterations (include/agonist/model/posture.hpp) with this optimiser's settings,
+        on their own copy of the model."""
+        return PostureSolver(
+            self.robot.model, self._frame_id, self.lower, self.upper, self.posture_weights,
+            offset=np.zeros(3) if self.offset is None else self.offset, orientation=self.orientation,
+            pose_weight=self.pose_weight, limit_weight=self.limit_weight, regularisation=self.regularisation,
+            max_step=self.max_step, limit_band=self.limit_band, position_precision=self.position_precision,
+            orientation_precision=self.orientation_precision, position_tolerance=self.position_tolerance,
+            orientation_tolerance=self.orientation_tolerance)
 
     @staticmethod
     def _budget(name: str, value) -> int:
@@ -273,47 +290,6 @@ class PosturalOptimizer:
             raise ConfigError(f"PosturalOptimizer: rotation must be a 3 x 3 rotation matrix, got {rotation}")
         return matrix
 
-    def _evaluate(self, q: np.ndarray, position: np.ndarray, rotation: np.ndarray) -> _Evaluation:
-        """The pose error e and A = -de/dq at q."""
-        self.robot.update(q)
-        jacobian = self.robot.frame_jacobian(self._frame_id, self.offset)
-        position_error = position - self.robot.frame_position(self._frame_id, self.offset)
-        if not self.orientation:
-            return _Evaluation(position_error, jacobian[:3], float(np.linalg.norm(position_error)), 0.0)
-        deviation = rotation @ self.robot.frame_rotation(self._frame_id).T
-        orientation_error = pin.log3(deviation)
-        error = np.concatenate([position_error, orientation_error])
-        derivative = np.vstack([jacobian[:3], pin.Jlog3(deviation) @ jacobian[3:]])
-        return _Evaluation(error, derivative, float(np.linalg.norm(position_error)),
-                           float(np.linalg.norm(orientation_error)))
-
-    def _step(self, q: np.ndarray, evaluation: _Evaluation, nominal: np.ndarray, pull: float) -> np.ndarray:
-        """One damped Gauss-Newton step, the nullspace pull (the fraction ``pull``) to the
-        nominal posture, the clamp."""
-        A, error = evaluation.jacobian, evaluation.error
-        above = q - (self.upper - self.limit_band)
-        below = (self.lower + self.limit_band) - q
-        limit_residual = np.where(above > 0, above, 0.0) - np.where(below > 0, below, 0.0)
-        active = (limit_residual != 0.0).astype(float)
-        hessian = self.pose_weight * A.T @ A
-        hessian[np.diag_indices_from(hessian)] += (self.limit_weight * active + self.posture_weights
-                                                   + self.regularisation)
-        gradient = self.pose_weight * A.T @ error - self.limit_weight * active * limit_residual
-        step = np.linalg.solve(hessian, gradient)
-        if pull > 0.0:
-            held = np.eye(q.size)[active > 0]
-            constraints = np.vstack([A, held])
-            projector = np.eye(q.size) - np.linalg.pinv(constraints, rcond=1e-6) @ constraints
-            step += pull * projector @ (nominal - q)
-        largest = np.max(np.abs(step))
-        if largest > self.max_step:
-            step *= self.max_step / largest
-        return np.clip(q + step, self.lower, self.upper)
-
-    def _converged(self, evaluation: _Evaluation) -> bool:
-        return (evaluation.position_error <= self.position_precision
-                and evaluation.orientation_error <= self.orientation_precision)
-
     def _accepted(self, evaluation: _Evaluation) -> bool:
         return (evaluation.position_error <= self.position_tolerance
                 and evaluation.orientation_error <= self.orientation_tolerance)
@@ -329,18 +305,10 @@ class PosturalOptimizer:
 
         The first ``pulled_iterations`` iterations pull by the fraction ``pull`` towards the
         nominal posture; iterating stops once the pose is within the precisions and either the
-        pulling iterations are over or the pull has settled (a step below 1e-7 rad)."""
-        evaluation = self._evaluate(q, position, rotation)
-        for iteration in range(budget):
-            pulling = pull > 0.0 and iteration < pulled_iterations
-            if self._converged(evaluation) and not pulling:
-                break
-            q_next = self._step(q, evaluation, nominal, pull if pulling else 0.0)
-            settled = np.max(np.abs(q_next - q)) < 1e-7
-            q, evaluation = q_next, self._evaluate(q_next, position, rotation)
-            if settled and self._converged(evaluation):
-                break
-        return q, evaluation
+        pulling iterations are over or the pull has settled (a step below 1e-7 rad). The
+        iterations run in C++ (:class:`agonist._core.PostureSolver`)."""
+        q, _ = self._solver.converge(q, position, rotation, nominal, budget, pull, pulled_iterations)
+        return q, _Evaluation(*self._solver.residual)
 
     # --- a trajectory -------------------------------------------------------------------------
 
@@ -358,8 +326,9 @@ class PosturalOptimizer:
                 ``self.iterations_per_sample``. Each sample iterates at least once, so the
                 nullspace pull to the nominal posture keeps acting.
 
-        Cost: 1.5 iterations per sample at 1 kHz, 2.4 at 100 Hz; 12 s of the figure-of-8 at
-        1 kHz (12000 samples) on the LWR 4+ take about 3 s.
+        Cost: 1.5 iterations per sample at 1 kHz, 2.4 at 100 Hz; the 17 s of paper 000's
+        figure-of-8 at 1 kHz (17000 samples) on the LWR 4+ take about 0.35 s with dq_ref, about
+        as long as MuJoCo's bare physics of that run (bench/bench_plan.py).
 
         Raises:
             ConfigError: a sample's residual stays above the tolerances (the message names the
@@ -374,34 +343,46 @@ class PosturalOptimizer:
         nominal = self._nominal_for(q)
         positions, velocities = trajectory.sample(times)
         rotation = self._target_rotation(trajectory.rotation, q)
-        joint_positions = np.empty((times.size, self.robot.nv))
-        jacobians = []
-        for k, (t, position) in enumerate(zip(times, positions)):
-            if k == 0:
-                q, evaluation = self._solve(q, position, rotation, nominal, self.iterations)
-            else:
-                pull = -np.expm1(-(t - times[k - 1]) / self.nominal_time_constant)
-                q, evaluation = self._converge(q, position, rotation, nominal, budget, pull, 1)
-            if not self._accepted(evaluation):
-                raise ConfigError(f"PosturalOptimizer: target {_format(position)} at t = {t:.6g} s is unreachable "
-                                  f"({self._residual(evaluation)})")
-            joint_positions[k] = q
-            jacobians.append(evaluation.jacobian)
+        q, evaluation = self._solve(q, positions[0], rotation, nominal, self.iterations)
+        if not self._accepted(evaluation):
+            self._refuse_sample(times[0], positions[0], evaluation)
+        joint_positions, jacobians = self._track_after_first(q, times, positions, rotation, nominal, budget)
+        jacobians = np.concatenate([evaluation.jacobian[np.newaxis], jacobians])
         return PostureTrack(times, joint_positions, self._velocities(times, joint_positions, velocities, jacobians),
                             positions, rotation, self.frame)
 
-    def _velocities(self, times, q, velocities, jacobians) -> np.ndarray:
-        """dq_ref = A^+ v_ref + (I - A^+ A) dq_fd (see :class:`PostureTrack`); the target's
-        angular velocity is zero (constant orientation), and A is exact at the solution, where
-        Jlog(I) = I."""
+    def _track_after_first(self, q_first, times, positions, rotation, nominal, budget: int):
+        """q_ref (N, nv) [rad] and A (N - 1, rows, nv) of the samples after the first, from the
+        first one's solution q_first; each sample pulls once by gamma_k = 1 - exp(-(t_k -
+        t_{k-1}) / tau). Raises ConfigError at the first sample whose residual is not accepted."""
+        pulls = -np.expm1(-np.diff(times) / self.nominal_time_constant)
+        later_q, later_jacobians = self._solver.track(q_first, positions[1:], rotation, nominal, pulls, budget)
+        if not self._solver.accepted:
+            failed = len(later_q)
+            self._refuse_sample(times[failed], positions[failed], _Evaluation(*self._solver.residual))
+        joint_positions = np.concatenate([q_first[np.newaxis], later_q])
+        return joint_positions, later_jacobians.reshape(len(later_q), self._solver.rows, self.robot.nv)
+
+    def _refuse_sample(self, time: float, position: np.ndarray, evaluation: _Evaluation):
+        raise ConfigError(f"PosturalOptimizer: target {_format(position)} at t = {time:.6g} s is unreachable "
+                          f"({self._residual(evaluation)})")
+
+    @staticmethod
+    def _velocities(times, q, velocities, jacobians) -> np.ndarray:
+        """dq_ref = A^+ v_ref + (I - A^+ A) dq_fd (see :class:`PostureTrack`) for all samples at
+        once (A: (N, rows, nv)); the target's angular velocity is zero (constant orientation),
+        and A is exact at the solution, where Jlog(I) = I."""
         finite_difference = np.gradient(q, times, axis=0) if times.size > 1 else np.zeros_like(q)
-        task_velocity = np.zeros(jacobians[0].shape[0])
-        dq = np.empty_like(q)
-        for k, A in enumerate(jacobians):
-            task_velocity[:3] = velocities[k]
-            inverse = np.linalg.pinv(A, rcond=1e-6)
-            dq[k] = inverse @ task_velocity + finite_difference[k] - inverse @ (A @ finite_difference[k])
-        return dq
+        task_velocity = np.zeros(jacobians.shape[:2])
+        task_velocity[:, :3] = velocities
+        inverse = np.linalg.pinv(jacobians, rcond=1e-6)
+        mapped = _apply(inverse, task_velocity) + finite_difference
+        return mapped - _apply(inverse, _apply(jacobians, finite_difference))
+
+
+def _apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """matrices[k] @ vectors[k] for every k: (N, m, n) x (N, n) -> (N, m)."""
+    return (matrices @ vectors[:, :, np.newaxis])[:, :, 0]
 
 
 def task_references(robot: Robot, track: PostureTrack, frames: Sequence,
@@ -423,16 +404,9 @@ def task_references(robot: Robot, track: PostureTrack, frames: Sequence,
     unknown = [name for name in offsets if name not in frames]
     if unknown:
         raise ConfigError(f"task_references: offsets given for frames {unknown} that are not in frames {list(frames)}")
-    count = track.times.size
-    references = {frame: TaskReference(np.empty((count, 3)), np.empty((count, 3, 3)), np.empty((count, 6)))
-                  for frame in frames}
-    for frame in frames:
-        model.frame_id(frame)
-    for k in range(count):
-        model.update(track.q[k])
-        for frame, reference in references.items():
-            offset = offsets.get(frame)
-            reference.positions[k] = model.frame_position(frame, offset)
-            reference.rotations[k] = model.frame_rotation(frame)
-            reference.velocities[k] = model.frame_jacobian(frame, offset) @ track.dq[k]
-    return references
+    frame_ids = [model.frame_id(frame) for frame in frames]
+    points = [np.zeros(3) if offsets.get(frame) is None else as_vector(offsets[frame], 3, "task_references", "offset")
+              for frame in frames]
+    kinematics = frame_references(model.model, frame_ids, points, track.q, track.dq)
+    return {frame: TaskReference(positions, rotations.reshape(-1, 3, 3), velocities)
+            for frame, (positions, rotations, velocities) in zip(frames, kinematics)}
