@@ -1,20 +1,28 @@
 """The sweep engine on real runs of "rotary-case" (6 s of simulated time, ~0.4 s a point): the
-backends agree exactly, an interrupted sweep resumes, and bad specs fail before anything runs."""
+backends agree exactly, an interrupted sweep resumes, and bad specs fail before anything runs;
+and on short runs (5.5 s at 50 Hz, ~30 ms a point, which the local pool sends in chunks): the
+pool's workers, forked or spawned, give the numbers this process gives."""
 
 import json
 import socket
+import subprocess
+import sys
+import threading
 import time
 
 import pandas as pd
 import pytest
 
 from agonist import ConfigError
+from agonist import sweep
 from agonist.sweep import expand, point_id, run_sweep
 
 EXPERIMENT = "rotary-case"
 BASE = {"run.duration_s": 6.0}
 GRID = {"case.rule": ["original", "antagonist"], "case.stiffness": [10.0, 100.0]}
 METRICS = ["nmse", "nmse_last5s", "final_torque_error_nm", "max_force_jump_at_switch", "switches", "case"]
+SHORT_BASE = {"run.duration_s": 5.5, "case.control_period_s": 0.02, "run.physics_steps": 1}
+SHORT_GRID = {"case.rule": ["original", "antagonist"], "case.stiffness": [10.0 + 5.0 * k for k in range(12)]}
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +34,28 @@ def points():
 def reference(points, tmp_path_factory):
     """The grid run in this process, one point after another."""
     return run_sweep(EXPERIMENT, points, tmp_path_factory.mktemp("reference"), progress=False)
+
+
+@pytest.fixture(scope="module")
+def short_points():
+    return expand(SHORT_GRID, base=SHORT_BASE)
+
+
+@pytest.fixture(scope="module")
+def short_reference(short_points, tmp_path_factory):
+    """The short grid run in this process."""
+    return run_sweep(EXPERIMENT, short_points, tmp_path_factory.mktemp("short"), progress=False)
+
+
+@pytest.fixture
+def python_thread():
+    """A Python thread that runs until the test ends (so a pool cannot fork safely)."""
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait, daemon=True)
+    thread.start()
+    yield thread
+    stop.set()
+    thread.join()
 
 
 def test_expand_is_the_product_in_order_with_the_base_under_each_point():
@@ -80,6 +110,93 @@ def test_interrupted_sweep_keeps_its_points_and_a_rerun_runs_only_the_missing(po
     pd.testing.assert_frame_equal(again.iloc[::-1].reset_index(drop=True), reference, check_exact=True)
     stored = json.loads((tmp_path / "points" / point_id(points[3]) / "summary.json").read_text())
     assert stored["overrides"] == points[3] and stored["metrics"]["nmse"] == reference["nmse"][3]
+
+
+def test_short_points_in_chunks_on_persistent_workers_give_the_in_process_numbers(short_points, short_reference,
+                                                                                 tmp_path):
+    pooled = run_sweep(EXPERIMENT, short_points, tmp_path, workers=2, progress=False)
+    pd.testing.assert_frame_equal(pooled, short_reference, check_exact=True)
+    assert pooled.attrs == {"skipped": 0, "ran": len(short_points)}
+
+
+def test_spawned_workers_give_the_in_process_numbers(short_points, short_reference, python_thread, tmp_path):
+    assert sweep.local_start_method() == "spawn"
+    spawned = run_sweep(EXPERIMENT, short_points, tmp_path, workers=2, progress=False)
+    pd.testing.assert_frame_equal(spawned, short_reference, check_exact=True)
+
+
+def test_a_point_failing_in_the_pool_keeps_the_points_finished(short_points, short_reference, tmp_path):
+    """Whichever points finished before the failure was seen stay written, each with the numbers
+    this process gives, and a rerun runs only the others."""
+    middle = len(short_points) // 2
+    crashing = short_points[:middle] + [{**SHORT_BASE, "case.kind": "no-such-kind"}] + short_points[middle:]
+    with pytest.raises(ConfigError, match="no-such-kind") as error:
+        run_sweep(EXPERIMENT, crashing, tmp_path, workers=2, progress=False)
+    assert "paper001" in str(error.value.__cause__), "the worker's traceback is the cause"
+    nmse_of = dict(zip((point_id(overrides) for overrides in short_points), short_reference["nmse"]))
+    stored = {file.parent.name: json.loads(file.read_text()) for file in (tmp_path / "points").glob("*/summary.json")}
+    assert set(stored) <= set(nmse_of)
+    assert all(summary["metrics"]["nmse"] == nmse_of[pid] for pid, summary in stored.items())
+
+    resumed = run_sweep(EXPERIMENT, short_points, tmp_path, workers=2, progress=False)
+    assert resumed.attrs == {"skipped": len(stored), "ran": len(short_points) - len(stored)}
+    pd.testing.assert_frame_equal(resumed, short_reference, check_exact=True)
+
+
+def test_chunks_are_single_points_until_timed_then_last_the_target_within_a_fair_share():
+    workers, share = 2, sweep.CHUNKS_IN_FLIGHT_PER_WORKER * 2
+    assert sweep._chunk_size(None, 100, workers) == 1
+    assert sweep._chunk_size(sweep.CHUNK_TARGET_S, 100, workers) == 1
+    assert sweep._chunk_size(10 * sweep.CHUNK_TARGET_S, 100, workers) == 1
+    small = sweep._chunk_size(sweep.CHUNK_TARGET_S / 10, 1000, workers)
+    assert small * sweep.CHUNK_TARGET_S / 10 >= sweep.CHUNK_TARGET_S and small > 1
+    assert sweep._chunk_size(1e-6, 100, workers) == 100 // share
+    assert all(sweep._chunk_size(1e-6, waiting, workers) == max(1, waiting // share) for waiting in range(1, 20))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is used on Linux only")
+def test_forked_workers_give_the_in_process_numbers(tmp_path):
+    """In a fresh process (this one may hold threads Ray left), after a sweep in the process has
+    loaded everything a point needs: numpy's OpenBLAS and pyarrow's jemalloc, which start
+    threads, MuJoCo, Pinocchio and OpenMP. None of that keeps the pool from forking."""
+    script = ("import sys\n"
+              "from agonist.sweep import expand, local_start_method, run_sweep\n"
+              f"points = expand({SHORT_GRID!r}, base={SHORT_BASE!r})\n"
+              f"in_process = run_sweep({EXPERIMENT!r}, points, sys.argv[1] + '/1', progress=False)\n"
+              "print(local_start_method())\n"
+              f"forked = run_sweep({EXPERIMENT!r}, points, sys.argv[1] + '/2', workers=2, progress=False)\n"
+              "print(forked.equals(in_process) and forked.dtypes.equals(in_process.dtypes))")
+    answer = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True,
+                            check=True)
+    assert answer.stdout.split() == ["fork", "True"]
+
+
+def test_a_python_thread_keeps_the_pool_from_forking(python_thread):
+    assert sweep.local_start_method() == "spawn"
+
+
+def test_a_worker_runs_blas_and_openmp_on_one_thread():
+    if not sweep._thread_controls():
+        pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
+    script = ("import json, os\n"
+              "from agonist import sweep\n"
+              f"sweep._start_worker({EXPERIMENT!r})\n"
+              "print(json.dumps({'counts': [getter() for getter, _ in sweep._thread_controls()],\n"
+              "                  'env': {name: os.environ[name] for name in sweep.SINGLE_THREAD_ENV}}))")
+    worker = json.loads(subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                                       check=True).stdout)
+    assert worker["counts"] and set(worker["counts"]) == {1}
+    assert worker["env"] == sweep.SINGLE_THREAD_ENV
+
+
+def test_a_one_worker_sweep_runs_the_libraries_on_one_thread_and_gives_their_counts_back(short_points, tmp_path):
+    before = [getter() for getter, _ in sweep._thread_controls()]
+    if not before:
+        pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
+    with sweep._one_thread_per_library():
+        assert {getter() for getter, _ in sweep._thread_controls()} == {1}
+    run_sweep(EXPERIMENT, short_points[:2], tmp_path, progress=False)
+    assert [getter() for getter, _ in sweep._thread_controls()] == before
 
 
 def test_unknown_parameter_is_named_with_its_point_before_anything_runs(points, tmp_path):

@@ -16,22 +16,38 @@ What is written under ``out_dir``:
   after changing the experiment's code, sweep into a new ``out_dir``.
 - ``results.parquet``: the table :func:`run_sweep` returns, one row per point in the points'
   order: the overrides as columns under their dotted names, then the metrics.
+
+How the local backend runs points: one worker runs them in this process; more start a pool of
+persistent processes once per sweep (forked where that is safe, see :func:`local_start_method`,
+else spawned), each importing the experiment once, and feed them chunks of points (one point a
+chunk until points are timed, then as many as last about ``CHUNK_TARGET_S``). Every worker, and
+this process during a one-worker sweep, runs its BLAS and OpenMP libraries on one thread, so
+that a point uses one core whatever the number of workers.
 """
 
 from __future__ import annotations
 
+import ctypes
 import itertools
 import json
+import math
 import os
 import socket
 import sys
 import tempfile
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import threading
+import traceback
+import warnings
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager, nullcontext
 from hashlib import sha256
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Callable, Optional, Union
+from time import perf_counter
+from types import SimpleNamespace
+from typing import Callable, Iterator, Optional, Union
 
 import pandas as pd
 from tqdm import tqdm
@@ -46,6 +62,18 @@ RAY_CLIENT_PORT = 10001
 RAY_CONNECT_TIMEOUT_S = 3.0
 HTTP2_PREFACE_AND_EMPTY_SETTINGS = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
 HTTP2_SETTINGS_FRAME = 4
+CHUNK_TARGET_S = 0.2           # a chunk of points should last at least this long [s], so that the pool's cost per
+                               # task (about a millisecond of pickling and pipe traffic) stays well under 1 %
+CHUNKS_IN_FLIGHT_PER_WORKER = 2   # chunks queued or running per worker: the next one is there when one ends
+SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+THREAD_CONTROLS = (            # what a point may load: (start of the library's file name, thread-count getter, setter)
+    (("libopenblas", "libscipy_openblas"), "openblas_get_num_threads", "openblas_set_num_threads"),
+    (("libopenblas", "libscipy_openblas"), "openblas_get_num_threads64_", "openblas_set_num_threads64_"),
+    (("libopenblas", "libscipy_openblas"), "scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+    (("libmkl_rt",), "MKL_Get_Max_Threads", "MKL_Set_Num_Threads"),
+    (("libgomp", "libomp", "libiomp"), "omp_get_max_threads", "omp_set_num_threads"),
+)
+FORK_AWARE_THREAD_NAMES = ("jemalloc_bg_thd",)   # native threads whose library resets them around a fork
 
 
 def expand(grid: Union[dict, list], base: Optional[dict] = None) -> list:
@@ -99,7 +127,8 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
     returns the table of results, also written to ``out_dir/results.parquet``.
 
     Everything is checked before any point runs: the experiment exists and is sweepable, the
-    backend is ``"local"`` (``workers`` processes; one runs in this process) or ``"ray"``,
+    backend is ``"local"`` (one worker runs the points in this process; more are a pool of
+    persistent processes started for the sweep, see :func:`local_start_method`) or ``"ray"``,
     ``workers >= 1``, every point's overrides resolve against the experiment's configuration,
     and a Ray cluster's ``address`` answers. With ``backend="ray"`` and no address, a local Ray
     with ``workers`` CPUs is started for the run and shut down after it; with an address
@@ -125,7 +154,8 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
               file=sys.stderr, flush=True)
     points_dir.mkdir(parents=True, exist_ok=True)
     provenance = {"versions": versions(), "git_revision": git_revision()}
-    with tqdm(total=len(pending), desc=f"sweep {experiment}", unit="run", disable=not progress) as bar:
+    local_pool = _local_pool(experiment, workers, len(pending)) if ray is None and pending else nullcontext()
+    with local_pool as pool, _progress_bar(len(pending), f"sweep {experiment}", progress) as bar:
         def record(pid: str, overrides: dict, metrics: dict) -> None:
             records[pid] = {"experiment": experiment, "overrides": _as_json(overrides), "metrics": metrics,
                             **provenance}
@@ -135,8 +165,10 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
 
         if ray is not None:
             _run_on_ray(ray, experiment, pending, initialised_here, record)
+        elif pool is not None:
+            _run_in_pool(pool, experiment, pending, min(workers, len(pending)), record)
         elif pending:
-            _run_locally(experiment, pending, workers, record)
+            _run_in_process(experiment, pending, record)
 
     table = pd.DataFrame([{**records[pid]["overrides"], **records[pid]["metrics"]} for pid in ids])
     table.attrs.update(skipped=skipped, ran=len(pending))
@@ -150,6 +182,15 @@ def evaluate(experiment: str, overrides: dict) -> dict:
     """One point's metrics, computed from a freshly resolved configuration (what each worker
     runs). Values are normalised through JSON, so every backend returns the same Python types."""
     return _as_json(registry.get(experiment).point(registry.resolve(experiment, overrides)))
+
+
+def _progress_bar(total: int, description: str, shown: bool):
+    """tqdm's bar of ``total`` runs when ``shown``, else a stand-in whose ``update`` does nothing
+    (a disabled tqdm bar still starts tqdm's monitor thread and leaves it running, which would
+    keep the next local pool from forking)."""
+    if shown:
+        return tqdm(total=total, desc=description, unit="run")
+    return nullcontext(SimpleNamespace(update=lambda *runs: None))
 
 
 def _check(experiment: str, points: list, workers: int, backend: str) -> None:
@@ -203,34 +244,221 @@ def _write_atomically(path: Path, text: str) -> None:
         raise
 
 
-def _run_locally(experiment: str, pending: list, workers: int, record: Callable) -> None:
-    """Runs the points in this process (one worker) or in a pool of fresh processes (spawned, so
-    that nothing of this process leaks into them; they import the caller's main module, as
-    ``multiprocessing`` does)."""
+def local_start_method() -> str:
+    """How a local pool started now would start its workers: ``"fork"`` on Linux when no thread of
+    this process could be caught by the fork holding a lock (:func:`_threads_unsafe_to_fork`),
+    else ``"spawn"``. A forked worker starts in milliseconds with the experiment already imported;
+    a spawned one is a fresh interpreter that imports it (about 2 s of CPU each). Asking stops
+    OpenBLAS's idle worker threads, as a fork would (OpenBLAS starts them again when needed)."""
+    if not sys.platform.startswith("linux"):
+        return "spawn"
+    _stop_openblas_pools()
+    return "spawn" if _threads_unsafe_to_fork() else "fork"
+
+
+def _threads_unsafe_to_fork() -> list:
+    """The native ids of this process's threads, besides the calling one, that a fork could catch
+    holding a lock: every other Python thread (a progress bar's monitor, Ray's, the caller's) and
+    every native thread (an OpenMP or MuJoCo pool) except those named in FORK_AWARE_THREAD_NAMES,
+    whose libraries take and reset their locks around a fork (jemalloc, through pthread_atfork)."""
+    python_threads = {thread.native_id for thread in threading.enumerate()}
+    unsafe = [native_id for native_id in python_threads if native_id != threading.get_native_id()]
+    for native_id in _native_thread_ids() - python_threads:
+        name = _thread_name(native_id)
+        if name is not None and name not in FORK_AWARE_THREAD_NAMES:
+            unsafe.append(native_id)
+    return unsafe
+
+
+def _native_thread_ids() -> set:
+    """The kernel's ids of every thread of this process (Linux)."""
+    return {int(entry) for entry in os.listdir("/proc/self/task")}
+
+
+def _thread_name(native_id: int) -> Optional[str]:
+    """A thread's name as the kernel has it, or None if the thread has ended."""
+    try:
+        return Path(f"/proc/self/task/{native_id}/comm").read_text().strip()
+    except OSError:
+        return None
+
+
+def _stop_openblas_pools() -> None:
+    """Stops the worker threads of every OpenBLAS loaded here, as OpenBLAS's own fork handler does
+    before each fork anyway (they start again at the next BLAS call that wants them), so that they
+    are not threads a fork could catch."""
+    for library in _loaded_libraries(("libopenblas", "libscipy_openblas")):
+        shutdown = getattr(library, "blas_thread_shutdown_", None)
+        if shutdown is not None:
+            shutdown()
+
+
+def _loaded_libraries(name_starts: tuple) -> list:
+    """The shared libraries already mapped into this process whose file name starts with one of
+    ``name_starts``, opened without loading anything (Linux; elsewhere none)."""
+    try:
+        maps = Path("/proc/self/maps").read_text()
+    except OSError:
+        return []
+    paths = {fields[5] for fields in (line.split(maxsplit=5) for line in maps.splitlines()) if len(fields) == 6}
+    libraries = []
+    for path in sorted(paths):
+        if Path(path).name.startswith(name_starts) and ".so" in Path(path).name:
+            try:
+                libraries.append(ctypes.CDLL(path, mode=os.RTLD_NOLOAD))
+            except OSError:
+                continue
+    return libraries
+
+
+def _thread_controls() -> list:
+    """``(getter, setter)`` of the thread count of every BLAS and OpenMP runtime loaded here (see
+    THREAD_CONTROLS), each runtime once."""
+    controls, seen = [], set()
+    for name_starts, getter_name, setter_name in THREAD_CONTROLS:
+        for library in _loaded_libraries(name_starts):
+            getter, setter = getattr(library, getter_name, None), getattr(library, setter_name, None)
+            address = None if setter is None else ctypes.cast(setter, ctypes.c_void_p).value
+            if getter is not None and address not in seen:
+                seen.add(address)
+                controls.append((getter, setter))
+    return controls
+
+
+@contextmanager
+def _one_thread_per_library() -> Iterator[None]:
+    """Within the block, every BLAS and OpenMP runtime loaded here runs on one thread; after it,
+    each has its thread count back (what a one-worker sweep does in the caller's process)."""
+    previous = [(setter, getter()) for getter, setter in _thread_controls()]
+    for setter, _ in previous:
+        setter(1)
+    try:
+        yield
+    finally:
+        for setter, count in previous:
+            setter(count)
+
+
+def _start_worker(experiment: str) -> None:
+    """Runs once in each pool process before its first point: one thread for every BLAS and
+    OpenMP runtime (the environment for those loaded from now on, their own calls for those
+    already loaded) and the experiment's modules imported (already there in a forked worker)."""
+    os.environ.update(SINGLE_THREAD_ENV)
+    for _, setter in _thread_controls():
+        setter(1)
+    registry.get(experiment)
+
+
+@contextmanager
+def _local_pool(experiment: str, workers: int, points: int) -> Iterator[Optional[ProcessPoolExecutor]]:
+    """None for one worker; else a pool of ``min(workers, points)`` persistent processes started
+    on entry (before the sweep starts threads of its own, such as the progress bar's monitor).
+    On a clean exit the idle workers are shut down; on an error, the points not started are
+    cancelled and the running ones left to end without waiting for them."""
     if workers == 1:
+        yield None
+        return
+    pool = ProcessPoolExecutor(max_workers=min(workers, points), mp_context=get_context(local_start_method()),
+                               initializer=_start_worker, initargs=(experiment,))
+    with warnings.catch_warnings():
+        # Python >= 3.12 warns about any fork of a process with threads; the threads left are fork-aware
+        warnings.filterwarnings("ignore", message=r".*use of fork\(\) may lead to deadlocks",
+                                category=DeprecationWarning)
+        pool.submit(os.getpid)  # the first task starts the processes (every one of them under fork)
+    try:
+        yield pool
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+def _run_in_process(experiment: str, pending: list, record: Callable) -> None:
+    """Runs the points one after another in this process, its BLAS and OpenMP on one thread."""
+    with _one_thread_per_library():
         for pid, overrides in pending:
             try:
                 metrics = evaluate(experiment, overrides)
             except Exception as error:
                 raise _point_failed(pid, overrides, error) from error
             record(pid, overrides, metrics)
-        return
-    executor = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=get_context("spawn"))
+
+
+def _run_in_pool(pool: ProcessPoolExecutor, experiment: str, pending: list, workers: int,
+                 record: Callable) -> None:
+    """Feeds the points to the pool of ``workers`` processes in chunks (see :func:`_chunk_size`), keeping
+    CHUNKS_IN_FLIGHT_PER_WORKER chunks queued or running per worker, and records every point of a
+    chunk when the chunk returns. A failing point stops the sweep once the points its chunk
+    finished before it are recorded."""
+    waiting, in_flight = deque(pending), {}
+    timed_seconds, timed_points = 0.0, 0
+    while waiting or in_flight:
+        while waiting and len(in_flight) < CHUNKS_IN_FLIGHT_PER_WORKER * workers:
+            seconds_per_point = timed_seconds / timed_points if timed_points else None
+            chunk = [waiting.popleft() for _ in range(_chunk_size(seconds_per_point, len(waiting), workers))]
+            in_flight[pool.submit(_evaluate_chunk, experiment, chunk)] = chunk
+        finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+        for future in finished:
+            chunk = in_flight.pop(future)
+            all_metrics, failure, seconds = _chunk_result(future, chunk)
+            for (pid, overrides), metrics in zip(chunk, all_metrics):
+                record(pid, overrides, metrics)
+            if failure is not None:
+                raise failure
+            timed_seconds, timed_points = timed_seconds + seconds, timed_points + len(chunk)
+
+
+def _chunk_size(seconds_per_point: Optional[float], waiting: int, workers: int) -> int:
+    """How many of the ``waiting`` points (at least one) to send to a worker as one task: one
+    while no point has been timed, then enough to last CHUNK_TARGET_S at ``seconds_per_point``,
+    but never more than an equal share of the waiting points among
+    CHUNKS_IN_FLIGHT_PER_WORKER chunks per worker, so that the workers finish together."""
+    if seconds_per_point is None:
+        return 1
+    lasting_the_target = math.ceil(CHUNK_TARGET_S / max(seconds_per_point, 1e-9))
+    fair_share = waiting // (CHUNKS_IN_FLIGHT_PER_WORKER * workers)
+    return max(1, min(lasting_the_target, fair_share))
+
+
+def _evaluate_chunk(experiment: str, chunk: list) -> tuple:
+    """What a worker does with a chunk of ``(point id, overrides)``: ``(metrics of the points
+    finished, in order; None or the failure of the point after them as (error, traceback text);
+    seconds spent)``. It stops at the first failing point."""
+    start, all_metrics = perf_counter(), []
+    for pid, overrides in chunk:
+        try:
+            all_metrics.append(evaluate(experiment, overrides))
+        except Exception as error:
+            failure = (_point_failed(pid, overrides, error), traceback.format_exc())
+            return all_metrics, failure, perf_counter() - start
+    return all_metrics, None, perf_counter() - start
+
+
+def _chunk_result(future, chunk: list) -> tuple:
+    """``(metrics of the points finished, the error to stop the sweep with or None, seconds)`` of
+    a chunk's future; a worker that died is a RuntimeError naming the chunk's first point."""
+    pid, overrides = chunk[0]
     try:
-        futures = {executor.submit(evaluate, experiment, overrides): (pid, overrides) for pid, overrides in pending}
-        for future in as_completed(futures):
-            pid, overrides = futures[future]
-            try:
-                metrics = future.result()
-            except BrokenProcessPool as error:
-                raise RuntimeError(f"sweep point {pid} {overrides}: a worker process died ({error}); workers are "
-                                   f"spawned and import the caller's main module, so call run_sweep from a "
-                                   f"script file under if __name__ == '__main__': (not from stdin)") from error
-            except Exception as error:
-                raise _point_failed(pid, overrides, error) from error
-            record(pid, overrides, metrics)
-    finally:
-        executor.shutdown(wait=False, cancel_futures=True)
+        all_metrics, failure, seconds = future.result()
+    except BrokenProcessPool as error:
+        raise RuntimeError(f"sweep point {pid} {overrides}: a worker process died ({error}); spawned workers "
+                           f"(see local_start_method) import the caller's main module, so call run_sweep from a "
+                           f"script file under if __name__ == '__main__': (not from stdin)") from error
+    except Exception as error:
+        raise _point_failed(pid, overrides, error) from error
+    if failure is None:
+        return all_metrics, None, seconds
+    error, worker_traceback = failure
+    error.__cause__ = _WorkerTraceback(worker_traceback)
+    return all_metrics, error, seconds
+
+
+class _WorkerTraceback(Exception):
+    """The traceback, as text, of an error raised in a worker process (the cause of the error the
+    sweep stops with)."""
+
+    def __str__(self) -> str:
+        return "\n" + self.args[0]
 
 
 def _run_on_ray(ray, experiment: str, pending: list, initialised_here: bool, record: Callable) -> None:
