@@ -63,7 +63,8 @@ if(AGONIST_BUILD_PYTHON)
     OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
   find_package(nanobind CONFIG REQUIRED)
   file(GLOB AGONIST_BINDINGS CONFIGURE_DEPENDS src/agonist/bindings/*.cpp)
-  nanobind_add_module(_core NB_STATIC ${AGONIST_BINDINGS})
+  # NOMINSIZE: the tick runs in this module, so it is built for speed (-O3), not size (-Os).
+  nanobind_add_module(_core NB_STATIC NOMINSIZE ${AGONIST_BINDINGS})
   target_link_libraries(_core PRIVATE agonist::agonist agonist::model)
   # Pinocchio's libraries are the `pin` wheel's, next to this package in site-packages.
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
