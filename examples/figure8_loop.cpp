@@ -238,12 +238,12 @@ void compensate_gravity(mjSpec* spec) {
   }
 }
 
-/// World's friction: the viscous friction is added to every damping coefficient of a joint
-/// (World adds it to the whole coefficient array), the Coulomb friction to its frictionloss.
+/// World's friction: the viscous friction is added to a joint's linear damping coefficient (the
+/// first of MuJoCo's damping polynomial), the Coulomb friction to its frictionloss.
 void add_friction(mjSpec* spec, double viscous, double coulomb) {
   for (mjsElement* e = mjs_firstElement(spec, mjOBJ_JOINT); e != nullptr; e = mjs_nextElement(spec, e)) {
     mjsJoint* joint = mjs_asJoint(e);
-    for (double& coefficient : joint->damping) coefficient += viscous;
+    joint->damping[0] += viscous;
     joint->frictionloss += coulomb;
   }
 }

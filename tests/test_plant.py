@@ -88,6 +88,14 @@ def test_joint_friction_dissipates():
     assert energies[(0.2, 1.0)] < 0.5 * energies[(0.0, 0.0)]
 
 
+def test_viscous_friction_is_linear_damping_only():
+    plain, rubbing = World(LWR).model, World(LWR, friction=(0.3, 0.7)).model
+    np.testing.assert_allclose(rubbing.dof_damping, plain.dof_damping + 0.3)
+    np.testing.assert_allclose(rubbing.dof_frictionloss, plain.dof_frictionloss + 0.7)
+    if hasattr(plain, "dof_dampingpoly"):  # MuJoCo 4: the higher-order coefficients stay as they were
+        np.testing.assert_array_equal(rubbing.dof_dampingpoly, plain.dof_dampingpoly)
+
+
 def test_true_frame_poses_are_mujocos():
     world = World(LWR)
     q = np.vstack([POSTURE, POSTURE + 0.1])

@@ -265,7 +265,10 @@ class World:
         if friction.size != 2 or not np.all(np.isfinite(friction)) or np.any(friction < 0):
             raise ConfigError(f"World: friction must be (viscous >= 0, Coulomb >= 0), got {friction.tolist()}")
         for joint in spec.joints:
-            joint.damping = joint.damping + friction[0]
+            # MuJoCo 4 gives a joint's damping as polynomial coefficients: viscous friction is the first.
+            damping = np.array(joint.damping, dtype=float, ndmin=1)
+            damping[0] += friction[0]
+            joint.damping = damping if np.ndim(joint.damping) else float(damping[0])
             joint.frictionloss = joint.frictionloss + friction[1]
         try:
             self.model = spec.compile()
