@@ -1,6 +1,7 @@
 """A 10 s figure-of-8 at 1 kHz on the LWR 4+ with the two-task superposition of paper 000 (the
 whole loop: sensors, controller, zero-order hold over 4 physics steps, recording), as a ratio
-to stepping the same MuJoCo model the same number of steps with no controller, in the same run.
+to stepping the same MuJoCo model as long with no controller, one mj_step(m, d, 4) per tick, in
+the same run.
 The references (postural optimisation) are computed once before and not timed. Run:
 python bench/bench_sim.py"""
 
@@ -25,29 +26,32 @@ def main():
     references = plan(config, Robot.from_mjcf(models.path("kuka_lwr4")))
     _, timestep = plant_from(config["plant"]).timing(references.rate)
     world = World(models.path("kuka_lwr4"), timestep=timestep)
-    steps = len(references.times) * round(1.0 / (references.rate * timestep))
+    per_tick = round(1.0 / (references.rate * timestep))
+    ticks = len(references.times)
+    baseline_name = f"baseline: mj_step(m, d, {per_tick}) x {ticks}, no controller"
 
     def bare_stepping():
         mujoco.mj_resetData(world.model, world.data)
-        for _ in range(steps):
-            mujoco.mj_step(world.model, world.data)
+        for _ in range(ticks):
+            mujoco.mj_step(world.model, world.data, per_tick)
 
     def full_loop():
         simulate_rule(config, references, "antagonist")
 
-    timings = {"baseline: mj_step x 40000, no controller": [], "figure-of-8 loop, two-task superposition": []}
+    timings = {baseline_name: [], "figure-of-8 loop, two-task superposition": []}
     for _ in range(ROUNDS):
         for name, call in zip(timings, (bare_stepping, full_loop)):
             start = time.perf_counter()
             call()
             timings[name].append(time.perf_counter() - start)
-    baseline = statistics.median(timings["baseline: mj_step x 40000, no controller"])
-    print(f"agonist simulation benchmark: 10 s simulated at 1 kHz ({steps} physics steps); median of {ROUNDS} rounds")
-    print(f"{'run':<44} {'wall [s]':>9} {'ratio':>7}")
+    baseline = statistics.median(timings[baseline_name])
+    print(f"agonist simulation benchmark: 10 s simulated at 1 kHz ({ticks * per_tick} physics steps); "
+          f"median of {ROUNDS} rounds")
+    print(f"{'run':<48} {'wall [s]':>9} {'ratio':>7}")
     ratios = {}
     for name, values in timings.items():
         ratios[name] = round(statistics.median(values) / baseline, 3)
-        print(f"{name:<44} {statistics.median(values):9.3f} {statistics.median(values) / baseline:7.2f}")
+        print(f"{name:<48} {statistics.median(values):9.3f} {statistics.median(values) / baseline:7.2f}")
     print(json.dumps({"ratios": ratios}))
 
 

@@ -31,7 +31,10 @@ class Placement(NamedTuple):
 
 def as_vector(values, size: int, owner: str, field: str) -> np.ndarray:
     """``values`` as a flat float array of ``size`` entries, or a ConfigError naming the field."""
-    array = np.asarray(values, dtype=float).reshape(-1)
+    array = np.asarray(values, dtype=float)
+    if array.shape == (size,):
+        return array
+    array = array.reshape(-1)
     if array.size != size:
         raise ConfigError(f"{owner}: {field} must have {size} entries, got {array.size}")
     return array

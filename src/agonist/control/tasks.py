@@ -29,6 +29,16 @@ def _law_size(law, owner: str) -> int:
     return len(law)
 
 
+def _set(setter, value, checked) -> None:
+    """Calls a C++ setter with ``value`` as it is (a float64 array of the right shape converts
+    without a copy), or with ``checked()`` (which converts, or raises a ConfigError naming the
+    field) when the binding refuses it."""
+    try:
+        setter(value)
+    except TypeError:
+        setter(checked())
+
+
 def _orientation(value, owner: str) -> OrientationError:
     if isinstance(value, OrientationError):
         return value
@@ -112,18 +122,24 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
         if hasattr(position, "translation") and hasattr(position, "rotation"):
             position, rotation = position.translation, position.rotation
         if position is not None:
-            self.set_target_position(as_vector(position, 3, self._owner, "position"))
+            _set(self.set_target_position, position, lambda: as_vector(position, 3, self._owner, "position"))
         if rotation is not None:
-            rotation = np.asarray(rotation, dtype=float)
-            if rotation.shape != (3, 3):
-                raise ConfigError(f"{self._owner}: rotation must be 3 x 3, got shape {rotation.shape}")
-            self.set_target_rotation(rotation)
+            _set(self.set_target_rotation, rotation, lambda: self._checked_rotation(rotation))
         if velocity is not None or angular_velocity is not None:
-            twist = self.target_velocity
-            linear = twist[:3] if velocity is None else as_vector(velocity, 3, self._owner, "velocity")
-            angular = twist[3:] if angular_velocity is None else as_vector(angular_velocity, 3, self._owner,
-                                                                           "angular_velocity")
-            self.set_target_velocity(linear, angular)
+            twist = self.target_velocity if velocity is None or angular_velocity is None else None
+            linear = twist[:3] if velocity is None else velocity
+            angular = twist[3:] if angular_velocity is None else angular_velocity
+            try:
+                self.set_target_velocity(linear, angular)
+            except TypeError:
+                self.set_target_velocity(as_vector(linear, 3, self._owner, "velocity"),
+                                         as_vector(angular, 3, self._owner, "angular_velocity"))
+
+    def _checked_rotation(self, rotation) -> np.ndarray:
+        rotation = np.asarray(rotation, dtype=float)
+        if rotation.shape != (3, 3):
+            raise ConfigError(f"{self._owner}: rotation must be 3 x 3, got shape {rotation.shape}")
+        return rotation
 
     def coordinate(self, axis: int) -> float:
         """The measured value of controlled translation ``axis`` (an index into ``axes``) [m]."""
