@@ -53,7 +53,6 @@ struct RobotModel::Implementation {
   Eigen::VectorXd q;
   Eigen::VectorXd dq;
   std::uint64_t updates = 0;
-  mutable Eigen::Matrix<double, 6, Eigen::Dynamic> frame_jacobian;
   mutable Eigen::MatrixXd mass_matrix;
   mutable Eigen::VectorXd gravity;
   mutable Eigen::VectorXd nonlinear_effects;
@@ -68,7 +67,6 @@ struct RobotModel::Implementation {
     for (const auto& frame : model.frames) frame_names.push_back(frame.name);
     q = pinocchio::neutral(model);
     dq = Eigen::VectorXd::Zero(model.nv);
-    frame_jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
     mass_matrix = Eigen::MatrixXd::Zero(model.nv, model.nv);
     gravity = nonlinear_effects = Eigen::VectorXd::Zero(model.nv);
     compute_kinematics();
@@ -209,14 +207,13 @@ bool RobotModel::frame_jacobian(Eigen::Index frame, const Eigen::Vector3d& offse
                                 Eigen::Ref<Matrix6X> out) const noexcept {
   Implementation& self = *implementation_;
   if (out.cols() != self.model.nv) return false;
-  self.frame_jacobian.setZero();
+  out.setZero();  // Pinocchio fills only the columns of the joints that move the frame
   pinocchio::getFrameJacobian(self.model, self.data, static_cast<pinocchio::FrameIndex>(frame),
-                              pinocchio::LOCAL_WORLD_ALIGNED, self.frame_jacobian);
-  out = self.frame_jacobian;
+                              pinocchio::LOCAL_WORLD_ALIGNED, out);
   if (!offset.isZero(0.0)) {
     // v_p = v + w x (R offset): the linear rows gain -[R offset]x times the angular rows.
     const Eigen::Vector3d lever = self.placement_of(frame).rotation() * offset;
-    out.topRows<3>().noalias() -= skew(lever) * self.frame_jacobian.bottomRows<3>();
+    out.topRows<3>().noalias() -= skew(lever) * out.bottomRows<3>();  // the rows do not overlap
   }
   return true;
 }

@@ -185,7 +185,14 @@ TEST(Allocation, ProjectionPathsDoNotMalloc) {
 TEST(Allocation, TheWholeTickDoesNotAllocate) {
   agonist::testing::TreeFixture f;
   using agonist::NodePtr;
-  auto superposition = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints}, true);
+  auto tool_law = std::make_shared<agonist::FractalImpedance<>>(std::vector<Profile>(3, Sigmoid(500, 0.01, 0.02, 20)));
+  auto tool = std::make_shared<agonist::FrameTask>(  // a point 0.1 m off the frame: the offset Jacobian
+      *f.model, "link7", agonist::TaskLaw(tool_law),
+      std::vector<agonist::FrameAxis>{agonist::FrameAxis::x, agonist::FrameAxis::y, agonist::FrameAxis::z},
+      Eigen::Vector3d(0.0, 0.0, 0.1));
+  tool->set_target_position(Eigen::Vector3d(0.3, 0.0, 0.8));
+  auto superposition =
+      std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints, tool}, true);
   auto projection = std::make_shared<agonist::NullspaceProjection>(
       std::vector<agonist::TaskPtr>{f.ee}, std::vector<NodePtr>{f.elbow, f.joints}, agonist::Weighting::mass);
   auto hierarchy = std::make_shared<agonist::Hierarchy>(std::vector<std::vector<agonist::TaskPtr>>{{f.elbow}},
