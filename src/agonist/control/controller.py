@@ -45,6 +45,7 @@ class Controller:
         for node in self._nodes:
             if getattr(node, "robot", self.robot) is not self.robot:
                 raise ConfigError("Controller: every task must use the same Robot")
+        self._python_tasks = [node for node in self._nodes if isinstance(node, _core.PythonTask)]
         make = _core.Controller._borrowing if _borrowed else _core.Controller
         self._tick = make(self.robot.model, root)
         self._layout = [tuple(slot) for slot in self._tick.telemetry_layout]
@@ -58,17 +59,18 @@ class Controller:
         q = as_vector(q, self.robot.nq, owner, "q")
         dq = as_vector(dq, self.robot.nv, owner, "dq")
         tau = self._tick.torque(q, dq, None if force is None else float(force), int(sequence))
-        self._raise_python_errors()
+        if self._python_tasks:
+            self._raise_python_errors()
         reason = self._tick.fault_reason
-        if reason in (FaultReason.missing_target, FaultReason.missing_reading):
+        if reason is not FaultReason.none and reason in (FaultReason.missing_target, FaultReason.missing_reading):
             self._tick.clear_fault()
             self._raise_for(reason)
         return tau
 
     def _raise_python_errors(self) -> None:
         """A task written in Python that raised during the tick: raise its exception here."""
-        for node in self._nodes:
-            error = getattr(node, "error_raised", None)
+        for node in self._python_tasks:
+            error = node.error_raised
             if error is not None:
                 node.error_raised = None
                 raise error
