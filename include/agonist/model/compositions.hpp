@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
@@ -187,6 +188,58 @@ inline Eigen::Index stacked_rows(const std::vector<TaskPtr>& tasks) {
   return rows;
 }
 
+/// A nullspace projector of the size its tasks need: the fixed sizes of the common arm tasks
+/// (a 6-D or 3-D task on 7 joints), whose small-matrix arithmetic is unrolled, or the dynamic
+/// size for any other. One interface over the three; every per-tick call is noexcept and
+/// allocation-free.
+class SizedProjector {
+ public:
+  SizedProjector(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options)
+      : projector_(std::in_place_index<2>, rows, joints, options) {
+    if (joints == 7 && rows == 6) projector_.emplace<0>(rows, joints, options);
+    if (joints == 7 && rows == 3) projector_.emplace<1>(rows, joints, options);
+  }
+
+  void set_no_weighting() noexcept {
+    std::visit([](auto& p) { p.set_no_weighting(); }, projector_);
+  }
+  void set_weighting(const Eigen::MatrixXd& weighting) {
+    std::visit([&](auto& p) { p.set_weighting(weighting); }, projector_);
+  }
+  void update(const Eigen::MatrixXd& jacobian) noexcept {
+    std::visit([&](auto& p) { p.update(jacobian); }, projector_);
+  }
+  void update(const Eigen::MatrixXd& jacobian, const Eigen::MatrixXd& weighting) noexcept {
+    std::visit([&](auto& p) { p.update(jacobian, weighting); }, projector_);
+  }
+  /// out = tau_1 + N tau_2 with the N of the last update.
+  void project(const Eigen::VectorXd& primary, const Eigen::VectorXd& secondary, Eigen::VectorXd& out) const noexcept {
+    std::visit([&](const auto& p) {
+      out = primary;
+      out.noalias() += p.nullspace() * secondary;
+    }, projector_);
+  }
+  bool fault() const noexcept { return std::visit([](const auto& p) { return p.fault(); }, projector_); }
+  void clear_fault() noexcept {
+    std::visit([](auto& p) { p.clear_fault(); }, projector_);
+  }
+  /// N of the last update (a copy: for reading outside the tick).
+  Eigen::MatrixXd nullspace() const {
+    return std::visit([](const auto& p) { return Eigen::MatrixXd(p.nullspace()); }, projector_);
+  }
+  Eigen::MatrixXd generalized_inverse_transpose() const {
+    return std::visit([](const auto& p) { return Eigen::MatrixXd(p.generalized_inverse_transpose()); }, projector_);
+  }
+  double conditioning() const noexcept { return std::visit([](const auto& p) { return p.conditioning(); }, projector_); }
+  bool conditioning_is_estimate() const noexcept {
+    return std::visit([](const auto& p) { return p.conditioning_is_estimate(); }, projector_);
+  }
+  double damping() const noexcept { return std::visit([](const auto& p) { return p.damping(); }, projector_); }
+
+ private:
+  std::variant<NullspaceProjector<6, 7>, NullspaceProjector<3, 7>, NullspaceProjector<>> projector_;
+};
+
 }  // namespace detail
 
 /// tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T, J# = W^-1 J^T (J W^-1 J^T)^-1
@@ -194,15 +247,14 @@ inline Eigen::Index stacked_rows(const std::vector<TaskPtr>& tasks) {
 /// torques summed into tau_1; the secondary parts are summed into tau_2. A singular
 /// J W^-1 J^T is inverted with the documented damping (ProjectionOptions); a per-tick W that
 /// is not positive definite drops tau_2 and raises projection_fault.
-class NullspaceProjection
-    : public detail::Projected<NullspaceProjector<Eigen::Dynamic, Eigen::Dynamic>> {
+class NullspaceProjection : public detail::Projected<detail::SizedProjector> {
  public:
   NullspaceProjection(std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
                           Weighting weighting = Weighting::identity, const Eigen::MatrixXd& matrix = {},
                           bool gravity_compensation = false, const ProjectionOptions& options = {})
       : Projected("projection", detail::concatenated(detail::as_nodes(primary), secondary), primary,
-                  NullspaceProjector<>(std::max<Eigen::Index>(detail::stacked_rows(primary), 1),
-                                        primary.empty() || !primary.front() ? 1 : primary.front()->joints(), options),
+                  detail::SizedProjector(std::max<Eigen::Index>(detail::stacked_rows(primary), 1),
+                                         primary.empty() || !primary.front() ? 1 : primary.front()->joints(), options),
                   weighting, matrix, gravity_compensation),
         primary_count_(primary.size()) {
     detail::require_parts(detail::as_nodes(primary), "NullspaceProjection", "primary");

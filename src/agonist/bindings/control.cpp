@@ -197,8 +197,8 @@ void bind_control(nb::module_& m) {
       .def(nb::init<std::vector<NodePtr>, bool>(), "parts"_a, "gravity_compensation"_a = false);
 
   using Projection = NullspaceProjection;
-  nb::class_<detail::Projected<NullspaceProjector<>>, detail::Composition>(m, "_ProjectedOne");
-  nb::class_<Projection, detail::Projected<NullspaceProjector<>>>(
+  nb::class_<detail::Projected<detail::SizedProjector>, detail::Composition>(m, "_ProjectedOne");
+  nb::class_<Projection, detail::Projected<detail::SizedProjector>>(
       m, "NullspaceProjection", "tau = tau_1 + N tau_2 (+ g(q)), N = I - J^T (J#)^T (paper 002).")
       .def("__init__", [](Projection* self, std::vector<TaskPtr> primary, std::vector<NodePtr> secondary,
                           Weighting weighting, std::optional<MatrixX> matrix, bool gravity_compensation,
@@ -208,13 +208,13 @@ void bind_control(nb::module_& m) {
            }, "primary"_a, "secondary"_a, "weighting"_a, "matrix"_a = nb::none(), "gravity_compensation"_a = false,
            "singular_threshold"_a = ProjectionOptions{}.singular_threshold,
            "max_damping"_a = ProjectionOptions{}.max_damping)
-      .def("nullspace", [](const Projection& p) { return MatrixX(p.projector().nullspace()); }, "N of the last tick.")
+      .def("nullspace", [](const Projection& p) { return p.projector().nullspace(); }, "N of the last tick.")
       .def_prop_ro("conditioning", [](const Projection& p) { return p.projector().conditioning(); },
                    "The conditioning of J W^-1 J^T at the last tick (see NullspaceProjector.conditioning).")
       .def_prop_ro("conditioning_is_estimate", [](const Projection& p) { return p.projector().conditioning_is_estimate(); },
                    "True when `conditioning` is the Cholesky fast path's 1-norm bound.")
       .def_prop_ro("generalized_inverse_transpose",
-                   [](const Projection& p) { return MatrixX(p.projector().generalized_inverse_transpose()); },
+                   [](const Projection& p) { return p.projector().generalized_inverse_transpose(); },
                    "(J#)^T of the last tick (rows x nv).")
       .def_prop_ro("damping", [](const Projection& p) { return p.projector().damping(); },
                    "lambda^2 of the last tick (0 away from singularities).")
