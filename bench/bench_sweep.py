@@ -4,7 +4,7 @@ speed-up of 2 local workers over 1, checking that every backend gives the same t
 
 The grid is the one ``agonist reproduce crank`` sweeps (crank.toml's [sweep]: 6 compositions x
 2 nullspaces x 3 conditions x constraint off/on x 3 trials = 216 runs of 5 revolutions, about
-15 min on one core here, too long to time several times). By default the benchmark takes every
+12 min of CPU here, too long to time several times). By default the benchmark takes every
 11th of its points, 20 runs that hold every value of every field (3-4 runs per composition,
 6-7 per condition and per trial, 9-11 per nullspace and per constraint setting), so the mix of
 short (fast) and long (standard, low-stiffness, constrained) runs is the grid's; ``--every 1``

@@ -13,8 +13,7 @@ import time
 import pandas as pd
 import pytest
 
-from agonist import ConfigError
-from agonist import sweep
+from agonist import ConfigError, sweep
 from agonist.sweep import expand, point_id, run_sweep
 
 EXPERIMENT = "rotary-case"
