@@ -14,15 +14,22 @@ option(AGONIST_BUILD_BENCH "Build the C++ benchmarks" OFF)
 option(AGONIST_BUILD_EXAMPLES "Build the C++ examples" OFF)
 option(AGONIST_BUILD_MODEL "Build the model layer and control tree on Pinocchio (agonist::model)" ON)
 
-# Eigen 3.4: an installed one if CMake finds it, else the cmeel-eigen wheel of the Python in use.
-find_package(Eigen3 3.4 QUIET NO_MODULE)
-if(NOT Eigen3_FOUND)
+# The cmeel prefix of the Python in use: where the cmeel-eigen and pin wheels keep their headers,
+# libraries and CMake configs. Added to CMAKE_PREFIX_PATH for the packages found there.
+function(agonist_add_cmeel_prefix)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter)
   execute_process(
     COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
-    OUTPUT_VARIABLE AGONIST_CMEEL_PREFIX
+    OUTPUT_VARIABLE prefix
     OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  find_package(Eigen3 3.4 REQUIRED NO_MODULE HINTS "${AGONIST_CMEEL_PREFIX}")
+  set(CMAKE_PREFIX_PATH ${CMAKE_PREFIX_PATH} "${prefix}" PARENT_SCOPE)
+endfunction()
+
+# Eigen 3.4: an installed one if CMake finds it, else the cmeel-eigen wheel of the Python in use.
+find_package(Eigen3 3.4 QUIET NO_MODULE)
+if(NOT Eigen3_FOUND)
+  agonist_add_cmeel_prefix()
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 endif()
 
 add_library(agonist INTERFACE)
@@ -39,12 +46,7 @@ target_compile_features(agonist INTERFACE cxx_std_17)
 if(AGONIST_BUILD_MODEL OR AGONIST_BUILD_PYTHON)
   find_package(pinocchio QUIET)
   if(NOT pinocchio_FOUND)
-    find_package(Python 3.9 REQUIRED COMPONENTS Interpreter)
-    execute_process(
-      COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
-      OUTPUT_VARIABLE AGONIST_CMEEL_PREFIX
-      OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-    list(APPEND CMAKE_PREFIX_PATH "${AGONIST_CMEEL_PREFIX}")
+    agonist_add_cmeel_prefix()
     find_package(pinocchio REQUIRED)
   endif()
   message(STATUS "agonist: model layer on Pinocchio ${pinocchio_VERSION}")

@@ -15,7 +15,13 @@
 
 #include <agonist/agonist.hpp>
 
+#include "timing.hpp"
+
 namespace {
+
+using agonist::bench::median;
+using agonist::bench::print_ratios_json;
+using agonist::bench::time_per_call;
 
 template <typename T>
 inline void keep(T const& value) {
@@ -24,19 +30,6 @@ inline void keep(T const& value) {
 
 constexpr int kCalls = 200000;
 constexpr int kRounds = 15;
-
-/// Nanoseconds per call of `body(i)`, for i in [0, kCalls).
-double time_per_call(const std::function<void(int)>& body) {
-  const auto start = std::chrono::steady_clock::now();
-  for (int i = 0; i < kCalls; ++i) body(i);
-  const auto stop = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::nano>(stop - start).count() / kCalls;
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
@@ -241,7 +234,7 @@ int main() {
       {"random: FractalImpedance<6>::update (authors' law)", agonist_on(fic_law_random, random), {}},
   };
   for (int round = 0; round < kRounds; ++round)
-    for (Case& c : cases) c.ns.push_back(time_per_call(c.body));
+    for (Case& c : cases) c.ns.push_back(time_per_call(c.body, kCalls));
 
   const double baseline = median(cases[0].ns);
   std::vector<std::pair<std::string, double>> ratios;
@@ -269,9 +262,6 @@ int main() {
     }
   }
 
-  std::printf("{\"ratios\": {");
-  for (std::size_t i = 0; i < ratios.size(); ++i)
-    std::printf("%s\"%s\": %.3f", i == 0 ? "" : ", ", ratios[i].first.c_str(), ratios[i].second);
-  std::printf("}}\n");
+  print_ratios_json(ratios);
   return 0;
 }

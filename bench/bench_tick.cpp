@@ -23,23 +23,16 @@
 
 #include "agonist/agonist.hpp"
 #include "agonist/model/controller.hpp"
+#include "timing.hpp"
 
 namespace {
 
+using agonist::bench::median;
+using agonist::bench::print_ratios_json;
+using agonist::bench::time_per_call;
+
 constexpr int kCalls = 20000;
 constexpr int kRounds = 15;
-
-double time_per_call(const std::function<void(int)>& body) {
-  const auto start = std::chrono::steady_clock::now();
-  for (int i = 0; i < kCalls; ++i) body(i);
-  const auto stop = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::nano>(stop - start).count() / kCalls;
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
 
 }  // namespace
 
@@ -100,7 +93,7 @@ int main() {
       {"tick: NullspaceProjection(ee; elbow), W = M(q)", [&](int i) { sink += projection.torque(state(i))[0]; }, {}},
   };
   for (int round = 0; round < kRounds; ++round)
-    for (Case& c : cases) c.ns.push_back(time_per_call(c.body));
+    for (Case& c : cases) c.ns.push_back(time_per_call(c.body, kCalls));
 
   const double floor = median(cases[0].ns), superposed = median(cases[1].ns);
   std::printf("agonist C++ tick benchmark: median of %d rounds of %d ticks\n", kRounds, kCalls);
@@ -112,9 +105,6 @@ int main() {
   }
   std::printf("%-58s %19.2f\n", "projection tick / superposition tick", median(cases[2].ns) / superposed);
   ratios.emplace_back("projection tick / superposition tick", median(cases[2].ns) / superposed);
-  std::printf("{\"ratios\": {");
-  for (std::size_t i = 0; i < ratios.size(); ++i)
-    std::printf("%s\"%s\": %.3f", i == 0 ? "" : ", ", ratios[i].first.c_str(), ratios[i].second);
-  std::printf("}}\n");
+  print_ratios_json(ratios);
   return sink == 12345.678 ? 1 : 0;
 }
