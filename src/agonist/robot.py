@@ -171,9 +171,7 @@ class Robot:
         the kinematics shared by every task this tick."""
         q = as_vector(q, self.nq, "Robot.update", "q")
         dq = np.zeros(self.nv) if dq is None else as_vector(dq, self.nv, "Robot.update", "dq")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            raise ConfigError("Robot.update: q and dq must be finite")
-        self.model.update(q, dq)
+        self.model.update(q, dq)  # a ConfigError for non-finite values
 
     @property
     def q(self) -> np.ndarray:

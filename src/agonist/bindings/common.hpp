@@ -68,36 +68,34 @@ inline MatrixX to_matrix(nb::handle values, const char* field) {
                     std::to_string(ndim) + " dimensions");
 }
 
+/// An enum bound to Python, from itself or its name; a ConfigError naming `owner`, `field`, the
+/// names and the value otherwise. The names are the bound enum's own, so they cannot drift.
+template <typename Enum>
+Enum parse_enum(nb::handle value, const char* owner, const char* field) {
+  if (nb::isinstance<Enum>(value)) return nb::cast<Enum>(value);
+  const nb::object members = nb::type<Enum>().attr("__members__");
+  if (nb::isinstance<nb::str>(value) && nb::cast<bool>(members.attr("__contains__")(value)))
+    return nb::cast<Enum>(members[value]);
+  throw ConfigError(std::string(owner) + ": " + field + " must be one of " +
+                    nb::cast<std::string>(nb::str(", ").attr("join")(members)) + ", got '" + nb::str(value).c_str() + "'");
+}
+
+/// The bound enum's name of a value ("original", "diverging", ...).
+template <typename Enum>
+std::string enum_name(Enum value) {
+  return nb::cast<std::string>(nb::cast(value).attr("name"));
+}
+
 inline ConvergenceRule parse_rule(nb::handle value) {
-  if (nb::isinstance<ConvergenceRule>(value)) return nb::cast<ConvergenceRule>(value);
-  const std::string rule = nb::isinstance<nb::str>(value) ? nb::cast<std::string>(value) : std::string(nb::str(value).c_str());
-  if (rule == "antagonist") return ConvergenceRule::antagonist;
-  if (rule == "original") return ConvergenceRule::original;
-  throw ConfigError("FractalImpedance: rule must be 'antagonist' or 'original', got '" + rule + "'");
-}
-
-inline const char* rule_name(ConvergenceRule rule) {
-  return rule == ConvergenceRule::original ? "original" : "antagonist";
-}
-
-inline OrientationError parse_orientation(nb::handle value) {
-  if (nb::isinstance<OrientationError>(value)) return nb::cast<OrientationError>(value);
-  const std::string mode = nb::isinstance<nb::str>(value) ? nb::cast<std::string>(value) : std::string(nb::str(value).c_str());
-  if (mode == "rotation_vector") return OrientationError::rotation_vector;
-  if (mode == "euler_xyz") return OrientationError::euler_xyz;
-  throw ConfigError("orientation: mode must be 'rotation_vector' or 'euler_xyz', got '" + mode + "'");
+  return parse_enum<ConvergenceRule>(value, "FractalImpedance", "rule");
 }
 
 inline RestPhase parse_rest_phase(nb::handle value) {
-  if (nb::isinstance<RestPhase>(value)) return nb::cast<RestPhase>(value);
-  const std::string phase = nb::isinstance<nb::str>(value) ? nb::cast<std::string>(value) : std::string(nb::str(value).c_str());
-  if (phase == "diverging") return RestPhase::diverging;
-  if (phase == "unchanged") return RestPhase::unchanged;
-  throw ConfigError("FractalImpedance: rest_phase must be 'diverging' or 'unchanged', got '" + phase + "'");
+  return parse_enum<RestPhase>(value, "FractalImpedance", "rest_phase");
 }
 
-inline const char* rest_phase_name(RestPhase phase) {
-  return phase == RestPhase::unchanged ? "unchanged" : "diverging";
+inline OrientationError parse_orientation(nb::handle value) {
+  return parse_enum<OrientationError>(value, "orientation", "mode");
 }
 
 }  // namespace agonist::bindings

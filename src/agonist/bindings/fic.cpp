@@ -91,8 +91,8 @@ void bind_fic(nb::module_& m) {
       .def_ro("hold_period", &FicOptions::hold_period, "T [s] of the hold average (0: off).")
       .def_ro("delay_ticks", &FicOptions::delay_ticks, "d [ticks] of measurement delay the hold predicts over.")
       .def("__repr__", [](const FicOptions& o) {
-             return std::string("FicOptions(rule=") + rule_name(o.rule) + ", rest_band=" + detail::format_value(o.rest_band) +
-                    ", rest_phase=" + rest_phase_name(o.rest_phase) + ", damping=" + detail::format_value(o.damping) +
+             return std::string("FicOptions(rule=") + enum_name(o.rule) + ", rest_band=" + detail::format_value(o.rest_band) +
+                    ", rest_phase=" + enum_name(o.rest_phase) + ", damping=" + detail::format_value(o.damping) +
                     ", hold_period=" + detail::format_value(o.hold_period) +
                     ", delay_ticks=" + detail::format_value(o.delay_ticks) + ")";
            });
@@ -190,11 +190,11 @@ void bind_fic(nb::module_& m) {
              for (std::size_t i = 0; i < fic.size(); ++i) profiles.push_back(fic.axis(i).profile());
              return profiles;
            })
-      .def_prop_ro("rule", [](const Fic& fic) { return rule_name(fic.axis(0).options().rule); })
+      .def_prop_ro("rule", [](const Fic& fic) { return enum_name(fic.axis(0).options().rule); })
       .def_prop_ro("rest_band", [](const Fic& fic) {
              return per_axis<double>(fic, [](const FicAxis& a) { return a.options().rest_band; });
            }, "v_rest per axis [m/s or rad/s].")
-      .def_prop_ro("rest_phase", [](const Fic& fic) { return rest_phase_name(fic.axis(0).options().rest_phase); })
+      .def_prop_ro("rest_phase", [](const Fic& fic) { return enum_name(fic.axis(0).options().rest_phase); })
       .def_prop_ro("damping", [](const Fic& fic) {
              return per_axis<double>(fic, [](const FicAxis& a) { return a.options().damping; });
            }, "D per axis [N s/m or N m s/rad].")
@@ -203,7 +203,7 @@ void bind_fic(nb::module_& m) {
       .def("__len__", &Fic::size)
       .def("__repr__", [](const Fic& fic) {
              return "FractalImpedance(" + std::to_string(fic.size()) + " axes, rule='" +
-                    rule_name(fic.axis(0).options().rule) + "')";
+                    enum_name(fic.axis(0).options().rule) + "')";
            });
 }
 

@@ -68,8 +68,7 @@ class _Composed:
     def torque(self, q, dq, force: Optional[float] = None) -> np.ndarray:
         """Joint torques [N m] for the measured q [rad] and dq [rad/s]; always finite. ``force``
         is the world's force reading where it has one (force feedback)."""
-        controller = self.__dict__.get("_own_controller") or self._controller()
-        return controller.torque(q, dq, force)
+        return self._controller().torque(q, dq, force)
 
     @property
     def fault(self) -> bool:

@@ -62,7 +62,7 @@ class Controller:
         if self._python_tasks:
             self._raise_python_errors()
         reason = self._tick.fault_reason
-        if reason is not FaultReason.none and reason in (FaultReason.missing_target, FaultReason.missing_reading):
+        if reason in (FaultReason.missing_target, FaultReason.missing_reading):
             self._tick.clear_fault()
             self._raise_for(reason)
         return tau

@@ -241,7 +241,7 @@ class JointTask(_TaskProtocol, _core.JointTask):
 
     def jacobian(self) -> np.ndarray:
         """The selection matrix of the controlled joints (rows x nv)."""
-        return np.eye(self.robot.nv)[self.joints]
+        return super().jacobian()
 
     def error(self) -> np.ndarray:
         """q_0 - q of the controlled joints [rad] at the robot's current state."""
