@@ -25,6 +25,40 @@ function(agonist_add_cmeel_prefix)
   set(CMAKE_PREFIX_PATH ${CMAKE_PREFIX_PATH} "${prefix}" PARENT_SCOPE)
 endfunction()
 
+# MuJoCo's C API from the `mujoco` wheel of the Python in use (its headers and libmujoco): the
+# imported target agonist_mujoco and AGONIST_MUJOCO_DIR, the wheel's directory. REQUIRED stops
+# the configuration when the wheel is missing.
+function(agonist_find_mujoco mode)
+  if(TARGET agonist_mujoco)
+    return()
+  endif()
+  find_package(Python 3.9 COMPONENTS Interpreter)
+  set(directory "")
+  if(Python_Interpreter_FOUND)
+    execute_process(
+      COMMAND "${Python_EXECUTABLE}" -c "import mujoco, os; print(os.path.dirname(mujoco.__file__))"
+      OUTPUT_VARIABLE directory OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  endif()
+  set(library "")
+  if(directory)
+    file(GLOB library "${directory}/libmujoco.so*")
+  endif()
+  if(NOT library OR NOT EXISTS "${directory}/include/mujoco/mujoco.h")
+    if(mode STREQUAL "REQUIRED")
+      message(FATAL_ERROR "agonist: the `mujoco` wheel (with its C headers and libmujoco) is not installed for "
+                          "${Python_EXECUTABLE}; pip install the version pyproject.toml names")
+    endif()
+    return()
+  endif()
+  list(GET library 0 library)
+  message(STATUS "agonist: MuJoCo C API ${library}")
+  add_library(agonist_mujoco SHARED IMPORTED GLOBAL)
+  set_target_properties(agonist_mujoco PROPERTIES
+    IMPORTED_LOCATION "${library}"
+    INTERFACE_INCLUDE_DIRECTORIES "${directory}/include")
+  set(AGONIST_MUJOCO_DIR "${directory}" CACHE INTERNAL "the mujoco wheel's directory")
+endfunction()
+
 # Eigen 3.4: an installed one if CMake finds it, else the cmeel-eigen wheel of the Python in use.
 find_package(Eigen3 3.4 QUIET NO_MODULE)
 if(NOT Eigen3_FOUND)
@@ -71,6 +105,13 @@ if(AGONIST_BUILD_PYTHON)
   # Pinocchio's libraries are the `pin` wheel's, next to this package in site-packages.
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
   install(TARGETS _core LIBRARY DESTINATION agonist)
+  # agonist._sim: the compiled simulation loop, on the MuJoCo C API of the `mujoco` wheel (loaded
+  # once in the process: the very libmujoco the mujoco package uses, found next to this package).
+  agonist_find_mujoco(REQUIRED)
+  nanobind_add_module(_sim NB_STATIC NOMINSIZE src/sim/loop.cpp src/sim/python.cpp)
+  target_link_libraries(_sim PRIVATE agonist::agonist agonist::model agonist_mujoco)
+  set_target_properties(_sim PROPERTIES INSTALL_RPATH "$ORIGIN/../mujoco;$ORIGIN/../cmeel.prefix/lib")
+  install(TARGETS _sim LIBRARY DESTINATION agonist)
   # The revision that results name (summary.json): read from git when the package is built.
   execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
                   OUTPUT_VARIABLE AGONIST_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
@@ -139,31 +180,15 @@ if(AGONIST_BUILD_EXAMPLES)
   # figure8_loop: the robot loop with no Python, on the MuJoCo C API that the `mujoco` wheel ships
   # (the very library the Python simulation steps, so both sides step the same physics).
   if(TARGET agonist_model)
-    find_package(Python 3.9 COMPONENTS Interpreter)
-    if(Python_Interpreter_FOUND)
-      execute_process(
-        COMMAND "${Python_EXECUTABLE}" -c "import mujoco, os; print(os.path.dirname(mujoco.__file__))"
-        OUTPUT_VARIABLE AGONIST_MUJOCO_DIR
-        OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-    endif()
-    set(AGONIST_MUJOCO_LIBRARY "")
-    if(AGONIST_MUJOCO_DIR)
-      file(GLOB AGONIST_MUJOCO_LIBRARY "${AGONIST_MUJOCO_DIR}/libmujoco.so*")
-    endif()
-    if(AGONIST_MUJOCO_LIBRARY AND EXISTS "${AGONIST_MUJOCO_DIR}/include/mujoco/mujoco.h")
-      list(GET AGONIST_MUJOCO_LIBRARY 0 AGONIST_MUJOCO_LIBRARY)
-      message(STATUS "agonist: figure8_loop on MuJoCo ${AGONIST_MUJOCO_LIBRARY}")
-      add_library(agonist_mujoco SHARED IMPORTED)
-      set_target_properties(agonist_mujoco PROPERTIES
-        IMPORTED_LOCATION "${AGONIST_MUJOCO_LIBRARY}"
-        INTERFACE_INCLUDE_DIRECTORIES "${AGONIST_MUJOCO_DIR}/include")
+    agonist_find_mujoco(OPTIONAL)
+    if(TARGET agonist_mujoco)
       add_executable(figure8_loop examples/figure8_loop.cpp)
       target_link_libraries(figure8_loop PRIVATE agonist::agonist agonist::model agonist_mujoco)
       target_compile_options(figure8_loop PRIVATE ${AGONIST_WARNINGS})
       # Runs from the build tree: the wheel's libmujoco and the `pin` wheel's Pinocchio libraries.
       set_target_properties(figure8_loop PROPERTIES BUILD_RPATH "${AGONIST_MUJOCO_DIR}")
     else()
-      message(STATUS "agonist: figure8_loop not built (no `mujoco` wheel with its C headers for ${Python_EXECUTABLE})")
+      message(STATUS "agonist: figure8_loop not built (no `mujoco` wheel with its C headers)")
     endif()
   endif()
 endif()

@@ -12,7 +12,7 @@ TREE=build/tree
 
 echo "== the build requirements (the build runs in this environment, so that the tests link the same Pinocchio)"
 "$PYTHON" -m pip install --quiet --disable-pip-version-check scikit-build-core nanobind cmeel-eigen \
-  cmeel-urdfdom-headers "pin==4.1.0"
+  cmeel-urdfdom-headers "pin==4.1.0" "mujoco==4.1.0"
 
 echo "== building and installing agonist, its C++ tests, examples and benchmark in $TREE"
 CMAKE_BUILD_PARALLEL_LEVEL=$JOBS "$PYTHON" -m pip install --quiet --disable-pip-version-check --no-build-isolation \

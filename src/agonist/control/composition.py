@@ -70,6 +70,14 @@ class _Composed:
         is the world's force reading where it has one (force feedback)."""
         return self._controller().torque(q, dq, force)
 
+    def compiled_tick(self) -> Optional[_core.Controller]:
+        """The C++ root a compiled loop ticks (see Controller.compiled_tick)."""
+        return self._controller().compiled_tick()
+
+    def raise_configuration_fault(self) -> None:
+        """See Controller.raise_configuration_fault."""
+        self._controller().raise_configuration_fault()
+
     @property
     def fault(self) -> bool:
         """Latched: a tick fell back to the safe output, or a part has a fault."""

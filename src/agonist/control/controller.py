@@ -61,11 +61,21 @@ class Controller:
         tau = self._tick.torque(q, dq, None if force is None else float(force), int(sequence))
         if self._python_tasks:
             self._raise_python_errors()
+        self.raise_configuration_fault()
+        return tau
+
+    def compiled_tick(self) -> Optional[_core.Controller]:
+        """The C++ root that a compiled loop ticks with no Python in between (agonist.sim's
+        loop), or None when a task of the tree is written in Python."""
+        return None if self._python_tasks else self._tick
+
+    def raise_configuration_fault(self) -> None:
+        """Raises ConfigError when the last tick latched a programming error rather than a fault
+        of the robot (a task with no target, force feedback with no reading), and clears it."""
         reason = self._tick.fault_reason
         if reason in (FaultReason.missing_target, FaultReason.missing_reading):
             self._tick.clear_fault()
             self._raise_for(reason)
-        return tau
 
     def _raise_python_errors(self) -> None:
         """A task written in Python that raised during the tick: raise its exception here."""

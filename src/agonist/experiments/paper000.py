@@ -21,7 +21,7 @@ from agonist.experiments.registry import RunResult, register
 from agonist.planning import (LWR4_FIGURE_EIGHT_POSTURE, LWR4_FIGURE_EIGHT_ROTATION, FigureEight, Line,
                               PosturalOptimizer, task_references)
 from agonist.robot import Robot
-from agonist.sim import Obstacle, World, random_pushes, simulate, write_run
+from agonist.sim import Obstacle, TargetSchedule, World, random_pushes, simulate, write_run
 
 #: Paper 000's simulation RMSE [mm] (sec. 4), for the report.
 PAPER_RMSE_MM = {"free": (5.6, 4.6, 6.1), "obstacle": (13.2, 4.2, 5.5), "hardware line": (6.1, 4.6, 6.7)}
@@ -139,12 +139,9 @@ def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) 
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     ee_reference = plan_.references[config["end_effector"]["frame"]]
     elbow_reference = plan_.references[config["elbow"]["frame"]]
-    rotation = plan_.track.rotation
-
-    def follow(k: int, _time: float) -> None:
-        ee.set_target(ee_reference.positions[k], rotation, ee_reference.velocities[k, :3],
-                      ee_reference.velocities[k, 3:])
-        elbow.set_target(elbow_reference.positions[k], velocity=elbow_reference.velocities[k, :3])
+    targets = [TargetSchedule(ee, ee_reference.positions, plan_.track.rotation, ee_reference.velocities[:, :3],
+                              ee_reference.velocities[:, 3:]),
+               TargetSchedule(elbow, elbow_reference.positions, velocity=elbow_reference.velocities[:, :3])]
 
     pushes = []
     if config["pushes"]["enabled"]:
@@ -153,7 +150,7 @@ def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) 
                                magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
                                start=run["ramp_s"])
     trace = simulate(world, controller, plan_.rate, len(plan_.times) / plan_.rate, plan_.track.q[0],
-                     sensors=plant.sensors(run["seed"]), pushes=pushes, before_tick=follow, progress=progress)
+                     sensors=plant.sensors(run["seed"]), pushes=pushes, targets=targets, progress=progress)
     tables = tables_as_run(plant, run["rate_hz"], config["law"], law_report)
     return RuleRun(trace, world, {"end_effector": ee, "elbow": elbow}, law_report, tables)
 

@@ -23,6 +23,7 @@ import numpy as np
 from agonist._core import ConfigError
 from agonist.sim.perturbations import Push, PushSchedule
 from agonist.sim.sensors import SensorModel
+from agonist.sim.targets import TargetSchedule
 from agonist.sim.trace import Trace
 from agonist.sim.world import World
 from agonist.telemetry import split_telemetry
@@ -69,12 +70,17 @@ class _Recorder:
 #: The column that holds a controller's whole telemetry vector per tick until the trace is built.
 _PACKED_TELEMETRY = "_telemetry"
 
+#: The columns that hold one number per tick.
+_SCALAR_COLUMNS = ("time", "energy_controller", "work_external", "energy_kinetic", "energy_potential", "contact_force")
 
+#: Ticks per call of the compiled loop: between calls a progress bar moves and Ctrl-C lands.
+_COMPILED_CHUNK = 500
 
 
 def simulate(world: World, controller, rate: float, duration: float, initial_q, initial_dq=None, *,
              sensors: Optional[SensorModel] = None, pushes: Sequence[Push] = (),
-             before_tick: Optional[Callable[[int, float], None]] = None, progress: bool = False) -> Trace:
+             targets: Sequence[TargetSchedule] = (), before_tick: Optional[Callable[[int, float], None]] = None,
+             progress: bool = False) -> Trace:
     """Runs ``controller`` on ``world`` for ``duration`` [s] at ``rate`` [Hz].
 
     Args:
@@ -87,9 +93,14 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
         initial_q, initial_dq: the start state [rad, rad/s].
         sensors: noise, delay and drops (default ideal).
         pushes: external wrenches on named bodies.
-        before_tick: called as before_tick(k, t) before each controller call (e.g. to move the
-            tasks' targets along a plan).
+        targets: the tasks' targets along the run (each row is set before its tick).
+        before_tick: called as before_tick(k, t) before each controller call, after the
+            targets (e.g. to move the tasks' targets by a rule).
         progress: show a progress bar.
+
+    An agonist controller whose tasks are all C++ runs in the compiled loop (agonist._sim: the
+    same steps in C++, no Python per tick) unless a before_tick callable, an environment or a
+    force sensor needs Python each tick; both loops give the same trace.
 
     Returns the trace. An interrupted run (Ctrl-C) returns what it finished, with
     ``trace.meta["interrupted"] = True``.
@@ -100,31 +111,109 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     ticks = int(round(duration * rate))
     if ticks < 1:
         raise ConfigError(f"simulate: duration {duration} s is shorter than one control period at {rate:g} Hz")
-    model, data = world.model, world.data
+    targets = list(targets)
+    for schedule in targets:
+        if not isinstance(schedule, TargetSchedule):
+            raise ConfigError(f"simulate: targets must be TargetSchedule objects, got {type(schedule).__name__}")
+        if schedule.rows() < ticks:
+            raise ConfigError(f"simulate: a TargetSchedule of {schedule.rows()} rows covers fewer than the "
+                              f"{ticks} ticks of the run")
     sensors = sensors if sensors is not None else SensorModel()
     sensors.reset()
-    schedule = PushSchedule(model, pushes)
+    pushes = PushSchedule(world.model, pushes)
     world.reset(initial_q, initial_dq)
-    model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
-    fresh_kinematics = bool(world.environments)  # environment forces need this step's kinematics
-    applies_forces = bool(world.environments) or bool(pushes)
-    with_force = world.has_force_sensor
-    layout = getattr(controller, "telemetry_layout", None)
-    telemetry = None if layout is not None else getattr(controller, "telemetry", None)
-    recorder = _Recorder(ticks)
-    put = recorder.put
-    external_work = 0.0
-    completed = 0
+    world.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+    tick = None
+    if before_tick is None and not world.environments and not world.has_force_sensor:
+        tick = getattr(controller, "compiled_tick", lambda: None)()
+    if tick is not None:
+        run = _CompiledRun(world, controller, tick, rate, steps, ticks, sensors, pushes, targets)
+    else:
+        run = _PythonRun(world, controller, rate, steps, ticks, sensors, pushes, targets + [before_tick] * bool(before_tick))
     bar = _progress_bar(ticks) if progress else None
     try:
-        for k in range(ticks):
+        run.run(bar)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if bar is not None:
+            bar.close()
+    meta = {"rate_hz": rate, "duration_s": duration, "physics_timestep_s": world.timestep,
+            "robot_gravity_compensation": world.robot_gravity_compensation,
+            "physics_steps_per_tick": steps, "ticks": ticks, "ticks_completed": run.completed,
+            "interrupted": run.completed < ticks, "loop": run.name}
+    return run.trace(meta)
+
+
+class _CompiledRun:
+    """The loop in C++ (agonist._sim.Loop): the same steps as _PythonRun, with no Python per tick."""
+
+    name = "compiled"
+
+    def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, sensors: SensorModel,
+                 pushes: PushSchedule, targets: list):
+        from agonist import _sim
+
+        self.controller, self.completed, self.ticks = controller, 0, ticks
+        self.layout = [tuple(slot) for slot in tick.telemetry_layout]
+        self.loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, ticks)
+        self.world = world  # the loop steps its mjModel and mjData: keep them alive
+        for schedule in targets:
+            schedule.bind(self.loop)
+        if not sensors.ideal:
+            drawn = sensors.schedule(ticks, world.model.nq, world.model.nv)
+            self.loop.set_sensors(drawn.delay, drawn.position_noise, drawn.velocity_noise,
+                                  drawn.held.astype(int).tolist())
+        pushes.bind(self.loop)
+        self.loop.set_obstacle_geoms(world.obstacle_geoms)
+
+    def run(self, bar) -> None:
+        while self.completed < self.ticks:
+            self.completed = self.loop.run(_COMPILED_CHUNK)
+            self.controller.raise_configuration_fault()
+            if bar is not None:
+                bar.update(self.completed - bar.n)
+
+    def trace(self, meta: dict) -> Trace:
+        columns = {}
+        for name, values in self.loop.columns().items():
+            values = values[:self.completed]
+            columns[name] = values[:, 0] if name in _SCALAR_COLUMNS else values
+        columns.update(split_telemetry(columns.pop(_PACKED_TELEMETRY), self.layout))
+        return Trace(columns, meta)
+
+
+class _PythonRun:
+    """The loop in Python: any controller, environments, force sensors and before_tick callables."""
+
+    name = "python"
+
+    def __init__(self, world: World, controller, rate: float, steps: int, ticks: int, sensors: SensorModel,
+                 pushes: PushSchedule, calls: list):
+        self.world, self.controller, self.rate, self.steps, self.ticks = world, controller, rate, steps, ticks
+        self.sensors, self.pushes, self.calls = sensors, pushes, calls
+        self.layout = getattr(controller, "telemetry_layout", None)
+        self.recorder = _Recorder(ticks)
+        self.completed = 0
+
+    def run(self, bar) -> None:
+        world, controller, rate, steps = self.world, self.controller, self.rate, self.steps
+        model, data = world.model, world.data
+        sensors, pushes, calls, layout = self.sensors, self.pushes, self.calls, self.layout
+        fresh_kinematics = bool(world.environments)  # environment forces need this step's kinematics
+        applies_forces = bool(world.environments) or bool(pushes.pushes)
+        with_force = world.has_force_sensor
+        telemetry = None if layout is not None else getattr(controller, "telemetry", None)
+        put = self.recorder.put
+        external_work = 0.0
+        for k in range(self.ticks):
             time = k / rate
             if fresh_kinematics:
                 mujoco.mj_step1(model, data)
             force = world.force_reading() if with_force else None
             readings = sensors.read(data.qpos, data.qvel, force)
-            if before_tick is not None:
-                before_tick(k, time)
+            for call in calls:
+                call(k, time)
             if with_force:
                 torque = controller.torque(readings.q, readings.dq, force=readings.force)
             else:
@@ -153,7 +242,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
                     mujoco.mj_step1(model, data)
                 if applies_forces:
                     data.qfrc_applied[:] = 0.0
-                    push_force = schedule.apply(model, data, data.time)
+                    push_force = pushes.apply(model, data, data.time)
                     world.apply_environments()
                 velocity_before = data.qvel.copy()
                 if fresh_kinematics:
@@ -176,19 +265,12 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
                     put(k, "contact_force", contact_force)
                     put(k, "contact_point", contact_point)
                     put(k, "push_force", push_force)
-            completed = k + 1
-            if bar is not None and (k % 100 == 0 or completed == ticks):
-                bar.update(completed - bar.n)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        if bar is not None:
-            bar.close()
-    meta = {"rate_hz": rate, "duration_s": duration, "physics_timestep_s": world.timestep,
-            "robot_gravity_compensation": world.robot_gravity_compensation,
-            "physics_steps_per_tick": steps, "ticks": ticks, "ticks_completed": completed,
-            "interrupted": completed < ticks}
-    return recorder.trace(completed, meta, layout)
+            self.completed = k + 1
+            if bar is not None and (k % 100 == 0 or self.completed == self.ticks):
+                bar.update(self.completed - bar.n)
+
+    def trace(self, meta: dict) -> Trace:
+        return self.recorder.trace(self.completed, meta, self.layout)
 
 
 def _progress_bar(total: int):

@@ -88,3 +88,8 @@ class PushSchedule:
                 mujoco.mj_applyFT(model, data, force, torque, data.xipos[body], body, data.qfrc_applied)
                 total += force
         return total
+
+    def bind(self, loop) -> None:
+        """Hands the pushes to a compiled loop (agonist._sim.Loop), which applies them as apply() does."""
+        for push, body, (force, torque) in zip(self.pushes, self._bodies, self._wrenches):
+            loop.add_push(body, push.start, push.duration, force, torque)

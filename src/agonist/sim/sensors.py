@@ -19,6 +19,20 @@ class Readings:
     q: np.ndarray  #: joint positions [rad]
     dq: np.ndarray  #: joint velocities [rad/s]
     force: Optional[float] = None  #: the world's force sensor [N or N m], if it has one
+    #: counts the fresh samples delivered (a lost sample delivers the last one again, unchanged)
+    sequence: int = 0
+
+
+@dataclass
+class SensorSchedule:
+    """What a SensorModel does over a run, drawn beforehand (the compiled loop reads it): on tick
+    k the controller gets the state of tick max(0, k - delay) plus row k of the noise, or, where
+    ``held[k]``, the last delivery again."""
+
+    delay: int
+    position_noise: np.ndarray  #: ticks x nq [rad], or 0 x nq when there is none
+    velocity_noise: np.ndarray  #: ticks x nv [rad/s], or 0 x nv
+    held: np.ndarray  #: ticks, bool
 
 
 @dataclass
@@ -60,6 +74,7 @@ class SensorModel:
         self._rng = np.random.default_rng(self.seed)
         self._pipeline = deque()
         self._last = None
+        self._sequence = 0
 
     @property
     def ideal(self) -> bool:
@@ -69,22 +84,52 @@ class SensorModel:
     def read(self, q: np.ndarray, dq: np.ndarray, force: Optional[float] = None) -> Readings:
         """Takes the true state of this tick and returns what the controller receives."""
         if self.ideal:
-            return Readings(np.array(q, dtype=float), np.array(dq, dtype=float), force)
+            self._sequence += 1
+            return Readings(np.array(q, dtype=float), np.array(dq, dtype=float), force, self._sequence)
         self._pipeline.append(Readings(np.array(q, dtype=float), np.array(dq, dtype=float), force))
         while len(self._pipeline) > self.delay + 1:
             self._pipeline.popleft()
         sample = self._pipeline[0]
-        if self._last is not None and self.drop_rate > 0 and self._rng.random() < self.drop_rate:
+        held, q_noise, dq_noise, force_noise = self._draw(first=self._last is None, with_force=sample.force is not None,
+                                                          nq=len(sample.q), nv=len(sample.dq))
+        if held:
             return self._last
-        noisy = Readings(self._noisy(sample.q, self.position_noise), self._noisy(sample.dq, self.velocity_noise),
-                         None if sample.force is None else float(self._noisy(sample.force, self.force_noise)))
+        self._sequence += 1
+        noisy = Readings(sample.q + q_noise if q_noise is not None else sample.q,
+                         sample.dq + dq_noise if dq_noise is not None else sample.dq,
+                         None if sample.force is None else float(sample.force + force_noise if force_noise is not None
+                                                                 else sample.force),
+                         self._sequence)
         self._last = noisy
         return noisy
 
-    def _noisy(self, values, deviation: float):
-        if deviation == 0.0:
-            return values
-        return values + self._rng.normal(0.0, deviation, size=np.shape(values))
+    def schedule(self, ticks: int, nq: int, nv: int) -> SensorSchedule:
+        """The draws of ``ticks`` reads without a force reading, in the order read() makes them
+        (the same generator stream: a run on the schedule receives what read() would give).
+        Restarts the generator from the seed first."""
+        self.reset()
+        position = np.zeros((ticks if self.position_noise else 0, nq))
+        velocity = np.zeros((ticks if self.velocity_noise else 0, nv))
+        held = np.zeros(ticks, dtype=bool)
+        for k in range(ticks):
+            held[k], q_noise, dq_noise, _ = self._draw(first=k == 0, with_force=False, nq=nq, nv=nv)
+            if q_noise is not None:
+                position[k] = q_noise
+            if dq_noise is not None:
+                velocity[k] = dq_noise
+        self.reset()
+        return SensorSchedule(self.delay, position, velocity, held)
+
+    def _draw(self, first: bool, with_force: bool, nq: int, nv: int):
+        """One read's draws: (held, position noise, velocity noise, force noise), each noise
+        None when its deviation is zero or the sample is held."""
+        if not first and self.drop_rate > 0 and self._rng.random() < self.drop_rate:
+            return True, None, None, None
+        return (False, self._noise(self.position_noise, nq), self._noise(self.velocity_noise, nv),
+                self._noise(self.force_noise, None) if with_force else None)
+
+    def _noise(self, deviation: float, size):
+        return None if deviation == 0.0 else self._rng.normal(0.0, deviation, size=size)
 
 
 #: Perfect sensors.

@@ -336,6 +336,11 @@ class World:
         for environment in self.environments:
             environment.apply(self.model, self.data)
 
+    @property
+    def obstacle_geoms(self) -> list[int]:
+        """The ids of the obstacles' geoms (their contacts are the obstacle's)."""
+        return sorted(self._obstacle_geoms)
+
     def obstacle_contact(self) -> tuple[float, np.ndarray]:
         """Total normal force [N] of the contacts that involve an obstacle, and their
         force-weighted mean point [m] (NaN when there is none)."""

@@ -1,0 +1,223 @@
+// agonist._sim: the compiled simulation loop (see loop.hpp). Every step mirrors
+// agonist/sim/loop.py line for line, in the same order, on the same MuJoCo functions.
+#include "loop.hpp"
+
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace agonist::sim {
+
+namespace {
+
+using RowMajor3d = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+
+/// The row of a schedule for tick k: its only row when it has one, else row k.
+Eigen::Map<const Eigen::VectorXd> scheduled(const Rows& rows, Eigen::Index k) {
+  const Eigen::Index row = rows.rows() == 1 ? 0 : k;
+  return {rows.data() + row * rows.cols(), rows.cols()};
+}
+
+}  // namespace
+
+Loop::Loop(const mjModel* model, mjData* data, Controller& controller, double rate, int steps_per_tick,
+           Eigen::Index ticks)
+    : model_(model), data_(data), controller_(controller), rate_(rate), steps_(steps_per_tick), ticks_(ticks) {
+  if (model_ == nullptr || data_ == nullptr) throw ConfigError("sim.Loop: model and data must not be null");
+  if (!(std::isfinite(rate) && rate > 0)) detail::throw_config_error("sim.Loop", "rate", "finite and > 0 Hz", rate);
+  if (steps_per_tick < 1) detail::throw_config_error("sim.Loop", "steps_per_tick", ">= 1", steps_per_tick);
+  if (ticks < 1) detail::throw_config_error("sim.Loop", "ticks", ">= 1", static_cast<double>(ticks));
+  const RobotModel& robot = controller_.model();
+  if (robot.nq() != model_->nq) detail::throw_size_error("sim.Loop", "the world's nq", robot.nq(), model_->nq);
+  if (robot.nv() != model_->nv) detail::throw_size_error("sim.Loop", "the world's nv", robot.nv(), model_->nv);
+  if (model_->nu != model_->nv)
+    detail::throw_size_error("sim.Loop", "the world's actuators (one per joint)", model_->nv, model_->nu);
+  const Eigen::Index nq = model_->nq, nv = model_->nv, nu = model_->nu;
+  const std::pair<const char*, Eigen::Index> layout[column_count] = {
+      {"time", 1},           {"q", nq},
+      {"dq", nv},            {"q_measured", nq},
+      {"dq_measured", nv},   {"torque_command", nv},
+      {"_telemetry", controller_.telemetry().size()},
+      {"energy_controller", 1},
+      {"work_external", 1},  {"energy_kinetic", 1},
+      {"energy_potential", 1}, {"torque_applied", nu},
+      {"torque_joint", nv},  {"contact_force", 1},
+      {"contact_point", 3},  {"push_force", 3}};
+  for (const auto& [name, width] : layout)
+    columns_.push_back({name, Rows::Constant(ticks, width, std::numeric_limits<double>::quiet_NaN())});
+  state_.q.resize(nq);
+  state_.dq.resize(nv);
+  velocity_before_.resize(nv);
+}
+
+void Loop::check_rows(const Rows& rows, Eigen::Index width, const char* owner, const char* field) const {
+  if (rows.size() == 0) return;
+  if (rows.cols() != width) detail::throw_size_error(owner, std::string(field) + " columns", width, rows.cols());
+  if (rows.rows() != 1 && rows.rows() < ticks_)
+    detail::throw_size_error(owner, std::string(field) + " rows (1 or one per tick)", ticks_, rows.rows());
+}
+
+void Loop::schedule(FrameTargets targets) {
+  if (!targets.task) throw ConfigError("sim.Loop.schedule: task must not be null");
+  const char* owner = "sim.Loop.schedule";
+  check_rows(targets.position, 3, owner, "position");
+  check_rows(targets.rotation, 9, owner, "rotation");
+  check_rows(targets.velocity, 3, owner, "velocity");
+  check_rows(targets.angular_velocity, 3, owner, "angular_velocity");
+  frame_targets_.push_back(std::move(targets));
+}
+
+void Loop::schedule(JointTargets targets) {
+  if (!targets.task) throw ConfigError("sim.Loop.schedule: task must not be null");
+  const Eigen::Index joints = targets.task->rows();
+  check_rows(targets.position, joints, "sim.Loop.schedule", "position");
+  check_rows(targets.velocity, joints, "sim.Loop.schedule", "velocity");
+  joint_targets_.push_back(std::move(targets));
+}
+
+void Loop::set_sensors(SensorSchedule sensors) {
+  const char* owner = "sim.Loop.set_sensors";
+  if (sensors.delay < 0) detail::throw_config_error(owner, "delay", ">= 0 ticks", static_cast<double>(sensors.delay));
+  if (sensors.position_noise.size() > 0 &&
+      (sensors.position_noise.rows() < ticks_ || sensors.position_noise.cols() != model_->nq))
+    detail::throw_size_error(owner, "position_noise entries", ticks_ * model_->nq, sensors.position_noise.size());
+  if (sensors.velocity_noise.size() > 0 &&
+      (sensors.velocity_noise.rows() < ticks_ || sensors.velocity_noise.cols() != model_->nv))
+    detail::throw_size_error(owner, "velocity_noise entries", ticks_ * model_->nv, sensors.velocity_noise.size());
+  if (!sensors.held.empty() && static_cast<Eigen::Index>(sensors.held.size()) < ticks_)
+    detail::throw_size_error(owner, "held entries", ticks_, static_cast<Eigen::Index>(sensors.held.size()));
+  sensors_ = std::move(sensors);
+}
+
+void Loop::add_push(const Push& push) {
+  if (push.body < 0 || push.body >= model_->nbody)
+    detail::throw_config_error("sim.Loop.add_push", "body", "a body id of the world", push.body);
+  pushes_.push_back(push);
+}
+
+void Loop::set_obstacle_geoms(std::vector<int> geoms) { obstacle_geoms_ = std::move(geoms); }
+
+Eigen::Index Loop::run(Eigen::Index count) {
+  const Eigen::Index last = std::min(ticks_, completed_ + std::max<Eigen::Index>(count, 0));
+  while (completed_ < last) {
+    tick(completed_);
+    ++completed_;
+    const FaultReason reason = controller_.fault();
+    if (reason == FaultReason::missing_target || reason == FaultReason::missing_reading) break;
+  }
+  return completed_;
+}
+
+Eigen::Map<Eigen::VectorXd> Loop::row(ColumnId column, Eigen::Index k) {
+  Rows& values = columns_[column].values;
+  return {values.data() + k * values.cols(), values.cols()};
+}
+
+void Loop::read_sensors(Eigen::Index k) {
+  const Eigen::Index source = std::max<Eigen::Index>(0, k - sensors_.delay);
+  if (!sensors_.held.empty() && sensors_.held[static_cast<std::size_t>(k)] != 0 && k > 0) {
+    row(q_measured, k) = row(q_measured, k - 1);
+    row(dq_measured, k) = row(dq_measured, k - 1);
+  } else {
+    state_.sequence += 1;
+    row(q_measured, k) = row(q, source);
+    row(dq_measured, k) = row(dq, source);
+    if (sensors_.position_noise.size() > 0) row(q_measured, k) += sensors_.position_noise.row(k).transpose();
+    if (sensors_.velocity_noise.size() > 0) row(dq_measured, k) += sensors_.velocity_noise.row(k).transpose();
+  }
+  state_.q = row(q_measured, k);
+  state_.dq = row(dq_measured, k);
+}
+
+void Loop::set_targets(Eigen::Index k) {
+  for (FrameTargets& targets : frame_targets_) {
+    FrameTask& task = *targets.task;
+    if (targets.position.size() > 0) task.set_target_position(scheduled(targets.position, k));
+    if (targets.rotation.size() > 0)
+      task.set_target_rotation(Eigen::Map<const RowMajor3d>(scheduled(targets.rotation, k).data()));
+    if (targets.velocity.size() > 0 || targets.angular_velocity.size() > 0) {
+      const Eigen::Vector3d linear =
+          targets.velocity.size() > 0 ? Eigen::Vector3d(scheduled(targets.velocity, k)) : task.target_twist().head<3>();
+      const Eigen::Vector3d angular = targets.angular_velocity.size() > 0
+                                          ? Eigen::Vector3d(scheduled(targets.angular_velocity, k))
+                                          : task.target_twist().tail<3>();
+      task.set_target_velocity(linear, angular);
+    }
+  }
+  for (JointTargets& targets : joint_targets_) {
+    if (targets.position.size() > 0) targets.task->set_target(scheduled(targets.position, k));
+    if (targets.velocity.size() > 0) targets.task->set_target_velocity(scheduled(targets.velocity, k));
+  }
+}
+
+Eigen::Vector3d Loop::apply_pushes() {
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (const Push& push : pushes_) {
+    if (push.start <= data_->time && data_->time < push.start + push.duration) {
+      mj_applyFT(model_, data_, push.force.data(), push.torque.data(), data_->xipos + 3 * push.body, push.body,
+                 data_->qfrc_applied);
+      total += push.force;
+    }
+  }
+  return total;
+}
+
+void Loop::record_first_step(Eigen::Index k, const Eigen::Vector3d& push_total) {
+  row(energy_kinetic, k)[0] = data_->energy[1];
+  row(energy_potential, k)[0] = data_->energy[0];
+  row(torque_applied, k) = Eigen::Map<const Eigen::VectorXd>(data_->actuator_force, model_->nu);
+  row(torque_joint, k) = Eigen::Map<const Eigen::VectorXd>(data_->qfrc_actuator, model_->nv);
+  double total = 0.0;
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  if (!obstacle_geoms_.empty()) {
+    mjtNum force[6];
+    for (int i = 0; i < data_->ncon; ++i) {
+      const mjContact& contact = data_->contact[i];
+      bool obstacle = false;
+      for (int geom : obstacle_geoms_) obstacle = obstacle || contact.geom[0] == geom || contact.geom[1] == geom;
+      if (!obstacle) continue;
+      mj_contactForce(model_, data_, i, force);
+      const double normal = std::abs(force[0]);
+      total += normal;
+      weighted += normal * Eigen::Map<const Eigen::Vector3d>(contact.pos);
+    }
+  }
+  row(contact_force, k)[0] = total;
+  row(contact_point, k) = total > 0 ? Eigen::Vector3d(weighted / total)
+                                    : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  row(push_force, k) = push_total;
+}
+
+void Loop::tick(Eigen::Index k) {
+  const Eigen::Index nv = model_->nv;
+  row(time, k)[0] = static_cast<double>(k) / rate_;
+  row(q, k) = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);
+  row(dq, k) = Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
+  read_sensors(k);
+  set_targets(k);
+  const Eigen::VectorXd& torque = controller_.torque(state_);
+  Eigen::Map<Eigen::VectorXd>(data_->ctrl, model_->nu) = torque;
+  row(torque_command, k) = torque;
+  row(telemetry, k) = controller_.telemetry();
+  row(energy_controller, k)[0] = controller_.stored_energy();
+  row(work_external, k)[0] = external_work_;
+  const bool applies_forces = !pushes_.empty();
+  Eigen::Vector3d push_total = Eigen::Vector3d::Zero();
+  for (int step = 0; step < steps_; ++step) {
+    if (applies_forces) {
+      mju_zero(data_->qfrc_applied, model_->nv);
+      push_total = apply_pushes();
+    }
+    velocity_before_ = Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
+    mj_step(model_, data_);
+    if (applies_forces || data_->nefc) {
+      velocity_before_ += Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
+      double power = data_->nefc ? Eigen::Map<const Eigen::VectorXd>(data_->qfrc_constraint, nv).dot(velocity_before_) : 0.0;
+      if (applies_forces) power += Eigen::Map<const Eigen::VectorXd>(data_->qfrc_applied, nv).dot(velocity_before_);
+      external_work_ += 0.5 * model_->opt.timestep * power;
+    }
+    if (step == 0) record_first_step(k, push_total);
+  }
+}
+
+}  // namespace agonist::sim

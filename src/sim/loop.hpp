@@ -1,0 +1,122 @@
+// agonist._sim: the simulation loop of agonist.sim.simulate compiled, on MuJoCo's C API and the
+// C++ control tree: per control tick the readings, the scheduled targets, one Controller::torque
+// call, the zero-order hold over the physics steps with the pushes, and one row of every trace
+// column. It runs the same functions in the same order as the Python loop, so both give the same
+// trace to the last bit; the Python loop remains for what only Python can do (environments,
+// force sensors, before_tick callables).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <mujoco/mujoco.h>
+
+#include "agonist/model/controller.hpp"
+
+namespace agonist::sim {
+
+/// Rows of doubles, one per control tick.
+using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// The targets of a frame task along the run: row k is set before tick k. An empty part keeps
+/// the task's value; a part with one row is set to that row on every tick.
+struct FrameTargets {
+  std::shared_ptr<FrameTask> task;
+  Rows position;          ///< p_d [m], 3 columns
+  Rows rotation;          ///< R_d, 9 columns (row-major 3 x 3)
+  Rows velocity;          ///< v_d [m/s], 3 columns
+  Rows angular_velocity;  ///< w_d [rad/s], 3 columns
+};
+
+/// The targets of a joint task along the run, as FrameTargets.
+struct JointTargets {
+  std::shared_ptr<JointTask> task;
+  Rows position;  ///< q_0 [rad], one column per controlled joint
+  Rows velocity;  ///< dq_0 [rad/s]
+};
+
+/// What the sensors deliver, drawn beforehand (agonist.sim.SensorModel.schedule): the state of
+/// `delay` ticks ago plus the noise of row k, or on a held tick the last delivery again.
+struct SensorSchedule {
+  Eigen::Index delay = 0;
+  Rows position_noise;         ///< [rad], empty for none
+  Rows velocity_noise;         ///< [rad/s], empty for none
+  std::vector<std::uint8_t> held;  ///< per tick; empty for none
+};
+
+/// A constant world wrench at a body's centre of mass during [start, start + duration) [s].
+struct Push {
+  int body = -1;
+  double start = 0.0;
+  double duration = 0.0;
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   ///< [N]
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  ///< [N m]
+};
+
+/// One column of the trace: `width` doubles per tick.
+struct Column {
+  std::string name;
+  Rows values;
+};
+
+/// The compiled loop over a MuJoCo model and data that the caller owns (and keeps alive).
+class Loop {
+ public:
+  /// `ticks` control ticks at `rate` [Hz], the torque held over `steps_per_tick` mj_step calls.
+  /// The data must be reset to the start state; the loop turns on MuJoCo's energy computation.
+  Loop(const mjModel* model, mjData* data, Controller& controller, double rate, int steps_per_tick,
+       Eigen::Index ticks);
+
+  void schedule(FrameTargets targets);
+  void schedule(JointTargets targets);
+  void set_sensors(SensorSchedule sensors);
+  void add_push(const Push& push);
+  /// The geoms whose contacts count as the obstacle's (contact_force, contact_point).
+  void set_obstacle_geoms(std::vector<int> geoms);
+
+  /// Runs up to `count` more ticks and returns the ticks completed in all. It stops early after
+  /// a tick whose controller latched a configuration error (a task without a target, a missing
+  /// reading), which the caller reports.
+  Eigen::Index run(Eigen::Index count);
+
+  Eigen::Index completed() const noexcept { return completed_; }
+  Eigen::Index ticks() const noexcept { return ticks_; }
+  const std::vector<Column>& columns() const noexcept { return columns_; }
+
+ private:
+  enum ColumnId : std::size_t {
+    time, q, dq, q_measured, dq_measured, torque_command, telemetry, energy_controller, work_external,
+    energy_kinetic, energy_potential, torque_applied, torque_joint, contact_force, contact_point, push_force,
+    column_count
+  };
+
+  void tick(Eigen::Index k);
+  void read_sensors(Eigen::Index k);
+  void set_targets(Eigen::Index k);
+  Eigen::Vector3d apply_pushes();
+  void record_first_step(Eigen::Index k, const Eigen::Vector3d& push_total);
+  Eigen::Map<Eigen::VectorXd> row(ColumnId column, Eigen::Index k);
+  void check_rows(const Rows& rows, Eigen::Index width, const char* owner, const char* field) const;
+
+  const mjModel* model_;
+  mjData* data_;
+  Controller& controller_;
+  double rate_;
+  int steps_;
+  Eigen::Index ticks_;
+  Eigen::Index completed_ = 0;
+  std::vector<FrameTargets> frame_targets_;
+  std::vector<JointTargets> joint_targets_;
+  SensorSchedule sensors_;
+  std::vector<Push> pushes_;
+  std::vector<int> obstacle_geoms_;
+  std::vector<Column> columns_;
+  RobotState state_;
+  Eigen::VectorXd velocity_before_;
+  double external_work_ = 0.0;
+};
+
+}  // namespace agonist::sim

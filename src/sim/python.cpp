@@ -1,0 +1,105 @@
+// agonist._sim: the Python binding of the compiled simulation loop (loop.hpp). It takes the
+// MuJoCo model and data of the `mujoco` Python package by address, and the controller, tasks and
+// exceptions of agonist._core (the same nanobind types).
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include "loop.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+using agonist::sim::Column;
+using agonist::sim::Loop;
+using agonist::sim::Rows;
+
+/// A column of the trace as a NumPy view of the loop's storage (no copy; the loop stays alive).
+nb::ndarray<nb::numpy, const double> view(const Column& column, nb::handle owner) {
+  const std::size_t shape[2] = {static_cast<std::size_t>(column.values.rows()),
+                                static_cast<std::size_t>(column.values.cols())};
+  return nb::ndarray<nb::numpy, const double>(column.values.data(), 2, shape, owner);
+}
+
+}  // namespace
+
+NB_MODULE(_sim, m) {
+  m.doc() = "The compiled simulation loop of agonist.sim.simulate (MuJoCo C API + the C++ control tree).";
+  if (mj_version() != mjVERSION_HEADER)
+    throw nb::import_error(("agonist._sim was built against MuJoCo " + std::to_string(mjVERSION_HEADER) +
+                            " but libmujoco " + std::to_string(mj_version()) + " is loaded; reinstall agonist")
+                               .c_str());
+  nb::module_ core = nb::module_::import_("agonist._core");
+  nb::object config_error = core.attr("ConfigError");
+  nb::register_exception_translator(
+      [](const std::exception_ptr& error, void* payload) {
+        try {
+          std::rethrow_exception(error);
+        } catch (const agonist::ConfigError& e) {
+          PyErr_SetString(static_cast<PyObject*>(payload), e.what());
+        }
+      },
+      config_error.release().ptr());
+
+  m.attr("MUJOCO_VERSION") = mjVERSION_HEADER;
+
+  nb::class_<Loop>(m, "Loop", "simulate()'s loop over a world's mjModel and mjData (which the caller keeps alive).")
+      .def(
+          "__init__",
+          [](Loop* self, std::uintptr_t model, std::uintptr_t data, agonist::Controller& controller, double rate,
+             int steps_per_tick, Eigen::Index ticks) {
+            new (self) Loop(reinterpret_cast<const mjModel*>(model), reinterpret_cast<mjData*>(data), controller, rate,
+                            steps_per_tick, ticks);
+          },
+          "model_address"_a, "data_address"_a, "controller"_a, "rate"_a, "steps_per_tick"_a, "ticks"_a,
+          nb::keep_alive<1, 4>(), "ticks control ticks at rate [Hz], the torque held over steps_per_tick mj_step calls.")
+      .def(
+          "schedule_frame",
+          [](Loop& loop, std::shared_ptr<agonist::FrameTask> task, Rows position, Rows rotation, Rows velocity,
+             Rows angular_velocity) {
+            loop.schedule(agonist::sim::FrameTargets{std::move(task), std::move(position), std::move(rotation),
+                                                     std::move(velocity), std::move(angular_velocity)});
+          },
+          "task"_a, "position"_a, "rotation"_a, "velocity"_a, "angular_velocity"_a,
+          "Row k of each part is set before tick k (one row: every tick; no rows: left alone).")
+      .def(
+          "schedule_joints",
+          [](Loop& loop, std::shared_ptr<agonist::JointTask> task, Rows position, Rows velocity) {
+            loop.schedule(agonist::sim::JointTargets{std::move(task), std::move(position), std::move(velocity)});
+          },
+          "task"_a, "position"_a, "velocity"_a)
+      .def(
+          "set_sensors",
+          [](Loop& loop, Eigen::Index delay, Rows position_noise, Rows velocity_noise, std::vector<std::uint8_t> held) {
+            loop.set_sensors(agonist::sim::SensorSchedule{delay, std::move(position_noise), std::move(velocity_noise),
+                                                          std::move(held)});
+          },
+          "delay"_a, "position_noise"_a, "velocity_noise"_a, "held"_a)
+      .def(
+          "add_push",
+          [](Loop& loop, int body, double start, double duration, const Eigen::Vector3d& force,
+             const Eigen::Vector3d& torque) { loop.add_push({body, start, duration, force, torque}); },
+          "body"_a, "start"_a, "duration"_a, "force"_a, "torque"_a)
+      .def("set_obstacle_geoms", &Loop::set_obstacle_geoms, "geoms"_a)
+      .def("run", &Loop::run, "count"_a, "Runs up to count more ticks; returns the ticks completed in all.")
+      .def_prop_ro("completed", &Loop::completed)
+      .def_prop_ro("ticks", &Loop::ticks)
+      .def(
+          "columns",
+          [](nb::handle self) {
+            nb::dict columns;
+            for (const Column& column : nb::cast<Loop&>(self).columns())
+              columns[column.name.c_str()] = view(column, self);
+            return columns;
+          },
+          "Every column (ticks x width), views of the loop's storage.");
+}

@@ -1,0 +1,139 @@
+"""The compiled simulation loop (agonist._sim) against the Python loop on the same runs: the same
+trace for everything it covers (scheduled targets, sensor noise, delay and drops, pushes, an
+obstacle), and simulate()'s errors and interrupt handling on it."""
+
+import numpy as np
+import pytest
+
+import agonist as ag
+from agonist import sim
+
+Q0 = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
+RATE, DURATION = 1000.0, 0.8
+TICKS = int(RATE * DURATION)
+
+
+def circle_schedules(robot, ee, elbow, radius=0.04):
+    """The end-effector along a circle from its start pose, the elbow held where it starts."""
+    robot.update(Q0)
+    start = robot.frame_placement("flange")
+    angle = 2 * np.pi * np.arange(TICKS) / RATE
+    offset = radius * np.stack([np.cos(angle) - 1, np.sin(angle), np.zeros_like(angle)], axis=1)
+    velocity = radius * 2 * np.pi * np.stack([-np.sin(angle), np.cos(angle), np.zeros_like(angle)], axis=1)
+    return [sim.TargetSchedule(ee, start.translation + offset, start.rotation, velocity, np.zeros((TICKS, 3))),
+            sim.TargetSchedule(elbow, robot.frame_position("link4"))]
+
+
+def arm_run(loop: str, sensors=None, pushes=(), obstacles=()):
+    """A short circle on the LWR 4+ under the EE + elbow superposition, in the loop named."""
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(ag.Sigmoid(2000, 0.01, 0.012, 60),
+                                                                ag.Sigmoid(60, 0.1, 0.6, 20), damping=[20] * 3 + [2] * 3))
+    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(ag.Sigmoid(1000, 0.02, 0.022, 30), damping=10))
+    schedules = circle_schedules(robot, ee, elbow)
+    world = sim.World(ag.models.path("kuka_lwr4"), obstacles=obstacles, robot_gravity_compensation=True)
+    options = dict(sensors=sensors, pushes=pushes)
+    if loop == "compiled":
+        return sim.simulate(world, ag.Superposition([ee, elbow]), RATE, DURATION, Q0, targets=schedules, **options)
+    return sim.simulate(world, ag.Superposition([ee, elbow]), RATE, DURATION, Q0,
+                        before_tick=lambda k, t: [schedule(k, t) for schedule in schedules], **options)
+
+
+def assert_same_trace(compiled, python):
+    assert compiled.meta["loop"] == "compiled" and python.meta["loop"] == "python"
+    assert list(compiled.columns) == list(python.columns)
+    for name in compiled.columns:
+        assert compiled[name].shape == python[name].shape, name
+        if name == "work_external":  # a dot product summed in another order: the last bits
+            np.testing.assert_allclose(compiled[name], python[name], rtol=1e-12, atol=1e-12)
+        else:
+            assert np.array_equal(compiled[name], python[name], equal_nan=True), name
+
+
+def test_compiled_loop_gives_the_python_loops_trace_with_ideal_sensors():
+    compiled, python = arm_run("compiled"), arm_run("python")
+    assert_same_trace(compiled, python)
+    assert np.ptp(compiled["task.flange.target_position"][:, 1]) > 0.05  # the targets did move
+
+
+def test_compiled_loop_gives_the_python_loops_trace_with_noise_delay_drops_and_pushes():
+    def sensors():
+        return sim.SensorModel(position_noise=1e-4, velocity_noise=1e-2, delay=2, drop_rate=0.2, seed=3)
+
+    pushes = [sim.Push("link4", 0.2, 0.2, (30.0, -20.0, 0.0)), sim.Push("link6", 0.5, 0.1, (0.0, 15.0, 5.0))]
+    compiled, python = arm_run("compiled", sensors(), pushes), arm_run("python", sensors(), pushes)
+    assert_same_trace(compiled, python)
+    held = np.all(compiled["q_measured"][1:] == compiled["q_measured"][:-1], axis=1)
+    assert 0.1 < held.mean() < 0.3 and np.any(compiled["push_force"] != 0)
+
+
+def test_compiled_loop_gives_the_python_loops_trace_against_an_obstacle():
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+    robot.update(Q0)
+    in_the_way = robot.frame_position("flange") + np.array([-0.04, 0.04, 0.0])
+    obstacles = [sim.Obstacle("sphere", (0.03,), tuple(in_the_way), name="ball")]
+    compiled, python = arm_run("compiled", obstacles=obstacles), arm_run("python", obstacles=obstacles)
+    assert_same_trace(compiled, python)
+    assert compiled["contact_force"].max() > 0 and np.isfinite(compiled["contact_point"]).any()
+
+
+def test_compiled_run_interrupted_between_chunks_keeps_what_it_finished(monkeypatch):
+    class InterruptingBar:
+        n = 0
+
+        def update(self, ticks):
+            self.n += ticks
+            raise KeyboardInterrupt
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(sim.loop, "_progress_bar", lambda total: InterruptingBar())
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+    hold = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 50.0), np.full(7, 5.0)), target=Q0)
+    world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
+    trace = sim.simulate(world, ag.Superposition([hold]), RATE, 2.0, Q0, progress=True)
+    assert trace.meta["loop"] == "compiled" and trace.meta["interrupted"]
+    assert 0 < len(trace) == trace.meta["ticks_completed"] < 2000 and np.all(np.isfinite(trace["q"]))
+
+
+def test_compiled_run_of_a_task_without_target_raises_config_error():
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.position(ag.Sigmoid(1000, 0.02, 0.022, 30)))
+    world = sim.World(ag.models.path("kuka_lwr4"))
+    with pytest.raises(ag.ConfigError, match="no target"):
+        sim.simulate(world, ag.Superposition([ee]), RATE, 0.1, Q0)
+
+
+def test_target_schedules_refuse_bad_input_clearly():
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.position(ag.Sigmoid(1000, 0.02, 0.022, 30)))
+    joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 1.0), np.full(7, 0.1)), target=Q0)
+    with pytest.raises(ag.ConfigError, match="position must be 3 numbers or one row of 3 per tick"):
+        sim.TargetSchedule(ee, np.zeros((10, 2)))
+    with pytest.raises(ag.ConfigError, match="velocity must be finite, got a non-finite entry in row 4"):
+        sim.TargetSchedule(ee, velocity=np.where(np.arange(30).reshape(10, 3) == 13, np.nan, 0.0))
+    with pytest.raises(ag.ConfigError, match="rotation and angular_velocity are parts of a frame task"):
+        sim.TargetSchedule(joints, rotation=np.eye(3))
+    with pytest.raises(ag.ConfigError, match="task must be a FrameTask or a JointTask"):
+        sim.TargetSchedule("flange", np.zeros(3))
+    world = sim.World(ag.models.path("kuka_lwr4"))
+    with pytest.raises(ag.ConfigError, match="covers fewer than the 100 ticks"):
+        sim.simulate(world, ag.Superposition([ee]), RATE, 0.1, Q0, targets=[sim.TargetSchedule(ee, np.zeros((50, 3)))])
+    with pytest.raises(ag.ConfigError, match="targets must be TargetSchedule objects"):
+        sim.simulate(world, ag.Superposition([ee]), RATE, 0.1, Q0, targets=[np.zeros(3)])
+
+
+def test_joint_schedule_moves_a_joint_task_in_both_loops():
+    def run(loop):
+        robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+        joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 80.0), np.full(7, 8.0)), target=Q0)
+        path = Q0 + 0.2 * np.sin(np.arange(TICKS) / RATE)[:, None] * np.eye(7)[1]
+        schedule = sim.TargetSchedule(joints, path, velocity=np.gradient(path, axis=0) * RATE)
+        world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
+        calls = dict(targets=[schedule]) if loop == "compiled" else dict(before_tick=schedule)
+        return sim.simulate(world, ag.Superposition([joints]), RATE, DURATION, Q0, **calls)
+
+    compiled, python = run("compiled"), run("python")
+    assert_same_trace(compiled, python)
+    assert compiled["q"][-1, 1] - Q0[1] > 0.05
