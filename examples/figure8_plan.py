@@ -147,7 +147,7 @@ def write_law(writer: Writer, name: str, tasks: dict) -> None:
 
 
 def references(config: dict, plan) -> np.ndarray:
-    """N x 24: what the experiment's before_tick gives the two tasks at every tick."""
+    """N x 24: the targets the experiment's schedules give the two tasks at every tick."""
     ee = plan.references[config["end_effector"]["frame"]]
     elbow = plan.references[config["elbow"]["frame"]]
     ticks = len(plan.times)
