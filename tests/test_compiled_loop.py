@@ -13,6 +13,13 @@ RATE, DURATION = 1000.0, 0.8
 TICKS = int(RATE * DURATION)
 
 
+class Idle:
+    """A controller that is not an agonist one (the Python loop runs it): zero torque."""
+
+    def torque(self, q, dq):
+        return np.zeros(7)
+
+
 def circle_schedules(robot, ee, elbow, radius=0.04):
     """The end-effector along a circle from its start pose, the elbow held where it starts."""
     robot.update(Q0)
@@ -137,3 +144,42 @@ def test_joint_schedule_moves_a_joint_task_in_both_loops():
     compiled, python = run("compiled"), run("python")
     assert_same_trace(compiled, python)
     assert compiled["q"][-1, 1] - Q0[1] > 0.05
+
+
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_a_decimated_trace_is_every_nth_row_of_the_full_one(loop):
+    def run(record_every):
+        robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+        joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 80.0), np.full(7, 8.0)), target=Q0 + 0.1)
+        world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
+        extra = {} if loop == "compiled" else dict(before_tick=lambda k, t: None)
+        sensors = sim.SensorModel(position_noise=1e-4, delay=1, drop_rate=0.1, seed=1)
+        return sim.simulate(world, ag.Superposition([joints]), RATE, 0.3, Q0, sensors=sensors,
+                            record_every=record_every, **extra)
+
+    full, decimated = run(1), run(7)
+    assert decimated.meta["loop"] == loop and len(decimated) == -(-300 // 7)
+    for name in full.columns:
+        assert np.array_equal(full[name][::7], decimated[name], equal_nan=True), name
+
+
+def test_a_periodic_schedule_repeats_its_rows():
+    def run(periodic):
+        robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+        joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 80.0), np.full(7, 8.0)), target=Q0)
+        period = Q0 + 0.1 * np.sin(2 * np.pi * np.arange(250) / 250)[:, None] * np.eye(7)[3]
+        rows = period if periodic else np.tile(period, (4, 1))
+        world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
+        return sim.simulate(world, ag.Superposition([joints]), RATE, 1.0, Q0,
+                            targets=[sim.TargetSchedule(joints, rows, periodic=periodic)])
+
+    periodic, tiled = run(True), run(False)
+    assert periodic.meta["loop"] == "compiled"
+    for name in periodic.columns:
+        assert np.array_equal(periodic[name], tiled[name], equal_nan=True), name
+    schedule = sim.TargetSchedule(ag.JointTask(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4")),
+                                               ag.LinearImpedance(np.ones(7), np.ones(7)), target=Q0),
+                                  np.zeros((3, 7)), periodic=True)
+    assert schedule.rows() > 10**9
+    with pytest.raises(ag.ConfigError, match="record_every must be a whole number of ticks >= 1"):
+        sim.simulate(sim.World(ag.models.path("kuka_lwr4")), Idle(), RATE, 0.1, Q0, record_every=0)

@@ -12,21 +12,30 @@ namespace {
 
 using RowMajor3d = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
-/// The row of a schedule for tick k: its only row when it has one, else row k.
-Eigen::Map<const Eigen::VectorXd> scheduled(const Rows& rows, Eigen::Index k) {
-  const Eigen::Index row = rows.rows() == 1 ? 0 : k;
+/// The row of a schedule for tick k: its only row when it has one, else row k (k mod the rows
+/// when periodic).
+Eigen::Map<const Eigen::VectorXd> scheduled(const Rows& rows, bool periodic, Eigen::Index k) {
+  const Eigen::Index row = rows.rows() == 1 ? 0 : periodic ? k % rows.rows() : k;
   return {rows.data() + row * rows.cols(), rows.cols()};
 }
 
 }  // namespace
 
 Loop::Loop(const mjModel* model, mjData* data, Controller& controller, double rate, int steps_per_tick,
-           Eigen::Index ticks)
-    : model_(model), data_(data), controller_(controller), rate_(rate), steps_(steps_per_tick), ticks_(ticks) {
+           Eigen::Index ticks, Eigen::Index record_every)
+    : model_(model),
+      data_(data),
+      controller_(controller),
+      rate_(rate),
+      steps_(steps_per_tick),
+      ticks_(ticks),
+      record_every_(record_every) {
   if (model_ == nullptr || data_ == nullptr) throw ConfigError("sim.Loop: model and data must not be null");
   if (!(std::isfinite(rate) && rate > 0)) detail::throw_config_error("sim.Loop", "rate", "finite and > 0 Hz", rate);
   if (steps_per_tick < 1) detail::throw_config_error("sim.Loop", "steps_per_tick", ">= 1", steps_per_tick);
   if (ticks < 1) detail::throw_config_error("sim.Loop", "ticks", ">= 1", static_cast<double>(ticks));
+  if (record_every < 1)
+    detail::throw_config_error("sim.Loop", "record_every", ">= 1 tick", static_cast<double>(record_every));
   const RobotModel& robot = controller_.model();
   if (robot.nq() != model_->nq) detail::throw_size_error("sim.Loop", "the world's nq", robot.nq(), model_->nq);
   if (robot.nv() != model_->nv) detail::throw_size_error("sim.Loop", "the world's nv", robot.nv(), model_->nv);
@@ -43,35 +52,38 @@ Loop::Loop(const mjModel* model, mjData* data, Controller& controller, double ra
       {"energy_potential", 1}, {"torque_applied", nu},
       {"torque_joint", nv},  {"contact_force", 1},
       {"contact_point", 3},  {"push_force", 3}};
+  const Eigen::Index rows = (ticks + record_every - 1) / record_every;
   for (const auto& [name, width] : layout)
-    columns_.push_back({name, Rows::Constant(ticks, width, std::numeric_limits<double>::quiet_NaN())});
+    columns_.push_back({name, Rows::Constant(rows, width, std::numeric_limits<double>::quiet_NaN())});
   state_.q.resize(nq);
   state_.dq.resize(nv);
+  history_.resize(1, nq + nv);
   velocity_before_.resize(nv);
 }
 
-void Loop::check_rows(const Rows& rows, Eigen::Index width, const char* owner, const char* field) const {
+void Loop::check_rows(const Rows& rows, Eigen::Index width, bool periodic, const char* owner,
+                      const char* field) const {
   if (rows.size() == 0) return;
   if (rows.cols() != width) detail::throw_size_error(owner, std::string(field) + " columns", width, rows.cols());
-  if (rows.rows() != 1 && rows.rows() < ticks_)
+  if (!periodic && rows.rows() != 1 && rows.rows() < ticks_)
     detail::throw_size_error(owner, std::string(field) + " rows (1 or one per tick)", ticks_, rows.rows());
 }
 
 void Loop::schedule(FrameTargets targets) {
   if (!targets.task) throw ConfigError("sim.Loop.schedule: task must not be null");
   const char* owner = "sim.Loop.schedule";
-  check_rows(targets.position, 3, owner, "position");
-  check_rows(targets.rotation, 9, owner, "rotation");
-  check_rows(targets.velocity, 3, owner, "velocity");
-  check_rows(targets.angular_velocity, 3, owner, "angular_velocity");
+  check_rows(targets.position, 3, targets.periodic, owner, "position");
+  check_rows(targets.rotation, 9, targets.periodic, owner, "rotation");
+  check_rows(targets.velocity, 3, targets.periodic, owner, "velocity");
+  check_rows(targets.angular_velocity, 3, targets.periodic, owner, "angular_velocity");
   frame_targets_.push_back(std::move(targets));
 }
 
 void Loop::schedule(JointTargets targets) {
   if (!targets.task) throw ConfigError("sim.Loop.schedule: task must not be null");
   const Eigen::Index joints = targets.task->rows();
-  check_rows(targets.position, joints, "sim.Loop.schedule", "position");
-  check_rows(targets.velocity, joints, "sim.Loop.schedule", "velocity");
+  check_rows(targets.position, joints, targets.periodic, "sim.Loop.schedule", "position");
+  check_rows(targets.velocity, joints, targets.periodic, "sim.Loop.schedule", "velocity");
   joint_targets_.push_back(std::move(targets));
 }
 
@@ -87,6 +99,7 @@ void Loop::set_sensors(SensorSchedule sensors) {
   if (!sensors.held.empty() && static_cast<Eigen::Index>(sensors.held.size()) < ticks_)
     detail::throw_size_error(owner, "held entries", ticks_, static_cast<Eigen::Index>(sensors.held.size()));
   sensors_ = std::move(sensors);
+  history_.resize(sensors_.delay + 1, model_->nq + model_->nv);
 }
 
 void Loop::add_push(const Push& push) {
@@ -108,45 +121,45 @@ Eigen::Index Loop::run(Eigen::Index count) {
   return completed_;
 }
 
-Eigen::Map<Eigen::VectorXd> Loop::row(ColumnId column, Eigen::Index k) {
+Eigen::Map<Eigen::VectorXd> Loop::row(ColumnId column, Eigen::Index row) {
   Rows& values = columns_[column].values;
-  return {values.data() + k * values.cols(), values.cols()};
+  return {values.data() + row * values.cols(), values.cols()};
 }
 
 void Loop::read_sensors(Eigen::Index k) {
-  const Eigen::Index source = std::max<Eigen::Index>(0, k - sensors_.delay);
-  if (!sensors_.held.empty() && sensors_.held[static_cast<std::size_t>(k)] != 0 && k > 0) {
-    row(q_measured, k) = row(q_measured, k - 1);
-    row(dq_measured, k) = row(dq_measured, k - 1);
-  } else {
-    state_.sequence += 1;
-    row(q_measured, k) = row(q, source);
-    row(dq_measured, k) = row(dq, source);
-    if (sensors_.position_noise.size() > 0) row(q_measured, k) += sensors_.position_noise.row(k).transpose();
-    if (sensors_.velocity_noise.size() > 0) row(dq_measured, k) += sensors_.velocity_noise.row(k).transpose();
-  }
-  state_.q = row(q_measured, k);
-  state_.dq = row(dq_measured, k);
+  const Eigen::Index nq = model_->nq, nv = model_->nv, slots = history_.rows();
+  history_.row(k % slots).head(nq) = Eigen::Map<const Eigen::RowVectorXd>(data_->qpos, nq);
+  history_.row(k % slots).tail(nv) = Eigen::Map<const Eigen::RowVectorXd>(data_->qvel, nv);
+  if (k > 0 && !sensors_.held.empty() && sensors_.held[static_cast<std::size_t>(k)] != 0) return;
+  const auto sample = history_.row(std::max<Eigen::Index>(0, k - sensors_.delay) % slots);
+  state_.sequence += 1;
+  state_.q = sample.head(nq).transpose();
+  state_.dq = sample.tail(nv).transpose();
+  if (sensors_.position_noise.size() > 0) state_.q += sensors_.position_noise.row(k).transpose();
+  if (sensors_.velocity_noise.size() > 0) state_.dq += sensors_.velocity_noise.row(k).transpose();
 }
 
 void Loop::set_targets(Eigen::Index k) {
   for (FrameTargets& targets : frame_targets_) {
     FrameTask& task = *targets.task;
-    if (targets.position.size() > 0) task.set_target_position(scheduled(targets.position, k));
+    const bool periodic = targets.periodic;
+    if (targets.position.size() > 0) task.set_target_position(scheduled(targets.position, periodic, k));
     if (targets.rotation.size() > 0)
-      task.set_target_rotation(Eigen::Map<const RowMajor3d>(scheduled(targets.rotation, k).data()));
+      task.set_target_rotation(Eigen::Map<const RowMajor3d>(scheduled(targets.rotation, periodic, k).data()));
     if (targets.velocity.size() > 0 || targets.angular_velocity.size() > 0) {
-      const Eigen::Vector3d linear =
-          targets.velocity.size() > 0 ? Eigen::Vector3d(scheduled(targets.velocity, k)) : task.target_twist().head<3>();
+      const Eigen::Vector3d linear = targets.velocity.size() > 0
+                                         ? Eigen::Vector3d(scheduled(targets.velocity, periodic, k))
+                                         : Eigen::Vector3d(task.target_twist().head<3>());
       const Eigen::Vector3d angular = targets.angular_velocity.size() > 0
-                                          ? Eigen::Vector3d(scheduled(targets.angular_velocity, k))
-                                          : task.target_twist().tail<3>();
+                                          ? Eigen::Vector3d(scheduled(targets.angular_velocity, periodic, k))
+                                          : Eigen::Vector3d(task.target_twist().tail<3>());
       task.set_target_velocity(linear, angular);
     }
   }
   for (JointTargets& targets : joint_targets_) {
-    if (targets.position.size() > 0) targets.task->set_target(scheduled(targets.position, k));
-    if (targets.velocity.size() > 0) targets.task->set_target_velocity(scheduled(targets.velocity, k));
+    if (targets.position.size() > 0) targets.task->set_target(scheduled(targets.position, targets.periodic, k));
+    if (targets.velocity.size() > 0)
+      targets.task->set_target_velocity(scheduled(targets.velocity, targets.periodic, k));
   }
 }
 
@@ -162,11 +175,11 @@ Eigen::Vector3d Loop::apply_pushes() {
   return total;
 }
 
-void Loop::record_first_step(Eigen::Index k, const Eigen::Vector3d& push_total) {
-  row(energy_kinetic, k)[0] = data_->energy[1];
-  row(energy_potential, k)[0] = data_->energy[0];
-  row(torque_applied, k) = Eigen::Map<const Eigen::VectorXd>(data_->actuator_force, model_->nu);
-  row(torque_joint, k) = Eigen::Map<const Eigen::VectorXd>(data_->qfrc_actuator, model_->nv);
+void Loop::record_first_step(Eigen::Index r, const Eigen::Vector3d& push_total) {
+  row(energy_kinetic, r)[0] = data_->energy[1];
+  row(energy_potential, r)[0] = data_->energy[0];
+  row(torque_applied, r) = Eigen::Map<const Eigen::VectorXd>(data_->actuator_force, model_->nu);
+  row(torque_joint, r) = Eigen::Map<const Eigen::VectorXd>(data_->qfrc_actuator, model_->nv);
   double total = 0.0;
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
   if (!obstacle_geoms_.empty()) {
@@ -182,25 +195,33 @@ void Loop::record_first_step(Eigen::Index k, const Eigen::Vector3d& push_total) 
       weighted += normal * Eigen::Map<const Eigen::Vector3d>(contact.pos);
     }
   }
-  row(contact_force, k)[0] = total;
-  row(contact_point, k) = total > 0 ? Eigen::Vector3d(weighted / total)
+  row(contact_force, r)[0] = total;
+  row(contact_point, r) = total > 0 ? Eigen::Vector3d(weighted / total)
                                     : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  row(push_force, k) = push_total;
+  row(push_force, r) = push_total;
 }
 
 void Loop::tick(Eigen::Index k) {
   const Eigen::Index nv = model_->nv;
-  row(time, k)[0] = static_cast<double>(k) / rate_;
-  row(q, k) = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);
-  row(dq, k) = Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
+  const bool recorded = k % record_every_ == 0;
+  const Eigen::Index r = k / record_every_;
+  if (recorded) {
+    row(time, r)[0] = static_cast<double>(k) / rate_;
+    row(q, r) = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);
+    row(dq, r) = Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
+  }
   read_sensors(k);
   set_targets(k);
   const Eigen::VectorXd& torque = controller_.torque(state_);
   Eigen::Map<Eigen::VectorXd>(data_->ctrl, model_->nu) = torque;
-  row(torque_command, k) = torque;
-  row(telemetry, k) = controller_.telemetry();
-  row(energy_controller, k)[0] = controller_.stored_energy();
-  row(work_external, k)[0] = external_work_;
+  if (recorded) {
+    row(q_measured, r) = state_.q;
+    row(dq_measured, r) = state_.dq;
+    row(torque_command, r) = torque;
+    row(telemetry, r) = controller_.telemetry();
+    row(energy_controller, r)[0] = controller_.stored_energy();
+    row(work_external, r)[0] = external_work_;
+  }
   const bool applies_forces = !pushes_.empty();
   Eigen::Vector3d push_total = Eigen::Vector3d::Zero();
   for (int step = 0; step < steps_; ++step) {
@@ -216,7 +237,7 @@ void Loop::tick(Eigen::Index k) {
       if (applies_forces) power += Eigen::Map<const Eigen::VectorXd>(data_->qfrc_applied, nv).dot(velocity_before_);
       external_work_ += 0.5 * model_->opt.timestep * power;
     }
-    if (step == 0) record_first_step(k, push_total);
+    if (step == 0 && recorded) record_first_step(r, push_total);
   }
 }
 

@@ -21,10 +21,12 @@ namespace agonist::sim {
 /// Rows of doubles, one per control tick.
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-/// The targets of a frame task along the run: row k is set before tick k. An empty part keeps
-/// the task's value; a part with one row is set to that row on every tick.
+/// The targets of a frame task along the run: row k is set before tick k (row k mod the rows
+/// when periodic). An empty part keeps the task's value; a part with one row is set to that row
+/// on every tick.
 struct FrameTargets {
   std::shared_ptr<FrameTask> task;
+  bool periodic = false;
   Rows position;          ///< p_d [m], 3 columns
   Rows rotation;          ///< R_d, 9 columns (row-major 3 x 3)
   Rows velocity;          ///< v_d [m/s], 3 columns
@@ -34,6 +36,7 @@ struct FrameTargets {
 /// The targets of a joint task along the run, as FrameTargets.
 struct JointTargets {
   std::shared_ptr<JointTask> task;
+  bool periodic = false;
   Rows position;  ///< q_0 [rad], one column per controlled joint
   Rows velocity;  ///< dq_0 [rad/s]
 };
@@ -56,7 +59,7 @@ struct Push {
   Eigen::Vector3d torque = Eigen::Vector3d::Zero();  ///< [N m]
 };
 
-/// One column of the trace: `width` doubles per tick.
+/// One column of the trace: `width` doubles per recorded tick.
 struct Column {
   std::string name;
   Rows values;
@@ -65,10 +68,11 @@ struct Column {
 /// The compiled loop over a MuJoCo model and data that the caller owns (and keeps alive).
 class Loop {
  public:
-  /// `ticks` control ticks at `rate` [Hz], the torque held over `steps_per_tick` mj_step calls.
-  /// The data must be reset to the start state; the loop turns on MuJoCo's energy computation.
+  /// `ticks` control ticks at `rate` [Hz], the torque held over `steps_per_tick` mj_step calls,
+  /// every `record_every`-th tick recorded (from tick 0). The data must be reset to the start
+  /// state, with MuJoCo's energy computation on.
   Loop(const mjModel* model, mjData* data, Controller& controller, double rate, int steps_per_tick,
-       Eigen::Index ticks);
+       Eigen::Index ticks, Eigen::Index record_every = 1);
 
   void schedule(FrameTargets targets);
   void schedule(JointTargets targets);
@@ -83,6 +87,8 @@ class Loop {
   Eigen::Index run(Eigen::Index count);
 
   Eigen::Index completed() const noexcept { return completed_; }
+  /// The rows recorded so far.
+  Eigen::Index recorded() const noexcept { return (completed_ + record_every_ - 1) / record_every_; }
   Eigen::Index ticks() const noexcept { return ticks_; }
   const std::vector<Column>& columns() const noexcept { return columns_; }
 
@@ -97,9 +103,9 @@ class Loop {
   void read_sensors(Eigen::Index k);
   void set_targets(Eigen::Index k);
   Eigen::Vector3d apply_pushes();
-  void record_first_step(Eigen::Index k, const Eigen::Vector3d& push_total);
-  Eigen::Map<Eigen::VectorXd> row(ColumnId column, Eigen::Index k);
-  void check_rows(const Rows& rows, Eigen::Index width, const char* owner, const char* field) const;
+  void record_first_step(Eigen::Index row, const Eigen::Vector3d& push_total);
+  Eigen::Map<Eigen::VectorXd> row(ColumnId column, Eigen::Index row);
+  void check_rows(const Rows& rows, Eigen::Index width, bool periodic, const char* owner, const char* field) const;
 
   const mjModel* model_;
   mjData* data_;
@@ -107,6 +113,7 @@ class Loop {
   double rate_;
   int steps_;
   Eigen::Index ticks_;
+  Eigen::Index record_every_;
   Eigen::Index completed_ = 0;
   std::vector<FrameTargets> frame_targets_;
   std::vector<JointTargets> joint_targets_;
@@ -115,6 +122,8 @@ class Loop {
   std::vector<int> obstacle_geoms_;
   std::vector<Column> columns_;
   RobotState state_;
+  /// The true q, dq of the last delay + 1 ticks, tick k in row k mod (delay + 1).
+  Rows history_;
   Eigen::VectorXd velocity_before_;
   double external_work_ = 0.0;
 };

@@ -23,9 +23,10 @@ using agonist::sim::Column;
 using agonist::sim::Loop;
 using agonist::sim::Rows;
 
-/// A column of the trace as a NumPy view of the loop's storage (no copy; the loop stays alive).
-nb::ndarray<nb::numpy, const double> view(const Column& column, nb::handle owner) {
-  const std::size_t shape[2] = {static_cast<std::size_t>(column.values.rows()),
+/// The first `rows` rows of a column as a NumPy view of the loop's storage (no copy; the loop
+/// stays alive while the view does).
+nb::ndarray<nb::numpy, const double> view(const Column& column, Eigen::Index rows, nb::handle owner) {
+  const std::size_t shape[2] = {static_cast<std::size_t>(rows),
                                 static_cast<std::size_t>(column.values.cols())};
   return nb::ndarray<nb::numpy, const double>(column.values.data(), 2, shape, owner);
 }
@@ -56,27 +57,32 @@ NB_MODULE(_sim, m) {
       .def(
           "__init__",
           [](Loop* self, std::uintptr_t model, std::uintptr_t data, agonist::Controller& controller, double rate,
-             int steps_per_tick, Eigen::Index ticks) {
+             int steps_per_tick, Eigen::Index ticks, Eigen::Index record_every) {
             new (self) Loop(reinterpret_cast<const mjModel*>(model), reinterpret_cast<mjData*>(data), controller, rate,
-                            steps_per_tick, ticks);
+                            steps_per_tick, ticks, record_every);
           },
           "model_address"_a, "data_address"_a, "controller"_a, "rate"_a, "steps_per_tick"_a, "ticks"_a,
-          nb::keep_alive<1, 4>(), "ticks control ticks at rate [Hz], the torque held over steps_per_tick mj_step calls.")
+          "record_every"_a = 1, nb::keep_alive<1, 4>(),
+          "ticks control ticks at rate [Hz], the torque held over steps_per_tick mj_step calls, every "
+          "record_every-th tick recorded.")
       .def(
           "schedule_frame",
-          [](Loop& loop, std::shared_ptr<agonist::FrameTask> task, Rows position, Rows rotation, Rows velocity,
-             Rows angular_velocity) {
-            loop.schedule(agonist::sim::FrameTargets{std::move(task), std::move(position), std::move(rotation),
-                                                     std::move(velocity), std::move(angular_velocity)});
+          [](Loop& loop, std::shared_ptr<agonist::FrameTask> task, bool periodic, Rows position, Rows rotation,
+             Rows velocity, Rows angular_velocity) {
+            loop.schedule(agonist::sim::FrameTargets{std::move(task), periodic, std::move(position),
+                                                     std::move(rotation), std::move(velocity),
+                                                     std::move(angular_velocity)});
           },
-          "task"_a, "position"_a, "rotation"_a, "velocity"_a, "angular_velocity"_a,
-          "Row k of each part is set before tick k (one row: every tick; no rows: left alone).")
+          "task"_a, "periodic"_a, "position"_a, "rotation"_a, "velocity"_a, "angular_velocity"_a,
+          "Row k of each part is set before tick k (k mod the rows when periodic; one row: every tick; no rows: "
+          "left alone).")
       .def(
           "schedule_joints",
-          [](Loop& loop, std::shared_ptr<agonist::JointTask> task, Rows position, Rows velocity) {
-            loop.schedule(agonist::sim::JointTargets{std::move(task), std::move(position), std::move(velocity)});
+          [](Loop& loop, std::shared_ptr<agonist::JointTask> task, bool periodic, Rows position, Rows velocity) {
+            loop.schedule(
+                agonist::sim::JointTargets{std::move(task), periodic, std::move(position), std::move(velocity)});
           },
-          "task"_a, "position"_a, "velocity"_a)
+          "task"_a, "periodic"_a, "position"_a, "velocity"_a)
       .def(
           "set_sensors",
           [](Loop& loop, Eigen::Index delay, Rows position_noise, Rows velocity_noise, std::vector<std::uint8_t> held) {
@@ -92,14 +98,15 @@ NB_MODULE(_sim, m) {
       .def("set_obstacle_geoms", &Loop::set_obstacle_geoms, "geoms"_a)
       .def("run", &Loop::run, "count"_a, "Runs up to count more ticks; returns the ticks completed in all.")
       .def_prop_ro("completed", &Loop::completed)
+      .def_prop_ro("recorded", &Loop::recorded, "The rows recorded so far.")
       .def_prop_ro("ticks", &Loop::ticks)
       .def(
           "columns",
           [](nb::handle self) {
             nb::dict columns;
-            for (const Column& column : nb::cast<Loop&>(self).columns())
-              columns[column.name.c_str()] = view(column, self);
+            const Loop& loop = nb::cast<const Loop&>(self);
+            for (const Column& column : loop.columns()) columns[column.name.c_str()] = view(column, loop.recorded(), self);
             return columns;
           },
-          "Every column (ticks x width), views of the loop's storage.");
+          "Every column (recorded rows x width), views of the loop's storage.");
 }

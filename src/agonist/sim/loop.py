@@ -80,7 +80,7 @@ _COMPILED_CHUNK = 500
 def simulate(world: World, controller, rate: float, duration: float, initial_q, initial_dq=None, *,
              sensors: Optional[SensorModel] = None, pushes: Sequence[Push] = (),
              targets: Sequence[TargetSchedule] = (), before_tick: Optional[Callable[[int, float], None]] = None,
-             progress: bool = False) -> Trace:
+             record_every: int = 1, progress: bool = False) -> Trace:
     """Runs ``controller`` on ``world`` for ``duration`` [s] at ``rate`` [Hz].
 
     Args:
@@ -96,6 +96,8 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
         targets: the tasks' targets along the run (each row is set before its tick).
         before_tick: called as before_tick(k, t) before each controller call, after the
             targets (e.g. to move the tasks' targets by a rule).
+        record_every: record every this many ticks (from tick 0): long runs keep their trace
+            small (the ``time`` column says which ticks).
         progress: show a progress bar.
 
     An agonist controller whose tasks are all C++ runs in the compiled loop (agonist._sim: the
@@ -111,6 +113,9 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     ticks = int(round(duration * rate))
     if ticks < 1:
         raise ConfigError(f"simulate: duration {duration} s is shorter than one control period at {rate:g} Hz")
+    if int(record_every) != record_every or record_every < 1:
+        raise ConfigError(f"simulate: record_every must be a whole number of ticks >= 1, got {record_every}")
+    record_every = int(record_every)
     targets = list(targets)
     for schedule in targets:
         if not isinstance(schedule, TargetSchedule):
@@ -127,9 +132,10 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     if before_tick is None and not world.environments and not world.has_force_sensor:
         tick = getattr(controller, "compiled_tick", lambda: None)()
     if tick is not None:
-        run = _CompiledRun(world, controller, tick, rate, steps, ticks, sensors, pushes, targets)
+        run = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every, sensors, pushes, targets)
     else:
-        run = _PythonRun(world, controller, rate, steps, ticks, sensors, pushes, targets + [before_tick] * bool(before_tick))
+        calls = targets + ([before_tick] if before_tick is not None else [])
+        run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, pushes, calls)
     bar = _progress_bar(ticks) if progress else None
     try:
         run.run(bar)
@@ -141,7 +147,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     meta = {"rate_hz": rate, "duration_s": duration, "physics_timestep_s": world.timestep,
             "robot_gravity_compensation": world.robot_gravity_compensation,
             "physics_steps_per_tick": steps, "ticks": ticks, "ticks_completed": run.completed,
-            "interrupted": run.completed < ticks, "loop": run.name}
+            "interrupted": run.completed < ticks, "record_every": record_every, "loop": run.name}
     return run.trace(meta)
 
 
@@ -150,13 +156,13 @@ class _CompiledRun:
 
     name = "compiled"
 
-    def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, sensors: SensorModel,
-                 pushes: PushSchedule, targets: list):
+    def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, record_every: int,
+                 sensors: SensorModel, pushes: PushSchedule, targets: list):
         from agonist import _sim
 
         self.controller, self.completed, self.ticks = controller, 0, ticks
         self.layout = [tuple(slot) for slot in tick.telemetry_layout]
-        self.loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, ticks)
+        self.loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, ticks, record_every)
         self.world = world  # the loop steps its mjModel and mjData: keep them alive
         for schedule in targets:
             schedule.bind(self.loop)
@@ -177,7 +183,6 @@ class _CompiledRun:
     def trace(self, meta: dict) -> Trace:
         columns = {}
         for name, values in self.loop.columns().items():
-            values = values[:self.completed]
             columns[name] = values[:, 0] if name in _SCALAR_COLUMNS else values
         columns.update(split_telemetry(columns.pop(_PACKED_TELEMETRY), self.layout))
         return Trace(columns, meta)
@@ -188,12 +193,12 @@ class _PythonRun:
 
     name = "python"
 
-    def __init__(self, world: World, controller, rate: float, steps: int, ticks: int, sensors: SensorModel,
-                 pushes: PushSchedule, calls: list):
+    def __init__(self, world: World, controller, rate: float, steps: int, ticks: int, record_every: int,
+                 sensors: SensorModel, pushes: PushSchedule, calls: list):
         self.world, self.controller, self.rate, self.steps, self.ticks = world, controller, rate, steps, ticks
-        self.sensors, self.pushes, self.calls = sensors, pushes, calls
+        self.record_every, self.sensors, self.pushes, self.calls = record_every, sensors, pushes, calls
         self.layout = getattr(controller, "telemetry_layout", None)
-        self.recorder = _Recorder(ticks)
+        self.recorder = _Recorder(-(-ticks // record_every))
         self.completed = 0
 
     def run(self, bar) -> None:
@@ -219,23 +224,25 @@ class _PythonRun:
             else:
                 torque = controller.torque(readings.q, readings.dq)
             data.ctrl[:] = torque
-            put(k, "time", time)
-            put(k, "q", data.qpos)
-            put(k, "dq", data.qvel)
-            put(k, "q_measured", readings.q)
-            put(k, "dq_measured", readings.dq)
-            put(k, "torque_command", torque)
-            if with_force:
-                put(k, "force_reading", force)
-                put(k, "force_measured", readings.force)
-            if layout is not None:
-                put(k, _PACKED_TELEMETRY, controller.telemetry_vector)
-            elif telemetry is not None:
-                for name, value in telemetry().items():
-                    put(k, name, value)
-            if hasattr(controller, "stored_energy"):
-                put(k, "energy_controller", controller.stored_energy)
-            put(k, "work_external", external_work)
+            row = k // self.record_every if k % self.record_every == 0 else None
+            if row is not None:
+                put(row, "time", time)
+                put(row, "q", data.qpos)
+                put(row, "dq", data.qvel)
+                put(row, "q_measured", readings.q)
+                put(row, "dq_measured", readings.dq)
+                put(row, "torque_command", torque)
+                if with_force:
+                    put(row, "force_reading", force)
+                    put(row, "force_measured", readings.force)
+                if layout is not None:
+                    put(row, _PACKED_TELEMETRY, controller.telemetry_vector)
+                elif telemetry is not None:
+                    for name, value in telemetry().items():
+                        put(row, name, value)
+                if hasattr(controller, "stored_energy"):
+                    put(row, "energy_controller", controller.stored_energy)
+                put(row, "work_external", external_work)
             push_force = np.zeros(3)
             for step in range(steps):
                 if fresh_kinematics and step > 0:
@@ -256,21 +263,21 @@ class _PythonRun:
                     if applies_forces:
                         power += data.qfrc_applied @ velocity_before
                     external_work += 0.5 * model.opt.timestep * float(power)
-                if step == 0:  # the forward pass of this step saw the state at t_k
-                    put(k, "energy_kinetic", data.energy[1])
-                    put(k, "energy_potential", data.energy[0])
-                    put(k, "torque_applied", data.actuator_force)
-                    put(k, "torque_joint", data.qfrc_actuator)
+                if step == 0 and row is not None:  # the forward pass of this step saw the state at t_k
+                    put(row, "energy_kinetic", data.energy[1])
+                    put(row, "energy_potential", data.energy[0])
+                    put(row, "torque_applied", data.actuator_force)
+                    put(row, "torque_joint", data.qfrc_actuator)
                     contact_force, contact_point = world.obstacle_contact()
-                    put(k, "contact_force", contact_force)
-                    put(k, "contact_point", contact_point)
-                    put(k, "push_force", push_force)
+                    put(row, "contact_force", contact_force)
+                    put(row, "contact_point", contact_point)
+                    put(row, "push_force", push_force)
             self.completed = k + 1
             if bar is not None and (k % 100 == 0 or self.completed == self.ticks):
                 bar.update(self.completed - bar.n)
 
     def trace(self, meta: dict) -> Trace:
-        return self.recorder.trace(self.completed, meta, self.layout)
+        return self.recorder.trace(-(-self.completed // self.record_every), meta, self.layout)
 
 
 def _progress_bar(total: int):

@@ -26,6 +26,7 @@ class TargetSchedule:
             task only).
         velocity: the target's velocity per tick, N x 3 [m/s] or N x joints [rad/s].
         angular_velocity: N x 3 [rad/s] (frame task only).
+        periodic: repeat the rows: tick k takes row k mod N (a cyclic trajectory planned once).
     A part left None keeps the task's own value (as ``set_target`` does).
     """
 
@@ -34,6 +35,7 @@ class TargetSchedule:
     rotation: Optional[np.ndarray] = None
     velocity: Optional[np.ndarray] = None
     angular_velocity: Optional[np.ndarray] = None
+    periodic: bool = False
 
     def __post_init__(self):
         owner = f"TargetSchedule({type(self.task).__name__})"
@@ -52,13 +54,14 @@ class TargetSchedule:
                 object.__setattr__(self, name, _rows(value, columns, owner, name))
 
     def rows(self) -> int:
-        """The ticks the schedule covers (a part of one row covers any number)."""
+        """The ticks the schedule covers (a part of one row, or a periodic one, covers any number)."""
         lengths = [len(part) for part in self._parts().values() if len(part) > 1]
-        return min(lengths) if lengths else np.iinfo(np.int64).max
+        return min(lengths) if lengths and not self.periodic else np.iinfo(np.int64).max
 
     def __call__(self, k: int, _time: float = 0.0) -> None:
         """Sets the targets of tick ``k``."""
-        row = {name: part[0 if len(part) == 1 else k] for name, part in self._parts().items()}
+        row = {name: part[k % len(part) if self.periodic else 0 if len(part) == 1 else k]
+               for name, part in self._parts().items()}
         if "rotation" in row:
             row["rotation"] = row["rotation"].reshape(3, 3)
         self.task.set_target(**row)
@@ -67,12 +70,12 @@ class TargetSchedule:
         """Hands the arrays to a compiled loop (agonist._sim.Loop)."""
         parts = self._parts()
         if isinstance(self.task, FrameTask):
-            loop.schedule_frame(self.task, *(parts.get(name, np.zeros((0, width))) for name, width in
+            loop.schedule_frame(self.task, self.periodic, *(parts.get(name, np.zeros((0, width))) for name, width in
                                              (("position", 3), ("rotation", 9), ("velocity", 3),
                                               ("angular_velocity", 3))))
         else:
             width = self.task.rows
-            loop.schedule_joints(self.task, parts.get("position", np.zeros((0, width))),
+            loop.schedule_joints(self.task, self.periodic, parts.get("position", np.zeros((0, width))),
                                  parts.get("velocity", np.zeros((0, width))))
 
     def _parts(self) -> dict:
