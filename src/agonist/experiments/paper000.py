@@ -36,6 +36,7 @@ class Plan:
     references: dict
     measured: np.ndarray  # mask of the measured ticks (after the ramp and the first period)
     rate: float  # the control rate the plan is sampled at [Hz] (the plant's, snapped)
+    period: float  # the trajectory's period [s]
 
 
 @dataclass
@@ -87,14 +88,14 @@ def plan(config: dict, robot: Robot) -> Plan:
     measured = times >= run["ramp_s"] + trajectory.period
     if not measured.any():  # a short run: measure everything after the ramp
         measured = times >= min(run["ramp_s"], times[-1])
-    return Plan(times, track, references, measured, rate)
+    return Plan(times, track, references, measured, rate, trajectory.period)
 
 
 #: Postures the sampled-data law sizes over: every this many planned samples.
 LAW_POSTURE_STRIDE = 50
 
 
-def _controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
+def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
     """The end-effector and elbow FICs superimposed, with the papers' law or sized by the
     sampled-data law over the planned postures; returns (ee, elbow, controller, law report)."""
     law_table = config["law"]
@@ -116,7 +117,7 @@ def _controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
 def size_law(config: dict, robot: Robot, plan_: Plan):
     """The sampled-data law's report for this configuration's controller (what a run prints at
     start); None under the papers' law."""
-    return _controller(config, robot, config["run"]["rules"][0], plan_, plant_from(config["plant"]))[3]
+    return build_controller(config, robot, config["run"]["rules"][0], plan_, plant_from(config["plant"]))[3]
 
 
 def _obstacles(config: dict) -> list:
@@ -135,7 +136,7 @@ def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) 
     plant = plant_from(config["plant"])
     path = models.path(run["robot"])
     believed = Robot.from_mjcf(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
-    ee, elbow, controller, law_report = _controller(config, believed, rule, plan_, plant)
+    ee, elbow, controller, law_report = build_controller(config, believed, rule, plan_, plant)
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     ee_reference = plan_.references[config["end_effector"]["frame"]]
     elbow_reference = plan_.references[config["elbow"]["frame"]]

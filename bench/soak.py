@@ -1,0 +1,97 @@
+"""Soak: an hour of simulated time at 1 kHz on paper 000's figure-of-8 (hardware plant, the
+sampled-data law, the antagonist rule), one period planned and repeated, the trace decimated.
+It reports the growth of the process's resident memory from the end of the first tenth of the run
+to its end, and the drift of the end-effector RMSE (true state) from the first ten periods to the
+last ten, both as ratios. Not part of CI (a few minutes). Run:
+python bench/soak.py [--hours H] [--record-every N]"""
+
+import argparse
+import json
+import threading
+import time
+
+import numpy as np
+
+from agonist import models
+from agonist.experiments import paper000, registry
+from agonist.experiments.plant_law import plant_from
+from agonist.robot import Robot
+from agonist.sim import TargetSchedule, simulate
+
+
+def resident_bytes() -> int:
+    """The process's resident set size [bytes] (Linux)."""
+    with open("/proc/self/statm") as statm:
+        return int(statm.read().split()[1]) * 4096
+
+
+class MemorySampler(threading.Thread):
+    """Samples the resident set size every `interval` seconds while the run goes on."""
+
+    def __init__(self, interval: float = 0.5):
+        super().__init__(daemon=True)
+        self.interval, self.samples, self.running = interval, [], True
+
+    def run(self) -> None:
+        while self.running:
+            self.samples.append((time.perf_counter(), resident_bytes()))
+            time.sleep(self.interval)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--hours", type=float, default=1.0, help="simulated time [h] (default 1)")
+    parser.add_argument("--record-every", type=int, default=50, help="record every N ticks (default 50)")
+    args = parser.parse_args()
+
+    config = registry.resolve("figure8-hardware", {"run.periods": 2, "run.rules": ["antagonist"]})
+    plant = plant_from(config["plant"])
+    path = models.path(config["run"]["robot"])
+    robot = Robot.from_mjcf(path)
+    plan = paper000.plan(config, robot)
+    period = int(round(plan.period * plan.rate))
+    last = slice(len(plan.times) - period, len(plan.times))
+    ee, elbow, controller, _ = paper000.build_controller(config, robot, "antagonist", plan, plant)
+    ee_reference = plan.references[config["end_effector"]["frame"]]
+    elbow_reference = plan.references[config["elbow"]["frame"]]
+    targets = [TargetSchedule(ee, ee_reference.positions[last], plan.track.rotation, ee_reference.velocities[last, :3],
+                              ee_reference.velocities[last, 3:], periodic=True),
+               TargetSchedule(elbow, elbow_reference.positions[last], velocity=elbow_reference.velocities[last, :3],
+                              periodic=True)]
+    start = last.start
+    q0 = plan.track.q[start]
+    dq0 = (plan.track.q[start + 1] - plan.track.q[start - 1]) * plan.rate / 2
+    world = plant.world(path, plan.rate)
+    duration = args.hours * 3600.0
+    sampler = MemorySampler()
+    sampler.start()
+    began = time.perf_counter()
+    trace = simulate(world, controller, plan.rate, duration, q0, dq0, sensors=plant.sensors(config["run"]["seed"]),
+                     targets=targets, record_every=args.record_every)
+    wall = time.perf_counter() - began
+    sampler.running = False
+    sampler.join()
+
+    samples = np.array([rss for t, rss in sampler.samples if t >= began])
+    early = samples[len(samples) // 10]
+    growth = (samples[-1] - early) / early
+    ticks = np.round(trace["time"] * plan.rate).astype(int)
+    positions, _ = world.frame_poses(ee.frame, trace["q"])
+    error = ee_reference.positions[last][ticks % period] - positions
+    periods = ticks // period
+    count = periods.max() + 1
+    per_period = np.array([np.sqrt(np.mean(np.sum(error[periods == p] ** 2, axis=1))) for p in range(count)])
+    first, final = per_period[:10].mean(), per_period[-10:].mean()
+    drift = abs(final - first) / first
+    print(f"agonist soak: {duration / 3600:g} h simulated at {plan.rate:g} Hz ({trace.meta['ticks_completed']} ticks, "
+          f"{count} periods of {plan.period:g} s) in {wall:.0f} s wall, recorded every {args.record_every} ticks")
+    print(f"resident memory: {early / 2**20:.1f} MiB after the first tenth, {samples[-1] / 2**20:.1f} MiB at the end "
+          f"(growth {100 * growth:+.2f} %, goal <= 1 %)")
+    print(f"end-effector RMSE (3-D, true state): first ten periods {first * 1e3:.3f} mm, last ten {final * 1e3:.3f} mm "
+          f"(drift {100 * drift:.2f} %, goal <= 5 %); fault: {controller.fault_reason.name}")
+    print(json.dumps({"ratios": {"rss growth (end / first tenth - 1)": round(float(growth), 5),
+                                 "rmse drift (|last ten / first ten - 1|)": round(float(drift), 5)}}))
+
+
+if __name__ == "__main__":
+    main()
