@@ -149,7 +149,7 @@ if(AGONIST_BUILD_TESTS)
   target_compile_definitions(agonist_tests PRIVATE
     AGONIST_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors"
     AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
-  add_executable(agonist_allocation_tests tests/cpp/test_allocation.cpp)
+  add_executable(agonist_allocation_tests tests/cpp/test_allocation.cpp tests/cpp/test_random_states.cpp)
   target_link_libraries(agonist_allocation_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
   target_compile_definitions(agonist_allocation_tests PRIVATE
     AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")

@@ -12,12 +12,15 @@
 #include <gtest/gtest.h>
 
 #include "agonist/agonist.hpp"
+#include "allocation_counter.hpp"
 #include "tree_fixture.hpp"
 
 namespace {
 std::atomic<long> allocations{0};
 std::atomic<long> mallocs{0};
 }
+
+long agonist::testing::heap_allocations() noexcept { return allocations.load() + mallocs.load(); }
 
 #if defined(__GLIBC__)
 // glibc lets the executable define the malloc family and forward to its own implementation.
