@@ -89,15 +89,19 @@ void Loop::schedule(JointTargets targets) {
 
 void Loop::set_sensors(SensorSchedule sensors) {
   const char* owner = "sim.Loop.set_sensors";
+  const auto count = static_cast<Eigen::Index>(sensors.held.size());
   if (sensors.delay < 0) detail::throw_config_error(owner, "delay", ">= 0 ticks", static_cast<double>(sensors.delay));
+  if (completed_ > 0 && sensors.delay != sensors_.delay)
+    detail::throw_config_error(owner, "delay", "the run's delay", static_cast<double>(sensors.delay));
+  if (sensors.start != completed_)
+    detail::throw_config_error(owner, "start", "the next tick", static_cast<double>(sensors.start));
+  if (count < 1) detail::throw_config_error(owner, "held entries", ">= 1", static_cast<double>(count));
   if (sensors.position_noise.size() > 0 &&
-      (sensors.position_noise.rows() < ticks_ || sensors.position_noise.cols() != model_->nq))
-    detail::throw_size_error(owner, "position_noise entries", ticks_ * model_->nq, sensors.position_noise.size());
+      (sensors.position_noise.rows() != count || sensors.position_noise.cols() != model_->nq))
+    detail::throw_size_error(owner, "position_noise entries", count * model_->nq, sensors.position_noise.size());
   if (sensors.velocity_noise.size() > 0 &&
-      (sensors.velocity_noise.rows() < ticks_ || sensors.velocity_noise.cols() != model_->nv))
-    detail::throw_size_error(owner, "velocity_noise entries", ticks_ * model_->nv, sensors.velocity_noise.size());
-  if (!sensors.held.empty() && static_cast<Eigen::Index>(sensors.held.size()) < ticks_)
-    detail::throw_size_error(owner, "held entries", ticks_, static_cast<Eigen::Index>(sensors.held.size()));
+      (sensors.velocity_noise.rows() != count || sensors.velocity_noise.cols() != model_->nv))
+    detail::throw_size_error(owner, "velocity_noise entries", count * model_->nv, sensors.velocity_noise.size());
   sensors_ = std::move(sensors);
   history_.resize(sensors_.delay + 1, model_->nq + model_->nv);
 }
@@ -111,7 +115,8 @@ void Loop::add_push(const Push& push) {
 void Loop::set_obstacle_geoms(std::vector<int> geoms) { obstacle_geoms_ = std::move(geoms); }
 
 Eigen::Index Loop::run(Eigen::Index count) {
-  const Eigen::Index last = std::min(ticks_, completed_ + std::max<Eigen::Index>(count, 0));
+  Eigen::Index last = std::min(ticks_, completed_ + std::max<Eigen::Index>(count, 0));
+  if (!sensors_.held.empty()) last = std::min(last, sensors_.start + static_cast<Eigen::Index>(sensors_.held.size()));
   while (completed_ < last) {
     tick(completed_);
     ++completed_;
@@ -130,13 +135,14 @@ void Loop::read_sensors(Eigen::Index k) {
   const Eigen::Index nq = model_->nq, nv = model_->nv, slots = history_.rows();
   history_.row(k % slots).head(nq) = Eigen::Map<const Eigen::RowVectorXd>(data_->qpos, nq);
   history_.row(k % slots).tail(nv) = Eigen::Map<const Eigen::RowVectorXd>(data_->qvel, nv);
-  if (k > 0 && !sensors_.held.empty() && sensors_.held[static_cast<std::size_t>(k)] != 0) return;
+  const Eigen::Index drawn = k - sensors_.start;  // the row of this tick's draws
+  if (k > 0 && !sensors_.held.empty() && sensors_.held[static_cast<std::size_t>(drawn)] != 0) return;
   const auto sample = history_.row(std::max<Eigen::Index>(0, k - sensors_.delay) % slots);
   state_.sequence += 1;
   state_.q = sample.head(nq).transpose();
   state_.dq = sample.tail(nv).transpose();
-  if (sensors_.position_noise.size() > 0) state_.q += sensors_.position_noise.row(k).transpose();
-  if (sensors_.velocity_noise.size() > 0) state_.dq += sensors_.velocity_noise.row(k).transpose();
+  if (sensors_.position_noise.size() > 0) state_.q += sensors_.position_noise.row(drawn).transpose();
+  if (sensors_.velocity_noise.size() > 0) state_.dq += sensors_.velocity_noise.row(drawn).transpose();
 }
 
 void Loop::set_targets(Eigen::Index k) {

@@ -41,13 +41,16 @@ struct JointTargets {
   Rows velocity;  ///< dq_0 [rad/s]
 };
 
-/// What the sensors deliver, drawn beforehand (agonist.sim.SensorModel.schedule): the state of
-/// `delay` ticks ago plus the noise of row k, or on a held tick the last delivery again.
+/// What the sensors deliver over ticks [start, start + held.size()), drawn beforehand
+/// (agonist.sim.SensorModel.schedule): on tick k the state of `delay` ticks ago plus row
+/// k - start of the noise, or on a held tick the last delivery again. With no schedule the
+/// sensors are ideal.
 struct SensorSchedule {
+  Eigen::Index start = 0;
   Eigen::Index delay = 0;
-  Rows position_noise;         ///< [rad], empty for none
-  Rows velocity_noise;         ///< [rad/s], empty for none
-  std::vector<std::uint8_t> held;  ///< per tick; empty for none
+  Rows position_noise;             ///< [rad], one row per tick, or empty for none
+  Rows velocity_noise;             ///< [rad/s], one row per tick, or empty for none
+  std::vector<std::uint8_t> held;  ///< one per tick
 };
 
 /// A constant world wrench at a body's centre of mass during [start, start + duration) [s].
@@ -76,6 +79,7 @@ class Loop {
 
   void schedule(FrameTargets targets);
   void schedule(JointTargets targets);
+  /// The sensors' draws for the next ticks; run() stops where they end.
   void set_sensors(SensorSchedule sensors);
   void add_push(const Push& push);
   /// The geoms whose contacts count as the obstacle's (contact_force, contact_point).

@@ -85,11 +85,13 @@ NB_MODULE(_sim, m) {
           "task"_a, "periodic"_a, "position"_a, "velocity"_a)
       .def(
           "set_sensors",
-          [](Loop& loop, Eigen::Index delay, Rows position_noise, Rows velocity_noise, std::vector<std::uint8_t> held) {
-            loop.set_sensors(agonist::sim::SensorSchedule{delay, std::move(position_noise), std::move(velocity_noise),
-                                                          std::move(held)});
+          [](Loop& loop, Eigen::Index start, Eigen::Index delay, Rows position_noise, Rows velocity_noise,
+             std::vector<std::uint8_t> held) {
+            loop.set_sensors(agonist::sim::SensorSchedule{start, delay, std::move(position_noise),
+                                                          std::move(velocity_noise), std::move(held)});
           },
-          "delay"_a, "position_noise"_a, "velocity_noise"_a, "held"_a)
+          "start"_a, "delay"_a, "position_noise"_a, "velocity_noise"_a, "held"_a,
+          "The sensors' draws for ticks [start, start + len(held)); run() stops where they end.")
       .def(
           "add_push",
           [](Loop& loop, int body, double start, double duration, const Eigen::Vector3d& force,

@@ -166,16 +166,19 @@ class _CompiledRun:
         self.world = world  # the loop steps its mjModel and mjData: keep them alive
         for schedule in targets:
             schedule.bind(self.loop)
-        if not sensors.ideal:
-            drawn = sensors.schedule(ticks, world.model.nq, world.model.nv)
-            self.loop.set_sensors(drawn.delay, drawn.position_noise, drawn.velocity_noise,
-                                  drawn.held.astype(int).tolist())
+        self.sensors = None if sensors.ideal else sensors
+        self.joints = (world.model.nq, world.model.nv)
         pushes.bind(self.loop)
         self.loop.set_obstacle_geoms(world.obstacle_geoms)
 
     def run(self, bar) -> None:
         while self.completed < self.ticks:
-            self.completed = self.loop.run(_COMPILED_CHUNK)
+            count = min(_COMPILED_CHUNK, self.ticks - self.completed)
+            if self.sensors is not None:  # the next chunk's draws: memory stays one chunk's
+                drawn = self.sensors.schedule(self.completed, count, *self.joints)
+                self.loop.set_sensors(drawn.start, drawn.delay, drawn.position_noise, drawn.velocity_noise,
+                                      drawn.held.astype(int).tolist())
+            self.completed = self.loop.run(count)
             self.controller.raise_configuration_fault()
             if bar is not None:
                 bar.update(self.completed - bar.n)

@@ -25,14 +25,15 @@ class Readings:
 
 @dataclass
 class SensorSchedule:
-    """What a SensorModel does over a run, drawn beforehand (the compiled loop reads it): on tick
-    k the controller gets the state of tick max(0, k - delay) plus row k of the noise, or, where
-    ``held[k]``, the last delivery again."""
+    """What a SensorModel does over ticks [start, start + N), drawn beforehand (the compiled
+    loop reads it): on tick k the controller gets the state of tick max(0, k - delay) plus the
+    noise of row k - start, or, where ``held``, the last delivery again."""
 
+    start: int
     delay: int
-    position_noise: np.ndarray  #: ticks x nq [rad], or 0 x nq when there is none
-    velocity_noise: np.ndarray  #: ticks x nv [rad/s], or 0 x nv
-    held: np.ndarray  #: ticks, bool
+    position_noise: np.ndarray  #: N x nq [rad], or 0 x nq when there is none
+    velocity_noise: np.ndarray  #: N x nv [rad/s], or 0 x nv
+    held: np.ndarray  #: N, bool
 
 
 @dataclass
@@ -103,22 +104,20 @@ class SensorModel:
         self._last = noisy
         return noisy
 
-    def schedule(self, ticks: int, nq: int, nv: int) -> SensorSchedule:
-        """The draws of ``ticks`` reads without a force reading, in the order read() makes them
-        (the same generator stream: a run on the schedule receives what read() would give).
-        Restarts the generator from the seed first."""
-        self.reset()
-        position = np.zeros((ticks if self.position_noise else 0, nq))
-        velocity = np.zeros((ticks if self.velocity_noise else 0, nv))
-        held = np.zeros(ticks, dtype=bool)
-        for k in range(ticks):
-            held[k], q_noise, dq_noise, _ = self._draw(first=k == 0, with_force=False, nq=nq, nv=nv)
+    def schedule(self, start: int, count: int, nq: int, nv: int) -> SensorSchedule:
+        """The draws of the reads of ticks [start, start + count) without a force reading, in
+        the order read() makes them: schedules of consecutive ranges after a reset() continue the
+        generator's stream, so a run on them receives what read() would give."""
+        position = np.zeros((count if self.position_noise else 0, nq))
+        velocity = np.zeros((count if self.velocity_noise else 0, nv))
+        held = np.zeros(count, dtype=bool)
+        for row in range(count):
+            held[row], q_noise, dq_noise, _ = self._draw(first=start + row == 0, with_force=False, nq=nq, nv=nv)
             if q_noise is not None:
-                position[k] = q_noise
+                position[row] = q_noise
             if dq_noise is not None:
-                velocity[k] = dq_noise
-        self.reset()
-        return SensorSchedule(self.delay, position, velocity, held)
+                velocity[row] = dq_noise
+        return SensorSchedule(start, self.delay, position, velocity, held)
 
     def _draw(self, first: bool, with_force: bool, nq: int, nv: int):
         """One read's draws: (held, position noise, velocity noise, force noise), each noise
