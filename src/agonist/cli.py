@@ -14,17 +14,33 @@ EPILOG = """examples:
   agonist reproduce crank --quick               paper 002's crank study, small grid, with ANOVA
   agonist reproduce crank --backend ray --workers 2
   agonist run my_experiment.toml                 a TOML file with experiment = "NAME" and overrides
+  agonist check figure8 --set run.rate_hz=500    validate a configuration without running it
+  agonist reproduce figure8 --out runs/a --force  write into a folder that holds another configuration
   agonist demo                                   the force profile and a 1-DoF FIC trajectory
 
 Results go to --out (default runs/NAME): report.md, and per rule trace.parquet, summary.json
-and PNG figures. A bad experiment name, config field or output folder exits with code 2 and a
-one-line reason; Ctrl-C keeps what has finished and exits with 130."""
+and PNG figures, each written atomically. A folder holding another configuration's results is
+refused unless --force is given (a rerun of the same configuration overwrites its own). A bad
+experiment name, option, config field or output folder exits with code 2 and a one-line reason
+(`agonist check` reports the same without running); Ctrl-C keeps what has finished, says so in
+the report and the summaries, and exits with 130."""
+
+
+class UsageError(ValueError):
+    """A command line argparse refuses (reported in one line, exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one-line UsageErrors instead of usage and an exit."""
+
+    def error(self, message):
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 
 def build_parser() -> argparse.ArgumentParser:
     from agonist import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="agonist", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
         description="agonist: passive, composable impedance control of torque-controlled robots "
                     "(fractal impedance, superposition, nullspace projection), and the simulations "
@@ -37,28 +53,44 @@ def build_parser() -> argparse.ArgumentParser:
                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG)
     reproduce.add_argument("name", help="the experiment (see `agonist list`)")
     _run_options(reproduce)
-    reproduce.add_argument("--rule", choices=["original", "antagonist"],
-                           help="run one convergence rule only (default: both, side by side)")
-    reproduce.add_argument("--rate", type=float, metavar="HZ", help="control rate [Hz] (e.g. 1000, 333.3, 200)")
-    reproduce.add_argument("--duration", type=float, metavar="S", help="stop after S seconds of simulated time")
-    reproduce.add_argument("--seed", type=int, metavar="N", help="seed of noise and pushes")
+    _shortcuts(reproduce)
     sweep = reproduce.add_argument_group("sweeps (crank)")
     sweep.add_argument("--workers", type=int, default=2, metavar="N", help="parallel runs (default 2)")
-    sweep.add_argument("--backend", default="local", metavar="NAME",
+    sweep.add_argument("--backend", default="local", choices=["local", "ray"],
                        help="local (a process pool, default) or ray")
     sweep.add_argument("--address", metavar="ADDRESS", help="a Ray cluster's address (default: start a local one)")
-    sweep.add_argument("--trials", type=int, metavar="N", help="seeded trials per cell")
     sweep.add_argument("--quick", action="store_true", help="the small grid (one condition, fewer trials)")
     run = commands.add_parser("run", help="run a TOML configuration file")
     run.add_argument("config", type=Path, help='a TOML file with experiment = "NAME" and the fields to change')
     _run_options(run)
+    check = commands.add_parser("check", help="validate a configuration (an experiment or a TOML file) without "
+                                              "running it: exit 0 and OK, or 2 and the reason")
+    check.add_argument("target", metavar="NAME|FILE", help="an experiment (see `agonist list`) or a TOML file")
+    _overrides_option(check)
+    _shortcuts(check)
     return parser
+
+
+def _overrides_option(parser) -> None:
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override a config field, e.g. --set law.damping_translation=20 (repeatable)")
+
+
+def _shortcuts(parser) -> None:
+    """The options that stand for config fields (see _overrides)."""
+    parser.add_argument("--rule", choices=["original", "antagonist"],
+                        help="run one convergence rule only (default: both, side by side)")
+    parser.add_argument("--rate", type=float, metavar="HZ", help="control rate [Hz] (e.g. 1000, 333.3, 200)")
+    parser.add_argument("--duration", type=float, metavar="S", help="stop after S > 0 seconds of simulated time")
+    parser.add_argument("--seed", type=int, metavar="N", help="seed of noise and pushes")
+    parser.add_argument("--trials", type=int, metavar="N", help="seeded trials per cell (crank)")
 
 
 def _run_options(parser) -> None:
     parser.add_argument("--out", type=Path, metavar="DIR", help="output folder (default runs/NAME)")
-    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a config field, e.g. --set law.damping_translation=20 (repeatable)")
+    parser.add_argument("--force", action="store_true",
+                        help="write into an output folder that holds another configuration's results")
+    _overrides_option(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -79,20 +111,29 @@ def _overrides(args) -> dict:
     return overrides
 
 
-def _output_folder(path: Path) -> Path:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".agonist-write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as error:
-        raise ValueError(f"output folder '{path}' is not writable: {error.strerror}") from None
-    return path
+def _configuration(args) -> tuple:
+    """(experiment, config) of a command line: a packaged experiment or a TOML file, with the
+    overrides applied and the whole configuration checked against the schema."""
+    from agonist.experiments import registry
+
+    target = args.name if args.command == "reproduce" else args.config if args.command == "run" else args.target
+    if args.command == "run" or (args.command == "check" and (str(target).endswith(".toml") or Path(target).is_file())):
+        experiment, config = registry.load(target)
+        return experiment, registry.merge_overrides(config, _overrides(args), experiment=experiment)
+    return registry.get(target), registry.resolve(target, _overrides(args))
+
+
+def _fail(message) -> int:
+    print(f"agonist: error: {message}", file=sys.stderr)
+    return 2
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except UsageError as error:
+        return _fail(error)
     if args.command is None:
         parser.print_help()
         return 2
@@ -102,25 +143,35 @@ def main(argv=None) -> int:
         print(demo.run())
         return 0
     from agonist.experiments import registry
+    from agonist.outputs import claim_folder
 
+    out = None
     try:
         if args.command == "list":
             for name, experiment in sorted(registry.experiments().items()):
                 print(f"{name:<20} {experiment.description}")
             return 0
-        if args.command == "reproduce":
-            experiment = registry.get(args.name)
-            config = registry.resolve(args.name, _overrides(args))
-        else:
-            experiment, config = registry.load(args.config)
-            config = registry.merge_overrides(config, _overrides(args))
-        out = _output_folder(args.out or Path("runs") / experiment.name)
+        experiment, config = _configuration(args)
+        if args.command == "check":
+            print(f"agonist: OK: {experiment.name} configuration is valid")
+            return 0
+        out = claim_folder(args.out or Path("runs") / experiment.name,
+                           {"experiment": experiment.name, "config": config, "quick": getattr(args, "quick", False)},
+                           args.force)
         options = {"workers": getattr(args, "workers", 2), "backend": getattr(args, "backend", "local"),
                    "address": getattr(args, "address", None), "quick": getattr(args, "quick", False)}
         result = experiment.run(config, out, not args.no_progress, **options)
     except ValueError as error:  # ConfigError is a ValueError
-        print(f"agonist: error: {error}", file=sys.stderr)
-        return 2
+        return _fail(error)
+    except KeyboardInterrupt:  # an experiment that does not keep its partial results itself
+        from agonist.outputs import write_text
+
+        if out is None:
+            return 130
+        write_text(out / "report.md", f"## {experiment.name}\n\n**Interrupted** (Ctrl-C) before the report was "
+                                      "written: the files here are the runs that finished.\n")
+        print(f"agonist: interrupted; what finished is in {out}/", file=sys.stderr)
+        return 130
     print(result.report)
     print(f"written to {out}/")
     interrupted = any(isinstance(m, dict) and m.get("interrupted") for m in result.metrics.values())

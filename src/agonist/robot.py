@@ -11,6 +11,7 @@ NumPy: no Pinocchio Python object crosses this API.
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 from typing import NamedTuple, Optional, Union
@@ -40,6 +41,22 @@ def as_vector(values, size: int, owner: str, field: str) -> np.ndarray:
     return array
 
 
+#: How far a target rotation may be from orthonormal with det +1 (max entry of R^T R - I).
+ROTATION_TOLERANCE = 1e-6
+
+
+def is_rotation(matrices: np.ndarray) -> np.ndarray:
+    """Whether each 3 x 3 matrix of ``matrices`` (..., 3, 3) is a rotation: finite, R^T R = I
+    and det R = +1 within ROTATION_TOLERANCE (a few dozen flops each: cheap enough for every
+    tick). One bool per matrix."""
+    matrices = np.asarray(matrices, dtype=float)
+    finite = np.isfinite(matrices).all(axis=(-2, -1))
+    matrices = np.where(finite[..., None, None], matrices, 0.0)
+    gram_error = np.abs(np.swapaxes(matrices, -1, -2) @ matrices - np.eye(3)).max(axis=(-2, -1))
+    determinant_error = np.abs(np.linalg.det(matrices) - 1.0)
+    return finite & (gram_error <= ROTATION_TOLERANCE) & (determinant_error <= 3 * ROTATION_TOLERANCE)
+
+
 def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
     """|tau| limits [N m] from the MJCF's motor actuators' ctrlrange (inf where none)."""
     limits = dict.fromkeys(joint_names, np.inf)
@@ -53,6 +70,31 @@ def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
             low, high = (float(v) for v in ctrlrange.split())
             limits[joint] = min(abs(low), abs(high)) * abs(float(motor.get("gear", "1").split()[0]))
     return np.array([limits[name] for name in joint_names])
+
+
+def _check_joint_ranges(path: Path, model: RobotModel) -> None:
+    """Refuses an MJCF file whose joint ``range`` attributes do not read as two finite numbers
+    lower <= upper (Pinocchio's parser reads ``range="abc def"`` as arbitrary numbers), and a
+    model whose parsed limits are not finite and ordered."""
+    try:
+        joints = list(ElementTree.parse(path).getroot().iter("joint"))
+    except ElementTree.ParseError as error:
+        raise ConfigError(f"Robot: cannot read the MJCF file '{path}': {error}") from error
+    for joint in joints:
+        text = joint.get("range")
+        if text is None:
+            continue
+        try:
+            low, high = (float(value) for value in text.split())
+        except ValueError:
+            low = high = math.nan
+        if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+            raise ConfigError(f"Robot: joint '{joint.get('name')}' in '{path}': range = \"{text}\" must be two "
+                              f"finite numbers, lower <= upper")
+    lower, upper = np.asarray(model.lower_limits), np.asarray(model.upper_limits)
+    if np.any(np.isnan(lower)) or np.any(np.isnan(upper)) or np.any(lower > upper):
+        raise ConfigError(f"Robot: the joint limits read from '{path}' are not ordered: lower {lower.tolist()}, "
+                          f"upper {upper.tolist()}")
 
 
 class Robot:
@@ -85,6 +127,7 @@ class Robot:
     def from_mjcf(cls, path: Union[str, Path]) -> "Robot":
         """Loads an MJCF file; torque limits come from its motor actuators' ctrlrange."""
         model = RobotModel.load(str(cls._existing(path)))
+        _check_joint_ranges(Path(path), model)
         return cls(model, _mjcf_torque_limits(Path(path), list(model.joint_names)))
 
     @classmethod
@@ -184,9 +227,10 @@ class Robot:
         return self.model.dq
 
     def frame_placement(self, frame: FrameRef) -> Placement:
-        """The world placement of a frame at the last update."""
+        """The world placement of a frame at the last update: a copy, which later updates
+        leave as it is."""
         frame_id = self.frame_id(frame)
-        return Placement(self.model.frame_position(frame_id), self.model.frame_rotation(frame_id))
+        return Placement(np.array(self.model.frame_position(frame_id)), np.array(self.model.frame_rotation(frame_id)))
 
     def frame_position(self, frame: FrameRef, offset=None) -> np.ndarray:
         """World position [m] of a frame's origin, or of a point at ``offset`` [m] (in the

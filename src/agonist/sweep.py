@@ -34,7 +34,6 @@ import math
 import os
 import socket
 import sys
-import tempfile
 import threading
 import traceback
 import warnings
@@ -54,6 +53,7 @@ from tqdm import tqdm
 
 from agonist._core import ConfigError
 from agonist.experiments import registry
+from agonist.outputs import replacing, write_json
 from agonist.sim.trace import git_revision, versions
 
 BACKENDS = ("local", "ray")
@@ -160,7 +160,7 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
             records[pid] = {"experiment": experiment, "overrides": _as_json(overrides), "metrics": metrics,
                             **provenance}
             (points_dir / pid).mkdir(exist_ok=True)
-            _write_atomically(points_dir / pid / "summary.json", json.dumps(records[pid], indent=1))
+            write_json(points_dir / pid / "summary.json", records[pid], indent=1)
             bar.update()
 
         if ray is not None:
@@ -172,9 +172,8 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
 
     table = pd.DataFrame([{**records[pid]["overrides"], **records[pid]["metrics"]} for pid in ids])
     table.attrs.update(skipped=skipped, ran=len(pending))
-    temporary = out_dir / ".results.parquet.tmp"
-    table.to_parquet(temporary, index=False)
-    os.replace(temporary, out_dir / "results.parquet")
+    with replacing(out_dir / "results.parquet") as temporary:
+        table.to_parquet(temporary, index=False)
     return table
 
 
@@ -229,19 +228,6 @@ def _read_record(points_dir: Path, pid: str, experiment: str, overrides: dict) -
                           f"{stored.get('overrides')}, not of '{experiment}' at {expected}: "
                           f"sweep into another out_dir")
     return stored
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    """Writes ``text`` to ``path`` through a temporary file in the same folder and a rename, so a
-    reader (or a rerun after a crash) sees either the whole file or none."""
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as file:
-            file.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def local_start_method() -> str:

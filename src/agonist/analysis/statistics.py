@@ -24,9 +24,10 @@ class CrankStatistics:
     claims: list = field(default_factory=list)
     summary: dict = field(default_factory=dict)
 
-    def to_json(self) -> str:
-        return json.dumps({"anovas": self.anovas, "posthoc": self.posthoc, "summary": self.summary}, indent=2,
-                          default=float)
+    def as_dict(self) -> dict:
+        """The ANOVAs, post-hoc tests and summary as plain data (NaN where not estimable)."""
+        return json.loads(json.dumps({"anovas": self.anovas, "posthoc": self.posthoc, "summary": self.summary},
+                                     default=float))
 
     def tables_markdown(self) -> str:
         lines = []

@@ -16,7 +16,7 @@ import numpy as np
 
 from agonist import _core
 from agonist._core import ConfigError, FractalImpedance, LinearImpedance, OrientationError, orientation_error
-from agonist.robot import Robot, as_vector
+from agonist.robot import ROTATION_TOLERANCE, Robot, as_vector, is_rotation
 from agonist.telemetry import split_telemetry
 
 #: The task-space coordinates a frame task can control, world-aligned: positions, then rotations.
@@ -124,7 +124,8 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
         if position is not None:
             _set(self.set_target_position, position, lambda: as_vector(position, 3, self._owner, "position"))
         if rotation is not None:
-            _set(self.set_target_rotation, rotation, lambda: self._checked_rotation(rotation))
+            rotation = self._checked_rotation(rotation)
+            self.set_target_rotation(rotation)
         if velocity is not None or angular_velocity is not None:
             twist = self.target_velocity if velocity is None or angular_velocity is None else None
             linear = twist[:3] if velocity is None else velocity
@@ -136,9 +137,15 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
                                          as_vector(angular, 3, self._owner, "angular_velocity"))
 
     def _checked_rotation(self, rotation) -> np.ndarray:
+        """``rotation`` as a 3 x 3 float array if it is a rotation (R^T R = I and det R = +1
+        within ROTATION_TOLERANCE), else a ConfigError naming the field and the value."""
         rotation = np.asarray(rotation, dtype=float)
         if rotation.shape != (3, 3):
             raise ConfigError(f"{self._owner}: rotation must be 3 x 3, got shape {rotation.shape}")
+        if not is_rotation(rotation):
+            raise ConfigError(f"{self._owner}: rotation = {np.array2string(rotation, precision=4, separator=', ')}"
+                              .replace("\n", "") + f" is not a rotation: it must be orthonormal with det +1 "
+                              f"(within {ROTATION_TOLERANCE:g})")
         return rotation
 
     def coordinate(self, axis: int) -> float:

@@ -30,9 +30,10 @@ def read_toml(path) -> dict:
         raise ConfigError(f"config file '{path}' is not valid TOML: {error}") from error
 
 
-#: Defaults that stand for a value chosen later (the plant's preset, the law's sizing): a field
-#: with one of these accepts any value, which the code that reads it checks.
-DEFERRED = ("auto", "preset")
+#: Defaults that stand for a value chosen later (the plant's preset, the law's sizing, the full
+#: run's duration): a field with one of these accepts any value here, and the schema
+#: (:mod:`agonist.experiments.schema`) checks it.
+DEFERRED = ("auto", "preset", "full")
 
 
 def _coerce(value: Any, default: Any, field: str, source: str) -> Any:

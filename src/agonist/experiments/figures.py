@@ -7,6 +7,14 @@ from pathlib import Path
 import numpy as np
 
 
+def _save(figure, path, **options) -> None:
+    """Saves ``figure`` as PNG at ``path`` atomically (an interrupt leaves no truncated file)."""
+    from agonist.outputs import replacing
+
+    with replacing(path) as temporary:
+        figure.savefig(temporary, format="png", **options)
+
+
 def _pyplot():
     import matplotlib
 
@@ -49,7 +57,7 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
         figure.suptitle(f"{task.replace('_', ' ')} ({frame}): reference vs executed")
         figure.tight_layout()
         files.append(directory / f"{task}_tracking.png")
-        figure.savefig(files[-1], dpi=110)
+        _save(figure, files[-1], dpi=110)
         plt.close(figure)
     figure, ax = plt.subplots(figsize=(10, 4))
     torque = trace["torque_applied"]
@@ -59,7 +67,7 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     ax.set_title("joint torques, clamped to the arm's limits by the actuators")
     figure.tight_layout()
     files.append(directory / "torques.png")
-    figure.savefig(files[-1], dpi=110)
+    _save(figure, files[-1], dpi=110)
     plt.close(figure)
     if config["obstacles"]:
         figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
@@ -76,7 +84,7 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
         right.set_title("where the arm slid on the obstacle")
         figure.tight_layout()
         files.append(directory / "contact.png")
-        figure.savefig(files[-1], dpi=110)
+        _save(figure, files[-1], dpi=110)
         plt.close(figure)
     return files
 
@@ -103,7 +111,7 @@ def torque_rate_figure(path: Path, results: dict) -> Path:
     axes[0].set_yticks(range(len(labels)), labels, fontsize=8)
     figure.colorbar(image, ax=axes, label="N m/s (1000: libfranka refuses)")
     path = Path(path)
-    figure.savefig(path, dpi=110, bbox_inches="tight")
+    _save(figure, path, dpi=110, bbox_inches="tight")
     plt.close(figure)
     return path
 
@@ -136,7 +144,7 @@ def max_gain_curve(path: Path, results: dict) -> Path:
     figure.suptitle("sampled-data law: the a_max sweep (labels: a_max)")
     figure.tight_layout()
     path = Path(path)
-    figure.savefig(path, dpi=110)
+    _save(figure, path, dpi=110)
     plt.close(figure)
     return path
 
@@ -158,7 +166,7 @@ def rotary_figures(directory: Path, results: list, switches: list, traces: dict)
         ax.set_ylabel("NMSE of the sensed torque"), ax.legend(fontsize=8)
         figure.tight_layout()
         files.append(directory / "nmse.png")
-        figure.savefig(files[-1], dpi=110)
+        _save(figure, files[-1], dpi=110)
         plt.close(figure)
         shown = [m["case"] for m in results if m["stiffness"] == 100.0 and m["desired_torque"] == 5.0][:6]
         figure, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
@@ -171,7 +179,7 @@ def rotary_figures(directory: Path, results: list, switches: list, traces: dict)
         top.legend(fontsize=6)
         figure.tight_layout()
         files.append(directory / "torque_angle.png")
-        figure.savefig(files[-1], dpi=110)
+        _save(figure, files[-1], dpi=110)
         plt.close(figure)
     if switches:
         figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
@@ -192,7 +200,7 @@ def rotary_figures(directory: Path, results: list, switches: list, traces: dict)
         right.set_xlabel("x_max [rad]"), right.legend(fontsize=7), right.set_title("at the switch, per x_max")
         figure.tight_layout()
         files.append(directory / "switch.png")
-        figure.savefig(files[-1], dpi=110)
+        _save(figure, files[-1], dpi=110)
         plt.close(figure)
     return files
 
@@ -223,7 +231,7 @@ def crank_figures(directory: Path, config: dict, results, representative: dict, 
     force_ax.set_title("1-D nullspace, standard, constrained")
     figure.tight_layout()
     files.append(directory / "crank_paths_forces.png")
-    figure.savefig(files[-1], dpi=110)
+    _save(figure, files[-1], dpi=110)
     plt.close(figure)
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, (constrained, metric, unit) in zip(axes, ((False, "radial_rmse_mm", "mm"), (True, "normal_force_rmse_n", "N"))):
@@ -241,7 +249,7 @@ def crank_figures(directory: Path, config: dict, results, representative: dict, 
         ax.set_title("constrained: normal force" if constrained else "unconstrained: radius")
     figure.tight_layout()
     files.append(directory / "crank_rmse.png")
-    figure.savefig(files[-1], dpi=110)
+    _save(figure, files[-1], dpi=110)
     plt.close(figure)
     return files
 
@@ -261,6 +269,6 @@ def planar_figures(directory: Path, traces: dict, results: list) -> list:
     bar_ax.set_ylabel("x RMSE [mm]")
     figure.tight_layout()
     path = directory / "planar.png"
-    figure.savefig(path, dpi=110)
+    _save(figure, path, dpi=110)
     plt.close(figure)
     return [path]

@@ -12,6 +12,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from agonist import models
+from agonist.outputs import write_text
 from agonist._core import ConfigError
 from agonist.experiments import paper000
 from agonist.experiments.config import packaged
@@ -120,7 +121,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
         files.append(figures.torque_rate_figure(out_dir / "torque_rates.png", ordered))
     if any(gain != "auto" for gain in config["grid"]["a_max"]):
         files.append(figures.max_gain_curve(out_dir / "a_max_sweep.png", ordered))
-    (out_dir / "report.md").write_text(text)
+    write_text(out_dir / "report.md", text)
     files.append(out_dir / "report.md")
     return RunResult(ordered or {"interrupted": {"interrupted": True}}, text, files)
 
@@ -166,8 +167,8 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
                      f"| {metrics['max_torque_rate_after_ramp_nm_per_s']:.0f} "
                      f"| {metrics['p99_torque_rate_nm_per_s']:.0f} "
                      f"| {metrics['refused_ticks_after_ramp']} "
-                     f"| {'yes' if metrics['energy_bounded'] else 'NO'} ({metrics['energy_excess_j']:.2g} J) "
-                     f"| {'yes' if metrics['stable'] else 'NO'} | {_goal_cells(metrics)} |")
+                     f"| {paper000.verdict(metrics, 'energy_bounded')} ({metrics['energy_excess_j']:.2g} J) "
+                     f"| {paper000.verdict(metrics, 'stable')} | {_goal_cells(metrics)} |")
     lines += ["", "Goals: with the arm's compensation, RMSE at or below the paper's, max rate <= 1000 and p99 <= 300 "
               "N m/s, energy bounded, stable (the obstacle: max rate and stable); without it, RMSE and max rate.", "",
               "Phase switches after the ramp, per axis (end-effector x y z rx ry rz; elbow x y z): switches per "
@@ -186,7 +187,7 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
     lines.append("")
     for rule, table in sorted(law_tables.items()):
         lines += [f"### The sampled-data law, rule = {rule}", "", table]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + paper000.interruption_note(results)
 
 
 register("figure8-hardware", "paper 000's figure-of-8 on the hardware-faithful plant: rules x laws x the arm's "

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
+from agonist.outputs import write_text
 from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
 from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
@@ -78,7 +79,8 @@ def plan(config: dict, robot: Robot) -> Plan:
         raise ConfigError(f"run.periods must be >= 2 (the first is not measured), got {run['periods']}")
     trajectory = _trajectory(config)
     rate = control_rate(config)
-    duration = run["duration_s"] if run["duration_s"] > 0 else run["ramp_s"] + run["periods"] * trajectory.period
+    full = run["ramp_s"] + run["periods"] * trajectory.period
+    duration = full if run["duration_s"] == "full" else run["duration_s"]
     times = np.arange(int(round(duration * rate))) / rate
     optimizer = PosturalOptimizer(robot, config["end_effector"]["frame"], nominal=LWR4_FIGURE_EIGHT_POSTURE)
     track = optimizer.track(trajectory, times, q_start=LWR4_FIGURE_EIGHT_POSTURE)
@@ -233,7 +235,8 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "contact_time_s": round(float(np.count_nonzero(trace["contact_force"] > 0) / rate), 3),
         "max_contact_force_n": round(float(trace["contact_force"].max()), 2),
         "error_growth": round(growth, 3),
-        "stable": finite and max_error <= stability["max_error_m"] and not growth > stability["max_growth"],
+        "stable": (finite and bool(np.all(np.isfinite(ee_rmse))) and max_error <= stability["max_error_m"]
+                   and not growth > stability["max_growth"] and not trace.meta["interrupted"]),
         "interrupted": trace.meta["interrupted"],
         "phases": phases,
         "tables": result.tables,
@@ -256,35 +259,66 @@ def report(name: str, config: dict, results: dict) -> str:
             ("max torque rate [N m/s]", lambda m: f"{m['max_torque_rate_nm_per_s']:.0f}"),
             ("max / p99 torque rate after the ramp [N m/s]",
              lambda m: f"{m['max_torque_rate_after_ramp_nm_per_s']:.0f} / {m['p99_torque_rate_nm_per_s']:.0f}"),
-            ("torques within limits", lambda m: "yes" if m["torque_within_limits"] else "NO"),
-            ("energy bounded (excess [J])", lambda m: f"{'yes' if m['energy_bounded'] else 'NO'} ({m['energy_excess_j']:.3g})"),
-            ("stable", lambda m: "yes" if m["stable"] else "NO")]
+            ("torques within limits", lambda m: verdict(m, "torque_within_limits")),
+            ("energy bounded (excess [J])", lambda m: f"{verdict(m, 'energy_bounded')} ({m['energy_excess_j']:.3g})"),
+            ("stable", lambda m: verdict(m, "stable"))]
     if obstacle:
         rows.append(("contact time [s] (max force [N])", lambda m: f"{m['contact_time_s']:.2f} ({m['max_contact_force_n']:.0f})"))
     for label, cell in rows:
         lines.append(f"| {label} | | " + " | ".join(cell(m) for m in results.values()) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + interruption_note(results)
+
+
+def verdict(metrics: dict, key: str) -> str:
+    """A pass/fail cell: "yes" only for a finished run whose check passed; an interrupted run's
+    check reads "NO (interrupted)", never as a pass."""
+    if metrics.get("interrupted"):
+        return "NO (interrupted)"
+    return "yes" if metrics[key] is True else "NO"
+
+
+def interruption_note(results: dict) -> str:
+    """The report's line for an interrupted run (empty when every run finished)."""
+    if not any(metrics.get("interrupted") for metrics in results.values()):
+        return ""
+    return ("\n**Interrupted** (Ctrl-C): this report covers only what ran before the interrupt; its metrics "
+            "are partial and no check in it is a pass.\n")
+
+
+#: The key of RunResult.metrics that marks a run interrupted before any result (or mid-way).
+INTERRUPTED = "interrupted"
 
 
 def run(name: str, config: dict, out_dir: Path, progress: bool = False) -> RunResult:
-    """Plans once, runs each rule, writes each run's trace, summary and figures, and the report."""
+    """Plans once, runs each rule, writes each run's figures, then its trace and summary, and the
+    report. Ctrl-C while a rule runs or its files are written keeps what was written, writes
+    that rule's summary marked interrupted, and a report that says so."""
     from agonist.experiments import figures
 
     robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
     plan_ = plan(config, robot)
-    results, files = {}, []
-    for rule in config["run"]["rules"]:
-        result = simulate_rule(config, plan_, rule, progress)
-        metrics = measure(config, plan_, result)
-        results[rule] = metrics
-        directory = out_dir / rule
-        files.append(write_run(directory, result.trace,
-                               {"experiment": name, **config, "run": {**config["run"], "rule": rule}}, metrics))
-        files += figures.arm_figures(directory, result.trace, plan_, config)
-        if result.trace.meta["interrupted"]:
-            break
-    text = report(name, config, results)
-    (out_dir / "report.md").write_text(text)
+    results, files, pending = {}, [], None
+    try:
+        for rule in config["run"]["rules"]:
+            result = simulate_rule(config, plan_, rule, progress)
+            metrics = measure(config, plan_, result)
+            results[rule] = metrics
+            pending = (out_dir / rule, result.trace, {"experiment": name, **config,
+                                                      "run": {**config["run"], "rule": rule}}, metrics)
+            files += figures.arm_figures(pending[0], result.trace, plan_, config)
+            files.append(write_run(*pending))
+            pending = None
+            if result.trace.meta["interrupted"]:
+                break
+    except KeyboardInterrupt:
+        for metrics in results.values():
+            metrics["interrupted"] = True
+        if pending is not None:
+            pending[1].meta["interrupted"] = True
+            files.append(write_run(*pending))
+        results = results or {INTERRUPTED: {INTERRUPTED: True}}
+    text = report(name, config, results) if INTERRUPTED not in results else f"## {name}\n" + interruption_note(results)
+    write_text(out_dir / "report.md", text)
     files.append(out_dir / "report.md")
     return RunResult(results, text, files)
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
+from agonist.outputs import write_text
 from agonist._core import ConfigError, FractalImpedance, Sigmoid
 from agonist.control import ForceFeedback, JointTask, Superposition
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
@@ -288,7 +289,7 @@ def run(config: dict, out_dir: Path, progress: bool = False, kinds=("welded", "c
                         FractalImpedance([_profile(config, config["contact"]["stiffness"])]), target=[0.0], name="axis")
     law_report = sized_law(config, example, period)
     text = report(results, switches, "" if law_report is None else law_report.table())
-    (out_dir / "report.md").write_text(text)
+    write_text(out_dir / "report.md", text)
     files.append(out_dir / "report.md")
     return RunResult({m["case"]: m for m in results} | {f"switch {m['rule']} {m['peak_error_rad']:g}": m
                                                         for m in switches}, text, files)
@@ -309,7 +310,7 @@ def point(config: dict) -> dict:
 def _run_one_case(config: dict, out_dir: Path, progress: bool = False, **_options) -> RunResult:
     metrics = point(config)
     text = _table(list(metrics), [list(metrics.values())])
-    (out_dir / "report.md").write_text(text + "\n")
+    write_text(out_dir / "report.md", text + "\n")
     return RunResult({metrics["case"]: metrics}, text, [out_dir / "report.md"])
 
 

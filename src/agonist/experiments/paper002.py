@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
+from agonist.outputs import write_json, write_text
 from agonist._core import ConfigError, FractalImpedance, LinearImpedance, Sigmoid
 from agonist.analysis import rmse
 from agonist.control import FrameTask, JointTask, NullspaceProjection, Superposition
@@ -170,7 +171,7 @@ def run_crank(config: dict, out_dir: Path, progress: bool = False, quick: bool =
     results = run_sweep("crank", points, out_dir, workers=workers, backend=backend, address=address,
                         progress=progress)
     statistics = crank_anovas(results)
-    (out_dir / "anova.json").write_text(statistics.to_json())
+    write_json(out_dir / "anova.json", statistics.as_dict(), "not estimable from these trials")
     files = [out_dir / "results.parquet", out_dir / "anova.json"]
     representative = {(composition, constrained): crank_run({**config, "case": {
         **config["case"], "composition": composition, "nullspace": 1, "condition": "standard",
@@ -178,7 +179,7 @@ def run_crank(config: dict, out_dir: Path, progress: bool = False, quick: bool =
         for constrained in (False, True)}
     files += figures.crank_figures(out_dir, config, results, representative, COMPOSITIONS)
     text = crank_report(results, statistics)
-    (out_dir / "report.md").write_text(text)
+    write_text(out_dir / "report.md", text)
     files.append(out_dir / "report.md")
     return RunResult({"results": results.to_dict(orient="records"), "statistics": statistics.summary}, text, files)
 
@@ -277,7 +278,7 @@ def _planar(config: dict, out_dir: Path, progress: bool = False, **_options) -> 
     lines += ["", f"Paper 002's claim, x-RMSE much larger with a 0-D than a 1-D nullspace: "
                   f"{'holds' if holds else 'does not hold'} (ratio {ratio:.1f})."]
     text = "\n".join(lines) + "\n"
-    (out_dir / "report.md").write_text(text)
+    write_text(out_dir / "report.md", text)
     files = [out_dir / "report.md"] + figures.planar_figures(out_dir, traces, results)
     return RunResult({f"{m['nullspace']}-D": m for m in results}, text, files)
 

@@ -8,6 +8,7 @@ from typing import Callable, Optional
 
 from agonist._core import ConfigError
 from agonist.experiments.config import dotted, merge, packaged, read_toml
+from agonist.experiments.schema import validate
 
 
 @dataclass
@@ -65,23 +66,32 @@ def get(name: str) -> Experiment:
 
 
 def resolve(name: str, overrides: Optional[dict] = None, source: str = "command line") -> dict:
-    """The packaged configuration of ``name`` with dotted overrides applied and checked."""
+    """The packaged configuration of ``name`` with dotted overrides applied and checked against
+    the schema (:mod:`agonist.experiments.schema`)."""
     experiment = get(name)
-    return merge(experiment.defaults(), dotted(overrides or {}), source)
+    return checked(experiment, merge(experiment.defaults(), dotted(overrides or {}), source), source)
 
 
 def load(path) -> tuple:
     """A user's TOML file: its ``experiment`` field names the experiment, the rest overrides
-    that experiment's packaged configuration. Returns (experiment, config)."""
+    that experiment's packaged configuration. Returns (experiment, config), checked."""
     content = read_toml(path)
     name = content.pop("experiment", None)
     if not isinstance(name, str):
         raise ConfigError(f"{path}: needs a top-level field experiment = \"NAME\" "
                           f"(one of {', '.join(sorted(experiments()))})")
     experiment = get(name)
-    return experiment, merge(experiment.defaults(), content, str(path))
+    return experiment, checked(experiment, merge(experiment.defaults(), content, str(path)), str(path))
 
 
-def merge_overrides(config: dict, overrides: dict, source: str = "command line") -> dict:
-    """``config`` with dotted overrides applied and checked against it."""
-    return merge(config, dotted(overrides), source)
+def merge_overrides(config: dict, overrides: dict, source: str = "command line",
+                    experiment: Optional[Experiment] = None) -> dict:
+    """``config`` with dotted overrides applied and checked against it and the schema (with the
+    ranges specific to ``experiment``'s configuration when it is given)."""
+    merged = merge(config, dotted(overrides), source)
+    return validate(merged, config, source, experiment.config_name if experiment else None)
+
+
+def checked(experiment: Experiment, config: dict, source: str) -> dict:
+    """``config`` (a merged configuration of ``experiment``) if the schema accepts every field."""
+    return validate(config, experiment.defaults(), source, experiment.config_name)

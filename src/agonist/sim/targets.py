@@ -13,6 +13,7 @@ from typing import Optional
 import numpy as np
 
 from agonist._core import ConfigError, FrameTask, JointTask
+from agonist.robot import ROTATION_TOLERANCE, is_rotation
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,11 @@ class TargetSchedule:
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, _rows(value, columns, owner, name))
+        if self.rotation is not None:
+            refused = np.flatnonzero(~is_rotation(self.rotation.reshape(-1, 3, 3)))
+            if refused.size:
+                raise ConfigError(f"{owner}: rotation row {refused[0]} = {self.rotation[refused[0]].round(4).tolist()} "
+                                  f"is not a rotation (orthonormal with det +1 within {ROTATION_TOLERANCE:g})")
 
     def rows(self) -> int:
         """The ticks the schedule covers (a part of one row covers any number)."""

@@ -101,20 +101,16 @@ def versions() -> dict:
 
 def write_run(directory, trace: Trace, config: dict, metrics: dict) -> Path:
     """Writes ``trace.parquet`` and ``summary.json`` (config, metrics, run facts, versions and
-    the git revision) into ``directory``; returns the summary's path."""
+    the git revision) into ``directory``, each atomically; returns the summary's path. The
+    summary is valid JSON: a NaN or infinite metric is null, listed under ``nulls`` with why."""
+    from agonist.outputs import replacing, write_json
+
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    trace.to_parquet(directory / "trace.parquet")
-    summary = {"config": config, "metrics": metrics, "run": trace.meta, "versions": versions(),
-               "git_revision": git_revision()}
-    path = directory / "summary.json"
-    path.write_text(json.dumps(summary, indent=2, default=_jsonable) + "\n")
-    return path
-
-
-def _jsonable(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    return str(value)
+    with replacing(directory / "trace.parquet") as temporary:
+        trace.to_parquet(temporary)
+    interrupted = bool(trace.meta.get("interrupted"))
+    summary = {"config": config, "metrics": metrics, "run": trace.meta, "interrupted": interrupted,
+               "versions": versions(), "git_revision": git_revision()}
+    reason = "the run was interrupted before it finished" if interrupted else "the run produced no finite value"
+    return write_json(directory / "summary.json", summary, reason)

@@ -216,6 +216,20 @@ def _compensate_gravity(spec: mujoco.MjSpec) -> None:
             joint.actfrcrange = list(limits[joint.name])
 
 
+def _start_state(values, size: int, name: str) -> np.ndarray:
+    """A start q [rad] or dq [rad/s] as a flat array of ``size`` finite entries, or a
+    ConfigError naming it and the value."""
+    try:
+        array = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(f"World.reset: {name} must be {size} numbers, got {values!r}") from None
+    if array.size != size:
+        raise ConfigError(f"World.reset: {name} must have {size} entries, got {array.size}")
+    if not np.all(np.isfinite(array)):
+        raise ConfigError(f"World.reset: {name} = {array.tolist()} must be finite")
+    return array
+
+
 def named_id(model: mujoco.MjModel, kind, name: str, what: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
@@ -312,15 +326,11 @@ class World:
 
     def reset(self, q, dq=None) -> None:
         """Puts the robot at q [rad] with velocity dq [rad/s] (default 0), time 0."""
+        q = _start_state(q, self.model.nq, "q")
+        dq = None if dq is None else _start_state(dq, self.model.nv, "dq")
         mujoco.mj_resetData(self.model, self.data)
-        q = np.asarray(q, dtype=float).reshape(-1)
-        if q.size != self.model.nq:
-            raise ConfigError(f"World.reset: q must have {self.model.nq} entries, got {q.size}")
         self.data.qpos[:] = q
         if dq is not None:
-            dq = np.asarray(dq, dtype=float).reshape(-1)
-            if dq.size != self.model.nv:
-                raise ConfigError(f"World.reset: dq must have {self.model.nv} entries, got {dq.size}")
             self.data.qvel[:] = dq
         mujoco.mj_forward(self.model, self.data)
 
