@@ -18,8 +18,9 @@ from typing import Any, Iterator, Optional
 def replacing(path) -> Iterator[Path]:
     """A temporary path beside ``path`` (with the same suffix, so that writers that go by it
     keep working) to write to; when the block ends normally it replaces ``path``, otherwise it
-    is removed and ``path`` is left as it was."""
+    is removed and ``path`` is left as it was. The folder is made if it is missing."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}")
     os.close(handle)
     try:

@@ -206,6 +206,8 @@ class JointTask(_TaskProtocol, _core.JointTask):
         owner = "JointTask"
         size = _law_size(law, owner)
         indices = [robot.joint_index(joint) for joint in (range(robot.nv) if joints is None else joints)]
+        if len(set(indices)) != len(indices):
+            raise ConfigError(f"{owner}: joints = {list(joints)} names a joint twice: each joint at most once")
         if len(indices) != size:
             raise ConfigError(f"{owner}: the law has {size} axes but {len(indices)} joints are named")
         super().__init__(robot.model, law, indices, name)

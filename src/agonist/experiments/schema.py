@@ -333,7 +333,8 @@ def _shown(value: Any) -> str:
     if isinstance(value, list):
         return "[" + ", ".join(_shown(item) for item in value) + "]"
     if isinstance(value, float):
-        return repr(value)
+        large_or_tiny = math.isfinite(value) and value != 0 and not 1e-4 <= abs(value) < 1e6
+        return f"{value:.6g}" if large_or_tiny else repr(value)
     return repr(value) if not isinstance(value, dict) else "{" + ", ".join(
         f"{key} = {_shown(item)}" for key, item in value.items()) + "}"
 
