@@ -40,9 +40,9 @@ def test_planar_zero_d_nullspace_conflicts_more_than_one_d():
 
 
 @pytest.mark.parametrize("override, text", [
-    ({"case.composition": "inverse"}, "case.composition must be one of"),
-    ({"case.nullspace": 2}, "case.nullspace must be 1 or 4"),
-    ({"case.condition": "slow"}, "case.condition must be one of"),
+    ({"case.composition": "inverse"}, "'case.composition' = \"inverse\": must be one of"),
+    ({"case.nullspace": 2}, "'case.nullspace' = 2: must be one of 1, 4"),
+    ({"case.condition": "slow"}, "'case.condition' = \"slow\": must be one of"),
 ])
 def test_bad_cases_are_refused(override, text):
     with pytest.raises(ag.ConfigError, match=text):

@@ -63,13 +63,13 @@ def test_switch_antagonist_has_no_jump_original_jumps_as_predicted(config):
     ({"run.inertia": -10.0}, "run.inertia"),
     ({"run.sigma": 0.0}, "run.sigma"),
     ({"run.sigma": 1.5}, "run.sigma"),
-    ({"welded.desired_torques": [5.0, 0.0]}, "desired torque T_d"),
-    ({"contact.desired_torque": -1.0}, "desired torque T_d"),
+    ({"welded.desired_torques": [5.0, 0.0]}, "welded.desired_torques"),
+    ({"contact.desired_torque": -1.0}, "contact.desired_torque"),
+    ({"run.duration_s": 4.0}, "run.duration_s"),
 ])
 def test_bad_bench_configs_name_the_field(override, field, tmp_path):
-    config = registry.resolve("rotary", override)
     with pytest.raises(ag.ConfigError, match=field):
-        registry.get("rotary").run(config, tmp_path, False)
+        registry.get("rotary").run(registry.resolve("rotary", override), tmp_path, False)
 
 
 def test_rotary_report_checks_every_claim(tmp_path):

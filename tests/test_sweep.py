@@ -89,8 +89,8 @@ def test_backends_and_worker_counts_give_identical_numbers(points, reference, tm
 
 
 def test_interrupted_sweep_keeps_its_points_and_a_rerun_runs_only_the_missing(points, reference, tmp_path):
-    crashing = points[:2] + [{**BASE, "case.kind": "no-such-kind"}] + points[2:]
-    with pytest.raises(ConfigError, match="no-such-kind"):
+    crashing = points[:2] + [{**BASE, "run.duration_s": 4.0}] + points[2:]
+    with pytest.raises(ConfigError, match="run.duration_s must exceed"):
         run_sweep(EXPERIMENT, crashing, tmp_path, progress=False)
     files = sorted((tmp_path / "points").glob("*/summary.json"))
     assert [file.parent.name for file in files] == sorted(point_id(overrides) for overrides in points[:2])
@@ -128,8 +128,8 @@ def test_a_point_failing_in_the_pool_keeps_the_points_finished(short_points, sho
     """Whichever points finished before the failure was seen stay written, each with the numbers
     this process gives, and a rerun runs only the others."""
     middle = len(short_points) // 2
-    crashing = short_points[:middle] + [{**SHORT_BASE, "case.kind": "no-such-kind"}] + short_points[middle:]
-    with pytest.raises(ConfigError, match="no-such-kind") as error:
+    crashing = short_points[:middle] + [{**SHORT_BASE, "run.duration_s": 4.0}] + short_points[middle:]
+    with pytest.raises(ConfigError, match="run.duration_s must exceed") as error:
         run_sweep(EXPERIMENT, crashing, tmp_path, workers=2, progress=False)
     assert "paper001" in str(error.value.__cause__), "the worker's traceback is the cause"
     nmse_of = dict(zip((point_id(overrides) for overrides in short_points), short_reference["nmse"]))
