@@ -183,3 +183,24 @@ def test_a_periodic_schedule_repeats_its_rows():
     assert schedule.rows() > 10**9
     with pytest.raises(ag.ConfigError, match="record_every must be a whole number of ticks >= 1"):
         sim.simulate(sim.World(ag.models.path("kuka_lwr4")), Idle(), RATE, 0.1, Q0, record_every=0)
+
+
+def test_events_and_sensor_faults_act_alike_in_both_loops():
+    def run(loop):
+        robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+        law = ag.LinearImpedance(np.full(7, 80.0), np.full(7, 8.0))
+        joints = ag.JointTask(robot, law, target=Q0 + 0.05)
+        world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
+        sensors = sim.SensorModel(position_noise=1e-4, drop_rate=0.1, seed=2, frozen_from=600, nan_ticks=(300, 5))
+        events = [(0.2, lambda: joints.set_target(Q0 - 0.05)), (0.25, lambda: joints.set_target(Q0))]
+        extra = {} if loop == "compiled" else dict(before_tick=lambda k, t: None)
+        return sim.simulate(world, ag.Superposition([joints]), RATE, DURATION, Q0, sensors=sensors, events=events,
+                            **extra)
+
+    compiled, python = run("compiled"), run("python")
+    assert_same_trace(compiled, python)
+    target, measured = compiled["task.joints.target"], compiled["q_measured"]
+    assert np.all(np.isnan(measured[300:305])) and np.all(np.isfinite(measured[:300]))
+    assert np.all(measured[600:] == measured[599]), "frozen: the last sample again"
+    assert np.allclose(target[199], Q0 + 0.05) and np.allclose(target[200:250], Q0 - 0.05)
+    assert np.allclose(target[250], Q0)

@@ -79,8 +79,9 @@ _COMPILED_CHUNK = 500
 
 def simulate(world: World, controller, rate: float, duration: float, initial_q, initial_dq=None, *,
              sensors: Optional[SensorModel] = None, pushes: Sequence[Push] = (),
-             targets: Sequence[TargetSchedule] = (), before_tick: Optional[Callable[[int, float], None]] = None,
-             record_every: int = 1, progress: bool = False) -> Trace:
+             targets: Sequence[TargetSchedule] = (), events: Sequence[tuple] = (),
+             before_tick: Optional[Callable[[int, float], None]] = None, record_every: int = 1,
+             progress: bool = False) -> Trace:
     """Runs ``controller`` on ``world`` for ``duration`` [s] at ``rate`` [Hz].
 
     Args:
@@ -94,6 +95,8 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
         sensors: noise, delay and drops (default ideal).
         pushes: external wrenches on named bodies.
         targets: the tasks' targets along the run (each row is set before its tick).
+        events: (time [s], callable) pairs: each callable is called with no argument once,
+            before the tick at round(time * rate) (e.g. to retune a law online at t = 2 s).
         before_tick: called as before_tick(k, t) before each controller call, after the
             targets (e.g. to move the tasks' targets by a rule).
         record_every: record every this many ticks (from tick 0): long runs keep their trace
@@ -101,7 +104,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
         progress: show a progress bar.
 
     An agonist controller whose tasks are all C++ runs in the compiled loop (agonist._sim: the
-    same steps in C++, no Python per tick) unless a before_tick callable, an environment or a
+    same steps in C++, no Python per tick but at the events) unless a before_tick callable, an environment or a
     force sensor needs Python each tick; both loops give the same trace.
 
     Returns the trace. An interrupted run (Ctrl-C) returns what it finished, with
@@ -123,6 +126,7 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
         if schedule.rows() < ticks:
             raise ConfigError(f"simulate: a TargetSchedule of {schedule.rows()} rows covers fewer than the "
                               f"{ticks} ticks of the run")
+    due = _due_events(events, rate, ticks)
     sensors = sensors if sensors is not None else SensorModel()
     sensors.reset()
     pushes = PushSchedule(world.model, pushes)
@@ -132,10 +136,10 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     if before_tick is None and not world.environments and not world.has_force_sensor:
         tick = getattr(controller, "compiled_tick", lambda: None)()
     if tick is not None:
-        run = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every, sensors, pushes, targets)
+        run = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every, sensors, pushes, due, targets)
     else:
         calls = targets + ([before_tick] if before_tick is not None else [])
-        run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, pushes, calls)
+        run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, pushes, due, calls)
     bar = _progress_bar(ticks) if progress else None
     try:
         run.run(bar)
@@ -151,16 +155,29 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     return run.trace(meta)
 
 
+def _due_events(events: Sequence[tuple], rate: float, ticks: int) -> dict:
+    """{tick: [callables]} of (time [s], callable) pairs, checked."""
+    due: dict = {}
+    for entry in events:
+        if len(entry) != 2 or not callable(entry[1]):
+            raise ConfigError(f"simulate: each event must be (time [s], callable), got {entry!r}")
+        time, call = entry
+        if not (math.isfinite(time) and time >= 0):
+            raise ConfigError(f"simulate: an event's time must be finite and >= 0 s, got {time}")
+        due.setdefault(int(round(time * rate)), []).append(call)
+    return {tick: calls for tick, calls in due.items() if tick < ticks}
+
+
 class _CompiledRun:
     """The loop in C++ (agonist._sim.Loop): the same steps as _PythonRun, with no Python per tick."""
 
     name = "compiled"
 
     def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, record_every: int,
-                 sensors: SensorModel, pushes: PushSchedule, targets: list):
+                 sensors: SensorModel, pushes: PushSchedule, events: dict, targets: list):
         from agonist import _sim
 
-        self.controller, self.completed, self.ticks = controller, 0, ticks
+        self.controller, self.completed, self.ticks, self.events = controller, 0, ticks, events
         self.layout = [tuple(slot) for slot in tick.telemetry_layout]
         self.loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, ticks, record_every)
         self.world = world  # the loop steps its mjModel and mjData: keep them alive
@@ -172,8 +189,12 @@ class _CompiledRun:
         self.loop.set_obstacle_geoms(world.obstacle_geoms)
 
     def run(self, bar) -> None:
+        pending = sorted(self.events)
         while self.completed < self.ticks:
-            count = min(_COMPILED_CHUNK, self.ticks - self.completed)
+            for call in self.events.get(self.completed, ()):
+                call()
+            pending = [tick for tick in pending if tick > self.completed]
+            count = min(_COMPILED_CHUNK, (pending[0] if pending else self.ticks) - self.completed)
             if self.sensors is not None:  # the next chunk's draws: memory stays one chunk's
                 drawn = self.sensors.schedule(self.completed, count, *self.joints)
                 self.loop.set_sensors(drawn.start, drawn.delay, drawn.position_noise, drawn.velocity_noise,
@@ -197,8 +218,9 @@ class _PythonRun:
     name = "python"
 
     def __init__(self, world: World, controller, rate: float, steps: int, ticks: int, record_every: int,
-                 sensors: SensorModel, pushes: PushSchedule, calls: list):
+                 sensors: SensorModel, pushes: PushSchedule, events: dict, calls: list):
         self.world, self.controller, self.rate, self.steps, self.ticks = world, controller, rate, steps, ticks
+        self.events = events
         self.record_every, self.sensors, self.pushes, self.calls = record_every, sensors, pushes, calls
         self.layout = getattr(controller, "telemetry_layout", None)
         self.recorder = _Recorder(-(-ticks // record_every))
@@ -216,6 +238,8 @@ class _PythonRun:
         external_work = 0.0
         for k in range(self.ticks):
             time = k / rate
+            for event in self.events.get(k, ()):
+                event()
             if fresh_kinematics:
                 mujoco.mj_step1(model, data)
             force = world.force_reading() if with_force else None

@@ -48,6 +48,9 @@ class SensorModel:
         drop_rate: probability in [0, 1) that a sample is lost; the controller then gets the
             last sample it was given again.
         seed: of the noise and drop generator (runs are deterministic for a given seed).
+        frozen_from: a fault: from this tick on no new sample arrives (every read delivers the
+            last one again, its sequence number unchanged); None for never.
+        nan_ticks: a fault: (first tick, ticks) whose samples are NaN; None for none.
     """
 
     position_noise: float = 0.0
@@ -56,6 +59,8 @@ class SensorModel:
     delay: int = 0
     drop_rate: float = 0.0
     seed: int = 0
+    frozen_from: Optional[int] = None
+    nan_ticks: Optional[tuple] = None
     _pipeline: deque = field(default_factory=deque, init=False, repr=False)
     _last: Optional[Readings] = field(default=None, init=False, repr=False)
 
@@ -68,6 +73,14 @@ class SensorModel:
             raise ConfigError(f"SensorModel: delay must be a whole number of ticks >= 0, got {self.delay}")
         if not (0.0 <= self.drop_rate < 1.0):
             raise ConfigError(f"SensorModel: drop_rate must be in [0, 1), got {self.drop_rate}")
+        if self.frozen_from is not None and (int(self.frozen_from) != self.frozen_from or self.frozen_from < 1):
+            raise ConfigError(f"SensorModel: frozen_from must be a tick >= 1 or None, got {self.frozen_from}")
+        if self.nan_ticks is not None:
+            burst = tuple(self.nan_ticks)
+            if len(burst) != 2 or any(int(v) != v for v in burst) or burst[0] < 0 or burst[1] < 1:
+                raise ConfigError(f"SensorModel: nan_ticks must be (first tick >= 0, ticks >= 1) or None, "
+                                  f"got {self.nan_ticks}")
+            self.nan_ticks = (int(burst[0]), int(burst[1]))
         self.reset()
 
     def reset(self) -> None:
@@ -76,11 +89,13 @@ class SensorModel:
         self._pipeline = deque()
         self._last = None
         self._sequence = 0
+        self._reads = 0
 
     @property
     def ideal(self) -> bool:
-        """No noise, no delay, no drops."""
-        return not (self.position_noise or self.velocity_noise or self.force_noise or self.delay or self.drop_rate)
+        """No noise, no delay, no drops, no faults."""
+        return not (self.position_noise or self.velocity_noise or self.force_noise or self.delay or self.drop_rate
+                    or self.frozen_from is not None or self.nan_ticks is not None)
 
     def read(self, q: np.ndarray, dq: np.ndarray, force: Optional[float] = None) -> Readings:
         """Takes the true state of this tick and returns what the controller receives."""
@@ -91,8 +106,9 @@ class SensorModel:
         while len(self._pipeline) > self.delay + 1:
             self._pipeline.popleft()
         sample = self._pipeline[0]
-        held, q_noise, dq_noise, force_noise = self._draw(first=self._last is None, with_force=sample.force is not None,
+        held, q_noise, dq_noise, force_noise = self._draw(self._reads, with_force=sample.force is not None,
                                                           nq=len(sample.q), nv=len(sample.dq))
+        self._reads += 1
         if held:
             return self._last
         self._sequence += 1
@@ -108,24 +124,30 @@ class SensorModel:
         """The draws of the reads of ticks [start, start + count) without a force reading, in
         the order read() makes them: schedules of consecutive ranges after a reset() continue the
         generator's stream, so a run on them receives what read() would give."""
-        position = np.zeros((count if self.position_noise else 0, nq))
-        velocity = np.zeros((count if self.velocity_noise else 0, nv))
+        position = np.zeros((count if self.position_noise or self.nan_ticks else 0, nq))
+        velocity = np.zeros((count if self.velocity_noise or self.nan_ticks else 0, nv))
         held = np.zeros(count, dtype=bool)
         for row in range(count):
-            held[row], q_noise, dq_noise, _ = self._draw(first=start + row == 0, with_force=False, nq=nq, nv=nv)
+            held[row], q_noise, dq_noise, _ = self._draw(start + row, with_force=False, nq=nq, nv=nv)
             if q_noise is not None:
                 position[row] = q_noise
             if dq_noise is not None:
                 velocity[row] = dq_noise
         return SensorSchedule(start, self.delay, position, velocity, held)
 
-    def _draw(self, first: bool, with_force: bool, nq: int, nv: int):
-        """One read's draws: (held, position noise, velocity noise, force noise), each noise
-        None when its deviation is zero or the sample is held."""
-        if not first and self.drop_rate > 0 and self._rng.random() < self.drop_rate:
+    def _draw(self, tick: int, with_force: bool, nq: int, nv: int):
+        """The draws of the read of ``tick``: (held, position noise, velocity noise, force
+        noise), each noise None when its deviation is zero or the sample is held; NaN in a
+        burst of nan_ticks."""
+        if tick > 0 and self.frozen_from is not None and tick >= self.frozen_from:
             return True, None, None, None
-        return (False, self._noise(self.position_noise, nq), self._noise(self.velocity_noise, nv),
-                self._noise(self.force_noise, None) if with_force else None)
+        if tick > 0 and self.drop_rate > 0 and self._rng.random() < self.drop_rate:
+            return True, None, None, None
+        noises = (self._noise(self.position_noise, nq), self._noise(self.velocity_noise, nv),
+                  self._noise(self.force_noise, None) if with_force else None)
+        if self.nan_ticks is not None and 0 <= tick - self.nan_ticks[0] < self.nan_ticks[1]:
+            noises = (np.full(nq, np.nan), np.full(nv, np.nan), np.nan if with_force else None)
+        return (False, *noises)
 
     def _noise(self, deviation: float, size):
         return None if deviation == 0.0 else self._rng.normal(0.0, deviation, size=size)
