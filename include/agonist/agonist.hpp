@@ -6,6 +6,7 @@
 #include "agonist/fic.hpp"
 #include "agonist/haptic.hpp"
 #include "agonist/impedance.hpp"
+#include "agonist/output_stage.hpp"
 #include "agonist/pose.hpp"
 #include "agonist/profile.hpp"
 #include "agonist/sampled_data.hpp"

@@ -1,0 +1,288 @@
+// agonist: the output stage between a controller and a real torque interface (docs/theory.md,
+// "The output stage"). It turns whatever the composition produced into a command the actuators
+// accept: finite, within the joint torque limits and within the torque rate limit, and it stops
+// the arm safely when the controller or its state stops being trustworthy.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "agonist/errors.hpp"
+#include "agonist/fault.hpp"
+
+namespace agonist {
+
+/// The options of an OutputStage. `period` and `torque_limits` are required; the rest have
+/// defaults. Checked by the OutputStage's constructor (ConfigError naming the field and value).
+struct OutputStageOptions {
+  /// The control period T [s] (1 / the rate), finite and > 0.
+  double period = 0.0;
+  /// |tau| limits per joint [N m], finite and > 0 (the model's effort limits).
+  Eigen::VectorXd torque_limits;
+  /// r_max [N m/s]: |tau_k - tau_{k-1}| <= r_max T per joint. libfranka refuses more than 1000.
+  double max_torque_rate = 1000.0;
+  /// N_stale: safe mode after this many consecutive ticks without a new state sequence number;
+  /// 0 selects default_stale_ticks(period).
+  long stale_ticks = 0;
+  /// D_safe per joint [N m s/rad] of the safe mode's damping; empty selects
+  /// default_safe_damping(torque_limits).
+  Eigen::VectorXd safe_damping;
+  /// Ramps the first command from zero at the rate limit (else the first command passes).
+  bool soft_start = true;
+  /// The `stalled` status: the largest task error coordinate [m or rad] above this bound...
+  double stall_error = 0.01;
+  /// ...while every joint's |dq| [rad/s] stays below this bound (about 5 sigma of the velocity
+  /// noise: the default is 5 x the hardware plant's 1e-3 rad/s)...
+  double stall_speed = 5e-3;
+  /// ...for this long [s].
+  double stall_time = 0.5;
+};
+
+/// How many ticks each stage acted on since construction (or restart()).
+struct OutputStageCounts {
+  std::uint64_t ticks = 0;
+  /// Ticks with a non-finite torque or state (the non-finite guard).
+  std::uint64_t non_finite = 0;
+  /// Ticks whose state repeated the previous tick's sequence number (a lost packet).
+  std::uint64_t repeated_state = 0;
+  /// Ticks on which the watchdog found the state stale (N_stale repeats or more).
+  std::uint64_t stale = 0;
+  /// Ticks on which at least one joint was saturated at its torque limit.
+  std::uint64_t saturated = 0;
+  /// Ticks on which at least one joint was held to the torque rate limit.
+  std::uint64_t rate_limited = 0;
+  /// Ticks in safe mode.
+  std::uint64_t safe_mode = 0;
+  /// Ticks with the `stalled` status.
+  std::uint64_t stalled = 0;
+};
+
+/// Warnings of the last tick: they latch nothing and change no torque.
+struct OutputStatus {
+  /// The saturation or the rate limiter changed the command this tick.
+  bool limiter_active = false;
+  /// The largest task error stayed above stall_error while every |dq| stayed below
+  /// stall_speed for stall_time.
+  bool stalled = false;
+};
+
+/// The last stage of a control tick, in this order (docs/theory.md, "The output stage"):
+/// 1. the non-finite guard (a non-finite torque or state: safe mode);
+/// 2. the stale-state watchdog (the sequence number repeated for N_stale ticks: safe mode);
+/// 3. saturation at the joint torque limits;
+/// 4. the torque rate limiter |tau_k - tau_{k-1}| <= r_max T, the first command ramped from zero.
+/// Safe mode, latched with its reason until reset(), commands tau = hold - D_safe dq while dq is
+/// fresh and finite (hold = g(q) when the controller has a model, else 0), and otherwise the
+/// last command ramped to zero; both go through stages 3 and 4. apply() is noexcept, allocates
+/// nothing and always returns a finite torque within the limits.
+class OutputStage {
+ public:
+  /// The fewest ticks the default watchdog waits: a 20 % random packet loss repeats a state n
+  /// times in a row with probability 0.2^n per tick, 1e-7 for n = 10 but 1.6e-3 for n = 4.
+  static constexpr long kMinimumStaleTicks = 10;
+  /// The state age [s] the default watchdog tolerates.
+  static constexpr double kStaleTime = 0.010;
+  /// D_safe = this time [s] x the torque limit: the safe damping reaches the limit at 10 rad/s.
+  static constexpr double kSafeDampingTime = 0.1;
+
+  /// ceil(10 ms / T) ticks, but at least kMinimumStaleTicks (at 1 kHz 10 ticks; at 333 Hz,
+  /// where 10 ms is 3.3 ticks and 20 % loss would trip 4 ticks within a second, 10 ticks = 30 ms).
+  static long default_stale_ticks(double period) noexcept {
+    const double ticks = std::ceil(kStaleTime / period - 1e-9);
+    return std::max(kMinimumStaleTicks, static_cast<long>(ticks));
+  }
+
+  static Eigen::VectorXd default_safe_damping(const Eigen::VectorXd& torque_limits) {
+    return kSafeDampingTime * torque_limits;
+  }
+
+  explicit OutputStage(const OutputStageOptions& options) : options_(options) {
+    const std::string owner = "OutputStage";
+    require_positive(owner, "period [s]", options_.period);
+    const Eigen::Index n = options_.torque_limits.size();
+    if (n == 0) throw ConfigError(owner + ": torque_limits [N m] must have one entry per joint, got none");
+    for (Eigen::Index i = 0; i < n; ++i) require_positive(owner, indexed("torque_limits", i, "N m"), options_.torque_limits[i]);
+    require_positive(owner, "max_torque_rate [N m/s]", options_.max_torque_rate);
+    if (options_.stale_ticks < 0)
+      detail::throw_config_error(owner, "stale_ticks", ">= 1 (or 0 for the default)", static_cast<double>(options_.stale_ticks));
+    if (options_.stale_ticks == 0) options_.stale_ticks = default_stale_ticks(options_.period);
+    if (options_.safe_damping.size() == 0) options_.safe_damping = default_safe_damping(options_.torque_limits);
+    if (options_.safe_damping.size() != n) detail::throw_size_error(owner, "safe_damping [N m s/rad]", n, options_.safe_damping.size());
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double damping = options_.safe_damping[i];
+      if (!std::isfinite(damping) || damping < 0.0)
+        detail::throw_config_error(owner, indexed("safe_damping", i, "N m s/rad"), "finite and >= 0", damping);
+    }
+    if (std::isnan(options_.stall_error) || options_.stall_error <= 0.0)
+      detail::throw_config_error(owner, "stall_error [m or rad]", "> 0 (inf disables the status)", options_.stall_error);
+    if (!std::isfinite(options_.stall_speed) || options_.stall_speed < 0.0)
+      detail::throw_config_error(owner, "stall_speed [rad/s]", "finite and >= 0", options_.stall_speed);
+    require_positive(owner, "stall_time [s]", options_.stall_time);
+    max_step_ = options_.max_torque_rate * options_.period;
+    stall_ticks_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(options_.stall_time / options_.period - 1e-9)));
+    command_ = target_ = Eigen::VectorXd::Zero(n);
+  }
+
+  /// One tick: the command [N m] for the composed `torque` [N m], this tick's measured
+  /// `velocity` dq [rad/s] and state `sequence` number, the `hold_torque` [N m] the safe mode
+  /// adds to its damping (g(q), or zero), the fault the controller found this tick (`upstream`,
+  /// none when healthy; a non_finite_input or size_mismatch also marks the state unusable), and
+  /// the largest task error coordinate [m or rad] for the stall monitor (NaN: none watched).
+  const Eigen::VectorXd& apply(const Eigen::Ref<const Eigen::VectorXd>& torque,
+                               const Eigen::Ref<const Eigen::VectorXd>& velocity, std::uint64_t sequence,
+                               const Eigen::Ref<const Eigen::VectorXd>& hold_torque,
+                               FaultReason upstream = FaultReason::none,
+                               double task_error = std::numeric_limits<double>::quiet_NaN()) noexcept {
+    ++counts_.ticks;
+    FaultReason found = upstream;
+    const Eigen::Index n = joints();
+    const bool sizes_match = torque.size() == n && velocity.size() == n && hold_torque.size() == n;
+    bool state_usable = sizes_match && upstream != FaultReason::non_finite_input && upstream != FaultReason::size_mismatch;
+    bool non_finite = upstream == FaultReason::non_finite_input || upstream == FaultReason::non_finite_output;
+    if (!sizes_match) {
+      keep_first(found, FaultReason::size_mismatch);
+    } else {
+      if (!velocity.allFinite() || !hold_torque.allFinite()) {
+        keep_first(found, FaultReason::non_finite_input);
+        state_usable = false;
+        non_finite = true;
+      }
+      if (!torque.allFinite()) {
+        keep_first(found, FaultReason::non_finite_output);
+        non_finite = true;
+      }
+    }
+    counts_.non_finite += non_finite;
+
+    const bool repeated = has_sequence_ && sequence == last_sequence_;
+    stale_run_ = repeated ? stale_run_ + 1 : 0;
+    has_sequence_ = true;
+    last_sequence_ = sequence;
+    counts_.repeated_state += repeated;
+    if (stale_run_ >= options_.stale_ticks) {
+      ++counts_.stale;
+      keep_first(found, FaultReason::stale_state);
+      state_usable = false;
+    }
+    if (fault_ == FaultReason::none) fault_ = found;
+
+    if (fault_ == FaultReason::none) {
+      target_ = torque;
+    } else if (state_usable) {
+      target_ = hold_torque - options_.safe_damping.cwiseProduct(velocity);
+    } else {
+      target_.setZero();
+    }
+    counts_.safe_mode += fault_ != FaultReason::none;
+
+    const bool saturated = saturate();
+    const bool rate_limited = limit_rate();
+    counts_.saturated += saturated;
+    counts_.rate_limited += rate_limited;
+    status_.limiter_active = saturated || rate_limited;
+    monitor_stall(sizes_match && state_usable, velocity, task_error);
+    return command_;
+  }
+
+  /// Clears the latched fault and the watchdog's and the stall monitor's memory; the rate
+  /// limiter goes on from the last command (no jump).
+  void reset() noexcept {
+    fault_ = FaultReason::none;
+    has_sequence_ = false;
+    stale_run_ = 0;
+    stall_run_ = 0;
+    status_ = OutputStatus{};
+  }
+  /// reset(), and back to the state at construction: the next command is soft-started again
+  /// and the counts restart from zero.
+  void restart() noexcept {
+    reset();
+    command_.setZero();
+    started_ = false;
+    counts_ = OutputStageCounts{};
+  }
+
+  /// The first fault since the last reset (none while healthy): it holds the safe mode.
+  FaultReason fault() const noexcept { return fault_; }
+  bool safe_mode() const noexcept { return fault_ != FaultReason::none; }
+  const OutputStatus& status() const noexcept { return status_; }
+  const OutputStageCounts& counts() const noexcept { return counts_; }
+  /// The last command [N m].
+  const Eigen::VectorXd& command() const noexcept { return command_; }
+  /// The options with their defaults filled in (stale_ticks, safe_damping).
+  const OutputStageOptions& options() const noexcept { return options_; }
+  Eigen::Index joints() const noexcept { return command_.size(); }
+  /// r_max T [N m]: the largest change of a joint's command in one tick.
+  double max_step() const noexcept { return max_step_; }
+
+ private:
+  static void require_positive(const std::string& owner, const std::string& field, double value) {
+    if (!std::isfinite(value) || value <= 0.0) detail::throw_config_error(owner, field, "finite and > 0", value);
+  }
+  static std::string indexed(const char* field, Eigen::Index i, const char* unit) {
+    return std::string(field) + "[" + std::to_string(i) + "] [" + unit + "]";
+  }
+  static void keep_first(FaultReason& found, FaultReason reason) noexcept {
+    if (found == FaultReason::none) found = reason;
+  }
+
+  bool saturate() noexcept {
+    bool acted = false;
+    for (Eigen::Index i = 0; i < joints(); ++i) {
+      const double limit = options_.torque_limits[i];
+      const double clamped = std::clamp(target_[i], -limit, limit);
+      acted = acted || clamped != target_[i];
+      target_[i] = clamped;
+    }
+    return acted;
+  }
+
+  bool limit_rate() noexcept {
+    if (!started_) {
+      started_ = true;
+      if (!options_.soft_start) {
+        command_ = target_;
+        return false;
+      }
+    }
+    bool acted = false;
+    for (Eigen::Index i = 0; i < joints(); ++i) {
+      const double change = target_[i] - command_[i];
+      if (std::abs(change) <= max_step_) {
+        command_[i] = target_[i];
+      } else {
+        command_[i] += std::copysign(max_step_, change);
+        acted = true;
+      }
+    }
+    return acted;
+  }
+
+  void monitor_stall(bool velocity_usable, const Eigen::Ref<const Eigen::VectorXd>& velocity, double task_error) noexcept {
+    const bool still = velocity_usable && velocity.cwiseAbs().maxCoeff() < options_.stall_speed;
+    const bool far = std::isfinite(task_error) && task_error > options_.stall_error;
+    stall_run_ = (fault_ == FaultReason::none && still && far) ? stall_run_ + 1 : 0;
+    status_.stalled = stall_run_ >= stall_ticks_;
+    counts_.stalled += status_.stalled;
+  }
+
+  OutputStageOptions options_;
+  double max_step_ = 0.0;
+  std::uint64_t stall_ticks_ = 1;
+  Eigen::VectorXd command_, target_;
+  FaultReason fault_ = FaultReason::none;
+  OutputStatus status_;
+  OutputStageCounts counts_;
+  bool started_ = false;
+  bool has_sequence_ = false;
+  std::uint64_t last_sequence_ = 0;
+  long stale_run_ = 0;
+  std::uint64_t stall_run_ = 0;
+};
+
+}  // namespace agonist
