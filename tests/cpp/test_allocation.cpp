@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "agonist/agonist.hpp"
+#include "agonist/model/joint_limit_barrier.hpp"
 #include "tree_fixture.hpp"
 
 namespace {
@@ -222,6 +223,45 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
     EXPECT_EQ(mallocs.load() - mallocs_before, 0) << "Eigen's or Pinocchio's buffers";
   }
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(Allocation, TheOutputStageDoesNotAllocate) {
+  agonist::testing::TreeFixture f;
+  using agonist::NodePtr;
+  agonist::OutputStageOptions options;
+  options.period = 1e-3;
+  options.torque_limits = Eigen::VectorXd::Constant(7, 50.0);
+  auto superposition = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints}, true);
+  auto barrier = std::make_shared<agonist::JointLimitBarrier>(*f.model, 0.1, Eigen::VectorXd::Constant(7, 100.0));
+  auto with_barrier = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, barrier}, false);
+  agonist::Controller controller(f.model, superposition, options), barrier_controller(f.model, with_barrier, options);
+  agonist::OutputStage stage(options);
+  agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7)), bad = state, short_state = state;
+  bad.q[1] = std::nan("");
+  short_state.dq.resize(5);
+  const Eigen::VectorXd hold = Eigen::VectorXd::Constant(7, 2.0), short_torque = Eigen::VectorXd::Zero(3);
+  Eigen::VectorXd torque = Eigen::VectorXd::Constant(7, 80.0);
+  const double lower = f.model->lower_limits()[3];
+  double sink = 0.0;
+  const long before = allocations.load(), mallocs_before = mallocs.load();
+  for (int k = 0; k < 200; ++k) {
+    state.q[3] = lower + 0.05 * (1.0 + std::sin(0.1 * k));  // inside the barrier's margin
+    state.dq[3] = 0.5 * std::cos(0.1 * k);
+    state.sequence = k % 40 < 25 ? static_cast<std::uint64_t>(k) : 0;  // fresh, then frozen
+    torque[2] = k % 7 == 0 ? std::nan("") : 10.0 * std::sin(0.3 * k);
+    sink += controller.torque(state).sum() + controller.telemetry().sum() + barrier_controller.torque(state).sum();
+    sink += controller.torque(bad).sum() + controller.torque(short_state).sum();
+    sink += stage.apply(torque, state.dq, state.sequence, hold, agonist::FaultReason::none, 0.2).sum();
+    sink += stage.apply(short_torque, state.dq, state.sequence, hold).sum();
+    if (k % 50 == 49) controller.reset();
+    if (k == 99) stage.restart();
+  }
+  EXPECT_EQ(allocations.load() - before, 0);
+  if (counts_mallocs) {
+    EXPECT_EQ(mallocs.load() - mallocs_before, 0) << "Eigen's buffers";
+  }
+  EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_GT(stage.counts().safe_mode, 0U);
 }
 
 TEST(Allocation, CounterSeesAllocations) {

@@ -2,8 +2,11 @@
 // fault checks and the telemetry, in one noexcept, allocation-free call.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -11,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "agonist/model/compositions.hpp"
+#include "agonist/output_stage.hpp"
 
 namespace agonist {
 
@@ -40,6 +44,12 @@ struct TelemetrySlot {
 /// - a fault latches until reset(): the first reason found is kept.
 /// The telemetry of every task lands in one preallocated vector per tick (telemetry()), laid
 /// out by telemetry_layout().
+///
+/// With an output stage (docs/theory.md, "The output stage") the composed torque goes through
+/// it instead: a fault of the controller, a non-finite input or a stale state sequence puts it
+/// in its latched safe mode (damping + g(q) when the tree compensates gravity, or a ramp to zero
+/// when the state is unusable), and every command is saturated and rate limited. Its statuses
+/// (limiter_active, stalled over the frame tasks' errors) and safe mode are then telemetry too.
 class Controller {
  public:
   Controller(std::shared_ptr<RobotModel> model, NodePtr root) : model_(std::move(model)), root_(std::move(root)) {
@@ -67,31 +77,53 @@ class Controller {
     telemetry_ = Eigen::VectorXd::Zero(offset);
   }
 
+  /// A controller whose output goes through an output stage built from `output_stage` (its
+  /// torque_limits must have one entry per joint).
+  Controller(std::shared_ptr<RobotModel> model, NodePtr root, const OutputStageOptions& output_stage)
+      : Controller(std::move(model), std::move(root)) {
+    stage_.emplace(output_stage);
+    if (stage_->joints() != model_->nv())
+      detail::throw_size_error("Controller", "output_stage torque_limits", model_->nv(), stage_->joints());
+    std::vector<const Node*> nodes;
+    root_->telemetry_nodes(nodes);
+    for (const Node* node : nodes)
+      if (const auto* frame_task = dynamic_cast<const FrameTask*>(node)) watched_.push_back(frame_task);
+    output_offset_ = telemetry_.size();
+    layout_.push_back({"output.safe_mode", output_offset_, 1, true, true});
+    layout_.push_back({"output.limiter_active", output_offset_ + 1, 1, true, true});
+    layout_.push_back({"output.stalled", output_offset_ + 2, 1, true, true});
+    layout_.push_back({"output.fault_reason", output_offset_ + 3, 1, false, true});  // the FaultReason's value
+    telemetry_ = Eigen::VectorXd::Zero(output_offset_ + 4);
+  }
+
   /// One tick: the joint torque [N m], always finite.
   const Eigen::VectorXd& torque(const RobotState& state) noexcept {
-    if (state.q.size() != model_->nq() || state.dq.size() != model_->nv()) return fail(FaultReason::size_mismatch);
-    if (!state.q.allFinite() || !state.dq.allFinite() || (state.has_force && !std::isfinite(state.force)))
-      return fail(FaultReason::non_finite_input);
-    model_->update(state.q, state.dq);
-    const TickContext context{*model_, state.force, state.has_force};
-    root_->update(context);
-    write_telemetry();
-    if (const FaultReason reason = root_->fault(); reason != FaultReason::none) return fail(reason);
-    if (!root_->torque().allFinite()) return fail(FaultReason::non_finite_output);
-    if (compensates_gravity_) safe_torque_ = model_->gravity();
+    const FaultReason reason = compose(state);
+    if (fault_ == FaultReason::none) fault_ = reason;
+    if (stage_) return torque_ = stage_output(state, reason);
     if (fault_ != FaultReason::none) return torque_ = safe_torque_;
     return torque_ = root_->torque();
   }
 
-  /// The latched fault reason (none while healthy).
-  FaultReason fault() const noexcept { return fault_; }
-  /// Clears the fault and resets every law's state.
+  /// The latched fault reason (none while healthy); with an output stage, the stage's (the
+  /// first of the controller's faults and the stage's own).
+  FaultReason fault() const noexcept { return stage_ ? stage_->fault() : fault_; }
+  /// Clears the fault and resets every law's state (and the output stage's fault and watchdog).
   void reset() noexcept {
-    fault_ = FaultReason::none;
+    clear_fault();
     root_->reset();
   }
   /// Clears the latched reason only (the laws keep their state).
-  void clear_fault() noexcept { fault_ = FaultReason::none; }
+  void clear_fault() noexcept {
+    fault_ = FaultReason::none;
+    if (stage_) stage_->reset();
+  }
+  /// The output stage, or nullptr when the controller has none.
+  const OutputStage* output_stage() const noexcept { return stage_ ? &*stage_ : nullptr; }
+  /// Restarts the output stage (soft start again, counts from zero); no effect without one.
+  void restart_output_stage() noexcept {
+    if (stage_) stage_->restart();
+  }
   /// The torque of the last tick.
   const Eigen::VectorXd& last_torque() const noexcept { return torque_; }
   double stored_energy() const noexcept { return root_->stored_energy(); }
@@ -118,9 +150,35 @@ class Controller {
     for (const Writer& writer : writers_) writer.node->write_telemetry(telemetry_.data() + writer.offset);
   }
 
-  const Eigen::VectorXd& fail(FaultReason reason) noexcept {
-    if (fault_ == FaultReason::none) fault_ = reason;
-    return torque_ = safe_torque_;
+  /// Updates the model and ticks the tree; returns this tick's fault (none when the tree's
+  /// torque is good). The safe output g(q) is kept from the last good tick (with an output
+  /// stage, from every tick whose model update succeeded: its safe mode holds the arm there).
+  FaultReason compose(const RobotState& state) noexcept {
+    if (state.q.size() != model_->nq() || state.dq.size() != model_->nv()) return FaultReason::size_mismatch;
+    if (!state.q.allFinite() || !state.dq.allFinite() || (state.has_force && !std::isfinite(state.force)))
+      return FaultReason::non_finite_input;
+    model_->update(state.q, state.dq);
+    if (stage_ && compensates_gravity_) safe_torque_ = model_->gravity();
+    const TickContext context{*model_, state.force, state.has_force};
+    root_->update(context);
+    write_telemetry();
+    if (const FaultReason reason = root_->fault(); reason != FaultReason::none) return reason;
+    if (!root_->torque().allFinite()) return FaultReason::non_finite_output;
+    if (compensates_gravity_) safe_torque_ = model_->gravity();
+    return FaultReason::none;
+  }
+
+  const Eigen::VectorXd& stage_output(const RobotState& state, FaultReason reason) noexcept {
+    double task_error = watched_.empty() ? std::numeric_limits<double>::quiet_NaN() : 0.0;
+    if (reason == FaultReason::none)
+      for (const FrameTask* task : watched_) task_error = std::max(task_error, task->error().cwiseAbs().maxCoeff());
+    const Eigen::VectorXd& command =
+        stage_->apply(root_->torque(), state.dq, state.sequence, safe_torque_, reason, task_error);
+    telemetry_[output_offset_] = stage_->safe_mode() ? 1.0 : 0.0;
+    telemetry_[output_offset_ + 1] = stage_->status().limiter_active ? 1.0 : 0.0;
+    telemetry_[output_offset_ + 2] = stage_->status().stalled ? 1.0 : 0.0;
+    telemetry_[output_offset_ + 3] = static_cast<double>(stage_->fault());
+    return command;
   }
 
   std::shared_ptr<RobotModel> model_;
@@ -130,6 +188,9 @@ class Controller {
   Eigen::VectorXd torque_, safe_torque_, telemetry_;
   std::vector<TelemetrySlot> layout_;
   std::vector<Writer> writers_;
+  std::optional<OutputStage> stage_;
+  std::vector<const FrameTask*> watched_;
+  Eigen::Index output_offset_ = 0;
 };
 
 }  // namespace agonist
