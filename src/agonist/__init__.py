@@ -56,8 +56,8 @@ from agonist._core import (
 )
 from agonist import models
 from agonist.robot import Robot
-from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointTask, Task,
-                             NullspaceProjection, Superposition)
+from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointLimitBarrier,
+                             JointTask, NullspaceProjection, OutputStage, Superposition, Task)
 
 __all__ = [
     "ConfigError",
@@ -75,11 +75,13 @@ __all__ = [
     "FrameTask",
     "HapticExploration",
     "Hierarchy",
+    "JointLimitBarrier",
     "JointTask",
     "Linear",
     "LinearImpedance",
     "NullspaceProjection",
     "NullspaceProjector",
+    "OutputStage",
     "Profile",
     "Robot",
     "Sigmoid",

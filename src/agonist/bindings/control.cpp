@@ -251,6 +251,10 @@ void bind_control(nb::module_& m) {
                          "ticks the tree and returns the torque [N m], or the safe output (g(q) of the last\n"
                          "good tick when the tree compensates gravity, else 0) with a latched fault_reason.")
       .def(nb::init<std::shared_ptr<RobotModel>, NodePtr>(), "model"_a, "root"_a)
+      .def("__init__", [](Controller* self, std::shared_ptr<RobotModel> model, NodePtr root, const OutputStage& stage) {
+             new (self) Controller(std::move(model), std::move(root), stage.options());
+           }, "model"_a, "root"_a, "output_stage"_a,
+           "A controller whose output goes through a new output stage with the options of `output_stage`.")
       .def_static("_borrowing", [](std::shared_ptr<RobotModel> model, Node& root) {
              return Controller(std::move(model), NodePtr(NodePtr(), &root));
            }, "model"_a, "root"_a,
@@ -263,6 +267,17 @@ void bind_control(nb::module_& m) {
            "One tick: q [rad], dq [rad/s], the force reading (None when the world has none) and the\n"
            "state's sequence number. Returns the joint torque [N m]; always finite.")
       .def_prop_ro("fault_reason", &Controller::fault)
+      .def_prop_ro("has_output_stage", [](const Controller& c) { return c.output_stage() != nullptr; })
+      .def_prop_ro("output_stage_counts", [](const Controller& c) -> std::optional<OutputStageCounts> {
+             if (c.output_stage() == nullptr) return std::nullopt;
+             return c.output_stage()->counts();
+           }, "How many ticks each stage of the output stage acted on (None without one).")
+      .def_prop_ro("output_status", [](const Controller& c) -> std::optional<OutputStatus> {
+             if (c.output_stage() == nullptr) return std::nullopt;
+             return c.output_stage()->status();
+           }, "The output stage's warnings of the last tick (None without one).")
+      .def("restart_output_stage", &Controller::restart_output_stage,
+           "A new soft start and counts from zero (no effect without an output stage).")
       .def("reset", &Controller::reset, "Clears the fault and resets every law.")
       .def("clear_fault", &Controller::clear_fault, "Clears the latched reason only.")
       .def_prop_ro("stored_energy", &Controller::stored_energy)

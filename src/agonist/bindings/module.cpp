@@ -12,6 +12,8 @@ void bind_pose(nb::module_& m);
 void bind_robot_model(nb::module_& m);
 void bind_posture(nb::module_& m);
 void bind_control(nb::module_& m);
+void bind_output_stage(nb::module_& m);
+void bind_joint_limit_barrier(nb::module_& m);
 }  // namespace agonist::bindings
 
 NB_MODULE(_core, m) {
@@ -31,4 +33,6 @@ NB_MODULE(_core, m) {
   bind_robot_model(m);
   bind_posture(m);
   bind_control(m);
+  bind_output_stage(m);
+  bind_joint_limit_barrier(m);
 }

@@ -4,7 +4,9 @@ per-tick root controller, all nodes of the C++ control tree."""
 from agonist.control.composition import GravityCompensation, Hierarchy, NullspaceProjection, Superposition, WEIGHTINGS
 from agonist.control.controller import Controller
 from agonist.control.force import ForceFeedback
+from agonist.control.joint_limits import JointLimitBarrier
+from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
 
-__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy", "JointTask",
-           "NullspaceProjection", "Superposition", "Task", "WEIGHTINGS"]
+__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy",
+           "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task", "WEIGHTINGS"]

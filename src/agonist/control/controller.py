@@ -15,6 +15,7 @@ import numpy as np
 
 from agonist import _core
 from agonist._core import ConfigError, FaultReason
+from agonist.control.output_stage import OutputStage, counts_dict, status_dict
 from agonist.robot import as_vector
 from agonist.telemetry import split_telemetry
 
@@ -32,13 +33,16 @@ class Controller:
 
     Args:
         root: the tree's root; every part must be built on the same Robot.
+        output_stage: an :class:`~agonist.OutputStage` (its options) to pass every command
+            through: saturation, the torque rate limit, the stale-state watchdog and the latched
+            safe mode. Without one the torque is the composition's, as in the papers.
 
     ``torque(q, dq, force=None, sequence=0)`` returns the joint torque [N m]. A task without a
     target or a force feedback without a force reading raise ConfigError (a programming error,
     not a fault of the robot); every other failure is a latched ``fault_reason``.
     """
 
-    def __init__(self, root, _borrowed: bool = False):
+    def __init__(self, root, output_stage: Optional[OutputStage] = None, _borrowed: bool = False):
         self.root = None if _borrowed else root
         self.robot = root.robot
         self._nodes = _nodes(root)
@@ -46,8 +50,17 @@ class Controller:
             if getattr(node, "robot", self.robot) is not self.robot:
                 raise ConfigError("Controller: every task must use the same Robot")
         self._python_tasks = [node for node in self._nodes if isinstance(node, _core.PythonTask)]
-        make = _core.Controller._borrowing if _borrowed else _core.Controller
-        self._tick = make(self.robot.model, root)
+        if output_stage is not None and not isinstance(output_stage, OutputStage):
+            raise ConfigError(f"Controller: output_stage must be an OutputStage, got {type(output_stage).__name__}")
+        if output_stage is not None and _borrowed:
+            raise ConfigError("Controller: a borrowing controller takes no output stage")
+        self.output_stage = output_stage
+        if output_stage is not None:
+            self._tick = _core.Controller(self.robot.model, root, output_stage.build(self.robot))
+        elif _borrowed:
+            self._tick = _core.Controller._borrowing(self.robot.model, root)
+        else:
+            self._tick = _core.Controller(self.robot.model, root)
         self._layout = [tuple(slot) for slot in self._tick.telemetry_layout]
 
     def torque(self, q, dq, force: Optional[float] = None, sequence: int = 0) -> np.ndarray:
@@ -94,8 +107,29 @@ class Controller:
         return self._tick.fault_reason != FaultReason.none
 
     def reset(self) -> None:
-        """Clears the fault and resets every law's state."""
+        """Clears the fault (and the output stage's safe mode) and resets every law's state."""
         self._tick.reset()
+
+    def restart_output_stage(self) -> None:
+        """The output stage starts over: a new soft start and counts from zero."""
+        self._tick.restart_output_stage()
+
+    @property
+    def output_stage_counts(self) -> Optional[dict]:
+        """How many ticks each stage of the output stage acted on (``ticks``, ``non_finite``,
+        ``repeated_state``, ``stale``, ``saturated``, ``rate_limited``, ``safe_mode``,
+        ``stalled``); None without an output stage. A limiter that acts often hides a bad law."""
+        counts = self._tick.output_stage_counts
+        return None if counts is None else counts_dict(counts)
+
+    @property
+    def status(self) -> Optional[dict]:
+        """The warnings of the last tick, which latch nothing: ``limiter_active`` (the saturation
+        or the rate limiter acted) and ``stalled`` (a frame task's error above stall_error with
+        every |dq| below stall_speed for stall_time); None without an output stage. Both are
+        also in the telemetry (``output.limiter_active``, ``output.stalled``)."""
+        status = self._tick.output_status
+        return None if status is None else status_dict(status)
 
     @property
     def stored_energy(self) -> float:

@@ -1,0 +1,67 @@
+"""The joint-limit barrier: a passive joint task that acts only near the joints' position limits.
+
+Within a margin delta of a limit, at a distance d < delta, it is a spring with the potential
+V = k (delta - d)^2 / 2 pushing away from the limit, with a damper that grows from zero at the
+margin to b at the limit; elsewhere its torque is zero. It stores energy like any task (the sum
+of V) and any composition takes it. See docs/theory.md, "The joint-limit barrier".
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agonist import _core
+from agonist._core import ConfigError
+from agonist.robot import Robot, as_vector
+from agonist.telemetry import split_telemetry
+
+
+class JointLimitBarrier(_core.JointLimitBarrier):
+    """A barrier on every joint of ``robot`` that has finite position limits.
+
+    Args:
+        robot: the controller's model (its position limits and torque limits).
+        margin: delta [rad], the distance from a limit at which the barrier starts acting.
+        stiffness: k per joint [N m/rad] (a scalar applies to all); default 0.2 tau_max / delta,
+            so that at the limit the barrier gives 20 % of the joint's torque limit.
+        damping: b per joint at the limit [N m s/rad]; default 0.05 s x k.
+        name: the task's name in traces.
+    """
+
+    def __init__(self, robot: Robot, margin: float = 0.1, stiffness=None, damping=None, name: str = "joint_limits"):
+        owner = "JointLimitBarrier"
+        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not math.isfinite(margin) or margin <= 0:
+            raise ConfigError(f"{owner}: margin [rad] must be a finite number > 0, got {margin!r}")
+        if stiffness is None:
+            limits = robot.torque_limits
+            if not np.all(np.isfinite(limits)):
+                raise ConfigError(f"{owner}: the robot's torque limits are not all finite ({limits.tolist()}): "
+                                  f"pass stiffness=...")
+            stiffness = _core.JointLimitBarrier.default_stiffness(limits, float(margin))
+        stiffness = self._per_joint(stiffness, robot.nv, "stiffness")
+        damping = None if damping is None else self._per_joint(damping, robot.nv, "damping")
+        super().__init__(robot.model, float(margin), stiffness, damping, name)
+        self.robot = robot
+
+    @staticmethod
+    def _per_joint(values, nv: int, field: str) -> np.ndarray:
+        array = np.asarray(values, dtype=float)
+        return np.full(nv, float(array)) if array.ndim == 0 else as_vector(array, nv, "JointLimitBarrier", field)
+
+    @property
+    def fault(self) -> bool:
+        return self.fault_reason != _core.FaultReason.none
+
+    def torque(self) -> np.ndarray:
+        """The barrier's torque [N m] at the robot's current state (after robot.update)."""
+        return self.tick(self.robot.model)
+
+    def telemetry(self) -> dict:
+        """distance (to the nearer limit [rad]), active (inside the margin) and energy [J]."""
+        layout, values = self.own_telemetry()
+        return split_telemetry(values, layout)
+
+    def __repr__(self) -> str:
+        return f"JointLimitBarrier(margin={self.margin:g}, name='{self.name}')"

@@ -1,0 +1,101 @@
+"""The output stage: what stands between a controller and a real torque interface.
+
+A torque interface refuses commands that are not finite, beyond the joint torque limits, or that
+change faster than it allows (libfranka: 1000 N m/s per joint), and it stops when the controller
+stops answering. The :class:`OutputStage` runs after the composition, in C++, in this order: the
+non-finite guard, the stale-state watchdog, saturation at the torque limits, and the torque rate
+limiter with a soft start. Any fault puts it in a latched safe mode (joint damping plus g(q)
+while the state is fresh and finite, else the last command ramped to zero) until ``reset()``.
+See docs/theory.md, "The output stage".
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+from typing import Optional
+
+import numpy as np
+
+from agonist import _core
+from agonist._core import ConfigError
+from agonist.robot import Robot, as_vector
+
+#: The fields of :attr:`Controller.output_stage_counts`, in order.
+COUNT_FIELDS = ("ticks", "non_finite", "repeated_state", "stale", "saturated", "rate_limited", "safe_mode", "stalled")
+#: The fields of :attr:`Controller.status`.
+STATUS_FIELDS = ("limiter_active", "stalled")
+
+
+def counts_dict(counts) -> dict:
+    """An ``OutputStageCounts`` as a dict of ints."""
+    return {field: int(getattr(counts, field)) for field in COUNT_FIELDS}
+
+
+def status_dict(status) -> dict:
+    """An ``OutputStatus`` as a dict of bools."""
+    return {field: bool(getattr(status, field)) for field in STATUS_FIELDS}
+
+
+class OutputStage:
+    """The options of an output stage; a :class:`~agonist.Controller` given one builds its own.
+
+    Args:
+        rate_hz: the control rate [Hz] (T = 1 / rate_hz).
+        torque_limits: |tau| limits per joint [N m]; default the robot's ``torque_limits``.
+        max_torque_rate: r_max [N m/s]; |tau_k - tau_{k-1}| <= r_max T (libfranka's 1000).
+        stale_ticks: N_stale, the ticks without a new state sequence number before safe mode;
+            default ceil(10 ms / T), at least 10 (fewer would trip by chance under 20 % loss).
+        safe_damping: D_safe per joint [N m s/rad]; default 0.1 s x the torque limits.
+        soft_start: ramp the first command from zero at the rate limit.
+        stall_error: the ``stalled`` status's bound on the frame tasks' largest error coordinate
+            [m or rad].
+        stall_speed: its bound on every |dq| [rad/s] (about 5 sigma of the velocity noise).
+        stall_time: how long both must hold [s].
+    """
+
+    def __init__(self, rate_hz: float, torque_limits=None, max_torque_rate: float = 1000.0,
+                 stale_ticks: Optional[int] = None, safe_damping=None, soft_start: bool = True,
+                 stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5):
+        owner = "OutputStage"
+        if isinstance(rate_hz, bool) or not isinstance(rate_hz, Real) or not math.isfinite(rate_hz) or rate_hz <= 0:
+            raise ConfigError(f"{owner}: rate_hz [Hz] must be a finite number > 0, got {rate_hz!r}")
+        if stale_ticks is not None and (isinstance(stale_ticks, bool) or not isinstance(stale_ticks, (int, np.integer))
+                                        or stale_ticks < 1):
+            raise ConfigError(f"{owner}: stale_ticks must be an integer >= 1 (or None for the default), "
+                              f"got {stale_ticks!r}")
+        self.rate_hz = float(rate_hz)
+        self.torque_limits = None if torque_limits is None else np.asarray(torque_limits, dtype=float).reshape(-1)
+        self.safe_damping = None if safe_damping is None else np.asarray(safe_damping, dtype=float).reshape(-1)
+        self.max_torque_rate = float(max_torque_rate)
+        self.stale_ticks = stale_ticks
+        self.soft_start = bool(soft_start)
+        self.stall_error, self.stall_speed, self.stall_time = float(stall_error), float(stall_speed), float(stall_time)
+        if self.torque_limits is not None:
+            self._build(self.torque_limits)
+
+    @property
+    def period(self) -> float:
+        """T [s]."""
+        return 1.0 / self.rate_hz
+
+    def build(self, robot: Robot) -> _core.OutputStage:
+        """The C++ stage for ``robot`` (its torque limits unless torque_limits was given), for a
+        loop that runs the stage itself (``apply(torque, dq, sequence, hold_torque)``)."""
+        if self.torque_limits is not None:
+            return self._build(as_vector(self.torque_limits, robot.nv, "OutputStage", "torque_limits"))
+        limits = robot.torque_limits
+        unlimited = [name for name, limit in zip(robot.model.joint_names, limits) if not math.isfinite(limit)]
+        if unlimited:
+            raise ConfigError(f"OutputStage: torque_limits [N m] must be finite, but the robot has none for "
+                              f"{', '.join(unlimited)}: pass torque_limits=...")
+        return self._build(limits)
+
+    def _build(self, limits: np.ndarray) -> _core.OutputStage:
+        return _core.OutputStage(self.period, limits, self.max_torque_rate, 0 if self.stale_ticks is None else
+                                 int(self.stale_ticks), self.safe_damping, self.soft_start, self.stall_error,
+                                 self.stall_speed, self.stall_time)
+
+    def __repr__(self) -> str:
+        return (f"OutputStage(rate_hz={self.rate_hz:g}, max_torque_rate={self.max_torque_rate:g}, "
+                f"stale_ticks={self.stale_ticks}, soft_start={self.soft_start})")
