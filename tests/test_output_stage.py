@@ -39,7 +39,16 @@ def test_bad_options_are_refused_naming_the_field(robot):
         with pytest.raises(ag.ConfigError, match="stale_ticks"):
             ag.OutputStage(rate_hz=RATE_HZ, stale_ticks=ticks)
     with pytest.raises(ag.ConfigError, match=r"max_torque_rate \[N m/s\] must be finite and > 0, got -1"):
-        ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ, max_torque_rate=-1))
+        ag.OutputStage(rate_hz=RATE_HZ, max_torque_rate=-1)
+    for field in ("max_torque_rate", "stall_error", "stall_speed", "stall_time"):
+        with pytest.raises(ag.ConfigError, match=field):
+            ag.OutputStage(rate_hz=RATE_HZ, **{field: "abc"})
+    with pytest.raises(ag.ConfigError, match="stall_time"):
+        ag.OutputStage(rate_hz=RATE_HZ, stall_time=0.0)
+    with pytest.raises(ag.ConfigError, match=r"safe_damping"):
+        ag.OutputStage(rate_hz=RATE_HZ, safe_damping=["x"])
+    with pytest.raises(ag.ConfigError, match=r"safe_damping \[N m s/rad\] must have 7 entries"):
+        ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ, safe_damping=[1.0, 2.0]))
     with pytest.raises(ag.ConfigError, match=r"torque_limits\[2\]"):
         ag.OutputStage(rate_hz=RATE_HZ, torque_limits=[1, 1, -1, 1, 1, 1, 1])
     with pytest.raises(ag.ConfigError, match="torque_limits must have 7 entries"):
@@ -236,3 +245,5 @@ def test_barrier_composes_and_refuses_bad_parameters(robot):
         ag.JointLimitBarrier(robot, stiffness=[1, 2])
     with pytest.raises(ag.ConfigError, match=r"damping\[0\]"):
         ag.JointLimitBarrier(robot, damping=-1.0)
+    with pytest.raises(ag.ConfigError, match="stiffness"):
+        ag.JointLimitBarrier(robot, stiffness="abc")

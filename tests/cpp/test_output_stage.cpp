@@ -362,6 +362,31 @@ TEST_F(ControllerOutputStage, StalledWhenStillFarFromTheTarget) {
   EXPECT_EQ(controller.fault(), FaultReason::none) << "a status latches nothing";
 }
 
+TEST_F(ControllerOutputStage, RandomStatesGiveBoundedCommands) {
+  agonist::Controller controller(f.model, tree(f), options);
+  std::mt19937_64 random(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), chance(0.0, 1.0);
+  const VectorXd lower = f.model->lower_limits(), upper = f.model->upper_limits();
+  agonist::RobotState state = f.state(f.q0, VectorXd::Zero(7));
+  VectorXd previous = VectorXd::Zero(7);
+  const double step = controller.output_stage()->max_step() * (1.0 + 1e-12);
+  for (int k = 0; k < 20000; ++k) {
+    for (Eigen::Index i = 0; i < 7; ++i) {
+      state.q[i] = 0.5 * (lower[i] + upper[i]) + 0.6 * (upper[i] - lower[i]) * unit(random);
+      state.dq[i] = chance(random) < 0.01 ? kNan : 3.0 * unit(random);
+    }
+    if (chance(random) < 0.01) state.q[random() % 7] = chance(random) < 0.5 ? kInf : kNan;
+    if (chance(random) < 0.8) ++state.sequence;
+    const VectorXd& command = controller.torque(state);
+    ASSERT_TRUE(command.allFinite()) << k;
+    ASSERT_TRUE((command.cwiseAbs().array() <= options.torque_limits.array()).all()) << k;
+    ASSERT_LE((command - previous).cwiseAbs().maxCoeff(), step) << k;
+    previous = command;
+    if (controller.fault() != FaultReason::none && chance(random) < 0.05) controller.reset();
+  }
+  EXPECT_GT(controller.output_stage()->counts().non_finite, 0U);
+}
+
 TEST_F(ControllerOutputStage, RefusesLimitsOfTheWrongSize) {
   options.torque_limits = VectorXd::Ones(6);
   agonist_test::expect_config_error([&] { agonist::Controller controller(f.model, tree(f), options); },

@@ -47,7 +47,10 @@ class JointLimitBarrier(_core.JointLimitBarrier):
 
     @staticmethod
     def _per_joint(values, nv: int, field: str) -> np.ndarray:
-        array = np.asarray(values, dtype=float)
+        try:
+            array = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"JointLimitBarrier: {field} must be numbers, got {values!r}") from None
         return np.full(nv, float(array)) if array.ndim == 0 else as_vector(array, nv, "JointLimitBarrier", field)
 
     @property

@@ -37,6 +37,21 @@ def status_dict(status) -> dict:
     return {field: bool(getattr(status, field)) for field in STATUS_FIELDS}
 
 
+def _number(value, owner: str, field: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ConfigError(f"{owner}: {field} must be a number, got {value!r}")
+    return float(value)
+
+
+def _float_array(values, owner: str, field: str) -> Optional[np.ndarray]:
+    if values is None:
+        return None
+    try:
+        return np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{owner}: {field} must be numbers, got {values!r}") from None
+
+
 class OutputStage:
     """The options of an output stage; a :class:`~agonist.Controller` given one builds its own.
 
@@ -65,14 +80,18 @@ class OutputStage:
             raise ConfigError(f"{owner}: stale_ticks must be an integer >= 1 (or None for the default), "
                               f"got {stale_ticks!r}")
         self.rate_hz = float(rate_hz)
-        self.torque_limits = None if torque_limits is None else np.asarray(torque_limits, dtype=float).reshape(-1)
-        self.safe_damping = None if safe_damping is None else np.asarray(safe_damping, dtype=float).reshape(-1)
-        self.max_torque_rate = float(max_torque_rate)
+        self.torque_limits = _float_array(torque_limits, owner, "torque_limits [N m]")
+        self.safe_damping = _float_array(safe_damping, owner, "safe_damping [N m s/rad]")
+        self.max_torque_rate = _number(max_torque_rate, owner, "max_torque_rate [N m/s]")
         self.stale_ticks = stale_ticks
         self.soft_start = bool(soft_start)
-        self.stall_error, self.stall_speed, self.stall_time = float(stall_error), float(stall_speed), float(stall_time)
-        if self.torque_limits is not None:
-            self._build(self.torque_limits)
+        self.stall_error = _number(stall_error, owner, "stall_error [m or rad]")
+        self.stall_speed = _number(stall_speed, owner, "stall_speed [rad/s]")
+        self.stall_time = _number(stall_time, owner, "stall_time [s]")
+        # The C++ stage checks every field: build one now, on placeholder limits when the robot's
+        # are not known yet, so a bad value is refused here rather than by the Controller.
+        placeholder = np.ones(1 if self.safe_damping is None else self.safe_damping.size)
+        self._build(placeholder if self.torque_limits is None else self.torque_limits)
 
     @property
     def period(self) -> float:
