@@ -25,6 +25,9 @@ enum class FaultReason : std::uint8_t {
   missing_reading,
   /// The state's sequence number did not advance for too long (the output stage's watchdog).
   stale_state,
+  /// The output stage's rate limiter acted on most ticks for a while: the law fights the
+  /// interface's rate limit (a chattering or unstable loop).
+  sustained_rate_limit,
 };
 
 /// The enum's name as text ("none", "non_finite_input", ...).
@@ -39,6 +42,7 @@ constexpr const char* fault_name(FaultReason reason) noexcept {
     case FaultReason::missing_target: return "missing_target";
     case FaultReason::missing_reading: return "missing_reading";
     case FaultReason::stale_state: return "stale_state";
+    case FaultReason::sustained_rate_limit: return "sustained_rate_limit";
   }
   return "unknown";
 }

@@ -41,6 +41,13 @@ struct OutputStageOptions {
   double stall_speed = 5e-3;
   /// ...for this long [s].
   double stall_time = 0.5;
+  /// Sustained rate limiting is a fault: when the share of ticks the rate limiter acted on,
+  /// averaged over about `sustained_limit_time` [s] (an exponential average), exceeds
+  /// `sustained_limit_share`, the law is fighting the interface (a chattering or unstable
+  /// loop, which the limit's lag only feeds): safe mode, reason sustained_rate_limit. The soft
+  /// start's ramp does not count. A share of 1 disables it.
+  double sustained_limit_time = 0.05;
+  double sustained_limit_share = 0.5;
 };
 
 /// How many ticks each stage acted on since construction (or restart()).
@@ -75,7 +82,8 @@ struct OutputStatus {
 /// 1. the non-finite guard (a non-finite torque or state: safe mode);
 /// 2. the stale-state watchdog (the sequence number repeated for N_stale ticks: safe mode);
 /// 3. saturation at the joint torque limits;
-/// 4. the torque rate limiter |tau_k - tau_{k-1}| <= r_max T, the first command ramped from zero.
+/// 4. the torque rate limiter |tau_k - tau_{k-1}| <= r_max T, the first command ramped from zero;
+///    sustained rate limiting (see OutputStageOptions) is a fault.
 /// Safe mode, latched with its reason until reset(), commands tau = hold - D_safe dq while dq is
 /// fresh and finite (hold = g(q) when the controller has a model, else 0), and otherwise the
 /// last command ramped to zero; both go through stages 3 and 4. apply() is noexcept, allocates
@@ -123,7 +131,12 @@ class OutputStage {
     if (!std::isfinite(options_.stall_speed) || options_.stall_speed < 0.0)
       detail::throw_config_error(owner, "stall_speed [rad/s]", "finite and >= 0", options_.stall_speed);
     require_positive(owner, "stall_time [s]", options_.stall_time);
+    require_positive(owner, "sustained_limit_time [s]", options_.sustained_limit_time);
+    if (!(options_.sustained_limit_share > 0.0 && options_.sustained_limit_share <= 1.0))
+      detail::throw_config_error(owner, "sustained_limit_share", "in (0, 1] (1 disables it)",
+                                 options_.sustained_limit_share);
     max_step_ = options_.max_torque_rate * options_.period;
+    share_gain_ = std::min(1.0, options_.period / options_.sustained_limit_time);
     stall_ticks_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(options_.stall_time / options_.period - 1e-9)));
     command_ = target_ = Eigen::VectorXd::Zero(n);
   }
@@ -184,6 +197,7 @@ class OutputStage {
     const bool rate_limited = limit_rate();
     counts_.saturated += saturated;
     counts_.rate_limited += rate_limited;
+    watch_rate_limiting(rate_limited);
     status_.limiter_active = saturated || rate_limited;
     monitor_stall(sizes_match && state_usable, velocity, task_error);
     return command_;
@@ -196,6 +210,7 @@ class OutputStage {
     has_sequence_ = false;
     stale_run_ = 0;
     stall_run_ = 0;
+    rate_limited_share_ = 0.0;
     status_ = OutputStatus{};
   }
   /// reset(), and back to the state at construction: the next command is soft-started again
@@ -204,6 +219,7 @@ class OutputStage {
     reset();
     command_.setZero();
     started_ = false;
+    soft_starting_ = true;
     counts_ = OutputStageCounts{};
   }
 
@@ -263,6 +279,16 @@ class OutputStage {
     return acted;
   }
 
+  /// The exponential average of the rate limiter's activity, after the soft start's ramp; above
+  /// sustained_limit_share it latches sustained_rate_limit (from the next tick on).
+  void watch_rate_limiting(bool rate_limited) noexcept {
+    soft_starting_ = soft_starting_ && options_.soft_start && rate_limited;
+    if (soft_starting_) return;
+    rate_limited_share_ += share_gain_ * ((rate_limited ? 1.0 : 0.0) - rate_limited_share_);
+    if (fault_ == FaultReason::none && rate_limited_share_ > options_.sustained_limit_share)
+      fault_ = FaultReason::sustained_rate_limit;
+  }
+
   void monitor_stall(bool velocity_usable, const Eigen::Ref<const Eigen::VectorXd>& velocity, double task_error) noexcept {
     const bool still = velocity_usable && velocity.cwiseAbs().maxCoeff() < options_.stall_speed;
     const bool far = std::isfinite(task_error) && task_error > options_.stall_error;
@@ -273,6 +299,9 @@ class OutputStage {
 
   OutputStageOptions options_;
   double max_step_ = 0.0;
+  double share_gain_ = 1.0;
+  double rate_limited_share_ = 0.0;
+  bool soft_starting_ = true;
   std::uint64_t stall_ticks_ = 1;
   Eigen::VectorXd command_, target_;
   FaultReason fault_ = FaultReason::none;

@@ -97,7 +97,8 @@ void bind_control(nb::module_& m) {
       .value("projection_fault", FaultReason::projection_fault)
       .value("missing_target", FaultReason::missing_target)
       .value("missing_reading", FaultReason::missing_reading)
-      .value("stale_state", FaultReason::stale_state);
+      .value("stale_state", FaultReason::stale_state)
+      .value("sustained_rate_limit", FaultReason::sustained_rate_limit);
 
   nb::enum_<Weighting>(m, "Weighting", "The weighting W of a nullspace projection (paper 002 Table I).")
       .value("none", Weighting::none, "W^-1 = 0: N = I (a superposition).")

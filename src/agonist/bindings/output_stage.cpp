@@ -29,7 +29,8 @@ void bind_output_stage(nb::module_& m) {
                           "rate limit, with a latched safe mode (docs/theory.md, \"The output stage\").")
       .def("__init__", [](OutputStage* self, double period, const VectorX& torque_limits, double max_torque_rate,
                           long stale_ticks, std::optional<VectorX> safe_damping, bool soft_start, double stall_error,
-                          double stall_speed, double stall_time) {
+                          double stall_speed, double stall_time, double sustained_limit_time,
+                          double sustained_limit_share) {
              OutputStageOptions options;
              options.period = period;
              options.torque_limits = torque_limits;
@@ -40,11 +41,15 @@ void bind_output_stage(nb::module_& m) {
              options.stall_error = stall_error;
              options.stall_speed = stall_speed;
              options.stall_time = stall_time;
+             options.sustained_limit_time = sustained_limit_time;
+             options.sustained_limit_share = sustained_limit_share;
              new (self) OutputStage(options);
            }, "period"_a, "torque_limits"_a, "max_torque_rate"_a = OutputStageOptions{}.max_torque_rate,
            "stale_ticks"_a = 0, "safe_damping"_a = nb::none(), "soft_start"_a = true,
            "stall_error"_a = OutputStageOptions{}.stall_error, "stall_speed"_a = OutputStageOptions{}.stall_speed,
-           "stall_time"_a = OutputStageOptions{}.stall_time)
+           "stall_time"_a = OutputStageOptions{}.stall_time,
+           "sustained_limit_time"_a = OutputStageOptions{}.sustained_limit_time,
+           "sustained_limit_share"_a = OutputStageOptions{}.sustained_limit_share)
       .def("apply", [](OutputStage& stage, const VectorRef& torque, const VectorRef& velocity, std::uint64_t sequence,
                        const VectorRef& hold_torque, FaultReason upstream, double task_error) {
              return VectorX(stage.apply(torque, velocity, sequence, hold_torque, upstream, task_error));
@@ -71,6 +76,9 @@ void bind_output_stage(nb::module_& m) {
       .def_prop_ro("stall_error", [](const OutputStage& s) { return s.options().stall_error; }, "[m or rad].")
       .def_prop_ro("stall_speed", [](const OutputStage& s) { return s.options().stall_speed; }, "[rad/s].")
       .def_prop_ro("stall_time", [](const OutputStage& s) { return s.options().stall_time; }, "[s].")
+      .def_prop_ro("sustained_limit_time", [](const OutputStage& s) { return s.options().sustained_limit_time; },
+                   "[s].")
+      .def_prop_ro("sustained_limit_share", [](const OutputStage& s) { return s.options().sustained_limit_share; })
       .def_static("default_stale_ticks", &OutputStage::default_stale_ticks, "period"_a,
                   "ceil(10 ms / T) ticks, at least 10.");
 }

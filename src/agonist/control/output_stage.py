@@ -67,11 +67,16 @@ class OutputStage:
             [m or rad].
         stall_speed: its bound on every |dq| [rad/s] (about 5 sigma of the velocity noise).
         stall_time: how long both must hold [s].
+        sustained_limit_time, sustained_limit_share: sustained rate limiting is a fault
+            (sustained_rate_limit): the rate limiter's share of the ticks, averaged over about
+            sustained_limit_time [s], above sustained_limit_share (1 disables it); the soft
+            start's ramp does not count.
     """
 
     def __init__(self, rate_hz: float, torque_limits=None, max_torque_rate: float = 1000.0,
                  stale_ticks: Optional[int] = None, safe_damping=None, soft_start: bool = True,
-                 stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5):
+                 stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5,
+                 sustained_limit_time: float = 0.05, sustained_limit_share: float = 0.5):
         owner = "OutputStage"
         if isinstance(rate_hz, bool) or not isinstance(rate_hz, Real) or not math.isfinite(rate_hz) or rate_hz <= 0:
             raise ConfigError(f"{owner}: rate_hz [Hz] must be a finite number > 0, got {rate_hz!r}")
@@ -88,6 +93,8 @@ class OutputStage:
         self.stall_error = _number(stall_error, owner, "stall_error [m or rad]")
         self.stall_speed = _number(stall_speed, owner, "stall_speed [rad/s]")
         self.stall_time = _number(stall_time, owner, "stall_time [s]")
+        self.sustained_limit_time = _number(sustained_limit_time, owner, "sustained_limit_time [s]")
+        self.sustained_limit_share = _number(sustained_limit_share, owner, "sustained_limit_share")
         # The C++ stage checks every field: build one now, on placeholder limits when the robot's
         # are not known yet, so a bad value is refused here rather than by the Controller.
         placeholder = np.ones(1 if self.safe_damping is None else self.safe_damping.size)
@@ -113,7 +120,8 @@ class OutputStage:
     def _build(self, limits: np.ndarray) -> _core.OutputStage:
         return _core.OutputStage(self.period, limits, self.max_torque_rate, 0 if self.stale_ticks is None else
                                  int(self.stale_ticks), self.safe_damping, self.soft_start, self.stall_error,
-                                 self.stall_speed, self.stall_time)
+                                 self.stall_speed, self.stall_time, self.sustained_limit_time,
+                                 self.sustained_limit_share)
 
     def __repr__(self) -> str:
         return (f"OutputStage(rate_hz={self.rate_hz:g}, max_torque_rate={self.max_torque_rate:g}, "

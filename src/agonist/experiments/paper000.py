@@ -6,7 +6,7 @@ the two can be compared. Tracking metrics read the simulator's true state."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -132,8 +132,26 @@ def _obstacles(config: dict) -> list:
     return obstacles
 
 
-def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) -> RuleRun:
-    """One run of the configured experiment with one convergence rule."""
+@dataclass
+class RuleSetup:
+    """One run of one rule before it runs: what ``simulate`` is given (the fault suite changes
+    some of it: the controller's output stage, the sensors, the targets, events)."""
+
+    world: World
+    tasks: dict  # {"end_effector": FrameTask, "elbow": FrameTask}
+    controller: object
+    law_report: object
+    targets: list  # TargetSchedule per task
+    pushes: list
+    sensors: object  # SensorModel
+    initial_q: np.ndarray
+    tables: dict
+    events: list = field(default_factory=list)  # (time [s], callable)
+
+
+def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
+    """The world, the controller, the targets along the plan, the pushes and the sensors of one
+    run of the configured experiment with one convergence rule."""
     run = config["run"]
     plant = plant_from(config["plant"])
     path = models.path(run["robot"])
@@ -145,17 +163,28 @@ def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) 
     targets = [TargetSchedule(ee, ee_reference.positions, plan_.track.rotation, ee_reference.velocities[:, :3],
                               ee_reference.velocities[:, 3:]),
                TargetSchedule(elbow, elbow_reference.positions, velocity=elbow_reference.velocities[:, :3])]
-
     pushes = []
     if config["pushes"]["enabled"]:
         p = config["pushes"]
         pushes = random_pushes(p["body"], plan_.times[-1], seed=run["seed"], mean_interval=p["mean_interval_s"],
                                magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
                                start=run["ramp_s"])
-    trace = simulate(world, controller, plan_.rate, len(plan_.times) / plan_.rate, plan_.track.q[0],
-                     sensors=plant.sensors(run["seed"]), pushes=pushes, targets=targets, progress=progress)
     tables = tables_as_run(plant, run["rate_hz"], config["law"], law_report)
-    return RuleRun(trace, world, {"end_effector": ee, "elbow": elbow}, law_report, tables)
+    return RuleSetup(world, {"end_effector": ee, "elbow": elbow}, controller, law_report, targets, pushes,
+                     plant.sensors(run["seed"]), plan_.track.q[0], tables)
+
+
+def run_setup(setup: RuleSetup, plan_: Plan, progress: bool = False) -> RuleRun:
+    """Simulates a prepared run over the plan."""
+    trace = simulate(setup.world, setup.controller, plan_.rate, len(plan_.times) / plan_.rate, setup.initial_q,
+                     sensors=setup.sensors, pushes=setup.pushes, targets=setup.targets, events=setup.events,
+                     progress=progress)
+    return RuleRun(trace, setup.world, setup.tasks, setup.law_report, setup.tables)
+
+
+def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) -> RuleRun:
+    """One run of the configured experiment with one convergence rule."""
+    return run_setup(prepare_rule(config, plan_, rule), plan_, progress)
 
 
 def true_errors(config: dict, plan_: Plan, result: RuleRun) -> dict:

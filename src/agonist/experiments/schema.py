@@ -25,8 +25,9 @@ class Field:
     """What one configuration field accepts.
 
     Args:
-        kind: ``"number"``, ``"integer"``, ``"bool"``, ``"text"`` or ``"tables"`` (a list of
-            tables, each checked by the ``<path>[].<key>`` fields).
+        kind: ``"number"``, ``"integer"``, ``"bool"``, ``"text"``, ``"table"`` (a table whose
+            entries the code that applies it checks) or ``"tables"`` (a list of tables, each
+            checked by the ``<path>[].<key>`` fields).
         low, high: the range of a number; ``low_open`` / ``high_open`` exclude the bound.
         unit: the unit, for messages.
         choices: the values a text (or integer) field may take; empty: any.
@@ -70,6 +71,8 @@ class Field:
             return "one of " + ", ".join(_show(choice) for choice in self.choices)
         if self.kind == "bool":
             return "true or false"
+        if self.kind == "table":
+            return "a table"
         if self.kind == "text":
             return "a text"
         noun = "a whole number" if self.kind == "integer" else "a number"
@@ -105,6 +108,8 @@ class Field:
             return True
         if self.kind == "bool":
             return isinstance(value, bool)
+        if self.kind == "table":
+            return isinstance(value, Mapping)
         if self.kind == "text":
             return isinstance(value, str) and (not self.choices or value in self.choices)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -302,6 +307,30 @@ FIELDS: dict = {
     "case.environment_stiffness": number(0.0, 1e6, "N m/rad"),
     "case.environment_damping": number(0.0, 1e5, "N m s/rad"),
     "case.contact_angle": number(-10.0, 10.0, "rad"),
+    # the fault suite
+    "output_stage.max_torque_rate_nm_per_s": positive(1e5, "N m/s"),
+    "output_stage.stale_ms": positive(1e3, "ms"),
+    "output_stage.soft_start": flag(),
+    "fault.target_step_m": number(-1.0, 1.0, "m"),
+    "fault.target_step_s": number(0.0, LONGEST_S, "s"),
+    "fault.retune_factor": positive(100.0, "x the gains"),
+    "fault.retune_s": number(0.0, LONGEST_S, "s"),
+    "fault.frozen_s": number(0.0, LONGEST_S, "s"),
+    "fault.nan_burst_s": number(0.0, LONGEST_S, "s"),
+    "fault.nan_burst_ticks": whole(1, 10**6, "ticks"),
+    "fault.start": choice("planned", "stretched"),
+    "suite.laws": choice(*LAWS, items="any", unique=True),
+    "suite.limiter_budget": number(0.0, 1.0),
+    "suite.energy_budget_j": number(0.0, 1e3, "J"),
+    "suite.quick": text(items="any", unique=True),
+    "faults": Field("tables"),
+    "faults[].name": text(required=True),
+    "faults[].set": Field("table"),
+    "faults[].expect": choice("ride_through", "safe_stop", required=True),
+    "faults[].tracking_factor": number(1.0, 1e3, "x the fault-free RMSE"),
+    "faults[].tracking_margin_mm": number(0.0, 1e4, "mm"),
+    "faults[].reason": text(),
+    "faults[].within_s": positive(10.0, "s"),
 }
 
 #: Paths whose meaning depends on the packaged configuration (its name, e.g. "crank").
