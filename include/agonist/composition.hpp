@@ -81,6 +81,77 @@ class SymmetricEigen {
   Vector values_;
 };
 
+/// A = L L^T of a small symmetric positive definite matrix, and the triangular solves that use
+/// the factor, on preallocated storage. Eigen's LLT runs its blocked algorithm and matrix-valued
+/// triangular solves even at fixed sizes, which for the 6 x 6 and 7 x 7 matrices of a
+/// projection cost several times the arithmetic. Here the solves act from the right, one
+/// column of the right-hand side at a time (contiguous, so vectorised), the loop bounds are
+/// compile-time constants at fixed sizes, and nothing is allocated at any size. Only the lower
+/// triangle of A is read, as with Eigen::LLT.
+template <int Size>
+class SmallCholesky {
+ public:
+  using Matrix = Eigen::Matrix<double, Size, Size>;
+  using Vector = Eigen::Matrix<double, Size, 1>;
+
+  explicit SmallCholesky(Eigen::Index size) : factor_(Matrix::Zero(size, size)), inverse_diagonal_(Vector::Zero(size)) {}
+
+  /// Factors A (its lower triangle); false when a pivot is not finite and > 0 (A not
+  /// numerically positive definite, or not finite).
+  template <typename Derived>
+  bool compute(const Eigen::MatrixBase<Derived>& matrix) noexcept {
+    const Eigen::Index n = size();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      double pivot = matrix(j, j);
+      for (Eigen::Index k = 0; k < j; ++k) pivot -= factor_(j, k) * factor_(j, k);
+      if (!(pivot > 0.0 && pivot <= std::numeric_limits<double>::max())) return false;
+      factor_(j, j) = std::sqrt(pivot);
+      inverse_diagonal_[j] = 1.0 / factor_(j, j);
+      for (Eigen::Index i = j + 1; i < n; ++i) {
+        double entry = matrix(i, j);
+        for (Eigen::Index k = 0; k < j; ++k) entry -= factor_(i, k) * factor_(j, k);
+        factor_(i, j) = entry * inverse_diagonal_[j];
+      }
+    }
+    return true;
+  }
+
+  /// X <- X L^-T (the X with X L^T = the given X), for X with size() columns.
+  template <typename Derived>
+  void solve_right_transposed(Eigen::MatrixBase<Derived>& x) const noexcept {
+    const Eigen::Index n = size();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index k = 0; k < i; ++k) x.col(i) -= factor_(i, k) * x.col(k);
+      x.col(i) *= inverse_diagonal_[i];
+    }
+  }
+
+  /// X <- X L^-1 (the X with X L = the given X), for X with size() columns.
+  template <typename Derived>
+  void solve_right(Eigen::MatrixBase<Derived>& x) const noexcept {
+    for (Eigen::Index i = size() - 1; i >= 0; --i) {
+      for (Eigen::Index k = i + 1; k < size(); ++k) x.col(i) -= factor_(k, i) * x.col(k);
+      x.col(i) *= inverse_diagonal_[i];
+    }
+  }
+
+  /// A^-1 = L^-T L^-1 of the last successful compute().
+  template <typename Derived>
+  void inverse(Eigen::MatrixBase<Derived>& out) const noexcept {
+    out.setIdentity();
+    solve_right_transposed(out);
+    solve_right(out);
+  }
+
+  /// L of the last successful compute() (lower triangle; the strict upper one is not written).
+  const Matrix& factor() const noexcept { return factor_; }
+  Eigen::Index size() const noexcept { return factor_.rows(); }
+
+ private:
+  Matrix factor_;
+  Vector inverse_diagonal_;
+};
+
 }  // namespace detail
 
 /// How the damped inverse of J W^-1 J^T treats near-singular postures.
@@ -123,7 +194,7 @@ struct ProjectionOptions {
 /// allocates at construction only).
 ///
 /// Two ways to the inverse of A = J W^-1 J^T share everything else (ProjectionOptions):
-/// - fast path: A = L L^T (Cholesky), A^-1 from the factor, and the 1-norm condition number
+/// - fast path: A = L L^T (detail::SmallCholesky), A^-1 from the factor, and the 1-norm condition number
 ///   kappa_1 = ||A||_1 ||A^-1||_1. A is symmetric, so sigma_max = rho(A) <= ||A||_1 and
 ///   1 / sigma_min = rho(A^-1) <= ||A^-1||_1: kappa_2 = sigma_max / sigma_min <= kappa_1 (and
 ///   kappa_1 <= rows kappa_2, the norms of a rows x rows matrix differing by at most sqrt(rows)).
@@ -143,7 +214,7 @@ class NullspaceProjector {
 
   /// A projector for `rows` task rows and `joints` joints, with W = I until told otherwise.
   NullspaceProjector(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options = {})
-      : options_(options), eigen_solver_(rows), task_llt_(rows), weighting_llt_(joints) {
+      : options_(options), eigen_solver_(rows), task_factor_(rows), weighting_factor_(joints) {
     const std::string owner = "NullspaceProjector";
     options_.validate(owner);
     if (rows <= 0 || (Rows != Eigen::Dynamic && rows != Rows)) detail::throw_size_error(owner, "rows", Rows, rows);
@@ -190,13 +261,19 @@ class NullspaceProjector {
     return compute(jacobian);
   }
 
-  /// The projector for J with a per-tick weighting W (e.g. the mass matrix M(q)).
+  /// The projector for J with a per-tick weighting W (e.g. the mass matrix M(q)), for this
+  /// update only: the stored weighting is left as it was. W^-1 is never formed: with W = L L^T,
+  /// J W^-1 J^T = (J L^-T)(J L^-T)^T and J W^-1 = (J L^-T) L^-1, two triangular solves.
   const JointMatrix& update(const Eigen::Ref<const JacobianMatrix>& jacobian,
                             const Eigen::Ref<const JointMatrix>& weighting) noexcept {
-    if (!sizes_match(jacobian) || weighting.rows() != joints() || weighting.cols() != joints() ||
-        !weighting.allFinite() || !invert(weighting))
+    if (!sizes_match(jacobian) || !jacobian.allFinite() || weighting.rows() != joints() ||
+        weighting.cols() != joints() || !weighting.allFinite() || !weighting_factor_.compute(weighting))
       return fail();
-    return compute(jacobian);
+    weighted_jacobian_ = jacobian;
+    weighting_factor_.solve_right_transposed(weighted_jacobian_);
+    task_matrix_.noalias() = weighted_jacobian_ * weighted_jacobian_.transpose();
+    weighting_factor_.solve_right(weighted_jacobian_);
+    return nullspace_of_task_matrix(jacobian);
   }
 
   /// The projector for J with a given inverse weighting W^-1 (shared by several projectors).
@@ -242,10 +319,8 @@ class NullspaceProjector {
  private:
   template <typename Matrix>
   bool invert(const Matrix& weighting) noexcept {
-    weighting_llt_.compute(weighting);
-    if (weighting_llt_.info() != Eigen::Success) return false;
-    inverse_weighting_.setIdentity();
-    weighting_llt_.solveInPlace(inverse_weighting_);
+    if (!weighting_factor_.compute(weighting)) return false;
+    weighting_factor_.inverse(inverse_weighting_);
     return inverse_weighting_.allFinite();
   }
 
@@ -262,12 +337,17 @@ class NullspaceProjector {
     return nullspace_;
   }
 
-  /// A = J W^-1 J^T, its (damped) inverse by either path, then (J#)^T = A^-1 J W^-1 and
-  /// N = I - J^T (J#)^T.
+  /// J W^-1 and A = J W^-1 J^T from the stored W^-1, then the projector.
   const JointMatrix& compute(const Eigen::Ref<const JacobianMatrix>& jacobian) noexcept {
     if (!sizes_match(jacobian) || !jacobian.allFinite()) return fail();
     weighted_jacobian_.noalias() = jacobian * inverse_weighting_;
     task_matrix_.noalias() = weighted_jacobian_ * jacobian.transpose();
+    return nullspace_of_task_matrix(jacobian);
+  }
+
+  /// From A = J W^-1 J^T and J W^-1: the (damped) inverse of A by either path, then
+  /// (J#)^T = A^-1 J W^-1 and N = I - J^T (J#)^T.
+  const JointMatrix& nullspace_of_task_matrix(const Eigen::Ref<const JacobianMatrix>& jacobian) noexcept {
     const bool inverted = (options_.fast_path && invert_well_conditioned_task_matrix()) ||
                           invert_task_matrix_by_eigenvalues();
     if (!inverted) return fail();
@@ -295,10 +375,8 @@ class NullspaceProjector {
   /// False, leaving the decision to the eigen path, when the factor fails (A not numerically
   /// positive definite, e.g. J = 0 or rank-deficient) or A is too close to the threshold.
   bool invert_well_conditioned_task_matrix() noexcept {
-    task_llt_.compute(task_matrix_);
-    if (task_llt_.info() != Eigen::Success) return false;
-    task_inverse_.setIdentity();
-    task_llt_.solveInPlace(task_inverse_);
+    if (!task_factor_.compute(task_matrix_)) return false;
+    task_factor_.inverse(task_inverse_);
     const double one_norm_conditioning = one_norm(task_matrix_) * one_norm(task_inverse_);
     const bool well_conditioned = fast_path_margin * options_.singular_threshold * one_norm_conditioning < 1.0;
     if (!well_conditioned) return false;  // a NaN kappa_1 too
@@ -351,8 +429,8 @@ class NullspaceProjector {
   TaskMatrix eigenvectors_scaled_;
   TaskVector inverse_eigenvalues_;
   detail::SymmetricEigen<Rows> eigen_solver_;
-  Eigen::LLT<TaskMatrix> task_llt_;
-  Eigen::LLT<JointMatrix> weighting_llt_;
+  detail::SmallCholesky<Rows> task_factor_;
+  detail::SmallCholesky<Joints> weighting_factor_;
 };
 
 /// A hierarchy of L levels by successive projection: each level's torque is projected into the

@@ -3,12 +3,16 @@
 // damped inverse stays finite at singular Jacobians; successive projection protects every
 // higher level. The fast path (Cholesky, 1-norm condition number) gives the projector of the
 // eigen path wherever it runs and hands near-singular task matrices to the damped eigen path.
+// A per-tick W (triangular solves with its Cholesky factor) gives the explicit formula's N.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <Eigen/Cholesky>
 
 #include <gtest/gtest.h>
 
@@ -127,6 +131,87 @@ double compare_paths(std::mt19937& rng, Eigen::Index rows, Eigen::Index joints) 
   }
   EXPECT_GT(fast_runs, trials * 3 / 4) << "most of these J and W are far from singular";
   return largest_difference;
+}
+
+/// The explicit formula N = I - J^T (J W^-1 J^T)^-1 J W^-1, by dense inverses.
+MatrixXd explicit_nullspace(const MatrixXd& j, const MatrixXd& w) {
+  const MatrixXd w_inverse = w.inverse();
+  return MatrixXd::Identity(j.cols(), j.cols()) - j.transpose() * (j * w_inverse * j.transpose()).inverse() * j * w_inverse;
+}
+
+template <int Size>
+void check_small_cholesky(std::mt19937& rng, Eigen::Index size) {
+  SCOPED_TRACE(std::to_string(size) + (Size == Eigen::Dynamic ? " dynamic" : " fixed"));
+  using Matrix = Eigen::Matrix<double, Size, Size>;
+  agonist::detail::SmallCholesky<Size> cholesky(size);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Matrix a = random_mass_matrix(rng, size, 1e4);
+    ASSERT_TRUE(cholesky.compute(a));
+    const Matrix lower = cholesky.factor().template triangularView<Eigen::Lower>();
+    EXPECT_LT((lower * lower.transpose() - a).norm(), 1e-12 * a.norm()) << "L L^T = A";
+    const Matrix eigen_lower = Eigen::LLT<MatrixXd>(a).matrixL();
+    EXPECT_LT((lower - eigen_lower).norm(), 1e-9 * eigen_lower.norm()) << "the factor of Eigen::LLT";
+    const MatrixXd x = random_matrix(rng, 5, size);
+    MatrixXd solved = x;
+    cholesky.solve_right_transposed(solved);
+    EXPECT_LT((solved * lower.transpose() - x).norm(), 1e-9 * x.norm()) << "X L^-T L^T = X";
+    solved = x;
+    cholesky.solve_right(solved);
+    EXPECT_LT((solved * lower - x).norm(), 1e-9 * x.norm()) << "X L^-1 L = X";
+    Matrix inverse(size, size);
+    cholesky.inverse(inverse);
+    EXPECT_LT((inverse * a - Matrix::Identity(size, size)).norm(), 1e-9) << "A^-1 A = I";
+    EXPECT_LT((inverse - inverse.transpose()).norm(), 1e-9 * inverse.norm()) << "A^-1 symmetric";
+  }
+  Matrix indefinite = Matrix::Identity(size, size);
+  indefinite(size - 1, size - 1) = -1.0;
+  EXPECT_FALSE(cholesky.compute(indefinite));
+  EXPECT_FALSE(cholesky.compute(Matrix(Matrix::Zero(size, size))));
+  Matrix not_finite = Matrix::Identity(size, size);
+  not_finite(size - 1, 0) = std::nan("");
+  EXPECT_FALSE(cholesky.compute(not_finite));
+  not_finite(size - 1, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(cholesky.compute(not_finite));
+}
+
+TEST(SmallCholesky, FactorSolvesAndInverseMatchTheirDefinitions) {
+  std::mt19937 rng(12);
+  check_small_cholesky<7>(rng, 7);
+  check_small_cholesky<6>(rng, 6);
+  check_small_cholesky<3>(rng, 3);
+  check_small_cholesky<Eigen::Dynamic>(rng, 9);
+  check_small_cholesky<Eigen::Dynamic>(rng, 1);
+}
+
+/// A per-tick W (two triangular solves with its factor, W^-1 never formed) against the explicit
+/// formula and against the same W stored as a constant weighting (W^-1 formed once).
+template <int Rows, int Joints>
+void check_per_tick_weighting(std::mt19937& rng, Eigen::Index rows, Eigen::Index joints) {
+  SCOPED_TRACE(std::to_string(rows) + "x" + std::to_string(joints) + (Rows == Eigen::Dynamic ? " dynamic" : " fixed"));
+  std::uniform_real_distribution<double> log_conditioning(0.0, 4.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const MatrixXd j = random_jacobian(rng, rows, joints);
+    const MatrixXd mass = random_mass_matrix(rng, joints, std::pow(10.0, log_conditioning(rng)));
+    NullspaceProjector<Rows, Joints> per_tick(rows, joints), stored(rows, joints);
+    stored.set_weighting(mass);
+    const MatrixXd n = per_tick.update(j, mass), n_stored = stored.update(j), n_explicit = explicit_nullspace(j, mass);
+    ASSERT_FALSE(per_tick.fault());
+    EXPECT_LT((n - n_explicit).norm(), 1e-9 * n_explicit.norm()) << "the explicit formula";
+    EXPECT_LT((n - n_stored).norm(), 1e-9 * n_stored.norm()) << "the stored weighting";
+    EXPECT_LT((per_tick.generalized_inverse_transpose() - stored.generalized_inverse_transpose()).norm(),
+              1e-9 * stored.generalized_inverse_transpose().norm());
+    const MatrixXd n_identity = per_tick.update(j);
+    EXPECT_LT((n_identity - explicit_nullspace(j, MatrixXd::Identity(joints, joints))).norm(), 1e-9 * n_identity.norm())
+        << "a per-tick W leaves the stored weighting (here W = I) as it was";
+  }
+}
+
+TEST(NullspaceProjector, PerTickWeightingMatchesTheExplicitFormula) {
+  std::mt19937 rng(13);
+  check_per_tick_weighting<6, 7>(rng, 6, 7);
+  check_per_tick_weighting<3, 7>(rng, 3, 7);
+  check_per_tick_weighting<Eigen::Dynamic, Eigen::Dynamic>(rng, 6, 7);
+  check_per_tick_weighting<Eigen::Dynamic, Eigen::Dynamic>(rng, 4, 9);
 }
 
 TEST(Superposition, EqualsTheSumOfEachTasksTorque) {
