@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Jacobi>
@@ -451,7 +450,7 @@ class SuccessiveProjector {
       projectors_.emplace_back(stacked, joints, options);
     }
     inverse_weighting_ = Eigen::MatrixXd::Identity(joints, joints);
-    llt_ = Eigen::LLT<Eigen::MatrixXd>(joints);
+    weighting_factor_ = detail::SmallCholesky<Eigen::Dynamic>(joints);
     total_ = Eigen::VectorXd::Zero(joints);
   }
 
@@ -477,10 +476,8 @@ class SuccessiveProjector {
     if (stacked_jacobian.rows() != stacked_rows() || weighting.rows() != joints() || weighting.cols() != joints() ||
         !weighting.allFinite())
       return fail_all();
-    llt_.compute(weighting);
-    if (llt_.info() != Eigen::Success) return fail_all();
-    inverse_weighting_.setIdentity();
-    llt_.solveInPlace(inverse_weighting_);
+    if (!weighting_factor_.compute(weighting)) return fail_all();
+    weighting_factor_.inverse(inverse_weighting_);
     for (auto& projector : projectors_)
       projector.update_with_inverse(stacked_jacobian.topRows(projector.rows()), inverse_weighting_);
   }
@@ -518,7 +515,7 @@ class SuccessiveProjector {
 
   std::vector<NullspaceProjector<>> projectors_;
   Eigen::MatrixXd inverse_weighting_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  detail::SmallCholesky<Eigen::Dynamic> weighting_factor_{0};
   Eigen::VectorXd total_;
   bool size_fault_ = false;
 };
