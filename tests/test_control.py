@@ -155,6 +155,31 @@ def test_non_finite_input_gives_safe_torque_and_latches_fault(robot):
     assert np.all(model_free.torque(q_target, np.full(7, np.inf)) == 0) and model_free.fault
 
 
+def test_torque_takes_any_array_like_and_returns_a_fresh_array(robot):
+    q_target = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
+    q, dq = q_target + 0.01, np.full(7, 0.05)
+    controller = ag.Superposition(make_tasks(robot, q_target)[:2])
+    expected = controller.torque(q, dq)
+    for q_like, dq_like in [(list(q), tuple(dq)), (np.repeat(q, 2)[::2], dq.astype(np.float32).astype(object)),
+                            (q.reshape(7, 1), dq.reshape(1, 7))]:
+        controller.reset()
+        np.testing.assert_allclose(controller.torque(q_like, dq_like), expected, rtol=1e-6, atol=1e-12)
+    controller.reset()
+    from_integers = controller.torque(np.zeros(7, dtype=int), np.zeros(7, dtype=int))
+    controller.reset()
+    np.testing.assert_array_equal(from_integers, controller.torque(np.zeros(7), np.zeros(7)))
+    first = controller.torque(q, dq)
+    kept = first.copy()
+    second = controller.torque(q_target, np.zeros(7))
+    assert first.flags.writeable and not np.shares_memory(first, second)
+    np.testing.assert_array_equal(first, kept)
+    with pytest.raises(ag.ConfigError, match="Controller.torque: dq must have 7 entries, got 8"):
+        controller.torque(q, np.zeros(8))
+    with pytest.raises(ag.ConfigError, match="Controller.torque: q must have 7 entries, got 1"):
+        controller.torque(0.0, dq)
+    assert not controller.fault
+
+
 def test_subset_of_axes_and_point_offset(robot):
     q = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
     robot.update(q)

@@ -68,6 +68,39 @@ inline MatrixX to_matrix(nb::handle values, const char* field) {
                     std::to_string(ndim) + " dimensions");
 }
 
+/// A per-tick vector argument (q, dq, ...) as contiguous doubles of `size` entries: a float64
+/// NumPy vector of that size is read in place (the per-tick case, no copy, no Python call); any
+/// other array-like is converted as numpy.asarray(values, float64).reshape(-1), kept alive here.
+/// A wrong size raises ConfigError naming owner, field, the size expected and the size given.
+class VectorArgument {
+ public:
+  VectorArgument(nb::handle values, Eigen::Index size, const char* owner, const char* field) {
+    if (!nb::try_cast(values, array_, /*convert=*/false)) {
+      converted_ = as_float_array(values).attr("reshape")(-1);
+      array_ = nb::cast<Contiguous>(converted_);
+    }
+    require_size(owner, field, size, static_cast<Eigen::Index>(array_.shape(0)));
+  }
+  Eigen::Map<const VectorX> map() const noexcept {
+    return {array_.data(), static_cast<Eigen::Index>(array_.shape(0))};
+  }
+
+ private:
+  using Contiguous = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+  nb::object converted_;
+  Contiguous array_;
+};
+
+/// A new NumPy vector holding a copy of `vector`. Cheaper than returning an Eigen vector by
+/// value, whose conversion costs about three times as much per call (nanobind 3.1).
+inline NumpyArray fresh_array(const VectorX& vector) {
+  auto* copy = new double[static_cast<std::size_t>(vector.size())];
+  VectorX::Map(copy, vector.size()) = vector;
+  nb::capsule owner(copy, [](void* data) noexcept { delete[] static_cast<double*>(data); });
+  const std::size_t shape[1] = {static_cast<std::size_t>(vector.size())};
+  return NumpyArray(copy, 1, shape, owner);
+}
+
 /// An enum bound to Python, from itself or its name; a ConfigError naming `owner`, `field`, the
 /// names and the value otherwise. The names are the bound enum's own, so they cannot drift.
 template <typename Enum>

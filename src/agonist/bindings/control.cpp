@@ -256,12 +256,15 @@ void bind_control(nb::module_& m) {
            }, "model"_a, "root"_a,
            "A controller that does not own its root (the root must outlive it: for a composition that\n"
            "keeps its own controller without a reference cycle).")
-      .def("torque", [](Controller& c, const VectorRef& q, const VectorRef& dq, std::optional<double> force,
+      .def("torque", [](Controller& c, nb::handle q, nb::handle dq, std::optional<double> force,
                         std::uint64_t sequence) {
-             return VectorX(c.torque(make_state(q, dq, force, sequence)));
+             const VectorArgument q_vector(q, c.model().nq(), "Controller.torque", "q");
+             const VectorArgument dq_vector(dq, c.model().nv(), "Controller.torque", "dq");
+             return fresh_array(c.torque(make_state(q_vector.map(), dq_vector.map(), force, sequence)));
            }, "q"_a, "dq"_a, "force"_a = nb::none(), "sequence"_a = 0,
-           "One tick: q [rad], dq [rad/s], the force reading (None when the world has none) and the\n"
-           "state's sequence number. Returns the joint torque [N m]; always finite.")
+           "One tick: q [rad], dq [rad/s] (array-likes; a wrong size raises ConfigError), the force\n"
+           "reading (None when the world has none) and the state's sequence number. Returns the joint\n"
+           "torque [N m]; always finite.")
       .def_prop_ro("fault_reason", &Controller::fault)
       .def("reset", &Controller::reset, "Clears the fault and resets every law.")
       .def("clear_fault", &Controller::clear_fault, "Clears the latched reason only.")

@@ -15,8 +15,10 @@ import numpy as np
 
 from agonist import _core
 from agonist._core import ConfigError, FaultReason
-from agonist.robot import as_vector
 from agonist.telemetry import split_telemetry
+
+# The reasons that are a programming error rather than a fault of the robot: torque() raises them.
+_RAISED_REASONS = (FaultReason.missing_target, FaultReason.missing_reading)
 
 
 def _nodes(node) -> list:
@@ -55,14 +57,11 @@ class Controller:
 
         ``force`` is the world's force reading where it has one (force feedback, paper 001
         Alg. 2); ``sequence`` numbers the measurement (the output stage's watchdog reads it)."""
-        owner = "Controller.torque"
-        q = as_vector(q, self.robot.nq, owner, "q")
-        dq = as_vector(dq, self.robot.nv, owner, "dq")
         tau = self._tick.torque(q, dq, None if force is None else float(force), int(sequence))
         if self._python_tasks:
             self._raise_python_errors()
         reason = self._tick.fault_reason
-        if reason in (FaultReason.missing_target, FaultReason.missing_reading):
+        if reason in _RAISED_REASONS:
             self._tick.clear_fault()
             self._raise_for(reason)
         return tau
