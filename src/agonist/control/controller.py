@@ -16,8 +16,10 @@ import numpy as np
 from agonist import _core
 from agonist._core import ConfigError, FaultReason
 from agonist.control.output_stage import OutputStage, counts_dict, status_dict
-from agonist.robot import as_vector
 from agonist.telemetry import split_telemetry
+
+# The reasons that are a programming error rather than a fault of the robot: torque() raises them.
+_RAISED_REASONS = (FaultReason.missing_target, FaultReason.missing_reading)
 
 
 def _nodes(node) -> list:
@@ -62,15 +64,17 @@ class Controller:
         else:
             self._tick = _core.Controller(self.robot.model, root)
         self._layout = [tuple(slot) for slot in self._tick.telemetry_layout]
+        self._sequence = 0
 
-    def torque(self, q, dq, force: Optional[float] = None, sequence: int = 0) -> np.ndarray:
+    def torque(self, q, dq, force: Optional[float] = None, sequence: Optional[int] = None) -> np.ndarray:
         """Joint torques [N m] for the measured q [rad] and dq [rad/s]; always finite.
 
         ``force`` is the world's force reading where it has one (force feedback, paper 001
-        Alg. 2); ``sequence`` numbers the measurement (the output stage's watchdog reads it)."""
-        owner = "Controller.torque"
-        q = as_vector(q, self.robot.nq, owner, "q")
-        dq = as_vector(dq, self.robot.nv, owner, "dq")
+        Alg. 2); ``sequence`` numbers the measurement (the output stage's watchdog reads it: a
+        repeated number is a repeated state); None counts every call as a new measurement."""
+        if sequence is None:
+            self._sequence += 1
+            sequence = self._sequence
         tau = self._tick.torque(q, dq, None if force is None else float(force), int(sequence))
         if self._python_tasks:
             self._raise_python_errors()
@@ -86,7 +90,7 @@ class Controller:
         """Raises ConfigError when the last tick latched a programming error rather than a fault
         of the robot (a task with no target, force feedback with no reading), and clears it."""
         reason = self._tick.fault_reason
-        if reason in (FaultReason.missing_target, FaultReason.missing_reading):
+        if reason in _RAISED_REASONS:
             self._tick.clear_fault()
             self._raise_for(reason)
 
