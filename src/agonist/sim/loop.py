@@ -234,7 +234,7 @@ class _PythonRun:
         applies_forces = bool(world.environments) or bool(pushes.pushes)
         with_force = world.has_force_sensor
         telemetry = None if layout is not None else getattr(controller, "telemetry", None)
-        numbered = {} if getattr(controller, "output_stage", None) is None else None  # its watchdog reads sequences
+        numbers_readings = getattr(controller, "output_stage", None) is not None  # its watchdog reads the sequence
         put = self.recorder.put
         external_work = 0.0
         for k in range(self.ticks):
@@ -247,11 +247,10 @@ class _PythonRun:
             readings = sensors.read(data.qpos, data.qvel, force)
             for call in calls:
                 call(k, time)
-            sequence = numbered if numbered is not None else {"sequence": readings.sequence}
+            extra = {"sequence": readings.sequence} if numbers_readings else {}
             if with_force:
-                torque = controller.torque(readings.q, readings.dq, force=readings.force, **sequence)
-            else:
-                torque = controller.torque(readings.q, readings.dq, **sequence)
+                extra["force"] = readings.force
+            torque = controller.torque(readings.q, readings.dq, **extra)
             data.ctrl[:] = torque
             row = k // self.record_every if k % self.record_every == 0 else None
             if row is not None:
