@@ -263,6 +263,33 @@ TEST(OutputStage, StatusesWarnAndLatchNothing) {
   EXPECT_EQ(stage.fault(), FaultReason::none) << "a limiter warns, it does not fault";
 }
 
+TEST(OutputStage, SustainedRateLimitingIsAFaultButASoftStartOrABurstIsNot) {
+  const OutputStageOptions options = options_at(1000.0);
+  const VectorXd zero = VectorXd::Zero(7), high = (VectorXd(7) << 150, 150, 90, 90, 90, 30, 30).finished();
+  std::uint64_t sequence = 0;
+  OutputStage stage(options);
+  feed(stage, high, 400, sequence);  // a 150-tick soft start, then steady
+  EXPECT_EQ(stage.fault(), FaultReason::none) << "the soft start's ramp does not count";
+  for (int burst = 0; burst < 5; ++burst) {  // short steps: 10 limited ticks each, then rest
+    feed(stage, burst % 2 ? high : VectorXd(high - VectorXd::Constant(7, 10.0)), 10, sequence);
+    feed(stage, burst % 2 ? high : VectorXd(high - VectorXd::Constant(7, 10.0)), 100, sequence);
+  }
+  EXPECT_EQ(stage.fault(), FaultReason::none) << "bursts of limiting ride through";
+  int ticks = 0;
+  for (; ticks < 1000 && stage.fault() == FaultReason::none; ++ticks)  // a chattering law: +-20 N m each tick
+    stage.apply(VectorXd(high + VectorXd::Constant(7, ticks % 2 ? 20.0 : -20.0)), zero, ++sequence, zero);
+  EXPECT_EQ(stage.fault(), FaultReason::sustained_rate_limit);
+  const double window = options.sustained_limit_time / options.period;
+  EXPECT_GT(ticks, 0.5 * window) << "not on the first limited tick";
+  EXPECT_LT(ticks, 2.0 * window) << "within about the averaging time";
+  OutputStageOptions disabled = options;
+  disabled.sustained_limit_share = 1.0;
+  OutputStage tolerant(disabled);
+  for (int k = 0; k < 1000; ++k)
+    tolerant.apply(VectorXd(high + VectorXd::Constant(7, k % 2 ? 20.0 : -20.0)), zero, ++sequence, zero);
+  EXPECT_EQ(tolerant.fault(), FaultReason::none) << "a share of 1 disables it";
+}
+
 TEST(OutputStage, RestartSoftStartsAgainWithFreshCounts) {
   OutputStage stage(options_at(1000.0));
   std::uint64_t sequence = 0;
@@ -285,6 +312,7 @@ class ControllerOutputStage : public ::testing::Test {
 };
 
 TEST_F(ControllerOutputStage, IdleLimitersGiveTheComposedTorque) {
+  options.sustained_limit_share = 1.0;  // the state is dictated, not physical: the law may fight the limit
   agonist::Controller staged(f.model, tree(f), options), bare(plain.model, tree(plain));
   EXPECT_EQ(bare.output_stage(), nullptr);
   VectorXd q = f.q0;
