@@ -34,6 +34,8 @@ def toml_value(value) -> str:
         return json.dumps(value)
     if isinstance(value, list):
         return "[" + ", ".join(toml_value(item) for item in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{json.dumps(key)} = {toml_value(item)}" for key, item in value.items()) + "}"
     return str(value)
 
 
@@ -120,7 +122,6 @@ def test_valid_generated_configurations_run(capsys, tmp_path_factory, generated)
 @pytest.mark.parametrize("name", EXPERIMENTS)
 def test_the_packaged_fields_reset_to_their_defaults_are_accepted(capsys, name):
     defaults = flatten(registry.get(name).defaults())
-    arguments = [item for path, value in defaults.items() if path != "obstacles"
-                 for item in ("--set", f"{path}={toml_value(value)}")]
+    arguments = [item for path, value in defaults.items() for item in ("--set", f"{path}={toml_value(value)}")]
     assert main(["check", name, *arguments]) == 0
     capsys.readouterr()

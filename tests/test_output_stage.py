@@ -67,7 +67,8 @@ def test_defaults_come_from_the_robot(robot):
 
 def test_commands_stay_within_the_limits_and_equal_the_composition_when_idle(robot):
     plain_robot = robot.copy()
-    staged = ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ))
+    # the state is dictated, not physical, so the law may fight the rate limit for long: not a fault here
+    staged = ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ, sustained_limit_share=1.0))
     plain = ag.Controller(pose_tree(plain_robot))
     rng = np.random.default_rng(4)
     previous = np.zeros(7)
