@@ -151,11 +151,12 @@ def onset_s(config: dict) -> Optional[float]:
     return None
 
 
-def run_case(name: str, config: dict, fault: dict, law: str, rule: str, out_dir: str,
+def run_case(name: str, config: dict, fault: dict, law: str, rule: str, out_dir: str, free: Optional[dict] = None,
              build: Optional[Callable] = None) -> tuple:
-    """One run (a worker's job): plan, prepare, apply the fault, simulate, measure, write the
-    summary. ``build(config, setup)`` may replace the controller's tree (a test's broken law).
-    Returns (fault name, law, rule, metrics)."""
+    """One run (a worker's job): plan, prepare, apply the fault, simulate, measure, judge against
+    the fault-free run of the same law and rule (``free``; None: this is it), write the summary.
+    ``build(config, setup)`` may replace the controller's tree (a test's broken law). Returns
+    (fault name, law, rule, metrics)."""
     variant = case_config(config, fault, law, rule)
     robot = Robot.from_mjcf(models.path(variant["run"]["robot"]))
     plan_ = paper000.plan(variant, robot)
@@ -167,6 +168,8 @@ def run_case(name: str, config: dict, fault: dict, law: str, rule: str, out_dir:
     metrics = paper000.measure(variant, plan_, result)
     metrics.update(output_metrics(variant, result, setup.controller, plan_.rate))
     metrics.update(fault=fault["name"], expected=_expected(fault))
+    passed, verdict = judge(config, fault, metrics, metrics if free is None else free)
+    metrics.update(passed=passed, verdict=verdict)
     directory = Path(out_dir) / folder(fault, law, rule)
     write_run(directory, _summary_trace(result.trace), {"experiment": name, **variant, "fault": fault}, metrics)
     return fault["name"], law, rule, metrics
@@ -279,23 +282,24 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     interrupted = False
     try:
         if workers == 1 or build is not None:
-            for fault, law, rule in grid:
-                _collect(results, run_case(name, config, fault, law, rule, str(out_dir), build), progress)
+            for fault, law, rule in grid:  # the fault-free runs come first
+                free = None if fault["name"] == "none" else results[("none", law, rule)]
+                _collect(results, run_case(name, config, fault, law, rule, str(out_dir), free, build), progress)
         else:
             with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=get_context("spawn")) as pool:
-                futures = [pool.submit(run_case, name, config, fault, law, rule, str(out_dir)) for fault, law, rule in grid]
-                for future in as_completed(futures):
-                    _collect(results, future.result(), progress)
+                for phase in (True, False):  # the fault-free runs, then every fault judged against them
+                    jobs = [pool.submit(run_case, name, config, fault, law, rule, str(out_dir),
+                                        None if phase else results[("none", law, rule)])
+                            for fault, law, rule in grid if (fault["name"] == "none") == phase]
+                    for future in as_completed(jobs):
+                        _collect(results, future.result(), progress)
     except KeyboardInterrupt:
         interrupted = True
     judged = {}
-    by_name = {fault["name"]: fault for fault, _, _ in grid}
     for (fault_name, law, rule), metrics in results.items():
-        passed, verdict = judge(config, by_name[fault_name], metrics, results.get(("none", law, rule)))
-        metrics.update(passed=passed, verdict=verdict, law=law, rule=rule)
-        judged[f"{fault_name}/{law}/{rule}"] = metrics
         if interrupted:
             metrics["interrupted"] = True
+        judged[f"{fault_name}/{law}/{rule}"] = metrics
     text = report(name, grid, results, interrupted)
     write_text(out_dir / "report.md", text)
     return RunResult(judged or {"interrupted": {"interrupted": True}}, text, [out_dir / "report.md"])
