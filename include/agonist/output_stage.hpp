@@ -45,8 +45,10 @@ struct OutputStageOptions {
   /// averaged over about `sustained_limit_time` [s] (an exponential average), exceeds
   /// `sustained_limit_share`, the law is fighting the interface (a chattering or unstable
   /// loop, which the limit's lag only feeds): safe mode, reason sustained_rate_limit. The soft
-  /// start's ramp does not count. A share of 1 disables it.
-  double sustained_limit_time = 0.05;
+  /// start's ramp does not count. A share of 1 disables it. The default quarter second lets a
+  /// full-range step through (150 N m take 150 ticks at 1 N m a tick: an average of 0.45) and
+  /// stops a loop that chatters against the limit within about 0.2 s.
+  double sustained_limit_time = 0.25;
   double sustained_limit_share = 0.5;
 };
 

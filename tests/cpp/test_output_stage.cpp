@@ -263,20 +263,24 @@ TEST(OutputStage, StatusesWarnAndLatchNothing) {
   EXPECT_EQ(stage.fault(), FaultReason::none) << "a limiter warns, it does not fault";
 }
 
-TEST(OutputStage, SustainedRateLimitingIsAFaultButASoftStartOrABurstIsNot) {
+TEST(OutputStage, SustainedRateLimitingIsAFaultButASoftStartAStepOrABurstIsNot) {
   const OutputStageOptions options = options_at(1000.0);
   const VectorXd zero = VectorXd::Zero(7), high = (VectorXd(7) << 150, 150, 90, 90, 90, 30, 30).finished();
   std::uint64_t sequence = 0;
   OutputStage stage(options);
   feed(stage, high, 400, sequence);  // a 150-tick soft start, then steady
+  const VectorXd step = high - VectorXd::Constant(7, 120.0).cwiseMin(high);
   EXPECT_EQ(stage.fault(), FaultReason::none) << "the soft start's ramp does not count";
+  feed(stage, step, 1000, sequence);  // a bounded step and back: 120 ticks at the limit each way
+  feed(stage, high, 1000, sequence);
+  EXPECT_EQ(stage.fault(), FaultReason::none) << "a bounded step rides through";
   for (int burst = 0; burst < 5; ++burst) {  // short steps: 10 limited ticks each, then rest
     feed(stage, burst % 2 ? high : VectorXd(high - VectorXd::Constant(7, 10.0)), 10, sequence);
     feed(stage, burst % 2 ? high : VectorXd(high - VectorXd::Constant(7, 10.0)), 100, sequence);
   }
   EXPECT_EQ(stage.fault(), FaultReason::none) << "bursts of limiting ride through";
   int ticks = 0;
-  for (; ticks < 1000 && stage.fault() == FaultReason::none; ++ticks)  // a chattering law: +-20 N m each tick
+  for (; ticks < 5000 && stage.fault() == FaultReason::none; ++ticks)  // a chattering law: +-20 N m each tick
     stage.apply(VectorXd(high + VectorXd::Constant(7, ticks % 2 ? 20.0 : -20.0)), zero, ++sequence, zero);
   EXPECT_EQ(stage.fault(), FaultReason::sustained_rate_limit);
   const double window = options.sustained_limit_time / options.period;

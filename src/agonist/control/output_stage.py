@@ -76,7 +76,7 @@ class OutputStage:
     def __init__(self, rate_hz: float, torque_limits=None, max_torque_rate: float = 1000.0,
                  stale_ticks: Optional[int] = None, safe_damping=None, soft_start: bool = True,
                  stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5,
-                 sustained_limit_time: float = 0.05, sustained_limit_share: float = 0.5):
+                 sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5):
         owner = "OutputStage"
         if isinstance(rate_hz, bool) or not isinstance(rate_hz, Real) or not math.isfinite(rate_hz) or rate_hz <= 0:
             raise ConfigError(f"{owner}: rate_hz [Hz] must be a finite number > 0, got {rate_hz!r}")
