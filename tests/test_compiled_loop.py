@@ -31,8 +31,9 @@ def circle_schedules(robot, ee, elbow, radius=0.04):
             sim.TargetSchedule(elbow, robot.frame_position("link4"))]
 
 
-def arm_run(loop: str, sensors=None, pushes=(), obstacles=()):
-    """A short circle on the LWR 4+ under the EE + elbow superposition, in the loop named."""
+def arm_run(loop: str, sensors=None, pushes=(), obstacles=(), output_stage=None):
+    """A short circle on the LWR 4+ under the EE + elbow superposition, in the loop named
+    (through a root Controller with the output stage given)."""
     robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
     ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(ag.Sigmoid(2000, 0.01, 0.012, 60),
                                                                 ag.Sigmoid(60, 0.1, 0.6, 20), damping=[20] * 3 + [2] * 3))
@@ -40,9 +41,11 @@ def arm_run(loop: str, sensors=None, pushes=(), obstacles=()):
     schedules = circle_schedules(robot, ee, elbow)
     world = sim.World(ag.models.path("kuka_lwr4"), obstacles=obstacles, robot_gravity_compensation=True)
     options = dict(sensors=sensors, pushes=pushes)
+    tree = ag.Superposition([ee, elbow])
+    controller = tree if output_stage is None else ag.Controller(tree, output_stage=output_stage)
     if loop == "compiled":
-        return sim.simulate(world, ag.Superposition([ee, elbow]), RATE, DURATION, Q0, targets=schedules, **options)
-    return sim.simulate(world, ag.Superposition([ee, elbow]), RATE, DURATION, Q0,
+        return sim.simulate(world, controller, RATE, DURATION, Q0, targets=schedules, **options)
+    return sim.simulate(world, controller, RATE, DURATION, Q0,
                         before_tick=lambda k, t: [schedule(k, t) for schedule in schedules], **options)
 
 
@@ -204,3 +207,15 @@ def test_events_and_sensor_faults_act_alike_in_both_loops():
     assert np.all(measured[600:] == measured[599]), "frozen: the last sample again"
     assert np.allclose(target[199], Q0 + 0.05) and np.allclose(target[200:250], Q0 - 0.05)
     assert np.allclose(target[250], Q0)
+
+
+def test_both_loops_number_the_readings_alike_for_the_output_stages_watchdog():
+    def sensors():  # packets lost and, from tick 500, none at all: the watchdog must see the same
+        return sim.SensorModel(position_noise=1e-5, velocity_noise=1e-3, delay=1, drop_rate=0.2, seed=5,
+                               frozen_from=500)
+
+    stage = ag.OutputStage(rate_hz=RATE)
+    compiled, python = arm_run("compiled", sensors(), output_stage=stage), arm_run("python", sensors(), output_stage=stage)
+    assert_same_trace(compiled, python)
+    safe = compiled["output.safe_mode"].astype(bool)
+    assert not safe[:500].any() and safe[500 + stage.build(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))).stale_ticks]
