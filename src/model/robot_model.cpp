@@ -199,6 +199,13 @@ Eigen::Matrix3d RobotModel::frame_rotation(Eigen::Index frame) const noexcept {
   return implementation_->placement_of(frame).rotation();
 }
 
+void RobotModel::frame_pose(Eigen::Index frame, const Eigen::Vector3d& offset, Eigen::Vector3d& position,
+                            Eigen::Matrix3d& rotation) const noexcept {
+  const pinocchio::SE3 placement = implementation_->placement_of(frame);
+  rotation = placement.rotation();
+  position = placement.translation() + placement.rotation() * offset;
+}
+
 Eigen::Matrix4d RobotModel::frame_in_joint(Eigen::Index frame) const noexcept {
   return implementation_->model.frames[static_cast<std::size_t>(frame)].placement.toHomogeneousMatrix();
 }

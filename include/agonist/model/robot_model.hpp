@@ -69,6 +69,10 @@ class RobotModel {
   Eigen::Vector3d frame_position(Eigen::Index frame, const Eigen::Vector3d& offset) const noexcept;
   /// World orientation of a frame.
   Eigen::Matrix3d frame_rotation(Eigen::Index frame) const noexcept;
+  /// Both at once, from one placement of the frame: the world position [m] of the point at
+  /// `offset` [m] on it, and its orientation (what a frame task reads every tick).
+  void frame_pose(Eigen::Index frame, const Eigen::Vector3d& offset, Eigen::Vector3d& position,
+                  Eigen::Matrix3d& rotation) const noexcept;
   /// A frame's fixed placement in the frame of the joint that moves it (4 x 4 homogeneous [m]).
   Eigen::Matrix4d frame_in_joint(Eigen::Index frame) const noexcept;
   /// The 6 x nv Jacobian of a frame's point at `offset` [m]: [v; w] = J dq. `out` must be

@@ -286,11 +286,11 @@ class FrameTask : public detail::LawTask {
       return;
     }
     model.frame_jacobian(frame_, offset_, full_jacobian_);
-    position_ = model.frame_position(frame_, offset_);
+    Eigen::Matrix3d rotation;
+    model.frame_pose(frame_, offset_, position_, rotation);
     Vector6d full_error = Vector6d::Zero();
     full_error.head<3>() = target_position_ - position_;
-    if (controls_rotation_)
-      full_error.tail<3>() = orientation_error(target_rotation_, model.frame_rotation(frame_), orientation_);
+    if (controls_rotation_) full_error.tail<3>() = orientation_error(target_rotation_, rotation, orientation_);
     for (Eigen::Index i = 0; i < rows(); ++i) {
       const int row = rows_[static_cast<std::size_t>(i)];
       jacobian_.row(i) = full_jacobian_.row(row);
