@@ -32,7 +32,7 @@ from agonist.experiments import paper000
 from agonist.experiments.registry import RunResult, merge_overrides, register
 from agonist.outputs import write_text
 from agonist.robot import Robot
-from agonist.sim import write_run
+from agonist.sim import Trace, write_run
 
 #: The posture the "stretched" start is near: the arm straight up (a singular posture).
 STRETCHED = np.zeros(7)
@@ -178,8 +178,6 @@ def run_case(name: str, config: dict, fault: dict, law: str, rule: str, out_dir:
 def _summary_trace(trace):
     """The trace a summary keeps beside it: decimated to every 10th tick (figures read the
     full one in memory; this one is for a later look)."""
-    from agonist.sim import Trace
-
     return Trace({name: values[::10] for name, values in trace.columns.items()}, trace.meta)
 
 
