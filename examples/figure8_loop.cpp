@@ -10,6 +10,12 @@
 //   latency_us law=<name> p50=... p99=... max=...   Controller::torque alone (steady_clock)
 //   histogram_us law=<name> <1:n 1-2:n ...   the same ticks in power-of-two buckets
 // The RMSE line is the one figure8_plan.py prints: the same compiled tick on the same inputs.
+// Then the same run as a real 1 kHz loop would make it, with the output stage after the tree
+// (saturation at the model's torque limits, 1000 N m/s with a soft start, the watchdog on the
+// state's sequence number, safe mode), printing
+//   rmse_staged_mm law=<name>+stage x=... y=... z=...
+//   output_stage law=<name>+stage saturated=<ticks> rate_limited=<ticks> safe_mode=<ticks> fault=<reason>
+//   latency_us law=<name>+stage ...   the tick with its output stage
 //
 // Usage: figure8_loop PLAN_FILE
 //
@@ -328,9 +334,25 @@ std::shared_ptr<agonist::FractalImpedanceX> fractal_impedance(const std::vector<
   return std::make_shared<agonist::FractalImpedanceX>(profiles, options);
 }
 
-/// tau = J_ee^T h_ee + J_elbow^T h_elbow (+ g(q) when the plan says so): paper 000 eq. 8.
+/// The output stage a real 1 kHz interface needs, at the plan's rate, on the arm's actuator
+/// limits (|ctrlrange| x |gear| of each joint's motor, as agonist.Robot reads them).
+agonist::OutputStageOptions output_stage(const Plan& plan, const mjModel* model) {
+  agonist::OutputStageOptions options;
+  options.period = 1.0 / plan.rate;
+  options.torque_limits.resize(model->nu);
+  for (int i = 0; i < model->nu; ++i) {
+    if (model->actuator_ctrllimited[i] == 0)
+      throw std::runtime_error("the output stage needs a torque limit on every actuator (ctrlrange)");
+    const double* range = model->actuator_ctrlrange + 2 * i;
+    options.torque_limits[i] = std::min(std::abs(range[0]), std::abs(range[1])) * std::abs(model->actuator_gear[6 * i]);
+  }
+  return options;
+}
+
+/// tau = J_ee^T h_ee + J_elbow^T h_elbow (+ g(q) when the plan says so): paper 000 eq. 8, with
+/// the output stage after it when one is given.
 struct FigureEightController {
-  FigureEightController(const Plan& plan, const Law& law)
+  FigureEightController(const Plan& plan, const Law& law, const agonist::OutputStageOptions* stage)
       : model(std::make_shared<RobotModel>(RobotModel::load(plan.model_path).scaled(plan.lengths, plan.masses))),
         end_effector(std::make_shared<FrameTask>(
             *model, plan.end_effector_frame, agonist::TaskLaw(fractal_impedance(law.end_effector)),
@@ -341,8 +363,12 @@ struct FigureEightController {
                                           std::vector<FrameAxis>{FrameAxis::x, FrameAxis::y, FrameAxis::z},
                                           Eigen::Vector3d::Zero(), agonist::OrientationError::rotation_vector,
                                           "elbow")),
-        controller(model, std::make_shared<agonist::Superposition>(std::vector<NodePtr>{end_effector, elbow},
-                                                                   plan.controller_gravity_compensation)) {}
+        controller(stage ? Controller(model, tree(plan), *stage) : Controller(model, tree(plan))) {}
+
+  NodePtr tree(const Plan& plan) const {
+    return std::make_shared<agonist::Superposition>(std::vector<NodePtr>{end_effector, elbow},
+                                                    plan.controller_gravity_compensation);
+  }
 
   /// The targets of tick k (the experiment's before_tick).
   void follow(const ReferenceRows& references, Eigen::Index k) {
@@ -365,17 +391,20 @@ struct RunResult {
   Eigen::Vector3d rmse_mm;
   std::vector<double> tick_microseconds;
   agonist::FaultReason fault;
+  agonist::OutputStageCounts counts;
 };
 
-/// simulate() on the plan with one law: per tick the true state in, the torque out and held.
-RunResult run(const Plan& plan, const Law& law) {
+/// simulate() on the plan with one law: per tick the true state in (a new sequence number each
+/// tick), the torque out and held.
+RunResult run(const Plan& plan, const Law& law, bool staged) {
   World world(plan);
-  FigureEightController tree(plan, law);
+  const agonist::OutputStageOptions options = output_stage(plan, world.model());
+  FigureEightController tree(plan, law, staged ? &options : nullptr);
   TruePosition flange(world.model(), plan.end_effector_frame);
   RobotState state;
   state.q.resize(plan.joints);
   state.dq.resize(plan.joints);
-  RunResult result{Eigen::Vector3d::Zero(), {}, agonist::FaultReason::none};
+  RunResult result{Eigen::Vector3d::Zero(), {}, agonist::FaultReason::none, {}};
   result.tick_microseconds.reserve(static_cast<std::size_t>(plan.ticks));
   for (Eigen::Index k = 0; k < plan.ticks; ++k) {
     state.q = world.q();
@@ -385,6 +414,7 @@ RunResult run(const Plan& plan, const Law& law) {
       result.rmse_mm += error.cwiseAbs2();
     }
     tree.follow(plan.references, k);
+    state.sequence = static_cast<std::uint64_t>(k) + 1;
     const auto start = std::chrono::steady_clock::now();
     const Eigen::VectorXd& torque = tree.controller.torque(state);
     const auto stop = std::chrono::steady_clock::now();
@@ -394,6 +424,7 @@ RunResult run(const Plan& plan, const Law& law) {
   const double measured = static_cast<double>(plan.ticks - plan.first_measured);
   result.rmse_mm = (result.rmse_mm / measured).cwiseSqrt() * 1e3;
   result.fault = tree.controller.fault();
+  if (const agonist::OutputStage* stage = tree.controller.output_stage()) result.counts = stage->counts();
   return result;
 }
 
@@ -420,6 +451,13 @@ void print_histogram(const std::string& law, const std::vector<double>& sorted) 
   std::printf("\n");
 }
 
+void print_latencies(const std::string& name, const RunResult& result) {
+  std::vector<double> latencies = result.tick_microseconds;
+  std::sort(latencies.begin(), latencies.end());
+  print_latency(name, latencies);
+  print_histogram(name, latencies);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -430,16 +468,22 @@ int main(int argc, char** argv) {
   try {
     const Plan plan = read_plan(argv[1]);
     for (const Law& law : plan.laws) {
-      const RunResult result = run(plan, law);
+      const RunResult result = run(plan, law, false);
       std::printf("rmse_mm law=%s x=%.9f y=%.9f z=%.9f\n", law.name.c_str(), result.rmse_mm.x(), result.rmse_mm.y(),
                   result.rmse_mm.z());
       if (result.fault != agonist::FaultReason::none)
-        std::fprintf(stderr, "figure8_loop: law %s: the controller latched a fault (reason %d)\n", law.name.c_str(),
-                     static_cast<int>(result.fault));
-      std::vector<double> latencies = result.tick_microseconds;
-      std::sort(latencies.begin(), latencies.end());
-      print_latency(law.name, latencies);
-      print_histogram(law.name, latencies);
+        std::fprintf(stderr, "figure8_loop: law %s: the controller latched a fault (%s)\n", law.name.c_str(),
+                     agonist::fault_name(result.fault));
+      print_latencies(law.name, result);
+      const std::string staged_name = law.name + "+stage";
+      const RunResult staged = run(plan, law, true);
+      std::printf("rmse_staged_mm law=%s x=%.9f y=%.9f z=%.9f\n", staged_name.c_str(), staged.rmse_mm.x(),
+                  staged.rmse_mm.y(), staged.rmse_mm.z());
+      std::printf("output_stage law=%s saturated=%llu rate_limited=%llu safe_mode=%llu fault=%s\n",
+                  staged_name.c_str(), static_cast<unsigned long long>(staged.counts.saturated),
+                  static_cast<unsigned long long>(staged.counts.rate_limited),
+                  static_cast<unsigned long long>(staged.counts.safe_mode), agonist::fault_name(staged.fault));
+      print_latencies(staged_name, staged);
     }
   } catch (const std::exception& error) {
     std::fprintf(stderr, "figure8_loop: %s\n", error.what());
