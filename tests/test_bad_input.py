@@ -170,6 +170,17 @@ def _joint_model(tmp_path, joint_range: str) -> str:
     return str(path)
 
 
+def _urdf_model(tmp_path, lower: str, upper: str) -> str:
+    """A one-joint URDF arm whose joint limits are ``lower`` and ``upper``."""
+    inertial = '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+    path = tmp_path / "arm.urdf"
+    path.write_text(f'<robot name="arm"><link name="base">{inertial}</link><link name="link1">{inertial}</link>'
+                    f'<joint name="joint1" type="revolute"><parent link="base"/><child link="link1"/>'
+                    f'<axis xyz="0 0 1"/><limit lower="{lower}" upper="{upper}" effort="10" velocity="1"/>'
+                    f'</joint></robot>')
+    return str(path)
+
+
 API_CASES = {
     "a 3x3 matrix of ones as a target rotation": (
         lambda robot, tmp: _frame_task(robot).set_target(rotation=np.ones((3, 3))), ["rotation", "1."]),
@@ -191,6 +202,10 @@ API_CASES = {
         lambda robot, tmp: ag.Robot.from_mjcf(_joint_model(tmp, "abc def")), ["range", "abc def"]),
     "a joint range upside down": (
         lambda robot, tmp: ag.Robot.from_mjcf(_joint_model(tmp, "1 -1")), ["range", "1 -1"]),
+    "a URDF joint whose limits are upside down": (
+        lambda robot, tmp: ag.Robot.from_urdf(_urdf_model(tmp, "1", "-1")), ["joint1", "lower = 1", "upper = -1"]),
+    "a URDF joint limit that is not a number": (
+        lambda robot, tmp: ag.Robot.from_urdf(_urdf_model(tmp, "abc", "1")), ["URDF", "arm.urdf"]),
     "a joint named twice": (
         lambda robot, tmp: ag.JointTask(robot, ag.LinearImpedance(np.ones(2), np.ones(2)),
                                         joints=["joint1", "joint1"]), ["joints", "joint1"]),

@@ -75,7 +75,7 @@ def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
 def _check_joint_ranges(path: Path, model: RobotModel) -> None:
     """Refuses an MJCF file whose joint ``range`` attributes do not read as two finite numbers
     lower <= upper (Pinocchio's parser reads ``range="abc def"`` as arbitrary numbers), and a
-    model whose parsed limits are not finite and ordered."""
+    model whose parsed limits are not ordered."""
     try:
         joints = list(ElementTree.parse(path).getroot().iter("joint"))
     except ElementTree.ParseError as error:
@@ -91,10 +91,17 @@ def _check_joint_ranges(path: Path, model: RobotModel) -> None:
         if not (math.isfinite(low) and math.isfinite(high) and low <= high):
             raise ConfigError(f"Robot: joint '{joint.get('name')}' in '{path}': range = \"{text}\" must be two "
                               f"finite numbers, lower <= upper")
+    _check_ordered_limits(path, model)
+
+
+def _check_ordered_limits(path: Path, model: RobotModel) -> None:
+    """Refuses a model (MJCF or URDF) whose parsed joint limits are NaN or have lower > upper,
+    naming the first such joint (a URDF ``<limit lower="1" upper="-1">`` parses silently)."""
     lower, upper = np.asarray(model.lower_limits), np.asarray(model.upper_limits)
-    if np.any(np.isnan(lower)) or np.any(np.isnan(upper)) or np.any(lower > upper):
-        raise ConfigError(f"Robot: the joint limits read from '{path}' are not ordered: lower {lower.tolist()}, "
-                          f"upper {upper.tolist()}")
+    for name, low, high in zip(model.joint_names, lower, upper):
+        if math.isnan(low) or math.isnan(high) or low > high:
+            raise ConfigError(f"Robot: joint '{name}' in '{path}': its limits lower = {low:g}, upper = {high:g} "
+                              f"must be numbers with lower <= upper")
 
 
 class Robot:
@@ -133,7 +140,9 @@ class Robot:
     @classmethod
     def from_urdf(cls, path: Union[str, Path]) -> "Robot":
         """Loads a URDF file; torque limits come from its joints' effort limits."""
-        return cls(RobotModel.load(str(cls._existing(path))))
+        model = RobotModel.load(str(cls._existing(path)))
+        _check_ordered_limits(Path(path), model)
+        return cls(model)
 
     @staticmethod
     def _existing(path: Union[str, Path]) -> Path:
