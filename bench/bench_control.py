@@ -43,7 +43,7 @@ def main():
         "Superposition([ee 6-D FIC, elbow 3-D FIC]).torque": lambda: superposition.torque(q, dq),
         "NullspaceProjection(ee, joints, 'mass').torque": lambda: projection.torque(q, dq),
     }
-    ratios = report("agonist control-tick benchmark", cases, ROUNDS, CALLS, unit="us")
+    ratios = report("agonist control-tick benchmark", cases, ROUNDS, CALLS, unit="us").ratios
     print(json.dumps({"ratios": ratios}))
 
 

@@ -7,13 +7,13 @@ the one of the former pure-Python implementation (kept below as the reference, r
 within 1e-9 in every planned array. Run: python bench/bench_plan.py"""
 
 import json
-import statistics
 import sys
 import time
 
 import mujoco
 import numpy as np
 import pinocchio as pin
+from timing import report
 
 from agonist import models
 from agonist.experiments import registry
@@ -179,20 +179,10 @@ def main():
     step_all, ticks, steps = bare_physics(config, first)
     physics_name = f"baseline: mj_step(m, d, {steps}) x {ticks} ticks"
     plan_name = "plan: postural optimisation + references, cold"
-    timings = {physics_name: [], plan_name: []}
-    for _ in range(ROUNDS):
-        for name, call in ((physics_name, step_all), (plan_name, lambda: plan(config, robot))):
-            start = time.perf_counter()
-            call()
-            timings[name].append(time.perf_counter() - start)
-    baseline = statistics.median(timings[physics_name])
-    print(f"agonist planning benchmark: paper 000's figure-of-8, {ticks / first.rate:g} s at {first.rate:g} Hz "
-          f"({ticks} samples); median of {ROUNDS} rounds")
-    print(f"{'run':<50} {'wall [s]':>9} {'ratio':>7}")
-    ratios = {}
-    for name, values in timings.items():
-        ratios[name] = round(statistics.median(values) / baseline, 3)
-        print(f"{name:<50} {statistics.median(values):9.3f} {statistics.median(values) / baseline:7.2f}")
+    cases = {physics_name: step_all, plan_name: lambda: plan(config, robot)}
+    timed = report(f"agonist planning benchmark: paper 000's figure-of-8, {ticks / first.rate:g} s at {first.rate:g} Hz "
+                   f"({ticks} samples)", cases, ROUNDS, unit="s")
+    ratios, baseline = timed.ratios, timed.medians[physics_name]
     start = time.perf_counter()
     former = former_plan(config, robot, first.times)
     former_time = time.perf_counter() - start

@@ -25,7 +25,7 @@ def main():
         "FractalImpedance.update(list, list)": lambda: fic.update(e_list, de_list),
         "Sigmoid.force(float)": lambda: profile.force(0.0052),
     }
-    ratios = report("agonist Python benchmark", cases, ROUNDS, CALLS, unit="ns")
+    ratios = report("agonist Python benchmark", cases, ROUNDS, CALLS, unit="ns").ratios
     print(json.dumps({"ratios": ratios}))
 
 

@@ -6,10 +6,10 @@ The references (postural optimisation) are computed once before and not timed. R
 python bench/bench_sim.py"""
 
 import json
-import statistics
-import time
 
 import mujoco
+from timing import report
+
 
 from agonist import models
 from agonist.experiments import registry
@@ -38,20 +38,9 @@ def main():
     def full_loop():
         simulate_rule(config, references, "antagonist")
 
-    timings = {baseline_name: [], "figure-of-8 loop, two-task superposition": []}
-    for _ in range(ROUNDS):
-        for name, call in zip(timings, (bare_stepping, full_loop)):
-            start = time.perf_counter()
-            call()
-            timings[name].append(time.perf_counter() - start)
-    baseline = statistics.median(timings[baseline_name])
-    print(f"agonist simulation benchmark: 10 s simulated at 1 kHz ({ticks * per_tick} physics steps); "
-          f"median of {ROUNDS} rounds")
-    print(f"{'run':<48} {'wall [s]':>9} {'ratio':>7}")
-    ratios = {}
-    for name, values in timings.items():
-        ratios[name] = round(statistics.median(values) / baseline, 3)
-        print(f"{name:<48} {statistics.median(values):9.3f} {statistics.median(values) / baseline:7.2f}")
+    cases = {baseline_name: bare_stepping, "figure-of-8 loop, two-task superposition": full_loop}
+    ratios = report(f"agonist simulation benchmark: 10 s simulated at 1 kHz ({ticks * per_tick} physics steps)",
+                    cases, ROUNDS, unit="s").ratios
     print(json.dumps({"ratios": ratios}))
 
 

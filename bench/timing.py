@@ -3,24 +3,31 @@ the first case (the baseline measured in the same run, since this machine is sha
 
 import statistics
 import timeit
+from typing import NamedTuple
+
+#: Per unit: seconds to the unit, and the decimals printed.
+UNITS = {"ns": (1e9, 1), "us": (1e6, 1), "s": (1.0, 3)}
 
 
-def report(title: str, cases: dict, rounds: int, calls: int, unit: str = "us") -> dict:
+class Report(NamedTuple):
+    ratios: dict  #: name -> median / the baseline's median, for the closing JSON line
+    medians: dict  #: name -> median time per call [the report's unit]
+
+
+def report(title: str, cases: dict, rounds: int, calls: int = 1, unit: str = "us") -> Report:
     """Times each callable of ``cases`` (name -> callable; the first is the baseline) over
-    ``rounds`` interleaved rounds of ``calls`` calls, prints the median time and its ratio, and
-    returns {name: ratio} for the benchmark's closing JSON line."""
-    scale = {"ns": 1e9, "us": 1e6}[unit]
+    ``rounds`` interleaved rounds of ``calls`` calls and prints the median time per call [unit:
+    ns, us or s] and its ratio."""
+    scale, decimals = UNITS[unit]
     timings = {name: [] for name in cases}
     for _ in range(rounds):
         for name, call in cases.items():
             timings[name].append(timeit.timeit(call, number=calls) / calls * scale)
-    baseline = statistics.median(next(iter(timings.values())))
-    print(f"{title}: median of {rounds} rounds of {calls} calls; ratio = time / baseline")
+    medians = {name: statistics.median(values) for name, values in timings.items()}
+    baseline = next(iter(medians.values()))
+    print(f"{title}: median of {rounds} rounds of {calls} call{'s' if calls > 1 else ''}; ratio = time / baseline")
     width = max(len(name) for name in cases) + 2
     print(f"{'call':<{width}} {unit + '/call':>10} {'ratio':>8}")
-    ratios = {}
-    for name, values in timings.items():
-        value = statistics.median(values)
-        ratios[name] = round(value / baseline, 3)
-        print(f"{name:<{width}} {value:10.1f} {value / baseline:8.2f}")
-    return ratios
+    for name, value in medians.items():
+        print(f"{name:<{width}} {value:10.{decimals}f} {value / baseline:8.2f}")
+    return Report({name: round(value / baseline, 3) for name, value in medians.items()}, medians)
