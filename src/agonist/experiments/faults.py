@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
@@ -119,15 +120,13 @@ def apply_faults(config: dict, setup: paper000.RuleSetup, plan_: paper000.Plan) 
         ee = setup.targets[0]
         stepped = ee.position.copy()
         stepped[int(round(fault["target_step_s"] * rate)):, 1] += fault["target_step_m"]
-        setup.targets[0] = type(ee)(ee.task, stepped, ee.rotation, ee.velocity, ee.angular_velocity)
+        setup.targets[0] = replace(ee, position=stepped)
     if fault["retune_factor"] != 1.0:
         laws = [task.law for task in setup.tasks.values()]
         setup.events.append((fault["retune_s"], lambda: _retune(laws, fault["retune_factor"])))
     frozen = int(round(fault["frozen_s"] * rate)) if fault["frozen_s"] > 0 else None
     burst = (int(round(fault["nan_burst_s"] * rate)), fault["nan_burst_ticks"]) if fault["nan_burst_s"] > 0 else None
-    sensors = setup.sensors
-    setup.sensors = type(sensors)(sensors.position_noise, sensors.velocity_noise, sensors.force_noise, sensors.delay,
-                                  sensors.drop_rate, sensors.seed, frozen_from=frozen, nan_ticks=burst)
+    setup.sensors = replace(setup.sensors, frozen_from=frozen, nan_ticks=burst)
     if fault["start"] == "stretched":
         setup.initial_q = STRETCHED + STRETCHED_OFFSET_RAD
     return setup
