@@ -45,7 +45,9 @@ struct OutputStageOptions {
   /// averaged over about `sustained_limit_time` [s] (an exponential average), exceeds
   /// `sustained_limit_share`, the law is fighting the interface (a chattering or unstable
   /// loop, which the limit's lag only feeds): safe mode, reason sustained_rate_limit. The soft
-  /// start's ramp does not count. A share of 1 disables it. The default quarter second lets a
+  /// start's ramp does not count, for as long as a ramp from zero to the largest torque limit
+  /// takes (a law that is limited from its first tick on is judged from then). A share of 1
+  /// disables it. The default quarter second lets a
   /// full-range step through (150 N m take 150 ticks at 1 N m a tick: an average of 0.45) and
   /// stops a loop that chatters against the limit within about 0.2 s.
   double sustained_limit_time = 0.25;
@@ -140,6 +142,7 @@ class OutputStage {
     max_step_ = options_.max_torque_rate * options_.period;
     share_gain_ = std::min(1.0, options_.period / options_.sustained_limit_time);
     stall_ticks_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(options_.stall_time / options_.period - 1e-9)));
+    soft_start_ticks_ = static_cast<std::uint64_t>(std::ceil(options_.torque_limits.maxCoeff() / max_step_ - 1e-9));
     command_ = target_ = Eigen::VectorXd::Zero(n);
   }
 
@@ -222,6 +225,7 @@ class OutputStage {
     command_.setZero();
     started_ = false;
     soft_starting_ = true;
+    soft_start_elapsed_ = 0;
     counts_ = OutputStageCounts{};
   }
 
@@ -281,11 +285,15 @@ class OutputStage {
     return acted;
   }
 
-  /// The exponential average of the rate limiter's activity, after the soft start's ramp; above
-  /// sustained_limit_share it latches sustained_rate_limit (from the next tick on).
+  /// The exponential average of the rate limiter's activity, after the soft start's ramp (which
+  /// ends on the first unlimited tick, or once a ramp to the largest limit would have ended);
+  /// above sustained_limit_share it latches sustained_rate_limit (from the next tick on).
   void watch_rate_limiting(bool rate_limited) noexcept {
-    soft_starting_ = soft_starting_ && options_.soft_start && rate_limited;
-    if (soft_starting_) return;
+    if (soft_starting_) {
+      ++soft_start_elapsed_;
+      soft_starting_ = options_.soft_start && rate_limited && soft_start_elapsed_ <= soft_start_ticks_;
+      if (soft_starting_) return;
+    }
     rate_limited_share_ += share_gain_ * ((rate_limited ? 1.0 : 0.0) - rate_limited_share_);
     if (fault_ == FaultReason::none && rate_limited_share_ > options_.sustained_limit_share)
       fault_ = FaultReason::sustained_rate_limit;
@@ -304,6 +312,7 @@ class OutputStage {
   double share_gain_ = 1.0;
   double rate_limited_share_ = 0.0;
   bool soft_starting_ = true;
+  std::uint64_t soft_start_ticks_ = 0, soft_start_elapsed_ = 0;
   std::uint64_t stall_ticks_ = 1;
   Eigen::VectorXd command_, target_;
   FaultReason fault_ = FaultReason::none;

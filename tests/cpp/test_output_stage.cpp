@@ -286,6 +286,14 @@ TEST(OutputStage, SustainedRateLimitingIsAFaultButASoftStartAStepOrABurstIsNot) 
   const double window = options.sustained_limit_time / options.period;
   EXPECT_GT(ticks, 0.5 * window) << "not on the first limited tick";
   EXPECT_LT(ticks, 2.0 * window) << "within about the averaging time";
+  OutputStage from_start(options);  // limited from its first tick on: the soft start must not hide it
+  const int ramp = ticks_for(options.torque_limits.maxCoeff(), from_start.max_step());
+  int limited_ticks = 0;
+  for (; limited_ticks < 5000 && from_start.fault() == FaultReason::none; ++limited_ticks)
+    from_start.apply(VectorXd(limited_ticks % 2 ? high : VectorXd(-high)), zero, ++sequence, zero);  // flailing
+  EXPECT_EQ(from_start.fault(), FaultReason::sustained_rate_limit);
+  EXPECT_GT(limited_ticks, ramp) << "the soft start's ramp still does not count";
+  EXPECT_LT(limited_ticks, ramp + 2.0 * window) << "judged once a ramp to the largest limit would have ended";
   OutputStageOptions disabled = options;
   disabled.sustained_limit_share = 1.0;
   OutputStage tolerant(disabled);
