@@ -12,7 +12,8 @@ from agonist import models, sim
 from agonist.cli import main
 from agonist.experiments import registry
 from agonist.outputs import STAMP, claim_folder, replacing, write_json
-from agonist.sim.trace import Trace, write_run
+from agonist.runs import write_run
+from agonist.sim import Trace
 
 # --- the command line: (argv, what the message must name) --------------------------------------
 

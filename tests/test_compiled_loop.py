@@ -87,22 +87,14 @@ def test_compiled_loop_gives_the_python_loops_trace_against_an_obstacle():
     assert compiled["contact_force"].max() > 0 and np.isfinite(compiled["contact_point"]).any()
 
 
-def test_compiled_run_interrupted_between_chunks_keeps_what_it_finished(monkeypatch):
-    class InterruptingBar:
-        n = 0
+def test_compiled_run_interrupted_between_chunks_keeps_what_it_finished():
+    def interrupt(done, total):
+        raise KeyboardInterrupt
 
-        def update(self, ticks):
-            self.n += ticks
-            raise KeyboardInterrupt
-
-        def close(self):
-            pass
-
-    monkeypatch.setattr(sim.loop, "_progress_bar", lambda total: InterruptingBar())
     robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
     hold = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 50.0), np.full(7, 5.0)), target=Q0)
     world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
-    trace = sim.simulate(world, ag.Superposition([hold]), RATE, 2.0, Q0, progress=True)
+    trace = sim.simulate(world, ag.Superposition([hold]), RATE, 2.0, Q0, progress=interrupt)
     assert trace.meta["loop"] == "compiled" and trace.meta["interrupted"]
     assert 0 < len(trace) == trace.meta["ticks_completed"] < 2000 and np.all(np.isfinite(trace["q"]))
 

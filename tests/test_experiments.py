@@ -9,7 +9,7 @@ import pytest
 import agonist as ag
 from agonist import cli
 from agonist.experiments import registry
-from agonist.sim import Trace
+from agonist.runs import read_trace
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +26,7 @@ def test_short_figure8_is_stable_passive_and_within_the_saturation(short_figure8
     assert set(result.metrics) == {"original", "antagonist"}
     for rule, metrics in result.metrics.items():
         assert metrics["stable"] and metrics["energy_bounded"] and metrics["torque_within_limits"], rule
-        trace = Trace.from_parquet(out / rule / "trace.parquet")
+        trace = read_trace(out / rule / "trace.parquet")
         measured = trace["time"] >= config["run"]["ramp_s"]
         error = np.abs(trace["task.end_effector.error"][measured, :3])
         assert error.max() < 2 * saturation, f"{rule}: the FIC holds the error near its saturation"

@@ -10,7 +10,8 @@ import pytest
 
 from agonist import models
 from agonist.experiments import registry
-from agonist.sim import Trace, World
+from agonist.runs import read_trace
+from agonist.sim import World
 
 FIELDS = ("law", "rule", "robot_gravity_compensation", "obstacle", "ee_rmse_mm", "max_torque_rate_nm_per_s",
           "max_torque_rate_after_ramp_nm_per_s", "p99_torque_rate_nm_per_s", "max_torque_rate_per_joint_nm_per_s",
@@ -63,7 +64,7 @@ def test_tracking_metrics_read_the_true_state(tmp_path):
     config = registry.resolve("figure8", {"run.duration_s": 1.5, "run.rules": ["antagonist"],
                                           "model_error.lengths": 1.05, "law.hold_period_s": 0.001})
     metrics = registry.get("figure8").run(config, tmp_path, False).metrics["antagonist"]
-    trace = Trace.from_parquet(tmp_path / "antagonist" / "trace.parquet")
+    trace = read_trace(tmp_path / "antagonist" / "trace.parquet")
     world = World(models.path("kuka_lwr4"))
     data = mujoco.MjData(world.model)
     site = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE, "flange")

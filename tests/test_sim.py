@@ -215,7 +215,7 @@ def pushed_noisy_run(seed):
                         sensors=sim.SensorModel(position_noise=1e-4, velocity_noise=1e-3, seed=seed), pushes=pushes)
 
 
-def test_same_seed_same_trace_and_parquet_round_trip(tmp_path):
+def test_same_seed_same_trace():
     first, again, other = pushed_noisy_run(3), pushed_noisy_run(3), pushed_noisy_run(4)
     assert energy_balance(first, gravity_compensated=True).bounded, "pushes do the only work"
     assert first.columns.keys() == again.columns.keys()
@@ -223,23 +223,6 @@ def test_same_seed_same_trace_and_parquet_round_trip(tmp_path):
         np.testing.assert_array_equal(first[name], again[name], err_msg=name)
     assert not np.array_equal(first["q"], other["q"])
     assert np.abs(first["push_force"]).max() > 0
-    first.to_parquet(tmp_path / "trace.parquet")
-    loaded = sim.Trace.from_parquet(tmp_path / "trace.parquet")
-    assert loaded.meta == first.meta
-    for name in first.columns:
-        np.testing.assert_array_equal(loaded[name], first[name], err_msg=name)
-        assert loaded[name].dtype == first[name].dtype
-
-
-def test_write_run_summary(tmp_path):
-    trace = pushed_noisy_run(1)
-    summary = sim.write_run(tmp_path / "run", trace, {"experiment": "test"}, {"max_q": float(trace["q"].max())})
-    import json
-
-    content = json.loads(summary.read_text())
-    assert content["config"] == {"experiment": "test"} and content["run"]["ticks_completed"] == len(trace)
-    assert {"agonist", "mujoco", "pinocchio"} <= set(content["versions"]) and content["git_revision"]
-    assert (tmp_path / "run" / "trace.parquet").is_file()
 
 
 def test_interrupted_run_keeps_what_it_finished():

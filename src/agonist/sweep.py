@@ -54,7 +54,7 @@ from tqdm import tqdm
 from agonist._core import ConfigError
 from agonist.experiments import registry
 from agonist.outputs import replacing, write_json
-from agonist.sim.trace import git_revision, versions
+from agonist.runs import git_revision, versions
 
 BACKENDS = ("local", "ray")
 RAY_GCS_PORT = 6379

@@ -33,7 +33,8 @@ from agonist.experiments import paper000
 from agonist.experiments.registry import RunResult, merge_overrides, register
 from agonist.outputs import write_text
 from agonist.robot import Robot
-from agonist.sim import Trace, write_run
+from agonist.runs import write_run
+from agonist.sim import Trace
 
 #: The posture the "stretched" start is near: the arm straight up (a singular posture).
 STRETCHED = np.zeros(7)

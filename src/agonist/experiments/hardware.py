@@ -19,7 +19,7 @@ from agonist.experiments.config import packaged
 from agonist.experiments.plant_law import LAW_KINDS, plant_from
 from agonist.experiments.registry import RunResult, register
 from agonist.robot import Robot
-from agonist.sim import write_run
+from agonist.runs import write_run
 
 #: What a real arm's torque interface asks (libfranka refuses more than 1000 N m/s).
 GOALS = {"max_torque_rate_after_ramp_nm_per_s": 1000.0, "p99_torque_rate_nm_per_s": 300.0}

@@ -6,6 +6,7 @@ the two can be compared. Tracking metrics read the simulator's true state."""
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,8 +22,10 @@ from agonist.experiments.plant_law import plant_from, papers_options, sampled_da
 from agonist.experiments.registry import RunResult, register
 from agonist.planning import (LWR4_FIGURE_EIGHT_POSTURE, LWR4_FIGURE_EIGHT_ROTATION, FigureEight, Line,
                               PosturalOptimizer, task_references)
+from agonist.progress import TICKS, ProgressBar
 from agonist.robot import Robot
-from agonist.sim import Obstacle, TargetSchedule, World, random_pushes, simulate, write_run
+from agonist.runs import write_run
+from agonist.sim import Obstacle, TargetSchedule, World, random_pushes, simulate
 
 #: Paper 000's simulation RMSE [mm] (sec. 4), for the report.
 PAPER_RMSE_MM = {"free": (5.6, 4.6, 6.1), "obstacle": (13.2, 4.2, 5.5), "hardware line": (6.1, 4.6, 6.7)}
@@ -175,10 +178,11 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
 
 
 def run_setup(setup: RuleSetup, plan_: Plan, progress: bool = False) -> RuleRun:
-    """Simulates a prepared run over the plan."""
-    trace = simulate(setup.world, setup.controller, plan_.rate, len(plan_.times) / plan_.rate, setup.initial_q,
-                     sensors=setup.sensors, pushes=setup.pushes, targets=setup.targets, events=setup.events,
-                     progress=progress)
+    """Simulates a prepared run over the plan (with a progress bar of its ticks if ``progress``)."""
+    with ProgressBar(**TICKS) if progress else nullcontext() as bar:
+        trace = simulate(setup.world, setup.controller, plan_.rate, len(plan_.times) / plan_.rate, setup.initial_q,
+                         sensors=setup.sensors, pushes=setup.pushes, targets=setup.targets, events=setup.events,
+                         progress=bar)
     return RuleRun(trace, setup.world, setup.tasks, setup.law_report, setup.tables)
 
 

@@ -18,7 +18,8 @@ from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.experiments.plant_law import LAW_KINDS
 from agonist.experiments.registry import RunResult, register
 from agonist.robot import Robot
-from agonist.sim import JointSpringDamper, World, simulate, write_run
+from agonist.runs import write_run
+from agonist.sim import JointSpringDamper, World, simulate
 
 BENCH = "rotary_bench"
 

@@ -1,15 +1,15 @@
 """The simulation layer: MuJoCo worlds (the truth), sensors, pushes, the fixed-rate control loop
-and its traces. It never imports the control layer: the loop takes any object with a
-``torque(q, dq)`` method, and runs compiled (agonist._sim) when that object hands it a C++ tick."""
+and its traces, held in memory. It never imports the control layer: the loop takes any object
+with a ``torque(q, dq)`` method, and runs compiled (agonist._sim) when that object hands it a C++
+tick."""
 
 from agonist.sim.loop import physics_steps_per_tick, simulate
 from agonist.sim.perturbations import Push, random_pushes
 from agonist.sim.sensors import Readings, SensorModel, SensorSchedule
 from agonist.sim.targets import TargetSchedule
-from agonist.sim.trace import Trace, git_revision, versions, write_run
+from agonist.sim.trace import Trace
 from agonist.sim.world import Environment, JointSpringDamper, Obstacle, RadialSpringDamper, World
 
 __all__ = ["Environment", "JointSpringDamper", "Obstacle", "Push", "RadialSpringDamper", "Readings", "SensorModel",
-           "SensorSchedule", "TargetSchedule",
-           "Trace", "World", "git_revision", "physics_steps_per_tick", "random_pushes", "simulate", "versions",
-           "write_run"]
+           "SensorSchedule", "TargetSchedule", "Trace", "World", "physics_steps_per_tick", "random_pushes",
+           "simulate"]

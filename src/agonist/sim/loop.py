@@ -73,15 +73,17 @@ _PACKED_TELEMETRY = "_telemetry"
 #: The columns that hold one number per tick.
 _SCALAR_COLUMNS = ("time", "energy_controller", "work_external", "energy_kinetic", "energy_potential", "contact_force")
 
-#: Ticks per call of the compiled loop: between calls a progress bar moves and Ctrl-C lands.
+#: Ticks per call of the compiled loop: between calls the progress callback runs and Ctrl-C lands.
 _COMPILED_CHUNK = 500
+#: Ticks between two calls of the progress callback in the Python loop.
+_PROGRESS_EVERY = 100
 
 
 def simulate(world: World, controller, rate: float, duration: float, initial_q, initial_dq=None, *,
              sensors: Optional[SensorModel] = None, pushes: Sequence[Push] = (),
              targets: Sequence[TargetSchedule] = (), events: Sequence[tuple] = (),
              before_tick: Optional[Callable[[int, float], None]] = None, record_every: int = 1,
-             progress: bool = False) -> Trace:
+             progress: Optional[Callable[[int, int], None]] = None) -> Trace:
     """Runs ``controller`` on ``world`` for ``duration`` [s] at ``rate`` [Hz].
 
     Args:
@@ -101,7 +103,9 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
             targets (e.g. to move the tasks' targets by a rule).
         record_every: record every this many ticks (from tick 0): long runs keep their trace
             small (the ``time`` column says which ticks).
-        progress: show a progress bar.
+        progress: called as progress(ticks done, ticks) as the run advances (every 100 ticks
+            in the Python loop, after each chunk of the compiled one) and when it ends, e.g. to
+            move a progress bar; a KeyboardInterrupt it raises interrupts the run.
 
     An agonist controller whose tasks are all C++ runs in the compiled loop (agonist._sim: the
     same steps in C++, no Python per tick but at the events) unless a before_tick callable, an environment or a
@@ -119,6 +123,9 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     if int(record_every) != record_every or record_every < 1:
         raise ConfigError(f"simulate: record_every must be a whole number of ticks >= 1, got {record_every}")
     record_every = int(record_every)
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"simulate: progress must be None or a callable progress(done, total), "
+                          f"got {progress!r}")
     targets = list(targets)
     for schedule in targets:
         if not isinstance(schedule, TargetSchedule):
@@ -140,14 +147,10 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     else:
         calls = targets + ([before_tick] if before_tick is not None else [])
         run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, pushes, due, calls)
-    bar = _progress_bar(ticks) if progress else None
     try:
-        run.run(bar)
+        run.run(progress)
     except KeyboardInterrupt:
         pass
-    finally:
-        if bar is not None:
-            bar.close()
     meta = {"rate_hz": rate, "duration_s": duration, "physics_timestep_s": world.timestep,
             "robot_gravity_compensation": world.robot_gravity_compensation,
             "physics_steps_per_tick": steps, "ticks": ticks, "ticks_completed": run.completed,
@@ -188,7 +191,7 @@ class _CompiledRun:
         pushes.bind(self.loop)
         self.loop.set_obstacle_geoms(world.obstacle_geoms)
 
-    def run(self, bar) -> None:
+    def run(self, progress: Optional[Callable[[int, int], None]]) -> None:
         pending = sorted(self.events)
         while self.completed < self.ticks:
             for call in self.events.get(self.completed, ()):
@@ -201,8 +204,8 @@ class _CompiledRun:
                                       drawn.held.astype(int).tolist())
             self.completed = self.loop.run(count)
             self.controller.raise_configuration_fault()
-            if bar is not None:
-                bar.update(self.completed - bar.n)
+            if progress is not None:
+                progress(self.completed, self.ticks)
 
     def trace(self, meta: dict) -> Trace:
         columns = {}
@@ -226,7 +229,7 @@ class _PythonRun:
         self.recorder = _Recorder(-(-ticks // record_every))
         self.completed = 0
 
-    def run(self, bar) -> None:
+    def run(self, progress: Optional[Callable[[int, int], None]]) -> None:
         world, controller, rate, steps = self.world, self.controller, self.rate, self.steps
         model, data = world.model, world.data
         sensors, pushes, calls, layout = self.sensors, self.pushes, self.calls, self.layout
@@ -301,14 +304,8 @@ class _PythonRun:
                     put(row, "contact_point", contact_point)
                     put(row, "push_force", push_force)
             self.completed = k + 1
-            if bar is not None and (k % 100 == 0 or self.completed == self.ticks):
-                bar.update(self.completed - bar.n)
+            if progress is not None and (k % _PROGRESS_EVERY == 0 or self.completed == self.ticks):
+                progress(self.completed, self.ticks)
 
     def trace(self, meta: dict) -> Trace:
         return self.recorder.trace(-(-self.completed // self.record_every), meta, self.layout)
-
-
-def _progress_bar(total: int):
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="tick", unit_scale=True, mininterval=0.5, leave=False)
