@@ -11,7 +11,8 @@ import agonist as ag
 from agonist import models, sim
 from agonist.cli import main
 from agonist.experiments import registry
-from agonist.outputs import STAMP, claim_folder, replacing, write_json
+from agonist.experiments.folders import STAMP, claim_folder
+from agonist.outputs import replacing, write_json
 from agonist.runs import write_run
 from agonist.sim import Trace
 

@@ -1,7 +1,8 @@
-"""The sweep engine on real runs of "rotary-case" (6 s of simulated time, ~0.4 s a point): the
-backends agree exactly, an interrupted sweep resumes, and bad specs fail before anything runs;
-and on short runs (5.5 s at 50 Hz, ~30 ms a point, which the local pool sends in chunks): the
-pool's workers, forked or spawned, give the numbers this process gives."""
+"""The sweep engine on real runs of "rotary-case" through its point function (6 s of simulated
+time, ~0.4 s a point): the backends agree exactly, an interrupted sweep resumes, and bad specs
+fail before anything runs; on short runs (5.5 s at 50 Hz, ~30 ms a point, which the local pool
+sends in chunks): the pool's workers, forked or spawned, give the numbers this process gives; and
+on a point function that is no experiment at all."""
 
 import json
 import socket
@@ -14,9 +15,11 @@ import pandas as pd
 import pytest
 
 from agonist import ConfigError, sweep
+from agonist.experiments import registry
 from agonist.sweep import expand, point_id, run_sweep
 
 EXPERIMENT = "rotary-case"
+POINT = registry.sweep_point(EXPERIMENT)
 BASE = {"run.duration_s": 6.0}
 GRID = {"case.rule": ["original", "antagonist"], "case.stiffness": [10.0, 100.0]}
 METRICS = ["nmse", "nmse_last5s", "final_torque_error_nm", "max_force_jump_at_switch", "switches", "case"]
@@ -32,7 +35,7 @@ def points():
 @pytest.fixture(scope="module")
 def reference(points, tmp_path_factory):
     """The grid run in this process, one point after another."""
-    return run_sweep(EXPERIMENT, points, tmp_path_factory.mktemp("reference"), progress=False)
+    return POINT.sweep(points, tmp_path_factory.mktemp("reference"), progress=False)
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +46,7 @@ def short_points():
 @pytest.fixture(scope="module")
 def short_reference(short_points, tmp_path_factory):
     """The short grid run in this process."""
-    return run_sweep(EXPERIMENT, short_points, tmp_path_factory.mktemp("short"), progress=False)
+    return POINT.sweep(short_points, tmp_path_factory.mktemp("short"), progress=False)
 
 
 @pytest.fixture
@@ -79,8 +82,8 @@ def test_table_has_one_row_per_point_in_order(reference):
 
 def test_backends_and_worker_counts_give_identical_numbers(points, reference, tmp_path):
     ray = pytest.importorskip("ray")
-    two_workers = run_sweep(EXPERIMENT, points, tmp_path / "local2", workers=2, progress=False)
-    on_ray = run_sweep(EXPERIMENT, points, tmp_path / "ray", workers=2, backend="ray", progress=False)
+    two_workers = POINT.sweep(points, tmp_path / "local2", workers=2, progress=False)
+    on_ray = POINT.sweep(points, tmp_path / "ray", workers=2, backend="ray", progress=False)
     assert not ray.is_initialized(), "the sweep shuts down the local Ray it started"
     for table in (two_workers, on_ray):
         pd.testing.assert_frame_equal(table, reference, check_exact=True)
@@ -91,20 +94,20 @@ def test_backends_and_worker_counts_give_identical_numbers(points, reference, tm
 def test_interrupted_sweep_keeps_its_points_and_a_rerun_runs_only_the_missing(points, reference, tmp_path):
     crashing = points[:2] + [{**BASE, "run.duration_s": 4.0}] + points[2:]
     with pytest.raises(ConfigError, match="run.duration_s must exceed"):
-        run_sweep(EXPERIMENT, crashing, tmp_path, progress=False)
+        POINT.sweep(crashing, tmp_path, progress=False)
     files = sorted((tmp_path / "points").glob("*/summary.json"))
     assert [file.parent.name for file in files] == sorted(point_id(overrides) for overrides in points[:2])
     first_written = {file.parent.name: file.stat().st_mtime_ns for file in files}
 
     time.sleep(0.01)
-    resumed = run_sweep(EXPERIMENT, points, tmp_path, progress=False)
+    resumed = POINT.sweep(points, tmp_path, progress=False)
     assert resumed.attrs == {"skipped": 2, "ran": 2}
     assert {pid: (tmp_path / "points" / pid / "summary.json").stat().st_mtime_ns
             for pid in first_written} == first_written
     pd.testing.assert_frame_equal(resumed, reference, check_exact=True)
 
     (tmp_path / "points" / point_id(points[3]) / "summary.json").unlink()
-    again = run_sweep(EXPERIMENT, points[::-1], tmp_path, progress=False)
+    again = POINT.sweep(points[::-1], tmp_path, progress=False)
     assert again.attrs == {"skipped": 3, "ran": 1}
     pd.testing.assert_frame_equal(again.iloc[::-1].reset_index(drop=True), reference, check_exact=True)
     stored = json.loads((tmp_path / "points" / point_id(points[3]) / "summary.json").read_text())
@@ -113,14 +116,14 @@ def test_interrupted_sweep_keeps_its_points_and_a_rerun_runs_only_the_missing(po
 
 def test_short_points_in_chunks_on_persistent_workers_give_the_in_process_numbers(short_points, short_reference,
                                                                                  tmp_path):
-    pooled = run_sweep(EXPERIMENT, short_points, tmp_path, workers=2, progress=False)
+    pooled = POINT.sweep(short_points, tmp_path, workers=2, progress=False)
     pd.testing.assert_frame_equal(pooled, short_reference, check_exact=True)
     assert pooled.attrs == {"skipped": 0, "ran": len(short_points)}
 
 
 def test_spawned_workers_give_the_in_process_numbers(short_points, short_reference, python_thread, tmp_path):
     assert sweep.local_start_method() == "spawn"
-    spawned = run_sweep(EXPERIMENT, short_points, tmp_path, workers=2, progress=False)
+    spawned = POINT.sweep(short_points, tmp_path, workers=2, progress=False)
     pd.testing.assert_frame_equal(spawned, short_reference, check_exact=True)
 
 
@@ -130,14 +133,14 @@ def test_a_point_failing_in_the_pool_keeps_the_points_finished(short_points, sho
     middle = len(short_points) // 2
     crashing = short_points[:middle] + [{**SHORT_BASE, "run.duration_s": 4.0}] + short_points[middle:]
     with pytest.raises(ConfigError, match="run.duration_s must exceed") as error:
-        run_sweep(EXPERIMENT, crashing, tmp_path, workers=2, progress=False)
+        POINT.sweep(crashing, tmp_path, workers=2, progress=False)
     assert "paper001" in str(error.value.__cause__), "the worker's traceback is the cause"
     nmse_of = dict(zip((point_id(overrides) for overrides in short_points), short_reference["nmse"]))
     stored = {file.parent.name: json.loads(file.read_text()) for file in (tmp_path / "points").glob("*/summary.json")}
     assert set(stored) <= set(nmse_of)
     assert all(summary["metrics"]["nmse"] == nmse_of[pid] for pid, summary in stored.items())
 
-    resumed = run_sweep(EXPERIMENT, short_points, tmp_path, workers=2, progress=False)
+    resumed = POINT.sweep(short_points, tmp_path, workers=2, progress=False)
     assert resumed.attrs == {"skipped": len(stored), "ran": len(short_points) - len(stored)}
     pd.testing.assert_frame_equal(resumed, short_reference, check_exact=True)
 
@@ -159,11 +162,13 @@ def test_forked_workers_give_the_in_process_numbers(tmp_path):
     loaded everything a point needs: numpy's OpenBLAS and pyarrow's jemalloc, which start
     threads, MuJoCo, Pinocchio and OpenMP. None of that keeps the pool from forking."""
     script = ("import sys\n"
-              "from agonist.sweep import expand, local_start_method, run_sweep\n"
+              "from agonist.experiments import registry\n"
+              "from agonist.sweep import expand, local_start_method\n"
+              f"point = registry.sweep_point({EXPERIMENT!r})\n"
               f"points = expand({SHORT_GRID!r}, base={SHORT_BASE!r})\n"
-              f"in_process = run_sweep({EXPERIMENT!r}, points, sys.argv[1] + '/1', progress=False)\n"
+              "in_process = point.sweep(points, sys.argv[1] + '/1', progress=False)\n"
               "print(local_start_method())\n"
-              f"forked = run_sweep({EXPERIMENT!r}, points, sys.argv[1] + '/2', workers=2, progress=False)\n"
+              "forked = point.sweep(points, sys.argv[1] + '/2', workers=2, progress=False)\n"
               "print(forked.equals(in_process) and forked.dtypes.equals(in_process.dtypes))")
     answer = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True,
                             check=True)
@@ -179,7 +184,8 @@ def test_a_worker_runs_blas_and_openmp_on_one_thread():
         pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
     script = ("import json, os\n"
               "from agonist import sweep\n"
-              f"sweep._start_worker({EXPERIMENT!r})\n"
+              "from agonist.experiments import registry\n"
+              f"sweep._start_worker(registry.sweep_point({EXPERIMENT!r}))\n"
               "print(json.dumps({'counts': [getter() for getter, _ in sweep._thread_controls()],\n"
               "                  'env': {name: os.environ[name] for name in sweep.SINGLE_THREAD_ENV}}))")
     worker = json.loads(subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
@@ -194,14 +200,14 @@ def test_a_one_worker_sweep_runs_the_libraries_on_one_thread_and_gives_their_cou
         pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
     with sweep._one_thread_per_library():
         assert {getter() for getter, _ in sweep._thread_controls()} == {1}
-    run_sweep(EXPERIMENT, short_points[:2], tmp_path, progress=False)
+    POINT.sweep(short_points[:2], tmp_path, progress=False)
     assert [getter() for getter, _ in sweep._thread_controls()] == before
 
 
 def test_unknown_parameter_is_named_with_its_point_before_anything_runs(points, tmp_path):
     bad = {**BASE, "case.stifness": 10.0}
     with pytest.raises(ConfigError, match=r"unknown field 'case\.stifness'") as error:
-        run_sweep(EXPERIMENT, points + [bad], tmp_path, progress=False)
+        POINT.sweep(points + [bad], tmp_path, progress=False)
     assert "sweep point 4" in str(error.value) and "'case.stifness': 10.0" in str(error.value)
     assert not (tmp_path / "points").exists()
 
@@ -217,15 +223,53 @@ def test_bad_grid_is_refused(grid, message):
         expand(grid)
 
 
-@pytest.mark.parametrize("experiment, options, message", [
-    (EXPERIMENT, {"backend": "dask"}, "unknown sweep backend 'dask'; backends: local, ray"),
-    (EXPERIMENT, {"workers": 0}, "workers must be an integer >= 1"),
-    ("figure8", {}, "experiment 'figure8' is not sweepable"),
-    ("no-such-experiment", {}, "unknown experiment 'no-such-experiment'"),
+@pytest.mark.parametrize("point, options, message", [
+    (POINT, {"backend": "dask"}, "unknown sweep backend 'dask'; backends: local, ray"),
+    (POINT, {"workers": 0}, "workers must be an integer >= 1"),
+    ("rotary-case", {}, "point function must be callable"),
+    (POINT, {"check": "strict"}, "check must be callable"),
 ])
-def test_bad_sweep_spec_fails_before_running(experiment, options, message, points, tmp_path):
+def test_bad_sweep_spec_fails_before_running(point, options, message, points, tmp_path):
     with pytest.raises(ConfigError, match=message):
-        run_sweep(experiment, points, tmp_path, progress=False, **options)
+        run_sweep(point, points, tmp_path, progress=False, **options)
+    assert not (tmp_path / "points").exists()
+
+
+@pytest.mark.parametrize("experiment, message", [
+    ("figure8", "experiment 'figure8' is not sweepable"),
+    ("no-such-experiment", "unknown experiment 'no-such-experiment'"),
+])
+def test_only_a_sweepable_experiment_has_a_point_function(experiment, message):
+    with pytest.raises(ConfigError, match=message) as error:
+        registry.sweep_point(experiment)
+    assert "rotary-case" in str(error.value), "the error lists what there is"
+
+
+def arithmetic(overrides: dict) -> dict:
+    """A point function that is no experiment: the sum and product of the point's a and b."""
+    return {"sum": overrides["a"] + overrides["b"], "product": overrides["a"] * overrides["b"]}
+
+
+def positive_a(overrides: dict, source: str) -> None:
+    if overrides["a"] <= 0:
+        raise ConfigError(f"{source}: a must be > 0, got {overrides['a']}")
+
+
+def test_the_engine_runs_any_point_function_in_process_and_in_a_pool(tmp_path):
+    points = expand({"a": [1, 2, 3], "b": [0.5, 4.0]})
+    in_process = run_sweep(arithmetic, points, tmp_path / "1", name="arithmetic", progress=False)
+    pooled = run_sweep(arithmetic, points, tmp_path / "2", name="arithmetic", workers=2, progress=False)
+    pd.testing.assert_frame_equal(pooled, in_process, check_exact=True)
+    assert in_process["sum"].tolist() == [p["a"] + p["b"] for p in points]
+    assert in_process["product"].tolist() == [p["a"] * p["b"] for p in points]
+    stored = json.loads((tmp_path / "1" / "points" / point_id(points[0]) / "summary.json").read_text())
+    assert stored["experiment"] == "arithmetic" and stored["metrics"] == arithmetic(points[0])
+
+
+def test_a_check_refuses_a_point_before_anything_runs(tmp_path):
+    points = expand({"a": [1, -2], "b": [1.0]})
+    with pytest.raises(ConfigError, match=r"sweep point 1 \{'a': -2, 'b': 1.0\}: a must be > 0, got -2"):
+        run_sweep(arithmetic, points, tmp_path, check=positive_a, progress=False)
     assert not (tmp_path / "points").exists()
 
 
@@ -243,6 +287,6 @@ def test_unreachable_ray_address_fails_within_seconds(answering, points, tmp_pat
             listener.close()
         start = time.monotonic()
         with pytest.raises(ConfigError, match=f"ray: cannot reach the cluster at {address}"):
-            run_sweep(EXPERIMENT, points, tmp_path, backend="ray", address=address, progress=False)
+            POINT.sweep(points, tmp_path, backend="ray", address=address, progress=False)
     assert time.monotonic() - start < 8.0
     assert not (tmp_path / "points").exists()

@@ -143,7 +143,7 @@ def main(argv=None) -> int:
         print(demo.run())
         return 0
     from agonist.experiments import registry
-    from agonist.outputs import claim_folder
+    from agonist.experiments.folders import claim_folder
 
     out = None
     try:

@@ -1,16 +1,18 @@
-"""The sweep engine: runs one sweepable experiment at many points of its configuration, on a local
-process pool or on Ray, and gathers one table.
+"""The sweep engine: runs a point function at many points, on a local process pool or on Ray, and
+gathers one table.
 
-A point is a dict of dotted overrides of the experiment's packaged configuration
-(``{"case.stiffness": 100.0, "run.duration_s": 6.0}``); running it means
-``registry.get(experiment).point(registry.resolve(experiment, overrides))``, which returns the
-point's flat metrics. Points are deterministic given their configuration, so a table does not
-depend on the backend or the number of workers that produced it.
+A point is a dict of overrides (for an experiment, dotted fields of its packaged configuration:
+``{"case.stiffness": 100.0, "run.duration_s": 6.0}``); the point function takes it and returns
+the point's flat metrics (numbers, strings, bools). The engine knows nothing of experiments: an
+experiment hands it its point function (:meth:`agonist.experiments.Experiment.sweep_point`).
+Points are deterministic given their overrides, so a table does not depend on the backend or the
+number of workers that produced it. The point function must pickle (a module-level function, or
+an object of module-level functions): the pool's workers and Ray's receive it that way.
 
 What is written under ``out_dir``:
 
-- ``points/<point_id>/summary.json``: ``{"experiment", "overrides", "metrics", "versions",
-  "git_revision"}``, the summary of each finished point,
+- ``points/<point_id>/summary.json``: ``{"experiment"`` (the sweep's name), ``"overrides", "metrics",
+  "versions", "git_revision"}``, the summary of each finished point,
   written (atomically: a temporary file, then a rename) as soon as the point ends. An interrupted
   sweep keeps them and a rerun in the same ``out_dir`` skips every point that has one, so
   after changing the experiment's code, sweep into a new ``out_dir``.
@@ -19,7 +21,7 @@ What is written under ``out_dir``:
 
 How the local backend runs points: one worker runs them in this process; more start a pool of
 persistent processes once per sweep (forked where that is safe, see :func:`local_start_method`,
-else spawned), each importing the experiment once, and feed them chunks of points (one point a
+else spawned), each importing the point function's module once, and feed them chunks of points (one point a
 chunk until points are timed, then as many as last about ``CHUNK_TARGET_S``). Every worker, and
 this process during a one-worker sweep, runs its BLAS and OpenMP libraries on one thread, so
 that a point uses one core whatever the number of workers.
@@ -45,15 +47,13 @@ from hashlib import sha256
 from multiprocessing import get_context
 from pathlib import Path
 from time import perf_counter
-from types import SimpleNamespace
 from typing import Callable, Iterator, Optional, Union
 
 import pandas as pd
-from tqdm import tqdm
 
 from agonist._core import ConfigError
-from agonist.experiments import registry
 from agonist.outputs import replacing, write_json
+from agonist.progress import ProgressBar
 from agonist.runs import git_revision, versions
 
 BACKENDS = ("local", "ray")
@@ -121,16 +121,20 @@ def point_id(overrides: dict) -> str:
     return sha256(text.encode()).hexdigest()[:12]
 
 
-def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend: str = "local",
+def run_sweep(point: Callable[[dict], dict], points: list, out_dir, *, name: Optional[str] = None,
+              check: Optional[Callable[[dict, str], None]] = None, workers: int = 1, backend: str = "local",
               address: Optional[str] = None, progress: bool = True) -> pd.DataFrame:
-    """Runs ``experiment`` at every point (a list of override dicts, see :func:`expand`) and
+    """Runs ``point(overrides)`` at every point (a list of override dicts, see :func:`expand`) and
     returns the table of results, also written to ``out_dir/results.parquet``.
 
-    Everything is checked before any point runs: the experiment exists and is sweepable, the
-    backend is ``"local"`` (one worker runs the points in this process; more are a pool of
-    persistent processes started for the sweep, see :func:`local_start_method`) or ``"ray"``,
-    ``workers >= 1``, every point's overrides resolve against the experiment's configuration,
-    and a Ray cluster's ``address`` answers. With ``backend="ray"`` and no address, a local Ray
+    ``name`` (default: the point function's) is stored with every point's result and shown on
+    the progress bar; ``check(overrides, source)``, when given, raises a ConfigError naming
+    ``source`` and the field for a point whose overrides are wrong.
+
+    Everything is checked before any point runs: the point function is callable, the backend is
+    ``"local"`` (one worker runs the points in this process; more are a pool of persistent
+    processes started for the sweep, see :func:`local_start_method`) or ``"ray"``,
+    ``workers >= 1``, every point passes ``check``, and a Ray cluster's ``address`` answers. With ``backend="ray"`` and no address, a local Ray
     with ``workers`` CPUs is started for the run and shut down after it; with an address
     (``"host:port"``, ``"ray://host:port"`` or ``"auto"``) the sweep connects, lets the cluster's
     CPUs set the parallelism, and disconnects at the end; if Ray is already initialised in this
@@ -140,35 +144,42 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
     skipped and run is in the table's ``attrs["skipped"]`` and ``attrs["ran"]`` (and printed when
     ``progress``). A point that fails stops the sweep (the finished points stay written) with
     its overrides in the error."""
-    _check(experiment, points, workers, backend)
+    name = name if name is not None else getattr(point, "__qualname__", type(point).__name__)
+    _check(point, check, points, workers, backend)
     out_dir = Path(out_dir)
     points_dir = out_dir / "points"
     ids = [point_id(overrides) for overrides in points]
-    records = {pid: _read_record(points_dir, pid, experiment, overrides) for pid, overrides in zip(ids, points)}
+    records = {pid: _read_record(points_dir, pid, name, overrides) for pid, overrides in zip(ids, points)}
     pending = [(pid, overrides) for pid, overrides in zip(ids, points) if records[pid] is None]
     skipped = len(points) - len(pending)
 
     ray, initialised_here = _connect_ray(address, workers) if backend == "ray" and pending else (None, False)
     if progress and skipped:
-        print(f"sweep {experiment}: skipping {skipped} of {len(points)} points already in {points_dir}",
+        print(f"sweep {name}: skipping {skipped} of {len(points)} points already in {points_dir}",
               file=sys.stderr, flush=True)
     points_dir.mkdir(parents=True, exist_ok=True)
     provenance = {"versions": versions(), "git_revision": git_revision()}
-    local_pool = _local_pool(experiment, workers, len(pending)) if ray is None and pending else nullcontext()
-    with local_pool as pool, _progress_bar(len(pending), f"sweep {experiment}", progress) as bar:
+    local_pool = _local_pool(point, workers, len(pending)) if ray is None and pending else nullcontext()
+    bar = ProgressBar(desc=f"sweep {name}", unit="run", leave=True) if progress and pending else None
+    with local_pool as pool, bar if bar is not None else nullcontext():
+        finished = []
+
         def record(pid: str, overrides: dict, metrics: dict) -> None:
-            records[pid] = {"experiment": experiment, "overrides": _as_json(overrides), "metrics": metrics,
-                            **provenance}
+            records[pid] = {"experiment": name, "overrides": _as_json(overrides), "metrics": metrics, **provenance}
             (points_dir / pid).mkdir(exist_ok=True)
             write_json(points_dir / pid / "summary.json", records[pid], indent=1)
-            bar.update()
+            finished.append(pid)
+            if bar is not None:
+                bar(len(finished), len(pending))
 
+        if bar is not None:  # the bar's monitor thread starts after the pool's processes
+            bar(0, len(pending))
         if ray is not None:
-            _run_on_ray(ray, experiment, pending, initialised_here, record)
+            _run_on_ray(ray, point, pending, initialised_here, record)
         elif pool is not None:
-            _run_in_pool(pool, experiment, pending, min(workers, len(pending)), record)
+            _run_in_pool(pool, point, pending, min(workers, len(pending)), record)
         elif pending:
-            _run_in_process(experiment, pending, record)
+            _run_in_process(point, pending, record)
 
     table = pd.DataFrame([{**records[pid]["overrides"], **records[pid]["metrics"]} for pid in ids])
     table.attrs.update(skipped=skipped, ran=len(pending))
@@ -177,55 +188,48 @@ def run_sweep(experiment: str, points: list, out_dir, workers: int = 1, backend:
     return table
 
 
-def evaluate(experiment: str, overrides: dict) -> dict:
-    """One point's metrics, computed from a freshly resolved configuration (what each worker
-    runs). Values are normalised through JSON, so every backend returns the same Python types."""
-    return _as_json(registry.get(experiment).point(registry.resolve(experiment, overrides)))
+def evaluate(point: Callable[[dict], dict], overrides: dict) -> dict:
+    """One point's metrics (what each worker runs). Values are normalised through JSON, so every
+    backend returns the same Python types."""
+    return _as_json(point(overrides))
 
 
-def _progress_bar(total: int, description: str, shown: bool):
-    """tqdm's bar of ``total`` runs when ``shown``, else a stand-in whose ``update`` does nothing
-    (a disabled tqdm bar still starts tqdm's monitor thread and leaves it running, which would
-    keep the next local pool from forking)."""
-    if shown:
-        return tqdm(total=total, desc=description, unit="run")
-    return nullcontext(SimpleNamespace(update=lambda *runs: None))
-
-
-def _check(experiment: str, points: list, workers: int, backend: str) -> None:
+def _check(point: Callable, check: Optional[Callable], points: list, workers: int, backend: str) -> None:
     """Every check that needs no cluster; a ConfigError naming the first thing wrong."""
     if backend not in BACKENDS:
         raise ConfigError(f"unknown sweep backend '{backend}'; backends: {', '.join(BACKENDS)}")
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ConfigError(f"sweep workers must be an integer >= 1, got {workers!r}")
-    if registry.get(experiment).point is None:
-        sweepable = sorted(name for name, known in registry.experiments().items() if known.point is not None)
-        raise ConfigError(f"experiment '{experiment}' is not sweepable (it has no point function); "
-                          f"sweepable experiments: {', '.join(sweepable)}")
+    if not callable(point):
+        raise ConfigError(f"sweep point function must be callable as point(overrides) -> metrics, got {point!r}")
+    if check is not None and not callable(check):
+        raise ConfigError(f"sweep check must be callable as check(overrides, source), got {check!r}")
     if not isinstance(points, list) or not points:
         raise ConfigError("sweep has no points: give a non-empty list of override dicts (see sweep.expand)")
     first_index_of = {}
     for index, overrides in enumerate(points):
         if not isinstance(overrides, dict):
             raise ConfigError(f"sweep point {index} must be a dict of dotted overrides, got {overrides!r}")
-        registry.resolve(experiment, overrides, source=f"sweep point {index} {overrides}")
+        if check is not None:
+            check(overrides, f"sweep point {index} {overrides}")
         pid = point_id(overrides)
         if pid in first_index_of:
             raise ConfigError(f"sweep point {index} {overrides} repeats point {first_index_of[pid]}")
         first_index_of[pid] = index
 
 
-def _read_record(points_dir: Path, pid: str, experiment: str, overrides: dict) -> Optional[dict]:
-    """The stored result of a point, or None if it has none (or an unreadable one, rerun)."""
+def _read_record(points_dir: Path, pid: str, name: str, overrides: dict) -> Optional[dict]:
+    """The stored result of a point of the sweep named ``name``, or None if it has none (or an
+    unreadable one, rerun)."""
     path = points_dir / pid / "summary.json"
     try:
         stored = json.loads(path.read_text())
     except (FileNotFoundError, json.JSONDecodeError):
         return None
     expected = _as_json(overrides)
-    if stored.get("experiment") != experiment or stored.get("overrides") != expected:
+    if stored.get("experiment") != name or stored.get("overrides") != expected:
         raise ConfigError(f"{path} holds a result of experiment '{stored.get('experiment')}' at "
-                          f"{stored.get('overrides')}, not of '{experiment}' at {expected}: "
+                          f"{stored.get('overrides')}, not of '{name}' at {expected}: "
                           f"sweep into another out_dir")
     return stored
 
@@ -233,8 +237,8 @@ def _read_record(points_dir: Path, pid: str, experiment: str, overrides: dict) -
 def local_start_method() -> str:
     """How a local pool started now would start its workers: ``"fork"`` on Linux when no thread of
     this process could be caught by the fork holding a lock (:func:`_threads_unsafe_to_fork`),
-    else ``"spawn"``. A forked worker starts in milliseconds with the experiment already imported;
-    a spawned one is a fresh interpreter that imports it (about 2 s of CPU each). Asking stops
+    else ``"spawn"``. A forked worker starts in milliseconds with the point function's modules
+    imported; a spawned one is a fresh interpreter that imports them (about 2 s of CPU each). Asking stops
     OpenBLAS's idle worker threads, as a fork would (OpenBLAS starts them again when needed)."""
     if not sys.platform.startswith("linux"):
         return "spawn"
@@ -325,18 +329,18 @@ def _one_thread_per_library() -> Iterator[None]:
             setter(count)
 
 
-def _start_worker(experiment: str) -> None:
+def _start_worker(point: Callable) -> None:
     """Runs once in each pool process before its first point: one thread for every BLAS and
     OpenMP runtime (the environment for those loaded from now on, their own calls for those
-    already loaded) and the experiment's modules imported (already there in a forked worker)."""
+    already loaded). ``point`` arrives unpickled, so the modules it needs are imported by now
+    (already there in a forked worker)."""
     os.environ.update(SINGLE_THREAD_ENV)
     for _, setter in _thread_controls():
         setter(1)
-    registry.get(experiment)
 
 
 @contextmanager
-def _local_pool(experiment: str, workers: int, points: int) -> Iterator[Optional[ProcessPoolExecutor]]:
+def _local_pool(point: Callable, workers: int, points: int) -> Iterator[Optional[ProcessPoolExecutor]]:
     """None for one worker; else a pool of ``min(workers, points)`` persistent processes started
     on entry (before the sweep starts threads of its own, such as the progress bar's monitor).
     On a clean exit the idle workers are shut down; on an error, the points not started are
@@ -345,7 +349,7 @@ def _local_pool(experiment: str, workers: int, points: int) -> Iterator[Optional
         yield None
         return
     pool = ProcessPoolExecutor(max_workers=min(workers, points), mp_context=get_context(local_start_method()),
-                               initializer=_start_worker, initargs=(experiment,))
+                               initializer=_start_worker, initargs=(point,))
     with warnings.catch_warnings():
         # Python >= 3.12 warns about any fork of a process with threads; the threads left are fork-aware
         warnings.filterwarnings("ignore", message=r".*use of fork\(\) may lead to deadlocks",
@@ -359,18 +363,18 @@ def _local_pool(experiment: str, workers: int, points: int) -> Iterator[Optional
     pool.shutdown()
 
 
-def _run_in_process(experiment: str, pending: list, record: Callable) -> None:
+def _run_in_process(point: Callable, pending: list, record: Callable) -> None:
     """Runs the points one after another in this process, its BLAS and OpenMP on one thread."""
     with _one_thread_per_library():
         for pid, overrides in pending:
             try:
-                metrics = evaluate(experiment, overrides)
+                metrics = evaluate(point, overrides)
             except Exception as error:
                 raise _point_failed(pid, overrides, error) from error
             record(pid, overrides, metrics)
 
 
-def _run_in_pool(pool: ProcessPoolExecutor, experiment: str, pending: list, workers: int,
+def _run_in_pool(pool: ProcessPoolExecutor, point: Callable, pending: list, workers: int,
                  record: Callable) -> None:
     """Feeds the points to the pool of ``workers`` processes in chunks (see :func:`_chunk_size`), keeping
     CHUNKS_IN_FLIGHT_PER_WORKER chunks queued or running per worker, and records every point of a
@@ -382,7 +386,7 @@ def _run_in_pool(pool: ProcessPoolExecutor, experiment: str, pending: list, work
         while waiting and len(in_flight) < CHUNKS_IN_FLIGHT_PER_WORKER * workers:
             seconds_per_point = timed_seconds / timed_points if timed_points else None
             chunk = [waiting.popleft() for _ in range(_chunk_size(seconds_per_point, len(waiting), workers))]
-            in_flight[pool.submit(_evaluate_chunk, experiment, chunk)] = chunk
+            in_flight[pool.submit(_evaluate_chunk, point, chunk)] = chunk
         finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
         for future in finished:
             chunk = in_flight.pop(future)
@@ -406,14 +410,14 @@ def _chunk_size(seconds_per_point: Optional[float], waiting: int, workers: int) 
     return max(1, min(lasting_the_target, fair_share))
 
 
-def _evaluate_chunk(experiment: str, chunk: list) -> tuple:
+def _evaluate_chunk(point: Callable, chunk: list) -> tuple:
     """What a worker does with a chunk of ``(point id, overrides)``: ``(metrics of the points
     finished, in order; None or the failure of the point after them as (error, traceback text);
     seconds spent)``. It stops at the first failing point."""
     start, all_metrics = perf_counter(), []
     for pid, overrides in chunk:
         try:
-            all_metrics.append(evaluate(experiment, overrides))
+            all_metrics.append(evaluate(point, overrides))
         except Exception as error:
             failure = (_point_failed(pid, overrides, error), traceback.format_exc())
             return all_metrics, failure, perf_counter() - start
@@ -447,12 +451,12 @@ class _WorkerTraceback(Exception):
         return "\n" + self.args[0]
 
 
-def _run_on_ray(ray, experiment: str, pending: list, initialised_here: bool, record: Callable) -> None:
+def _run_on_ray(ray, point: Callable, pending: list, initialised_here: bool, record: Callable) -> None:
     """Runs the points as Ray tasks of one CPU each, recording each as it finishes; then, if this
     sweep initialised Ray, shuts down the local Ray it started or disconnects from the cluster."""
     try:
         task = ray.remote(num_cpus=1)(evaluate)
-        running = {task.remote(experiment, overrides): (pid, overrides) for pid, overrides in pending}
+        running = {task.remote(point, overrides): (pid, overrides) for pid, overrides in pending}
         try:
             while running:
                 finished, _ = ray.wait(list(running), num_returns=1)

@@ -30,7 +30,7 @@ from agonist import models
 from agonist._core import ConfigError, Sigmoid
 from agonist.control import Controller, OutputStage
 from agonist.experiments import paper000
-from agonist.experiments.registry import RunResult, merge_overrides, register
+from agonist.experiments.experiment import RunResult, merge_overrides, register
 from agonist.outputs import write_text
 from agonist.robot import Robot
 from agonist.runs import write_run

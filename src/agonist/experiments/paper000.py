@@ -18,8 +18,8 @@ from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_er
 from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
 from agonist.control.sampled_data import apply_sampled_data_law
+from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import plant_from, papers_options, sampled_data_law, tables_as_run
-from agonist.experiments.registry import RunResult, register
 from agonist.planning import (LWR4_FIGURE_EIGHT_POSTURE, LWR4_FIGURE_EIGHT_ROTATION, FigureEight, Line,
                               PosturalOptimizer, task_references)
 from agonist.progress import TICKS, ProgressBar

@@ -15,8 +15,8 @@ from agonist.outputs import write_text
 from agonist._core import ConfigError, FractalImpedance, Sigmoid
 from agonist.control import ForceFeedback, JointTask, Superposition
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
+from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import LAW_KINDS
-from agonist.experiments.registry import RunResult, register
 from agonist.robot import Robot
 from agonist.runs import write_run
 from agonist.sim import JointSpringDamper, World, simulate

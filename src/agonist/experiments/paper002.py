@@ -17,8 +17,8 @@ from agonist.analysis import rmse
 from agonist.control import FrameTask, JointTask, NullspaceProjection, Superposition
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.experiments.config import flatten
+from agonist.experiments.experiment import RunResult, SweepPoint, register
 from agonist.experiments.plant_law import LAW_KINDS
-from agonist.experiments.registry import RunResult, register
 from agonist.robot import Robot
 from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
 
@@ -162,14 +162,13 @@ def run_crank(config: dict, out_dir: Path, progress: bool = False, quick: bool =
     """The sweep, its statistics, the figures and the report."""
     from agonist.analysis.statistics import crank_anovas
     from agonist.experiments import figures
-    from agonist.sweep import run_sweep
 
     # every setting but the grid's own travels with each point, so that command-line overrides
     # (e.g. --set model_error.masses=1.2) reach the workers
     base = {key: value for key, value in flatten(config).items() if not key.startswith(("sweep.", "case."))}
     points = [{**base, **p} for p in grid(config, quick)]
-    results = run_sweep("crank", points, out_dir, workers=workers, backend=backend, address=address,
-                        progress=progress)
+    results = SweepPoint("crank", "crank", point).sweep(points, out_dir, workers=workers, backend=backend,
+                                                        address=address, progress=progress)
     statistics = crank_anovas(results)
     write_json(out_dir / "anova.json", statistics.as_dict(), "not estimable from these trials")
     files = [out_dir / "results.parquet", out_dir / "anova.json"]
@@ -253,6 +252,11 @@ def planar_point(config: dict) -> dict:
             "finite": bool(np.all(np.isfinite(trace["q"])))}, trace
 
 
+def planar_metrics(config: dict) -> dict:
+    """The metrics of :func:`planar_point` (the sweeps' point function)."""
+    return planar_point(config)[0]
+
+
 def _tip_rotations(robot: Robot, configurations) -> list:
     rotations = []
     for q in configurations:
@@ -284,4 +288,4 @@ def _planar(config: dict, out_dir: Path, progress: bool = False, **_options) -> 
 
 
 register("planar", "paper 002 Appendix B: planar 3-link arm, 0-D vs 1-D nullspace", "planar",
-         point=lambda config: planar_point(config)[0])(_planar)
+         point=planar_metrics)(_planar)
