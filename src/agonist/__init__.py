@@ -2,8 +2,11 @@
 
 Layers, each importing only those below it: the C++ core (force profiles, the fractal impedance
 controller, linear impedance, pose errors, composition; ``agonist._core``), the model
-(:class:`Robot`, Pinocchio C++), and the control layer (tasks and compositions, a tree ticked
-in C++).
+(:class:`Robot`, Pinocchio C++), the control layer (tasks and compositions, a tree ticked in
+C++), planning (:mod:`agonist.planning`: reference trajectories, postural optimisation) and the
+simulation (:mod:`agonist.sim`: MuJoCo worlds, sensors, the fixed-rate loop, traces in memory).
+They need NumPy, Pinocchio and MuJoCo only; the reproduction app (``agonist.experiments``, the
+analysis, the sweeps and the ``agonist`` command) comes with ``pip install "agonist[experiments]"``.
 """
 
 from importlib import metadata as _metadata
@@ -58,6 +61,7 @@ from agonist import models
 from agonist.robot import Robot
 from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointLimitBarrier,
                              JointTask, NullspaceProjection, OutputStage, Superposition, Task)
+from agonist import planning, sim
 
 __all__ = [
     "ConfigError",
@@ -96,8 +100,10 @@ __all__ = [
     "max_convergence_stiffness",
     "models",
     "orientation_error",
+    "planning",
     "pose_error",
     "rotation_log",
+    "sim",
     "widen_for_sampling",
     "wrap_angle",
 ]
