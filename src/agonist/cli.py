@@ -1,10 +1,16 @@
-"""The ``agonist`` command line: list the experiments, reproduce one, run a config file."""
+"""The ``agonist`` command line (the reproduction app): list the experiments, reproduce one, run a
+config file. On an install of the library alone it says, in one line, how to install the app."""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 from pathlib import Path
+
+#: The modules the reproduction app imports beyond the library's (the ``experiments`` extra).
+APP_MODULES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm") + (
+    ("tomli",) if sys.version_info < (3, 11) else ())
 
 EPILOG = """examples:
   agonist list                                   what can be reproduced
@@ -128,7 +134,16 @@ def _fail(message) -> int:
     return 2
 
 
+def missing_app_modules() -> list:
+    """The modules of APP_MODULES that cannot be imported here."""
+    return [name for name in APP_MODULES if importlib.util.find_spec(name) is None]
+
+
 def main(argv=None) -> int:
+    missing = missing_app_modules()
+    if missing:
+        return _fail(f"the agonist command is the reproduction app, which is not installed (missing: "
+                     f"{', '.join(missing)}): pip install \"agonist[experiments]\"")
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
