@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Runs every test. One CMake build tree (build/tree) builds the Python extension, the C++
-# GoogleTest suite, the examples and the benchmark once, as the package is installed; then it
-# runs ctest, checks that the C++ and Python examples print the same results, and runs pytest.
+# Runs every test. One wheel is built, once: its CMake tree (build/tree) also builds the C++
+# GoogleTest suite, the examples and the benchmark. The wheel is installed here with the app and
+# the test tools; then ctest, the examples (C++ and Python print the same results), the library
+# alone in a fresh virtual environment, and pytest. Each step is a function below, run in the
+# order of STEPS at the end: a new step is a new function and a new entry there.
 # Usage, from anywhere: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,30 +11,52 @@ PYTHON=${PYTHON:-python3}
 JOBS=${JOBS:-2}
 
 TREE=build/tree
+DIST=build/dist
+LIBRARY_VENV=build/venv-library-only
+# the library's dependencies as wheels, kept between runs (pip's own cache keeps no downloads here)
+WHEELHOUSE=${AGONIST_WHEELHOUSE:-${XDG_CACHE_HOME:-$HOME/.cache}/agonist/wheelhouse}
+PIP=("$PYTHON" -m pip --disable-pip-version-check)
+WHEEL=""
 
-echo "== the build requirements (the build runs in this environment, so that the tests link the same Pinocchio)"
-"$PYTHON" -m pip install --quiet --disable-pip-version-check scikit-build-core nanobind cmeel-eigen \
-  cmeel-urdfdom-headers "pin==4.1.0" "mujoco==4.1.0"
+build_requirements() {
+  echo "== the build requirements (the build runs in this environment, so that the tests link the same Pinocchio)"
+  "${PIP[@]}" install --quiet scikit-build-core nanobind cmeel-eigen cmeel-urdfdom-headers "pin==4.1.0" "mujoco==4.1.0"
+}
 
-echo "== building and installing agonist, its C++ tests, examples and benchmark in $TREE"
-CMAKE_BUILD_PARALLEL_LEVEL=$JOBS "$PYTHON" -m pip install --quiet --disable-pip-version-check --no-build-isolation \
-  ".[test]" -C build-dir="$TREE" -C cmake.define.AGONIST_BUILD_TESTS=ON -C cmake.define.AGONIST_BUILD_EXAMPLES=ON \
-  -C cmake.define.AGONIST_BUILD_BENCH=ON
+build_wheel() {
+  echo "== building the agonist wheel once, in $TREE (with the C++ tests, examples and benchmark), into $DIST"
+  rm -f "$DIST"/agonist-*.whl
+  CMAKE_BUILD_PARALLEL_LEVEL=$JOBS "${PIP[@]}" wheel --quiet --no-build-isolation --no-deps -w "$DIST" . \
+    -C build-dir="$TREE" -C cmake.define.AGONIST_BUILD_TESTS=ON -C cmake.define.AGONIST_BUILD_EXAMPLES=ON \
+    -C cmake.define.AGONIST_BUILD_BENCH=ON
+  WHEEL=$(ls "$DIST"/agonist-*.whl)
+  echo "built $WHEEL"
+}
 
-echo "== C++ tests (ctest)"
-ctest --test-dir "$TREE" --output-on-failure --parallel "$JOBS"
+install_wheel() {
+  echo "== installing $WHEEL with the app and the test tools ([test,experiments,ray])"
+  "${PIP[@]}" install --quiet "$WHEEL[test,experiments,ray]"
+  "${PIP[@]}" install --quiet --no-deps --force-reinstall "$WHEEL"  # this build, even at an installed version
+}
 
-echo "== examples: C++ and Python print the same trajectory"
-diff <("$TREE"/fic_mass) <("$PYTHON" examples/fic_mass.py)
-echo "identical output"
+cpp_tests() {
+  echo "== C++ tests (ctest)"
+  ctest --test-dir "$TREE" --output-on-failure --parallel "$JOBS"
+}
 
-echo "== examples: the figure-of-8 loop in C++ (no Python) and in Python give the same RMSE"
-plan=$(mktemp)
-python_rmse=$("$PYTHON" examples/figure8_plan.py --duration 2 --out "$plan")
-cpp_output=$("$TREE"/figure8_loop "$plan")
-rm -f "$plan"
-echo "$cpp_output" | grep latency_us
-"$PYTHON" - "$python_rmse" "$cpp_output" <<'EOF'
+examples() {
+  echo "== examples: C++ and Python print the same trajectory"
+  diff <("$TREE"/fic_mass) <("$PYTHON" examples/fic_mass.py)
+  echo "identical output"
+
+  echo "== examples: the figure-of-8 loop in C++ (no Python) and in Python give the same RMSE"
+  local plan python_rmse cpp_output
+  plan=$(mktemp)
+  python_rmse=$("$PYTHON" examples/figure8_plan.py --duration 2 --out "$plan")
+  cpp_output=$("$TREE"/figure8_loop "$plan")
+  rm -f "$plan"
+  echo "$cpp_output" | grep latency_us
+  "$PYTHON" - "$python_rmse" "$cpp_output" <<'EOF'
 import sys
 
 def rmse(output):
@@ -46,6 +70,30 @@ worst = max(abs(a - b) for law in python for a, b in zip(python[law], cpp[law]))
 print(f"largest RMSE difference {worst:.3g} mm over the laws {', '.join(python)} (tolerance 1e-6 mm)")
 sys.exit(0 if worst <= 1e-6 else 1)
 EOF
+}
 
-echo "== Python tests (pytest)"
-"$PYTHON" -m pytest -q tests
+library_only() {
+  echo "== the library alone: the wheel and its own dependencies in a fresh virtual environment ($LIBRARY_VENV)"
+  local start=$SECONDS
+  rm -rf "$LIBRARY_VENV"
+  # a venv without system site packages; this environment's pip installs into it (no ensurepip)
+  if ! { "${PIP[@]}" download --quiet -d "$WHEELHOUSE" "$WHEEL" && rm -f "$WHEELHOUSE"/agonist-*.whl &&
+         "$PYTHON" -m venv --without-pip "$LIBRARY_VENV" &&
+         "${PIP[@]}" --python "$LIBRARY_VENV"/bin/python install --quiet --no-index --find-links "$WHEELHOUSE" \
+           "$WHEEL" &&
+         "$LIBRARY_VENV"/bin/python tests/library_only.py; }; then
+    echo "== FAILED: the library alone (the wheel in $LIBRARY_VENV, tests/library_only.py)" >&2
+    return 1
+  fi
+  echo "the library-only install and check took $((SECONDS - start)) s"
+}
+
+python_tests() {
+  echo "== Python tests (pytest)"
+  "$PYTHON" -m pytest -q tests
+}
+
+STEPS=(build_requirements build_wheel install_wheel cpp_tests examples library_only python_tests)
+for step in "${STEPS[@]}"; do
+  "$step"
+done
