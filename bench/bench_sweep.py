@@ -37,7 +37,7 @@ from pathlib import Path
 
 from agonist.experiments import registry
 from agonist.experiments.paper002 import grid
-from agonist.sweep import local_start_method, run_sweep
+from agonist.sweep import local_start_method
 
 BASELINE, PARALLEL, RAY = "local, 1 worker", "local, 2 workers", "ray, 2 CPUs"
 OPTIONS = {BASELINE: dict(workers=1), PARALLEL: dict(workers=2), RAY: dict(workers=2, backend="ray")}
@@ -63,7 +63,7 @@ def time_run(points: list, name: str) -> tuple:
     with tempfile.TemporaryDirectory() as folder:
         load, cpu_start = os.getloadavg()[0], cpu_seconds()
         start = time.perf_counter()
-        table = run_sweep("crank", points, Path(folder), progress=False, **OPTIONS[name])
+        table = registry.sweep_point("crank").sweep(points, Path(folder), progress=False, **OPTIONS[name])
         wall = time.perf_counter() - start
         return wall, table, load, (cpu_seconds() - cpu_start) / wall
 
