@@ -274,10 +274,11 @@ def test_a_check_refuses_a_point_before_anything_runs(tmp_path):
 
 
 @pytest.mark.parametrize("answering", ["closed port", "silent server"])
-def test_unreachable_ray_address_fails_within_seconds(answering, points, tmp_path):
+def test_unreachable_ray_address_fails_before_ray_starts(answering, points, tmp_path):
     """A closed port, and a port that accepts connections but never answers (on which ray.init
-    itself would wait for minutes), both fail in a few seconds before anything runs."""
-    pytest.importorskip("ray")
+    itself would wait for minutes), both fail at the sweep's own probe, before ray.init and
+    before anything runs."""
+    ray = pytest.importorskip("ray")
     with socket.socket() as listener:
         listener.bind(("127.0.0.1", 0))
         address = "127.0.0.1:%d" % listener.getsockname()[1]
@@ -285,8 +286,7 @@ def test_unreachable_ray_address_fails_within_seconds(answering, points, tmp_pat
             listener.listen(1)
         else:
             listener.close()
-        start = time.monotonic()
         with pytest.raises(ConfigError, match=f"ray: cannot reach the cluster at {address}"):
             POINT.sweep(points, tmp_path, backend="ray", address=address, progress=False)
-    assert time.monotonic() - start < 8.0
+    assert not ray.is_initialized(), "the probe refused the address, not ray.init"
     assert not (tmp_path / "points").exists()
