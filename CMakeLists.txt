@@ -66,7 +66,9 @@ if(NOT Eigen3_FOUND)
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 endif()
 
+# agonist::core: the header-only core on Eigen (agonist::agonist is its older name in this tree).
 add_library(agonist INTERFACE)
+add_library(agonist::core ALIAS agonist)
 add_library(agonist::agonist ALIAS agonist)
 target_include_directories(agonist INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -174,23 +176,38 @@ if(AGONIST_BUILD_BENCH)
   target_compile_definitions(bench_tick PRIVATE AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
 endif()
 
+# The examples ladder (examples/README.md): examples/NN_name.cpp builds <build>/examples/NN_name.
 if(AGONIST_BUILD_EXAMPLES)
-  add_executable(fic_mass examples/fic_mass.cpp)
-  target_link_libraries(fic_mass PRIVATE agonist::agonist)
-  target_compile_options(fic_mass PRIVATE ${AGONIST_WARNINGS})
+  function(agonist_add_example name)
+    add_executable(example_${name} examples/${name}.cpp)
+    set_target_properties(example_${name} PROPERTIES OUTPUT_NAME ${name}
+                          RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/examples")
+    target_link_libraries(example_${name} PRIVATE ${ARGN})
+    target_compile_options(example_${name} PRIVATE ${AGONIST_WARNINGS})
+    target_compile_definitions(example_${name} PRIVATE
+      AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
+    # ctest runs each rung that needs no input (about a second in all); scripts/examples.sh
+    # also compares every rung with its Python twin.
+    if(AGONIST_BUILD_TESTS AND NOT name MATCHES "^07_")
+      add_test(NAME example.${name} COMMAND example_${name})
+    endif()
+  endfunction()
 
-  # figure8_loop: the robot loop with no Python, on the MuJoCo C API that the `mujoco` wheel ships
-  # (the very library the Python simulation steps, so both sides step the same physics).
+  agonist_add_example(01_profile agonist::core)
+  agonist_add_example(02_fic_axis agonist::core)
+  agonist_add_example(05_force_feedback agonist::core)
   if(TARGET agonist_model)
+    agonist_add_example(04_nullspace_projection agonist::model)
+    # The simulated rungs step MuJoCo through the C API of the `mujoco` wheel: the very library
+    # the Python examples step, so both languages integrate the same physics.
     agonist_find_mujoco(OPTIONAL)
     if(TARGET agonist_mujoco)
-      add_executable(figure8_loop examples/figure8_loop.cpp)
-      target_link_libraries(figure8_loop PRIVATE agonist::agonist agonist::model agonist_mujoco)
-      target_compile_options(figure8_loop PRIVATE ${AGONIST_WARNINGS})
-      # Runs from the build tree: the wheel's libmujoco and the `pin` wheel's Pinocchio libraries.
-      set_target_properties(figure8_loop PROPERTIES BUILD_RPATH "${AGONIST_MUJOCO_DIR}")
+      foreach(name 03_arm_superposition 06_faults 07_figure8_replay)
+        agonist_add_example(${name} agonist::model agonist_mujoco)
+        set_target_properties(example_${name} PROPERTIES BUILD_RPATH "${AGONIST_MUJOCO_DIR}")
+      endforeach()
     else()
-      message(STATUS "agonist: figure8_loop not built (no `mujoco` wheel with its C headers)")
+      message(STATUS "agonist: the simulated examples are not built (no `mujoco` wheel with its C headers)")
     endif()
   endif()
 endif()

@@ -1,6 +1,7 @@
-// Paper 000's figure-of-8 on the LWR 4+ with no Python: the MuJoCo world through its C API, the
-// agonist control tree (end-effector 6-D FIC + elbow 3-D FIC, superimposed, model-free, paper 000
-// eq. 8) and the references of a plan file that examples/figure8_plan.py writes.
+// Rung 7: paper 000's figure-of-8 on the LWR 4+, replayed with no Python: the MuJoCo world through
+// its C API, the agonist control tree (end-effector 6-D FIC + elbow 3-D FIC, superimposed,
+// model-free, paper 000 eq. 8) and the references of a plan file that 07_figure8_replay.py writes
+// after running the same experiment in Python (it needs the reproduction app, agonist[experiments]).
 //
 // For every law in the plan it replays agonist.sim.simulate on the papers' plant (ideal sensors):
 // the world built as agonist.sim.World builds it, reset to q(0) at rest, then per tick k the true
@@ -9,7 +10,7 @@
 //   rmse_mm law=<name> x=<mm> y=<mm> z=<mm>   the end-effector RMSE on the true state
 //   latency_us law=<name> p50=... p99=... max=...   Controller::torque alone (steady_clock)
 //   histogram_us law=<name> <1:n 1-2:n ...   the same ticks in power-of-two buckets
-// The RMSE line is the one figure8_plan.py prints: the same compiled tick on the same inputs.
+// The RMSE line is the one 07_figure8_replay.py prints: the same compiled tick on the same inputs.
 // Then the same run as a real 1 kHz loop would make it, with the output stage after the tree
 // (saturation at the model's torque limits, 1000 N m/s with a soft start, the watchdog on the
 // state's sequence number, safe mode), printing
@@ -17,7 +18,7 @@
 //   output_stage law=<name>+stage saturated=<ticks> rate_limited=<ticks> safe_mode=<ticks> fault=<reason>
 //   latency_us law=<name>+stage ...   the tick with its output stage
 //
-// Usage: figure8_loop PLAN_FILE
+// Usage: 07_figure8_replay PLAN_FILE
 //
 // Plan file format (version 1; little-endian; u32/u64 unsigned integers, f64 IEEE doubles; a
 // string is a u32 byte count followed by its UTF-8 bytes, no terminator):
@@ -47,7 +48,6 @@
 //     p_d (3) [m], R_d (9, row-major), v_d (3) [m/s], w_d (3) [rad/s] of the end-effector,
 //     p_d (3) [m], v_d (3) [m/s] of the elbow
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -64,6 +64,7 @@
 #include <mujoco/mujoco.h>
 
 #include "agonist/model/controller.hpp"
+#include "mujoco_world.hpp"
 
 namespace {
 
@@ -122,7 +123,7 @@ class PlanReader {
     const std::uint16_t probe = 1;
     unsigned char first = 0;
     std::memcpy(&first, &probe, 1);
-    if (first != 1) throw std::runtime_error("figure8_loop reads little-endian plan files on little-endian hosts only");
+    if (first != 1) throw std::runtime_error("07_figure8_replay reads little-endian plan files on little-endian hosts only");
   }
 
   template <typename Value>
@@ -215,113 +216,6 @@ Plan read_plan(const std::string& path) {
   return plan;
 }
 
-// --- the world: what agonist.sim.World and agonist.sim.simulate do to the MuJoCo model ---------
-
-std::string element_name(mjsElement* element) { return mjs_getString(mjs_getName(element)); }
-
-/// World's _compensate_gravity: every body's weight through its joints' actuators (gravcomp
-/// routed with actgravcomp), each actuated joint's actuator torque limited to ctrlrange x |gear|.
-void compensate_gravity(mjSpec* spec) {
-  std::vector<std::pair<std::string, std::array<double, 2>>> limits;
-  for (mjsElement* e = mjs_firstElement(spec, mjOBJ_ACTUATOR); e != nullptr; e = mjs_nextElement(spec, e)) {
-    const mjsActuator* actuator = mjs_asActuator(e);
-    const double gear = std::abs(actuator->gear[0]);
-    const double low = actuator->ctrlrange[0] * gear, high = actuator->ctrlrange[1] * gear;
-    if (actuator->ctrllimited != mjLIMITED_FALSE && high > low)
-      limits.push_back({mjs_getString(actuator->target), {low, high}});
-  }
-  for (mjsElement* e = mjs_firstElement(spec, mjOBJ_BODY); e != nullptr; e = mjs_nextElement(spec, e))
-    if (element_name(e) != "world") mjs_asBody(e)->gravcomp = 1.0;
-  for (mjsElement* e = mjs_firstElement(spec, mjOBJ_JOINT); e != nullptr; e = mjs_nextElement(spec, e)) {
-    mjsJoint* joint = mjs_asJoint(e);
-    joint->actgravcomp = 1;
-    for (const auto& [target, range] : limits) {
-      if (target != element_name(e)) continue;
-      joint->actfrclimited = mjLIMITED_TRUE;
-      joint->actfrcrange[0] = range[0];
-      joint->actfrcrange[1] = range[1];
-    }
-  }
-}
-
-/// World's friction: the viscous friction is added to a joint's linear damping coefficient (the
-/// first of MuJoCo's damping polynomial), the Coulomb friction to its frictionloss.
-void add_friction(mjSpec* spec, double viscous, double coulomb) {
-  for (mjsElement* e = mjs_firstElement(spec, mjOBJ_JOINT); e != nullptr; e = mjs_nextElement(spec, e)) {
-    mjsJoint* joint = mjs_asJoint(e);
-    joint->damping[0] += viscous;
-    joint->frictionloss += coulomb;
-  }
-}
-
-/// The simulated arm: the compiled model and its data, reset to q(0) at rest as
-/// World.reset does, with the energy computation simulate() switches on.
-class World {
- public:
-  explicit World(const Plan& plan) : model_(compile(plan), mj_deleteModel), data_(nullptr, mj_deleteData) {
-    model_->opt.timestep = plan.timestep;
-    data_.reset(mj_makeData(model_.get()));
-    mj_forward(model_.get(), data_.get());
-    mj_resetData(model_.get(), data_.get());
-    Eigen::Map<Eigen::VectorXd>(data_->qpos, model_->nq) = plan.initial_q;
-    mj_forward(model_.get(), data_.get());
-    model_->opt.enableflags |= mjENBL_ENERGY;
-  }
-
-  const mjModel* model() const { return model_.get(); }
-  mjData* data() { return data_.get(); }
-  Eigen::Map<const Eigen::VectorXd> q() const { return {data_->qpos, model_->nq}; }
-  Eigen::Map<const Eigen::VectorXd> dq() const { return {data_->qvel, model_->nv}; }
-
-  /// ctrl = tau, held over `steps` physics steps.
-  void step(const Eigen::VectorXd& torque, int steps) {
-    Eigen::Map<Eigen::VectorXd>(data_->ctrl, model_->nu) = torque;
-    for (int i = 0; i < steps; ++i) mj_step(model_.get(), data_.get());
-  }
-
- private:
-  static mjModel* compile(const Plan& plan) {
-    char error[1024] = "";
-    mjSpec* spec = mj_parseXML(plan.model_path.c_str(), nullptr, error, sizeof error);
-    if (spec == nullptr) throw std::runtime_error("MuJoCo cannot read '" + plan.model_path + "': " + error);
-    if (plan.robot_gravity_compensation) compensate_gravity(spec);
-    add_friction(spec, plan.viscous_friction, plan.coulomb_friction);
-    mjModel* model = mj_compile(spec, nullptr);
-    const std::string message = mjs_getError(spec);
-    mj_deleteSpec(spec);
-    if (model == nullptr) throw std::runtime_error("MuJoCo cannot compile '" + plan.model_path + "': " + message);
-    return model;
-  }
-
-  std::unique_ptr<mjModel, decltype(&mj_deleteModel)> model_;
-  std::unique_ptr<mjData, decltype(&mj_deleteData)> data_;
-};
-
-/// The true world position of a site (or else a body) for a configuration: World.frame_poses,
-/// forward kinematics on scratch data.
-class TruePosition {
- public:
-  TruePosition(const mjModel* model, const std::string& name)
-      : model_(model), data_(mj_makeData(model), mj_deleteData) {
-    site_ = mj_name2id(model, mjOBJ_SITE, name.c_str());
-    body_ = site_ >= 0 ? -1 : mj_name2id(model, mjOBJ_BODY, name.c_str());
-    if (site_ < 0 && body_ < 0) throw std::runtime_error("the world has no site or body '" + name + "'");
-  }
-
-  Eigen::Vector3d operator()(const Eigen::Ref<const Eigen::VectorXd>& q) {
-    Eigen::Map<Eigen::VectorXd>(data_->qpos, model_->nq) = q;
-    mj_kinematics(model_, data_.get());
-    const mjtNum* origin = site_ >= 0 ? data_->site_xpos + 3 * site_ : data_->xpos + 3 * body_;
-    return Eigen::Map<const Eigen::Vector3d>(origin);
-  }
-
- private:
-  const mjModel* model_;
-  std::unique_ptr<mjData, decltype(&mj_deleteData)> data_;
-  int site_ = -1;
-  int body_ = -1;
-};
-
 // --- the controller: paper000._controller, with the laws the Python run used -----------------
 
 std::shared_ptr<agonist::FractalImpedanceX> fractal_impedance(const std::vector<AxisLaw>& axes) {
@@ -336,16 +230,10 @@ std::shared_ptr<agonist::FractalImpedanceX> fractal_impedance(const std::vector<
 
 /// The output stage a real 1 kHz interface needs, at the plan's rate, on the arm's actuator
 /// limits (|ctrlrange| x |gear| of each joint's motor, as agonist.Robot reads them).
-agonist::OutputStageOptions output_stage(const Plan& plan, const mjModel* model) {
+agonist::OutputStageOptions output_stage(const Plan& plan, const examples::World& world) {
   agonist::OutputStageOptions options;
   options.period = 1.0 / plan.rate;
-  options.torque_limits.resize(model->nu);
-  for (int i = 0; i < model->nu; ++i) {
-    if (model->actuator_ctrllimited[i] == 0)
-      throw std::runtime_error("the output stage needs a torque limit on every actuator (ctrlrange)");
-    const double* range = model->actuator_ctrlrange + 2 * i;
-    options.torque_limits[i] = std::min(std::abs(range[0]), std::abs(range[1])) * std::abs(model->actuator_gear[6 * i]);
-  }
+  options.torque_limits = world.torque_limits();
   return options;
 }
 
@@ -397,10 +285,15 @@ struct RunResult {
 /// simulate() on the plan with one law: per tick the true state in (a new sequence number each
 /// tick), the torque out and held.
 RunResult run(const Plan& plan, const Law& law, bool staged) {
-  World world(plan);
-  const agonist::OutputStageOptions options = output_stage(plan, world.model());
+  examples::WorldOptions world_options;
+  world_options.robot_gravity_compensation = plan.robot_gravity_compensation;
+  world_options.viscous_friction = plan.viscous_friction;
+  world_options.coulomb_friction = plan.coulomb_friction;
+  world_options.timestep = plan.timestep;
+  examples::World world(plan.model_path, world_options);
+  world.reset(plan.initial_q);
+  const agonist::OutputStageOptions options = output_stage(plan, world);
   FigureEightController tree(plan, law, staged ? &options : nullptr);
-  TruePosition flange(world.model(), plan.end_effector_frame);
   RobotState state;
   state.q.resize(plan.joints);
   state.dq.resize(plan.joints);
@@ -410,7 +303,8 @@ RunResult run(const Plan& plan, const Law& law, bool staged) {
     state.q = world.q();
     state.dq = world.dq();
     if (k >= plan.first_measured) {
-      const Eigen::Vector3d error = plan.references.row(k).segment<3>(0).transpose() - flange(state.q);
+      const Eigen::Vector3d error =
+          plan.references.row(k).segment<3>(0).transpose() - world.position(plan.end_effector_frame, state.q);
       result.rmse_mm += error.cwiseAbs2();
     }
     tree.follow(plan.references, k);
@@ -462,7 +356,7 @@ void print_latencies(const std::string& name, const RunResult& result) {
 
 int main(int argc, char** argv) {
   if (argc != 2) {
-    std::fprintf(stderr, "usage: %s PLAN_FILE (written by examples/figure8_plan.py)\n", argv[0]);
+    std::fprintf(stderr, "usage: %s PLAN_FILE (written by 07_figure8_replay.py)\n", argv[0]);
     return 2;
   }
   try {
@@ -472,7 +366,7 @@ int main(int argc, char** argv) {
       std::printf("rmse_mm law=%s x=%.9f y=%.9f z=%.9f\n", law.name.c_str(), result.rmse_mm.x(), result.rmse_mm.y(),
                   result.rmse_mm.z());
       if (result.fault != agonist::FaultReason::none)
-        std::fprintf(stderr, "figure8_loop: law %s: the controller latched a fault (%s)\n", law.name.c_str(),
+        std::fprintf(stderr, "07_figure8_replay: law %s: the controller latched a fault (%s)\n", law.name.c_str(),
                      agonist::fault_name(result.fault));
       print_latencies(law.name, result);
       const std::string staged_name = law.name + "+stage";
@@ -486,7 +380,7 @@ int main(int argc, char** argv) {
       print_latencies(staged_name, staged);
     }
   } catch (const std::exception& error) {
-    std::fprintf(stderr, "figure8_loop: %s\n", error.what());
+    std::fprintf(stderr, "07_figure8_replay: %s\n", error.what());
     return 1;
   }
   return 0;

@@ -1,5 +1,6 @@
-"""Paper 000's figure-of-8 on the LWR 4+, planned and run in Python, with the plan written for
-examples/figure8_loop.cpp, which runs the same loop with no Python at all.
+"""Rung 7: paper 000's figure-of-8 on the LWR 4+, planned and run in Python by the reproduction app
+(``pip install ".[experiments]"``), with the plan written for 07_figure8_replay.cpp, which runs
+the same loop with no Python at all.
 
 The script plans the figure-of-8 with the experiment's own planning (``paper000.plan``, config
 ``figure8``), runs the experiment's loop (``paper000.simulate_rule``: the MuJoCo world, the
@@ -8,9 +9,9 @@ end-effector 6-D FIC and the elbow 3-D FIC superimposed, model-free, ideal senso
 and writes the plan file: the world, the controller's laws as each run used them and the
 references of every tick. Usage:
 
-    python examples/figure8_plan.py [--duration S] [--rule original|antagonist]
-                                    [--arm-gravity-compensation] --out plan.bin
-    build/ex/figure8_loop plan.bin
+    python examples/07_figure8_replay.py [--duration S] [--rule original|antagonist]
+                                         [--arm-gravity-compensation] --out plan.bin
+    <build tree>/examples/07_figure8_replay plan.bin
 
 Both print one line per law, ``rmse_mm law=<name> x=<mm> y=<mm> z=<mm>``; the two must agree.
 
@@ -78,11 +79,11 @@ def configuration(duration: float, rule: str, law: str, arm_gravity_compensation
 
 
 def require_replicable(config: dict) -> None:
-    """figure8_loop replicates ideal sensors in a world without obstacles or pushes."""
+    """07_figure8_replay.cpp replicates ideal sensors in a world without obstacles or pushes."""
     if not plant_from(config["plant"]).sensors().ideal:
-        sys.exit("figure8_plan: the plant's sensors must be ideal (no noise, delay or drops)")
+        sys.exit("07_figure8_replay: the plant's sensors must be ideal (no noise, delay or drops)")
     if config["obstacles"] or config["pushes"]["enabled"]:
-        sys.exit("figure8_plan: figure8_loop runs the free figure-of-8 (no obstacles, no pushes)")
+        sys.exit("07_figure8_replay: the C++ replay runs the free figure-of-8 (no obstacles, no pushes)")
 
 
 def ee_rmse_mm(config: dict, plan, result) -> np.ndarray:
@@ -96,7 +97,7 @@ def ee_rmse_mm(config: dict, plan, result) -> np.ndarray:
 def first_measured_tick(measured: np.ndarray) -> int:
     first = int(np.argmax(measured))
     if not measured[first] or not measured[first:].all():
-        raise ValueError("figure8_plan: the measured ticks must run from one tick to the end")
+        raise ValueError("07_figure8_replay: the measured ticks must run from one tick to the end")
     return first
 
 

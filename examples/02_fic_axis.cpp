@@ -1,6 +1,10 @@
-// A 1 kg mass released from rest 5.1 mm from its target, under paper 000's end-effector profile
-// at a 1 kHz zero-order hold, with both convergence rules. examples/fic_mass.py is the same
-// program in Python; CI runs both and compares their output.
+// Rung 2: one FIC axis on a mass. A 1 kg mass [kg] is released from rest 5.1 mm from its target,
+// under rung 1's profile, at a 1 kHz zero-order hold (the force is computed once per 1 ms tick and
+// held), with both convergence rules. An FIC axis is a state machine: while the error grows
+// (diverging) it pushes back with F(e) and remembers the largest error x_max; while the error
+// shrinks (converging) it is a linear spring K_c (e - x_max / 2), whose stiffness the convergence
+// rule sets: "original" (paper 000) or "antagonist" (paper 001). 02_fic_axis.py is the same
+// program in Python and prints the same lines.
 #include <cstdio>
 
 #include <agonist/agonist.hpp>
