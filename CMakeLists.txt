@@ -70,6 +70,7 @@ endif()
 add_library(agonist INTERFACE)
 add_library(agonist::core ALIAS agonist)
 add_library(agonist::agonist ALIAS agonist)
+set_target_properties(agonist PROPERTIES EXPORT_NAME core)
 target_include_directories(agonist INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
@@ -88,7 +89,7 @@ if(AGONIST_BUILD_MODEL OR AGONIST_BUILD_PYTHON)
   message(STATUS "agonist: model layer on Pinocchio ${pinocchio_VERSION}")
   add_library(agonist_model STATIC src/model/robot_model.cpp)
   add_library(agonist::model ALIAS agonist_model)
-  set_target_properties(agonist_model PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(agonist_model PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME model)
   target_link_libraries(agonist_model PUBLIC agonist::agonist PRIVATE pinocchio::pinocchio_default
                         pinocchio::pinocchio_parsers)
   target_compile_definitions(agonist_model PUBLIC AGONIST_PINOCCHIO_VERSION="${pinocchio_VERSION}")
@@ -212,8 +213,39 @@ if(AGONIST_BUILD_EXAMPLES)
   endif()
 endif()
 
-# A C++ user may add_subdirectory() this tree and link agonist::agonist, or install the headers.
-if(NOT AGONIST_BUILD_PYTHON)
-  include(GNUInstallDirs)
-  install(DIRECTORY include/agonist DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The installable C++ package: find_package(agonist) gives agonist::core (headers, Eigen) and,
+# when the model layer is built, agonist::model (Pinocchio), plus the bundled MJCF models in
+# agonist_MODELS_DIR. Every rule belongs to the component `cpp`; inside the wheel build
+# (scikit-build) the rules are left out of the default install, so the wheel holds the Python
+# package only, and `cmake --install <tree> --component cpp --prefix <dir>` installs the C++
+# package from the same tree.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(AGONIST_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/agonist")
+set(AGONIST_INSTALL_MODELSDIR "${CMAKE_INSTALL_DATADIR}/agonist/models")
+if(SKBUILD)
+  set(AGONIST_CPP_INSTALL COMPONENT cpp EXCLUDE_FROM_ALL)
+else()
+  set(AGONIST_CPP_INSTALL COMPONENT cpp)
 endif()
+set(AGONIST_EXPORTED_TARGETS agonist)
+set(AGONIST_WITH_MODEL OFF)
+if(TARGET agonist_model)
+  list(APPEND AGONIST_EXPORTED_TARGETS agonist_model)
+  set(AGONIST_WITH_MODEL ON)
+endif()
+install(TARGETS ${AGONIST_EXPORTED_TARGETS} EXPORT agonistTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} ${AGONIST_CPP_INSTALL}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/agonist DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} ${AGONIST_CPP_INSTALL})
+install(DIRECTORY src/agonist/models/ DESTINATION ${AGONIST_INSTALL_MODELSDIR} ${AGONIST_CPP_INSTALL}
+        FILES_MATCHING PATTERN "*.xml")
+install(EXPORT agonistTargets NAMESPACE agonist:: DESTINATION ${AGONIST_INSTALL_CMAKEDIR} ${AGONIST_CPP_INSTALL})
+configure_package_config_file(cmake/agonist-config.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/agonist-config.cmake"
+                              INSTALL_DESTINATION ${AGONIST_INSTALL_CMAKEDIR}
+                              PATH_VARS AGONIST_INSTALL_MODELSDIR)
+# 0.y.z: a minor release may break the interface, so only the same major.minor is compatible.
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/agonist-config-version.cmake"
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/agonist-config.cmake" "${CMAKE_CURRENT_BINARY_DIR}/agonist-config-version.cmake"
+        DESTINATION ${AGONIST_INSTALL_CMAKEDIR} ${AGONIST_CPP_INSTALL})
