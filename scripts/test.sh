@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Runs every test. One wheel is built, once: its CMake tree (build/tree) also builds the C++
 # GoogleTest suite, the examples and the benchmark. The wheel is installed here with the app and
-# the test tools; then ctest, the examples (C++ and Python print the same results), the library
-# alone in a fresh virtual environment, and pytest. Each step is a function below, run in the
-# order of STEPS at the end: a new step is a new function and a new entry there.
+# the test tools; then ctest, the examples (C++ and Python print the same results), the C++
+# package built against from outside the tree, the library alone in a fresh virtual environment,
+# and pytest. Each step is a function below, run in the order of STEPS at the end: a new step is
+# a new function and a new entry there.
 # Usage, from anywhere: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -45,31 +46,13 @@ cpp_tests() {
 }
 
 examples() {
-  echo "== examples: C++ and Python print the same trajectory"
-  diff <("$TREE"/fic_mass) <("$PYTHON" examples/fic_mass.py)
-  echo "identical output"
+  echo "== examples: every rung of the ladder in C++ and Python prints the same (scripts/examples.sh)"
+  bash scripts/examples.sh "$TREE" "$PYTHON"
+}
 
-  echo "== examples: the figure-of-8 loop in C++ (no Python) and in Python give the same RMSE"
-  local plan python_rmse cpp_output
-  plan=$(mktemp)
-  python_rmse=$("$PYTHON" examples/figure8_plan.py --duration 2 --out "$plan")
-  cpp_output=$("$TREE"/figure8_loop "$plan")
-  rm -f "$plan"
-  echo "$cpp_output" | grep latency_us
-  "$PYTHON" - "$python_rmse" "$cpp_output" <<'EOF'
-import sys
-
-def rmse(output):
-    rows = [line.split() for line in output.splitlines() if line.startswith("rmse_mm ")]
-    return {row[1].split("=")[1]: [float(field.split("=")[1]) for field in row[2:]] for row in rows}
-
-python, cpp = (rmse(output) for output in sys.argv[1:])
-if not python or python.keys() != cpp.keys():
-    sys.exit(f"the laws differ: Python {sorted(python)}, C++ {sorted(cpp)}")
-worst = max(abs(a - b) for law in python for a, b in zip(python[law], cpp[law]))
-print(f"largest RMSE difference {worst:.3g} mm over the laws {', '.join(python)} (tolerance 1e-6 mm)")
-sys.exit(0 if worst <= 1e-6 else 1)
-EOF
+cpp_package() {
+  echo "== the installable C++ package: examples/consumer built against find_package(agonist) (scripts/consumer.sh)"
+  JOBS=$JOBS bash scripts/consumer.sh "$TREE" "$PYTHON"
 }
 
 library_only() {
@@ -93,7 +76,7 @@ python_tests() {
   "$PYTHON" -m pytest -q tests
 }
 
-STEPS=(build_requirements build_wheel install_wheel cpp_tests examples library_only python_tests)
+STEPS=(build_requirements build_wheel install_wheel cpp_tests examples cpp_package library_only python_tests)
 for step in "${STEPS[@]}"; do
   "$step"
 done
