@@ -58,7 +58,8 @@ int run(const std::string& path) {
   auto elbow = std::make_shared<agonist::FrameTask>(*robot, "link4",
                                                     fic({elbow_profile, elbow_profile, elbow_profile}, {10, 10, 10}),
                                                     std::vector<FrameAxis>{FrameAxis::x, FrameAxis::y, FrameAxis::z});
-  agonist::Controller controller(robot, std::make_shared<agonist::Superposition>(std::vector<agonist::NodePtr>{ee, elbow}));
+  const auto superposition = std::make_shared<agonist::Superposition>(std::vector<agonist::NodePtr>{ee, elbow});
+  agonist::Controller controller(robot, superposition);
 
   // The targets, from the model at the start posture.
   robot->update(q0, Eigen::VectorXd::Zero(7));

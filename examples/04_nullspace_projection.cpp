@@ -45,8 +45,9 @@ int run(const std::string& path) {
     const agonist::Sigmoid profile(2000.0, 0.01, 0.012, 60.0);
     agonist::FicOptions options;
     options.damping = 20.0;
+    auto law = std::make_shared<agonist::FractalImpedanceX>(std::vector<agonist::Profile>(3, profile), options);
     auto task = std::make_shared<agonist::FrameTask>(
-        *robot, "flange", std::make_shared<agonist::FractalImpedanceX>(std::vector<agonist::Profile>(3, profile), options),
+        *robot, "flange", law,
         std::vector<agonist::FrameAxis>{agonist::FrameAxis::x, agonist::FrameAxis::y, agonist::FrameAxis::z});
     task->set_target_position(ee_target);
     return task;
@@ -61,15 +62,15 @@ int run(const std::string& path) {
     return task;
   };
 
+  const auto projection = [&](agonist::Weighting weighting) {
+    return std::make_shared<agonist::NullspaceProjection>(std::vector<agonist::TaskPtr>{end_effector()},
+                                                          std::vector<NodePtr>{posture()}, weighting);
+  };
   const std::vector<std::pair<std::string, NodePtr>> compositions = {
       {"end effector alone", std::make_shared<agonist::Superposition>(std::vector<NodePtr>{end_effector()})},
       {"superposition", std::make_shared<agonist::Superposition>(std::vector<NodePtr>{end_effector(), posture()})},
-      {"projection, W = I", std::make_shared<agonist::NullspaceProjection>(std::vector<agonist::TaskPtr>{end_effector()},
-                                                                           std::vector<NodePtr>{posture()},
-                                                                           agonist::Weighting::identity)},
-      {"projection, W = M(q)", std::make_shared<agonist::NullspaceProjection>(
-                                   std::vector<agonist::TaskPtr>{end_effector()}, std::vector<NodePtr>{posture()},
-                                   agonist::Weighting::mass)},
+      {"projection, W = I", projection(agonist::Weighting::identity)},
+      {"projection, W = M(q)", projection(agonist::Weighting::mass)},
   };
   agonist::RobotState state;
   state.q = q0;

@@ -47,7 +47,8 @@ def run(fault: str) -> None:
             dq = np.full(7, np.nan)
         tau = controller.torque(q, dq, sequence=sequence)
         if k % 100 == 0:
-            print(f"  t {k / RATE:4.2f} s  fault {controller.fault_reason.name:<16} max |tau| {np.abs(tau).max():8.3f} N m"
+            print(f"  t {k / RATE:4.2f} s  fault {controller.fault_reason.name:<16} "
+                  f"max |tau| {np.abs(tau).max():8.3f} N m"
                   f"  max |dq| {np.abs(world.data.qvel).max():7.4f} rad/s")
         world.data.ctrl[:] = tau
         for _ in range(steps):

@@ -123,7 +123,7 @@ class PlanReader {
     const std::uint16_t probe = 1;
     unsigned char first = 0;
     std::memcpy(&first, &probe, 1);
-    if (first != 1) throw std::runtime_error("07_figure8_replay reads little-endian plan files on little-endian hosts only");
+    if (first != 1) throw std::runtime_error("07_figure8_replay reads little-endian plan files on little-endian hosts");
   }
 
   template <typename Value>

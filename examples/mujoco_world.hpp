@@ -87,7 +87,9 @@ inline void add_friction(mjSpec* spec, double viscous, double coulomb) {
 class World {
  public:
   World(const std::string& path, const WorldOptions& options)
-      : model_(compile(path, options), mj_deleteModel), data_(nullptr, mj_deleteData), scratch_(nullptr, mj_deleteData) {
+      : model_(compile(path, options), mj_deleteModel),
+        data_(nullptr, mj_deleteData),
+        scratch_(nullptr, mj_deleteData) {
     if (options.timestep > 0.0) model_->opt.timestep = options.timestep;
     data_.reset(mj_makeData(model_.get()));
     scratch_.reset(mj_makeData(model_.get()));
