@@ -1,14 +1,15 @@
-"""Per-call cost of FractalImpedance.update from Python, as ratios to a no-op bound call with the
-same arguments (FractalImpedance._noop) measured in the same run: what the binding and the
-conversion of the arguments cost, and what the controller adds. Run: python bench/bench_python.py
+"""Per-call cost of FractalImpedance.update from Python, as ratios to the cheapest bound call there
+is, measured in the same run: agonist.wrap_angle(float), one float in and one float out, which
+costs a call through the binding and almost nothing else. The ratios show what converting the
+arguments and running the controller add to that. Run: python bench/bench_python.py
 """
 
 import json
 
 import numpy as np
-from timing import report
 
 import agonist as ag
+from timing import report
 
 ROUNDS, CALLS = 15, 20000
 
@@ -19,7 +20,7 @@ def main():
     e_list, de_list = e.tolist(), de.tolist()
     profile = fic.profiles[0]
     cases = {
-        "baseline: FractalImpedance._noop(e, de)": lambda: fic._noop(e, de),
+        "baseline: wrap_angle(float)": lambda: ag.wrap_angle(0.0052),
         "FractalImpedance.update(e, de)": lambda: fic.update(e, de),
         "FractalImpedance.update(e, de, v)": lambda: fic.update(e, de, v),
         "FractalImpedance.update(list, list)": lambda: fic.update(e_list, de_list),

@@ -257,10 +257,6 @@ class Robot:
         offset = np.zeros(3) if offset is None else as_vector(offset, 3, "Robot.frame_jacobian", "offset")
         return self.model.frame_jacobian(self.frame_id(frame), offset)
 
-    def frame_velocity(self, frame: FrameRef, offset=None) -> np.ndarray:
-        """[v; w] [m/s; rad/s] of a frame (or point) at the last update, world-aligned."""
-        return self.frame_jacobian(frame, offset) @ self.dq
-
     def mass_matrix(self) -> np.ndarray:
         """The joint-space mass matrix M(q) [kg m^2], symmetric, with the model's armature."""
         return self.model.mass_matrix()

@@ -142,8 +142,6 @@ void bind_fic(nb::module_& m) {
              return fic_update(fic, to_vector(error), to_vector(error_rate), measured);
            }, "error"_a, "error_rate"_a, "velocity"_a = nb::none(),
            "The same for sequences or scalars (converted with numpy.asarray).")
-      .def("_noop", [](Fic&, const VectorRef&, const VectorRef&) {}, "error"_a, "error_rate"_a,
-           "Takes the same arguments as update and does nothing (binding-overhead baseline).")
       .def("retune", [](Fic& fic, std::size_t axis, const Profile& profile) {
              fic.axis(checked_axis(fic, axis, "FractalImpedance.retune")).retune(profile);
            }, "axis"_a, "profile"_a, "Replaces one axis's profile; its phase and x_max are kept.")

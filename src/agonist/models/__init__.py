@@ -25,17 +25,12 @@ def names() -> list[str]:
     return list(_NAMES)
 
 
-def benches() -> list[str]:
-    """Return the names of the packaged test benches: ``["rotary_bench", "planar_3link"]``."""
-    return list(_BENCHES)
-
-
 def path(name: str) -> str:
     """Return the absolute path of the MJCF file of the packaged model ``name``.
 
     Args:
         name: one of :func:`names` (``"kuka_lwr4"``, ``"kuka_iiwa7"``, ``"kuka_iiwa14"``) or
-            :func:`benches` (``"rotary_bench"``, ``"planar_3link"``).
+            a bench of papers 001 and 002 (``"rotary_bench"``, ``"planar_3link"``).
 
     Raises:
         ValueError: if ``name`` is not a packaged model; the message lists the available ones.

@@ -151,7 +151,3 @@ class SensorModel:
 
     def _noise(self, deviation: float, size):
         return None if deviation == 0.0 else self._rng.normal(0.0, deviation, size=size)
-
-
-#: Perfect sensors.
-IDEAL = SensorModel()

@@ -300,8 +300,6 @@ class World:
             environment.bind(self.model)
         self._obstacle_geoms = {mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names}
         self._contact_force = np.zeros(6)
-        self._mass_matrix = np.zeros((self.model.nv, self.model.nv))
-        self.body_names = [self.model.body(i).name for i in range(self.model.nbody)]
         self.joint_names = [self.model.joint(i).name for i in range(self.model.njnt)]
         mujoco.mj_forward(self.model, self.data)
 
@@ -374,8 +372,9 @@ class World:
         body = -1 if site >= 0 else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
         if site < 0 and body < 0:
             sites = [self.model.site(i).name for i in range(self.model.nsite)]
+            bodies = [self.model.body(i).name for i in range(self.model.nbody)]
             raise ConfigError(f"World: no site or body '{name}'; sites: {', '.join(n for n in sites if n)}; "
-                              f"bodies: {', '.join(self.body_names)}")
+                              f"bodies: {', '.join(bodies)}")
         q = np.atleast_2d(np.asarray(q, dtype=float))
         scratch = mujoco.MjData(self.model)
         positions, rotations = np.zeros((len(q), 3)), np.zeros((len(q), 3, 3))
@@ -390,12 +389,3 @@ class World:
             rotations[k] = rotation
             positions[k] = origin + rotation @ lever
         return positions, rotations
-
-    def kinetic_energy(self) -> float:
-        """0.5 dq^T M(q) dq [J] of the simulated robot (armature included)."""
-        mujoco.mj_fullM(self.model, self.data, self._mass_matrix)
-        return 0.5 * float(self.data.qvel @ self._mass_matrix @ self.data.qvel)
-
-    def gravity_potential(self) -> float:
-        """-sum_i m_i g . c_i [J] over the bodies' centres of mass c_i (zero at the world origin)."""
-        return -float(self.model.body_mass @ (self.data.xipos @ self.model.opt.gravity))
