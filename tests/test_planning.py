@@ -357,7 +357,7 @@ def test_an_unreachable_point_of_a_trajectory_names_its_time_and_target(lwr4):
     optimizer = PosturalOptimizer(lwr4, nominal=LWR4_FIGURE_EIGHT_POSTURE)
     reaching_out = Line(centre=(0.9, 0.0, 0.5), direction=(1.0, 0.0, 0.0), stroke=1.0,
                         rotation=LWR4_FIGURE_EIGHT_ROTATION)  # from x = 0.4 m out to 1.4 m
-    with pytest.raises(ag.ConfigError) as error:
+    with pytest.raises(ag.UnreachableTargetError) as error:
         optimizer.track(reaching_out, np.arange(200) * 0.01)
     message = str(error.value)
     found = re.search(r"target \[([-\d. ]+)\] at t = ([\d.]+) s is unreachable \(residual ([\d.e-]+) m", message)
@@ -368,7 +368,7 @@ def test_an_unreachable_point_of_a_trajectory_names_its_time_and_target(lwr4):
 
 
 def test_an_unreachable_target_is_refused_by_solve(lwr4):
-    with pytest.raises(ag.ConfigError, match=r"target \[1\.5 +0\. +0\.5\] is unreachable \(residual"):
+    with pytest.raises(ag.UnreachableTargetError, match=r"target \[1\.5 +0\. +0\.5\] is unreachable \(residual"):
         PosturalOptimizer(lwr4, restarts=2).solve([1.5, 0.0, 0.5], LWR4_FIGURE_EIGHT_ROTATION)
 
 

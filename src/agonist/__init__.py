@@ -29,7 +29,6 @@ def _check_pinocchio() -> None:
 _check_pinocchio()
 
 from agonist._core import (
-    ConfigError,
     ConvergenceRule,
     FaultReason,
     FicOptions,
@@ -57,6 +56,7 @@ from agonist._core import (
     widen_for_sampling,
     wrap_angle,
 )
+from agonist.errors import AgonistError, ConfigError, SweepPointError, UnreachableTargetError
 from agonist import models
 from agonist.robot import Robot
 from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointLimitBarrier,
@@ -64,6 +64,7 @@ from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompen
 from agonist import planning, sim
 
 __all__ = [
+    "AgonistError",
     "ConfigError",
     "Controller",
     "ConvergenceRule",
@@ -90,8 +91,10 @@ __all__ = [
     "Robot",
     "Sigmoid",
     "SuccessiveProjector",
+    "SweepPointError",
     "Task",
     "Superposition",
+    "UnreachableTargetError",
     "Widening",
     "__version__",
     "euler_xyz",

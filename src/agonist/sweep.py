@@ -52,6 +52,7 @@ from typing import Callable, Iterator, Optional, Union
 import pandas as pd
 
 from agonist._core import ConfigError
+from agonist.errors import SweepPointError
 from agonist.outputs import replacing, write_json
 from agonist.progress import ProgressBar
 from agonist.runs import git_revision, versions
@@ -426,14 +427,15 @@ def _evaluate_chunk(point: Callable, chunk: list) -> tuple:
 
 def _chunk_result(future, chunk: list) -> tuple:
     """``(metrics of the points finished, the error to stop the sweep with or None, seconds)`` of
-    a chunk's future; a worker that died is a RuntimeError naming the chunk's first point."""
+    a chunk's future; a worker that died is a SweepPointError naming the chunk's first point."""
     pid, overrides = chunk[0]
     try:
         all_metrics, failure, seconds = future.result()
     except BrokenProcessPool as error:
-        raise RuntimeError(f"sweep point {pid} {overrides}: a worker process died ({error}); spawned workers "
-                           f"(see local_start_method) import the caller's main module, so call run_sweep from a "
-                           f"script file under if __name__ == '__main__': (not from stdin)") from error
+        raise SweepPointError(f"sweep point {pid} {overrides}: a worker process died ({error}); spawned workers "
+                              f"(see local_start_method) import the caller's main module, so call run_sweep from "
+                              f"a script file under if __name__ == '__main__': (not from stdin)", pid,
+                              overrides) from error
     except Exception as error:
         raise _point_failed(pid, overrides, error) from error
     if failure is None:
@@ -534,9 +536,10 @@ def _check_reachable(address: str) -> None:
 
 
 def _point_failed(pid: str, overrides: dict, error: BaseException) -> Exception:
-    """The error a failing point stops the sweep with: a ConfigError stays one, naming the point."""
+    """The error a failing point stops the sweep with, naming the point: a ConfigError stays one,
+    any other error becomes a SweepPointError."""
     message = f"sweep point {pid} {overrides} failed: {type(error).__name__}: {error}"
-    return ConfigError(message) if isinstance(error, ConfigError) else RuntimeError(message)
+    return ConfigError(message) if isinstance(error, ConfigError) else SweepPointError(message, pid, overrides)
 
 
 def _as_json(value):

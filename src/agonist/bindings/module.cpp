@@ -22,7 +22,16 @@ NB_MODULE(_core, m) {
   m.doc() = "agonist's C++ core, model layer and control tree.";
   m.attr("__version__") = kVersion;
   m.attr("PINOCCHIO_VERSION") = AGONIST_PINOCCHIO_VERSION;
-  nb::exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  // The base of every error agonist raises (agonist.errors adds the Python-side ones). A
+  // ConfigError is also a ValueError, so that `except ValueError` keeps catching it.
+  nb::object agonist_error = nb::steal(PyErr_NewExceptionWithDoc(
+      "agonist._core.AgonistError", "The base of every error agonist raises.", PyExc_Exception, nullptr));
+  if (!agonist_error.is_valid()) throw nb::python_error();
+  m.attr("AgonistError") = agonist_error;
+  nb::exception<ConfigError> config_error(m, "ConfigError", nb::make_tuple(agonist_error, nb::handle(PyExc_ValueError)));
+  config_error.attr("__doc__") =
+      "An invalid parameter or configuration (a ValueError), raised where it is given; the message names the "
+      "owner, the field and the value.";
   bind_profile(m);
   bind_fic(m);
   bind_sampled_data(m);

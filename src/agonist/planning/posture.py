@@ -55,6 +55,7 @@ import numpy as np
 import pinocchio as pin
 
 from agonist._core import ConfigError, PostureSolver, frame_references
+from agonist.errors import UnreachableTargetError
 from agonist.planning.checks import non_negative as _non_negative
 from agonist.planning.checks import positive as _positive
 from agonist.planning.checks import vector
@@ -243,8 +244,9 @@ class PosturalOptimizer:
             iterations: the iteration budget, default ``self.iterations``.
 
         Raises:
-            ConfigError: the residual stays above the tolerances (unreachable target, or a
-                local minimum from this start), or the arguments have the wrong size.
+            UnreachableTargetError: the residual stays above the tolerances (an unreachable
+                target, or a local minimum from this start and every restart).
+            ConfigError: the arguments have the wrong size or are not finite.
         """
         q = self._start("solve", q_start)
         position = vector("PosturalOptimizer.solve", "position", position, 3)
@@ -252,7 +254,7 @@ class PosturalOptimizer:
         budget = self.iterations if iterations is None else self._budget("iterations", iterations)
         q, evaluation = self._solve(q, position, rotation, self._nominal_for(q), budget)
         if not self._accepted(evaluation):
-            raise ConfigError(f"PosturalOptimizer: target {_format(position)} is unreachable "
+            raise UnreachableTargetError(f"PosturalOptimizer: target {_format(position)} is unreachable "
                               f"({self._residual(evaluation)})")
         return q
 
@@ -331,8 +333,9 @@ class PosturalOptimizer:
         as long as MuJoCo's bare physics of that run (bench/bench_plan.py).
 
         Raises:
-            ConfigError: a sample's residual stays above the tolerances (the message names the
-                time and the target), bad times, or a q_start of the wrong size.
+            UnreachableTargetError: a sample's residual stays above the tolerances (the message
+                names the time and the target).
+            ConfigError: bad times, or a q_start of the wrong size.
         """
         times = np.array(times, dtype=float).reshape(-1)
         if times.size == 0 or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
@@ -354,7 +357,7 @@ class PosturalOptimizer:
     def _track_after_first(self, q_first, times, positions, rotation, nominal, budget: int):
         """q_ref (N, nv) [rad] and A (N - 1, rows, nv) of the samples after the first, from the
         first one's solution q_first; each sample pulls once by gamma_k = 1 - exp(-(t_k -
-        t_{k-1}) / tau). Raises ConfigError at the first sample whose residual is not accepted."""
+        t_{k-1}) / tau). Raises UnreachableTargetError at the first sample whose residual is not accepted."""
         pulls = -np.expm1(-np.diff(times) / self.nominal_time_constant)
         later_q, later_jacobians = self._solver.track(q_first, positions[1:], rotation, nominal, pulls, budget)
         if not self._solver.accepted:
@@ -364,8 +367,8 @@ class PosturalOptimizer:
         return joint_positions, later_jacobians.reshape(len(later_q), self._solver.rows, self.robot.nv)
 
     def _refuse_sample(self, time: float, position: np.ndarray, evaluation: _Evaluation):
-        raise ConfigError(f"PosturalOptimizer: target {_format(position)} at t = {time:.6g} s is unreachable "
-                          f"({self._residual(evaluation)})")
+        raise UnreachableTargetError(f"PosturalOptimizer: target {_format(position)} at t = {time:.6g} s is "
+                                     f"unreachable ({self._residual(evaluation)})")
 
     @staticmethod
     def _velocities(times, q, velocities, jacobians) -> np.ndarray:
