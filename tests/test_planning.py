@@ -374,11 +374,11 @@ def test_an_unreachable_target_is_refused_by_solve(lwr4):
 
 def test_wrong_sizes_unknown_frames_and_bad_settings_are_refused(lwr4, figure_eight_track):
     optimizer = PosturalOptimizer(lwr4)
-    with pytest.raises(ag.ConfigError, match="q_start must be 7"):
+    with pytest.raises(ag.ConfigError, match="q_start must have 7 entries"):
         optimizer.solve([0.6, 0.0, 0.5], q_start=np.zeros(6))
-    with pytest.raises(ag.ConfigError, match="q_start must be 7"):
+    with pytest.raises(ag.ConfigError, match="q_start must have 7 entries"):
         optimizer.track(FigureEight(), [0.0, 0.1], q_start=np.zeros(8))
-    with pytest.raises(ag.ConfigError, match="position must be 3"):
+    with pytest.raises(ag.ConfigError, match="position must have 3 entries"):
         optimizer.solve([0.6, 0.0])
     with pytest.raises(ag.ConfigError, match="strictly increasing"):
         optimizer.track(FigureEight(), [0.0, 0.2, 0.1])
@@ -392,5 +392,5 @@ def test_wrong_sizes_unknown_frames_and_bad_settings_are_refused(lwr4, figure_ei
                            ("nominal_time_constant", -0.2), ("iterations", 0), ("pose_weight", float("nan"))):
         with pytest.raises(ag.ConfigError, match=setting):
             PosturalOptimizer(lwr4, **{setting: value})
-    with pytest.raises(ag.ConfigError, match="nominal must be 7"):
+    with pytest.raises(ag.ConfigError, match="nominal must have 7 entries"):
         PosturalOptimizer(lwr4, nominal=np.zeros(3))

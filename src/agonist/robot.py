@@ -19,6 +19,7 @@ from typing import NamedTuple, Optional, Union
 import numpy as np
 
 from agonist._core import ConfigError, RobotModel
+from agonist.validation import vector
 
 FrameRef = Union[str, int]
 
@@ -28,33 +29,6 @@ class Placement(NamedTuple):
 
     translation: np.ndarray
     rotation: np.ndarray
-
-
-def as_vector(values, size: int, owner: str, field: str) -> np.ndarray:
-    """``values`` as a flat float array of ``size`` entries, or a ConfigError naming the field."""
-    array = np.asarray(values, dtype=float)
-    if array.shape == (size,):
-        return array
-    array = array.reshape(-1)
-    if array.size != size:
-        raise ConfigError(f"{owner}: {field} must have {size} entries, got {array.size}")
-    return array
-
-
-#: How far a target rotation may be from orthonormal with det +1 (max entry of R^T R - I).
-ROTATION_TOLERANCE = 1e-6
-
-
-def is_rotation(matrices: np.ndarray) -> np.ndarray:
-    """Whether each 3 x 3 matrix of ``matrices`` (..., 3, 3) is a rotation: finite, R^T R = I
-    and det R = +1 within ROTATION_TOLERANCE (a few dozen flops each: cheap enough for every
-    tick). One bool per matrix."""
-    matrices = np.asarray(matrices, dtype=float)
-    finite = np.isfinite(matrices).all(axis=(-2, -1))
-    matrices = np.where(finite[..., None, None], matrices, 0.0)
-    gram_error = np.abs(np.swapaxes(matrices, -1, -2) @ matrices - np.eye(3)).max(axis=(-2, -1))
-    determinant_error = np.abs(np.linalg.det(matrices) - 1.0)
-    return finite & (gram_error <= ROTATION_TOLERANCE) & (determinant_error <= 3 * ROTATION_TOLERANCE)
 
 
 def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
@@ -114,16 +88,18 @@ class Robot:
 
     def __init__(self, model: RobotModel, torque_limits: Optional[np.ndarray] = None):
         if not isinstance(model, RobotModel):
-            raise ConfigError(f"Robot: model must be an agonist RobotModel (see Robot.load), got {type(model).__name__}")
+            raise ConfigError(f"Robot: model must be an agonist RobotModel (see Robot.load), "
+                              f"got {type(model).__name__}")
         self.model = model
         self.joint_names = list(model.joint_names)
         self.frame_names = list(model.frame_names)
-        self.torque_limits = as_vector(model.effort_limits if torque_limits is None else torque_limits, model.nv,
-                                       "Robot", "torque_limits")
+        self.torque_limits = vector("Robot", "torque_limits",
+                                    model.effort_limits if torque_limits is None else torque_limits, model.nv,
+                                    "N m", require_finite=False)
         self._frame_ids = {name: i for i, name in reversed(list(enumerate(self.frame_names)))}
 
     @classmethod
-    def load(cls, path: Union[str, Path]) -> "Robot":
+    def load(cls, path: Union[str, Path]) -> Robot:
         """Loads an MJCF (``.xml``) or URDF (``.urdf``) file."""
         path = Path(path)
         if path.suffix.lower() == ".urdf":
@@ -131,14 +107,14 @@ class Robot:
         return cls.from_mjcf(path)
 
     @classmethod
-    def from_mjcf(cls, path: Union[str, Path]) -> "Robot":
+    def from_mjcf(cls, path: Union[str, Path]) -> Robot:
         """Loads an MJCF file; torque limits come from its motor actuators' ctrlrange."""
         model = RobotModel.load(str(cls._existing(path)))
         _check_joint_ranges(Path(path), model)
         return cls(model, _mjcf_torque_limits(Path(path), list(model.joint_names)))
 
     @classmethod
-    def from_urdf(cls, path: Union[str, Path]) -> "Robot":
+    def from_urdf(cls, path: Union[str, Path]) -> Robot:
         """Loads a URDF file; torque limits come from its joints' effort limits."""
         model = RobotModel.load(str(cls._existing(path)))
         _check_ordered_limits(Path(path), model)
@@ -156,14 +132,14 @@ class Robot:
         """The file the model was read from (and any scaling)."""
         return self.model.source
 
-    def scaled(self, lengths=1.0, masses=1.0) -> "Robot":
+    def scaled(self, lengths=1.0, masses=1.0) -> Robot:
         """A copy whose model is wrong on purpose (model-error studies): every link's offsets,
         centre of mass and frame placements scaled by ``lengths`` and its mass and rotational
         inertia by ``masses``. Each is a factor, or one factor per joint (the link it moves).
         The inertia is scaled by masses x lengths^2, as for a link stretched uniformly."""
         return Robot(self.model.scaled(lengths, masses), self.torque_limits.copy())
 
-    def copy(self) -> "Robot":
+    def copy(self) -> Robot:
         """An independent copy (its own state): planning on it never disturbs this one's tick."""
         return Robot(self.model.copy(), self.torque_limits.copy())
 
@@ -221,8 +197,9 @@ class Robot:
     def update(self, q, dq=None) -> None:
         """Sets the configuration q [rad] and velocity dq [rad/s] (default zero) and computes
         the kinematics shared by every task this tick."""
-        q = as_vector(q, self.nq, "Robot.update", "q")
-        dq = np.zeros(self.nv) if dq is None else as_vector(dq, self.nv, "Robot.update", "dq")
+        q = vector("Robot.update", "q", q, self.nq, "rad", require_finite=False)
+        dq = np.zeros(self.nv) if dq is None else vector("Robot.update", "dq", dq, self.nv, "rad/s",
+                                                         require_finite=False)
         self.model.update(q, dq)  # a ConfigError for non-finite values
 
     @property
@@ -244,7 +221,7 @@ class Robot:
     def frame_position(self, frame: FrameRef, offset=None) -> np.ndarray:
         """World position [m] of a frame's origin, or of a point at ``offset`` [m] (in the
         frame's own axes) fixed on it."""
-        offset = np.zeros(3) if offset is None else as_vector(offset, 3, "Robot.frame_position", "offset")
+        offset = np.zeros(3) if offset is None else vector("Robot.frame_position", "offset", offset, 3, "m")
         return self.model.frame_position(self.frame_id(frame), offset)
 
     def frame_rotation(self, frame: FrameRef) -> np.ndarray:
@@ -254,7 +231,7 @@ class Robot:
     def frame_jacobian(self, frame: FrameRef, offset=None) -> np.ndarray:
         """Geometric Jacobian (6 x nv) of a frame, or of a point at ``offset`` [m] fixed on it,
         in the world-aligned frame: [v; w] = J dq with v the point's linear velocity."""
-        offset = np.zeros(3) if offset is None else as_vector(offset, 3, "Robot.frame_jacobian", "offset")
+        offset = np.zeros(3) if offset is None else vector("Robot.frame_jacobian", "offset", offset, 3, "m")
         return self.model.frame_jacobian(self.frame_id(frame), offset)
 
     def mass_matrix(self) -> np.ndarray:

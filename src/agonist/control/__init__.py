@@ -1,7 +1,7 @@
 """The control layer: tasks on frames or joints, compositions into joint torques, and the
 per-tick root controller, all nodes of the C++ control tree."""
 
-from agonist.control.composition import GravityCompensation, Hierarchy, NullspaceProjection, Superposition, WEIGHTINGS
+from agonist.control.composition import WEIGHTINGS, GravityCompensation, Hierarchy, NullspaceProjection, Superposition
 from agonist.control.controller import Controller
 from agonist.control.force import ForceFeedback
 from agonist.control.joint_limits import JointLimitBarrier
@@ -9,4 +9,5 @@ from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
 
 __all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy",
-           "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task", "WEIGHTINGS"]
+           "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task",
+           "WEIGHTINGS"]

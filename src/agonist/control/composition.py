@@ -14,7 +14,8 @@ model updated once, the context passed down, the safe output and the latched fau
 
 from __future__ import annotations
 
-from typing import Optional, Sequence, Union
+from collections.abc import Sequence
+from typing import Optional, Union
 
 import numpy as np
 
@@ -54,6 +55,8 @@ class _Composed:
 
     robot: Robot
     gravity_compensation: bool
+    _parts: list  # the C++ composition's
+    fault_reason: FaultReason  # the C++ composition's
 
     def parts(self) -> list:
         """The tasks and compositions this one is made of."""

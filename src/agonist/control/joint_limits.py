@@ -8,14 +8,13 @@ of V) and any composition takes it. See docs/theory.md, "The joint-limit barrier
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from agonist import _core
 from agonist._core import ConfigError
-from agonist.robot import Robot, as_vector
+from agonist.robot import Robot
 from agonist.telemetry import split_telemetry
+from agonist.validation import number, positive, vector
 
 
 class JointLimitBarrier(_core.JointLimitBarrier):
@@ -32,8 +31,7 @@ class JointLimitBarrier(_core.JointLimitBarrier):
 
     def __init__(self, robot: Robot, margin: float = 0.1, stiffness=None, damping=None, name: str = "joint_limits"):
         owner = "JointLimitBarrier"
-        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not math.isfinite(margin) or margin <= 0:
-            raise ConfigError(f"{owner}: margin [rad] must be a finite number > 0, got {margin!r}")
+        margin = positive(owner, "margin", margin, "rad")
         if stiffness is None:
             limits = robot.torque_limits
             if not np.all(np.isfinite(limits)):
@@ -47,11 +45,9 @@ class JointLimitBarrier(_core.JointLimitBarrier):
 
     @staticmethod
     def _per_joint(values, nv: int, field: str) -> np.ndarray:
-        try:
-            array = np.asarray(values, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"JointLimitBarrier: {field} must be numbers, got {values!r}") from None
-        return np.full(nv, float(array)) if array.ndim == 0 else as_vector(array, nv, "JointLimitBarrier", field)
+        if np.ndim(values) == 0:
+            return np.full(nv, number("JointLimitBarrier", field, values))
+        return vector("JointLimitBarrier", field, values, nv, require_finite=False)
 
     @property
     def fault(self) -> bool:

@@ -12,14 +12,14 @@ See docs/theory.md, "The output stage".
 from __future__ import annotations
 
 import math
-from numbers import Real
 from typing import Optional
 
 import numpy as np
 
 from agonist import _core
 from agonist._core import ConfigError
-from agonist.robot import Robot, as_vector
+from agonist.robot import Robot
+from agonist.validation import number, positive, vector, whole
 
 #: The fields of :attr:`Controller.output_stage_counts`, in order.
 COUNT_FIELDS = ("ticks", "non_finite", "repeated_state", "stale", "saturated", "rate_limited", "safe_mode", "stalled")
@@ -35,21 +35,6 @@ def counts_dict(counts) -> dict:
 def status_dict(status) -> dict:
     """An ``OutputStatus`` as a dict of bools."""
     return {field: bool(getattr(status, field)) for field in STATUS_FIELDS}
-
-
-def _number(value, owner: str, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ConfigError(f"{owner}: {field} must be a number, got {value!r}")
-    return float(value)
-
-
-def _float_array(values, owner: str, field: str) -> Optional[np.ndarray]:
-    if values is None:
-        return None
-    try:
-        return np.asarray(values, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{owner}: {field} must be numbers, got {values!r}") from None
 
 
 class OutputStage:
@@ -78,27 +63,26 @@ class OutputStage:
                  stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5,
                  sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5):
         owner = "OutputStage"
-        if isinstance(rate_hz, bool) or not isinstance(rate_hz, Real) or not math.isfinite(rate_hz) or rate_hz <= 0:
-            raise ConfigError(f"{owner}: rate_hz [Hz] must be a finite number > 0, got {rate_hz!r}")
-        if stale_ticks is not None and (isinstance(stale_ticks, bool) or not isinstance(stale_ticks, (int, np.integer))
-                                        or stale_ticks < 1):
-            raise ConfigError(f"{owner}: stale_ticks must be an integer >= 1 (or None for the default), "
-                              f"got {stale_ticks!r}")
-        self.rate_hz = float(rate_hz)
-        self.torque_limits = _float_array(torque_limits, owner, "torque_limits [N m]")
-        self.safe_damping = _float_array(safe_damping, owner, "safe_damping [N m s/rad]")
-        self.max_torque_rate = _number(max_torque_rate, owner, "max_torque_rate [N m/s]")
-        self.stale_ticks = stale_ticks
+        self.rate_hz = positive(owner, "rate_hz", rate_hz, "Hz")
+        self.stale_ticks = None if stale_ticks is None else whole(owner, "stale_ticks", stale_ticks, 1)
+        self.torque_limits = self._array(torque_limits, "torque_limits [N m]")
+        self.safe_damping = self._array(safe_damping, "safe_damping [N m s/rad]")
+        self.max_torque_rate = number(owner, "max_torque_rate [N m/s]", max_torque_rate)
         self.soft_start = bool(soft_start)
-        self.stall_error = _number(stall_error, owner, "stall_error [m or rad]")
-        self.stall_speed = _number(stall_speed, owner, "stall_speed [rad/s]")
-        self.stall_time = _number(stall_time, owner, "stall_time [s]")
-        self.sustained_limit_time = _number(sustained_limit_time, owner, "sustained_limit_time [s]")
-        self.sustained_limit_share = _number(sustained_limit_share, owner, "sustained_limit_share")
+        self.stall_error = number(owner, "stall_error [m or rad]", stall_error)
+        self.stall_speed = number(owner, "stall_speed [rad/s]", stall_speed)
+        self.stall_time = number(owner, "stall_time [s]", stall_time)
+        self.sustained_limit_time = number(owner, "sustained_limit_time [s]", sustained_limit_time)
+        self.sustained_limit_share = number(owner, "sustained_limit_share", sustained_limit_share)
         # The C++ stage checks every field: build one now, on placeholder limits when the robot's
         # are not known yet, so a bad value is refused here rather than by the Controller.
         placeholder = np.ones(1 if self.safe_damping is None else self.safe_damping.size)
         self._build(placeholder if self.torque_limits is None else self.torque_limits)
+
+    @staticmethod
+    def _array(values, field: str) -> Optional[np.ndarray]:
+        """Per-joint values as a flat array of any size (the C++ stage checks the size and the range)."""
+        return None if values is None else vector("OutputStage", field, values, None, require_finite=False)
 
     @property
     def period(self) -> float:
@@ -109,7 +93,8 @@ class OutputStage:
         """The C++ stage for ``robot`` (its torque limits unless torque_limits was given), for a
         loop that runs the stage itself (``apply(torque, dq, sequence, hold_torque)``)."""
         if self.torque_limits is not None:
-            return self._build(as_vector(self.torque_limits, robot.nv, "OutputStage", "torque_limits"))
+            return self._build(vector("OutputStage", "torque_limits", self.torque_limits, robot.nv, "N m",
+                                      require_finite=False))
         limits = robot.torque_limits
         unlimited = [name for name, limit in zip(robot.model.joint_names, limits) if not math.isfinite(limit)]
         if unlimited:

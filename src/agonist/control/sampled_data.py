@@ -35,14 +35,13 @@ whole tree's loop gain a_loop = lambda_max(M^-1 sum_i J_i^T K_i J_i) T^2 before 
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from typing import Optional
 
 import numpy as np
 
-from agonist._core import (ConfigError, FractalImpedance, LinearImpedance, loop_gain, max_axis_slope,
-                           widen_for_sampling)
+from agonist._core import ConfigError, FractalImpedance, LinearImpedance, loop_gain, max_axis_slope, widen_for_sampling
+from agonist.validation import non_negative, positive, whole
 
 #: The torque rate [N m/s] one axis's slope may turn one sigma of encoder noise into (chosen from
 #: the a_max sweep of the figure-of-8 on the LWR 4+ without gravity compensation, docs/results.md).
@@ -91,19 +90,14 @@ class SampledDataLaw:
 
     def __post_init__(self):
         owner = "SampledDataLaw"
-        if not (math.isfinite(self.period) and self.period > 0):
-            raise ConfigError(f"{owner}: period (T) must be finite and > 0 s, got {self.period}")
-        if int(self.assumed_delay_ticks) != self.assumed_delay_ticks or self.assumed_delay_ticks < 0:
-            raise ConfigError(f"{owner}: assumed_delay_ticks (d) must be a whole number >= 0, "
-                              f"got {self.assumed_delay_ticks}")
-        if self.max_gain is not None and not (math.isfinite(self.max_gain) and self.max_gain > 0):
-            raise ConfigError(f"{owner}: max_gain (a_max) must be finite and > 0, got {self.max_gain}")
+        positive(owner, "period (T)", self.period, "s")
+        whole(owner, "assumed_delay_ticks (d)", self.assumed_delay_ticks, 0)
+        if self.max_gain is not None:
+            positive(owner, "max_gain (a_max)", self.max_gain)
         for name in ("position_noise", "velocity_noise", "damping_translation", "damping_rotation"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"{owner}: {name} must be finite and >= 0, got {value}")
-        if self.rest_band is not None and not (math.isfinite(self.rest_band) and self.rest_band >= 0):
-            raise ConfigError(f"{owner}: rest_band (v_rest) must be finite and >= 0, got {self.rest_band}")
+            non_negative(owner, name, getattr(self, name))
+        if self.rest_band is not None:
+            non_negative(owner, "rest_band (v_rest)", self.rest_band)
         if self.rest_phase not in ("diverging", "unchanged"):
             raise ConfigError(f"{owner}: rest_phase must be 'diverging' or 'unchanged', got '{self.rest_phase}'")
 
@@ -123,7 +117,7 @@ class SampledDataLaw:
         if self.position_noise > 0 and noise_gain > 0:
             bounds[f"noise: {NOISE_TORQUE_RATE:g} N m/s per sigma_q"] = (
                 NOISE_TORQUE_RATE * self.period**3 / (self.position_noise * noise_gain * mass))
-        reason = min(bounds, key=bounds.get)
+        reason = min(bounds, key=lambda name: bounds[name])
         return bounds[reason], reason
 
 
@@ -232,7 +226,7 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
     robot = tasks[0].robot
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
     postures = np.atleast_2d(robot.q if postures is None else np.asarray(postures, dtype=float))
-    if postures.shape[1] != robot.nq or not np.all(np.isfinite(postures)):
+    if postures.ndim != 2 or postures.shape[1] != robot.nq or not np.isfinite(postures).all():
         raise ConfigError(f"apply_sampled_data_law: postures must be finite, N x {robot.nq} [rad], "
                           f"got shape {postures.shape}")
     fic_tasks = [task for task in tasks if isinstance(task.law, FractalImpedance)]
@@ -250,7 +244,8 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             velocity_noise[id(task)] = np.maximum(velocity_noise[id(task)], law.velocity_noise * row_norm)
             noise_gain[id(task)] = np.maximum(noise_gain[id(task)], np.abs(jacobian).max(axis=1) * row_norm)
     loop_before = _loop_gain(robot, tasks, postures, law.period)
-    designs, slopes = [], {}
+    designs: list = []
+    slopes: dict[int, list] = {}
     for task in fic_tasks:
         fic = task.law
         slopes[id(task)] = []

@@ -10,14 +10,17 @@ retuning are visible between ticks. The task protocol every composition relies o
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Callable, Sequence
+from typing import Optional
 
 import numpy as np
 
 from agonist import _core
 from agonist._core import ConfigError, FractalImpedance, LinearImpedance, OrientationError, orientation_error
-from agonist.robot import ROTATION_TOLERANCE, Robot, as_vector, is_rotation
+from agonist.robot import Robot
 from agonist.telemetry import split_telemetry
+from agonist.validation import rotation as checked_rotation
+from agonist.validation import vector
 
 #: The task-space coordinates a frame task can control, world-aligned: positions, then rotations.
 FRAME_AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -52,6 +55,12 @@ class _TaskProtocol:
 
     robot: Robot
     law = None
+    fault_reason: _core.FaultReason  # the C++ task's
+    tick: Callable[[_core.RobotModel], np.ndarray]  # the C++ task's
+    own_telemetry: Callable[[], tuple]  # the C++ task's
+
+    def _require_target(self) -> None:
+        """Raises ConfigError when the task lacks a target it needs (each task says which)."""
 
     @property
     def fault(self) -> bool:
@@ -102,7 +111,7 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
         if len(axes) != size:
             raise ConfigError(f"{owner}: the law has {size} axes but axes names {len(axes)}: {axes}")
         mode = _orientation(orientation, owner)
-        point = np.zeros(3) if offset is None else as_vector(offset, 3, owner, "offset")
+        point = np.zeros(3) if offset is None else vector(owner, "offset", offset, 3, "m")
         super().__init__(robot.model, frame, law, [_core.FrameAxis[axis] for axis in axes], point, mode,
                          name or frame)
         self.robot, self.frame, self.law, self.axes = robot, frame, law, axes
@@ -122,31 +131,18 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
         if hasattr(position, "translation") and hasattr(position, "rotation"):
             position, rotation = position.translation, position.rotation
         if position is not None:
-            _set(self.set_target_position, position, lambda: as_vector(position, 3, self._owner, "position"))
+            _set(self.set_target_position, position, lambda: vector(self._owner, "position", position, 3, "m"))
         if rotation is not None:
-            rotation = self._checked_rotation(rotation)
-            self.set_target_rotation(rotation)
+            self.set_target_rotation(checked_rotation(self._owner, "rotation", rotation))
         if velocity is not None or angular_velocity is not None:
-            twist = self.target_velocity if velocity is None or angular_velocity is None else None
+            twist = self.target_velocity
             linear = twist[:3] if velocity is None else velocity
             angular = twist[3:] if angular_velocity is None else angular_velocity
             try:
                 self.set_target_velocity(linear, angular)
             except TypeError:
-                self.set_target_velocity(as_vector(linear, 3, self._owner, "velocity"),
-                                         as_vector(angular, 3, self._owner, "angular_velocity"))
-
-    def _checked_rotation(self, rotation) -> np.ndarray:
-        """``rotation`` as a 3 x 3 float array if it is a rotation (R^T R = I and det R = +1
-        within ROTATION_TOLERANCE), else a ConfigError naming the field and the value."""
-        rotation = np.asarray(rotation, dtype=float)
-        if rotation.shape != (3, 3):
-            raise ConfigError(f"{self._owner}: rotation must be 3 x 3, got shape {rotation.shape}")
-        if not is_rotation(rotation):
-            raise ConfigError(f"{self._owner}: rotation = {np.array2string(rotation, precision=4, separator=', ')}"
-                              .replace("\n", "") + f" is not a rotation: it must be orthonormal with det +1 "
-                              f"(within {ROTATION_TOLERANCE:g})")
-        return rotation
+                self.set_target_velocity(vector(self._owner, "velocity", linear, 3, "m/s"),
+                                         vector(self._owner, "angular_velocity", angular, 3, "rad/s"))
 
     def coordinate(self, axis: int) -> float:
         """The measured value of controlled translation ``axis`` (an index into ``axes``) [m]."""
@@ -207,7 +203,8 @@ class JointTask(_TaskProtocol, _core.JointTask):
         size = _law_size(law, owner)
         indices = [robot.joint_index(joint) for joint in (range(robot.nv) if joints is None else joints)]
         if len(set(indices)) != len(indices):
-            raise ConfigError(f"{owner}: joints = {list(joints)} names a joint twice: each joint at most once")
+            raise ConfigError(f"{owner}: joints = {[robot.joint_names[i] for i in indices]} names a joint twice: "
+                              f"each joint at most once")
         if len(indices) != size:
             raise ConfigError(f"{owner}: the law has {size} axes but {len(indices)} joints are named")
         super().__init__(robot.model, law, indices, name)
@@ -221,9 +218,9 @@ class JointTask(_TaskProtocol, _core.JointTask):
     def set_target(self, position=None, velocity=None) -> None:
         """Sets q_0 [rad] and optionally the target joint velocity [rad/s] (default zero)."""
         if position is not None:
-            self.set_target_position(as_vector(position, self.rows, self._owner, "target"))
+            self.set_target_position(vector(self._owner, "target", position, self.rows, "rad"))
         if velocity is not None:
-            self.set_target_velocity(as_vector(velocity, self.rows, self._owner, "velocity"))
+            self.set_target_velocity(vector(self._owner, "velocity", velocity, self.rows, "rad/s"))
 
     @property
     def target(self) -> Optional[np.ndarray]:

@@ -48,18 +48,17 @@ Units: SI, angles in rad.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, NamedTuple, Optional, Sequence
+from typing import NamedTuple, Optional
 
 import numpy as np
 import pinocchio as pin
 
 from agonist._core import ConfigError, PostureSolver, frame_references
 from agonist.errors import UnreachableTargetError
-from agonist.planning.checks import non_negative as _non_negative
-from agonist.planning.checks import positive as _positive
-from agonist.planning.checks import vector
-from agonist.robot import Robot, as_vector
+from agonist.robot import Robot
+from agonist.validation import non_negative, positive, rotation, vector, whole
 
 #: The LWR 4+'s constant flange orientation for the figure-of-8 of paper 000: pointing down,
 #: tilted 20 deg forward (a rotation of 160 deg about the world y-axis from the upright flange;
@@ -180,32 +179,30 @@ class PosturalOptimizer:
         self.frame = frame
         self._frame_id = self.robot.frame_id(frame)
         nv = self.robot.nv
-        self.nominal = None if nominal is None else vector(owner, "nominal", nominal, nv)
+        self.nominal = None if nominal is None else np.array(vector(owner, "nominal", nominal, nv, "rad"))
         self.orientation = bool(orientation)
-        self.offset = None if offset is None else vector(owner, "offset", offset, 3)
-        self.pose_weight = _positive(owner, "pose_weight", pose_weight)
-        self.limit_weight = _non_negative(owner, "limit_weight", limit_weight)
+        self.offset = None if offset is None else np.array(vector(owner, "offset", offset, 3, "m"))
+        self.pose_weight = positive(owner, "pose_weight", pose_weight)
+        self.limit_weight = non_negative(owner, "limit_weight", limit_weight)
         weights = np.arange(nv, 0, -1.0) if posture_weights is None else posture_weights
-        self.posture_weights = vector(owner, "posture_weights", weights, nv)
+        self.posture_weights = np.array(vector(owner, "posture_weights", weights, nv, "1/rad^2"))
         if np.any(self.posture_weights < 0):
             raise ConfigError(f"{owner}: posture_weights must be non-negative, got {posture_weights}")
-        self.regularisation = _positive(owner, "regularisation", regularisation)
-        self.max_step = _positive(owner, "max_step", max_step)
-        self.limit_margin = _non_negative(owner, "limit_margin", limit_margin)
-        self.limit_band = _non_negative(owner, "limit_band", limit_band)
-        self.nominal_gain = _non_negative(owner, "nominal_gain", nominal_gain)
+        self.regularisation = positive(owner, "regularisation", regularisation)
+        self.max_step = positive(owner, "max_step", max_step)
+        self.limit_margin = non_negative(owner, "limit_margin", limit_margin)
+        self.limit_band = non_negative(owner, "limit_band", limit_band)
+        self.nominal_gain = non_negative(owner, "nominal_gain", nominal_gain)
         if self.nominal_gain > 1.0:
             raise ConfigError(f"{owner}: nominal_gain must be in [0, 1], got {nominal_gain}")
-        self.nominal_time_constant = _positive(owner, "nominal_time_constant", nominal_time_constant)
-        self.position_tolerance = _positive(owner, "position_tolerance", position_tolerance)
-        self.orientation_tolerance = _positive(owner, "orientation_tolerance", orientation_tolerance)
-        self.position_precision = _positive(owner, "position_precision", position_precision)
-        self.orientation_precision = _positive(owner, "orientation_precision", orientation_precision)
+        self.nominal_time_constant = positive(owner, "nominal_time_constant", nominal_time_constant)
+        self.position_tolerance = positive(owner, "position_tolerance", position_tolerance)
+        self.orientation_tolerance = positive(owner, "orientation_tolerance", orientation_tolerance)
+        self.position_precision = positive(owner, "position_precision", position_precision)
+        self.orientation_precision = positive(owner, "orientation_precision", orientation_precision)
         self.iterations = self._budget("iterations", iterations)
         self.iterations_per_sample = self._budget("iterations_per_sample", iterations_per_sample)
-        if int(restarts) != restarts or restarts < 0:
-            raise ConfigError(f"{owner}: restarts must be a non-negative integer, got {restarts}")
-        self.restarts = int(restarts)
+        self.restarts = whole(owner, "restarts", restarts, 0)
         self.seed = int(seed)
         self.lower = self.robot.lower_limits + self.limit_margin
         self.upper = self.robot.upper_limits - self.limit_margin
@@ -226,9 +223,7 @@ class PosturalOptimizer:
 
     @staticmethod
     def _budget(name: str, value) -> int:
-        if int(value) != value or value < 1:
-            raise ConfigError(f"PosturalOptimizer: {name} must be a positive integer, got {value}")
-        return int(value)
+        return whole("PosturalOptimizer", name, value, 1)
 
     # --- one target ---------------------------------------------------------------------------
 
@@ -249,7 +244,7 @@ class PosturalOptimizer:
             ConfigError: the arguments have the wrong size or are not finite.
         """
         q = self._start("solve", q_start)
-        position = vector("PosturalOptimizer.solve", "position", position, 3)
+        position = vector("PosturalOptimizer.solve", "position", position, 3, "m")
         rotation = self._target_rotation(rotation, q)
         budget = self.iterations if iterations is None else self._budget("iterations", iterations)
         q, evaluation = self._solve(q, position, rotation, self._nominal_for(q), budget)
@@ -262,35 +257,31 @@ class PosturalOptimizer:
         """Converges from q_start, then, while the residual is above the tolerances, from each
         of ``restarts`` random configurations (seeded: the same every call); returns the first
         accepted solution, or the one with the smallest residual."""
-        best = None
+        tried = []
         random = np.random.default_rng(self.seed)
         for attempt in range(1 + self.restarts):
             start = q_start if attempt == 0 else random.uniform(self.lower, self.upper)
             q, evaluation = self._converge(start, position, rotation, nominal, budget, self.nominal_gain, budget)
             if self._accepted(evaluation):
                 return q, evaluation
-            score = evaluation.position_error + evaluation.orientation_error * _METRES_PER_RADIAN
-            if best is None or score < best[0]:
-                best = (score, q, evaluation)
-        return best[1], best[2]
+            tried.append((evaluation.position_error + evaluation.orientation_error * _METRES_PER_RADIAN, q, evaluation))
+        _, q, evaluation = min(tried, key=lambda attempt: attempt[0])
+        return q, evaluation
 
     def _start(self, method: str, q_start) -> np.ndarray:
         if q_start is None:
             q_start = self.nominal if self.nominal is not None else (self.lower + self.upper) / 2
-        q = vector(f"PosturalOptimizer.{method}", "q_start", q_start, self.robot.nv)
+        q = vector(f"PosturalOptimizer.{method}", "q_start", q_start, self.robot.nv, "rad")
         return np.clip(q, self.lower, self.upper)
 
     def _nominal_for(self, q_start: np.ndarray) -> np.ndarray:
         return q_start.copy() if self.nominal is None else np.clip(self.nominal, self.lower, self.upper)
 
-    def _target_rotation(self, rotation, q: np.ndarray) -> np.ndarray:
-        if rotation is None:
+    def _target_rotation(self, target, q: np.ndarray) -> np.ndarray:
+        if target is None:
             self.robot.update(q)
             return self.robot.frame_rotation(self._frame_id)
-        matrix = np.array(rotation, dtype=float)
-        if matrix.shape != (3, 3) or not np.allclose(matrix @ matrix.T, np.eye(3), atol=1e-6):
-            raise ConfigError(f"PosturalOptimizer: rotation must be a 3 x 3 rotation matrix, got {rotation}")
-        return matrix
+        return np.array(rotation("PosturalOptimizer", "rotation", target))
 
     def _accepted(self, evaluation: _Evaluation) -> bool:
         return (evaluation.position_error <= self.position_tolerance
@@ -408,7 +399,7 @@ def task_references(robot: Robot, track: PostureTrack, frames: Sequence,
     if unknown:
         raise ConfigError(f"task_references: offsets given for frames {unknown} that are not in frames {list(frames)}")
     frame_ids = [model.frame_id(frame) for frame in frames]
-    points = [np.zeros(3) if offsets.get(frame) is None else as_vector(offsets[frame], 3, "task_references", "offset")
+    points = [np.zeros(3) if offsets.get(frame) is None else vector("task_references", "offset", offsets[frame], 3, "m")
               for frame in frames]
     kinematics = frame_references(model.model, frame_ids, points, track.q, track.dq)
     return {frame: TaskReference(positions, rotations.reshape(-1, 3, 3), velocities)

@@ -26,16 +26,14 @@ from fractions import Fraction
 from typing import ClassVar, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from agonist._core import ConfigError
-from agonist.planning.checks import finite as _finite
-from agonist.planning.checks import non_negative as _non_negative
-from agonist.planning.checks import positive as _positive
-from agonist.planning.checks import vector
+from agonist.validation import finite, non_negative, positive, rotation, vector
 
 
 def _point(owner: str, name: str, value) -> np.ndarray:
-    array = vector(owner, name, value, 3, "m")
+    array = np.array(vector(owner, name, value, 3, "m"))
     array.flags.writeable = False
     return array
 
@@ -43,10 +41,7 @@ def _point(owner: str, name: str, value) -> np.ndarray:
 def _rotation(owner: str, value) -> Optional[np.ndarray]:
     if value is None:
         return None
-    matrix = np.array(value, dtype=float)
-    if (matrix.shape != (3, 3) or not np.all(np.isfinite(matrix))
-            or not np.allclose(matrix @ matrix.T, np.eye(3), atol=1e-6) or np.linalg.det(matrix) < 0):
-        raise ConfigError(f"{owner}: rotation must be a 3 x 3 rotation matrix, got {value}")
+    matrix = np.array(rotation(owner, "rotation", value))
     matrix.flags.writeable = False
     return matrix
 
@@ -65,7 +60,7 @@ class Trajectory:
     def __post_init__(self):
         owner = type(self).__name__
         object.__setattr__(self, "rotation", _rotation(owner, self.rotation))
-        object.__setattr__(self, "ramp", _non_negative(owner, "ramp", self.ramp))
+        object.__setattr__(self, "ramp", non_negative(owner, "ramp", self.ramp))
         self._check(owner)
 
     def _set(self, name: str, value) -> None:
@@ -90,7 +85,7 @@ class Trajectory:
     def sample(self, times) -> tuple[np.ndarray, np.ndarray]:
         """Positions (N, 3) [m] and velocities (N, 3) [m/s] at the times (N,) [s]."""
         times = np.asarray(times, dtype=float).reshape(-1)
-        if not np.all(np.isfinite(times)):
+        if not np.isfinite(times).all():
             raise ConfigError(f"{type(self).__name__}.sample: times must be finite, got {times}")
         tau, rate = self._warp(times)
         positions, velocities = self._path(tau)
@@ -124,7 +119,7 @@ class FigureEight(Trajectory):
         ramp: duration [s] of the smooth start from rest (module docstring), 0 for none.
     """
 
-    centre: np.ndarray = (0.6, 0.0, 0.5)
+    centre: ArrayLike = (0.6, 0.0, 0.5)
     amplitude_y: float = 0.1
     amplitude_z: float = 0.2
     frequency_y: float = 0.5
@@ -136,9 +131,9 @@ class FigureEight(Trajectory):
     def _check(self, owner: str) -> None:
         self._set("centre", _point(owner, "centre", self.centre))
         for name in ("amplitude_y", "amplitude_z"):
-            self._set(name, _non_negative(owner, name, getattr(self, name)))
+            self._set(name, non_negative(owner, name, getattr(self, name)))
         for name in ("frequency_y", "frequency_z", "speed"):
-            self._set(name, _positive(owner, name, getattr(self, name)))
+            self._set(name, positive(owner, name, getattr(self, name)))
         ratio = Fraction(self.frequency_y / self.frequency_z).limit_denominator(1000)
         if not math.isclose(float(ratio), self.frequency_y / self.frequency_z, rel_tol=1e-9):
             raise ConfigError(f"{owner}: frequency_y / frequency_z must be a ratio of small integers for the "
@@ -186,8 +181,8 @@ class Line(Trajectory):
             starts at rest, so the default is 0.
     """
 
-    centre: np.ndarray = (0.6, 0.0, 0.5)
-    direction: np.ndarray = (0.0, 1.0, 0.0)
+    centre: ArrayLike = (0.6, 0.0, 0.5)
+    direction: ArrayLike = (0.0, 1.0, 0.0)
     stroke: float = 0.5
     peak_speed: float = 0.5
     rotation: Optional[np.ndarray] = None
@@ -201,8 +196,8 @@ class Line(Trajectory):
         direction /= np.linalg.norm(direction)
         direction.flags.writeable = False
         self._set("direction", direction)
-        self._set("stroke", _positive(owner, "stroke", self.stroke))
-        self._set("peak_speed", _positive(owner, "peak_speed", self.peak_speed))
+        self._set("stroke", positive(owner, "stroke", self.stroke))
+        self._set("peak_speed", positive(owner, "peak_speed", self.peak_speed))
 
     @property
     def period(self) -> float:
@@ -247,9 +242,9 @@ class Circle(Trajectory):
 
     def _check(self, owner: str) -> None:
         self._set("centre", _point(owner, "centre", self.centre))
-        self._set("radius", _positive(owner, "radius", self.radius))
-        self._set("period", _positive(owner, "period", self.period))
-        self._set("start_angle", _finite(owner, "start_angle", self.start_angle))
+        self._set("radius", positive(owner, "radius", self.radius))
+        self._set("period", positive(owner, "period", self.period))
+        self._set("start_angle", finite(owner, "start_angle", self.start_angle))
         self._set("clockwise", bool(self.clockwise))
 
     def _path(self, tau):
@@ -291,9 +286,9 @@ class Cosine(Trajectory):
     ramp: float = 0.0
 
     def _check(self, owner: str) -> None:
-        self._set("x", _finite(owner, "x", self.x))
-        self._set("amplitude", _non_negative(owner, "amplitude", self.amplitude))
-        self._set("period", _positive(owner, "period", self.period))
+        self._set("x", finite(owner, "x", self.x))
+        self._set("amplitude", non_negative(owner, "amplitude", self.amplitude))
+        self._set("period", positive(owner, "period", self.period))
 
     def _path(self, tau):
         omega = 2 * np.pi / self.period

@@ -3,14 +3,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import mujoco
 import numpy as np
 
 from agonist._core import ConfigError
 from agonist.sim.world import named_id
+from agonist.validation import non_negative, positive, vector
 
 
 @dataclass(frozen=True)
@@ -30,14 +31,10 @@ class Push:
 
     def __post_init__(self):
         owner = f"Push on '{self.body}'"
-        if not (np.isfinite(self.start) and self.start >= 0):
-            raise ConfigError(f"{owner}: start must be finite and >= 0, got {self.start}")
-        if not (np.isfinite(self.duration) and self.duration > 0):
-            raise ConfigError(f"{owner}: duration must be finite and > 0, got {self.duration}")
-        for name in ("force", "torque"):
-            values = np.asarray(getattr(self, name), dtype=float)
-            if values.size != 3 or not np.all(np.isfinite(values)):
-                raise ConfigError(f"{owner}: {name} must be 3 finite numbers, got {getattr(self, name)}")
+        non_negative(owner, "start", self.start, "s")
+        positive(owner, "duration", self.duration, "s")
+        vector(owner, "force", self.force, 3, "N")
+        vector(owner, "torque", self.torque, 3, "N m")
 
     def active(self, time: float) -> bool:
         return self.start <= time < self.start + self.duration
@@ -50,14 +47,14 @@ def random_pushes(body: str, duration: float, seed: int, mean_interval: float = 
     uniform magnitude [N] in ``magnitude``, a uniform length [s] in ``push_duration`` and a
     uniformly random direction (in the horizontal plane when ``horizontal``). Deterministic for a
     given seed."""
-    if not (mean_interval > 0):
-        raise ConfigError(f"random_pushes: mean_interval must be > 0, got {mean_interval}")
+    positive("random_pushes", "mean_interval", mean_interval, "s")
     if not (0 <= magnitude[0] <= magnitude[1]):
         raise ConfigError(f"random_pushes: magnitude must be (low, high) with 0 <= low <= high, got {magnitude}")
     if not (0 < push_duration[0] <= push_duration[1]):
         raise ConfigError(f"random_pushes: push_duration must be (low, high) with 0 < low <= high, got {push_duration}")
     rng = np.random.default_rng(seed)
-    pushes, time = [], start
+    pushes: list[Push] = []
+    time = start
     while True:
         time += rng.exponential(mean_interval)
         if time >= duration:

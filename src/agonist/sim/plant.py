@@ -15,14 +15,13 @@ Units: SI, angles in rad.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
-from typing import Sequence
-
-import numpy as np
 
 from agonist._core import ConfigError
 from agonist.sim.sensors import SensorModel
 from agonist.sim.world import World
+from agonist.validation import non_negative, positive, vector, whole
 
 PRESETS = ("papers", "hardware")
 
@@ -63,24 +62,19 @@ class Plant:
         owner = "Plant"
         if self.preset not in PRESETS:
             raise ConfigError(f"{owner}: preset must be one of {PRESETS}, got '{self.preset}'")
-        if not (math.isfinite(self.physics_timestep_s) and self.physics_timestep_s >= 0):
-            raise ConfigError(f"{owner}: physics_timestep_s must be finite and >= 0 s, got {self.physics_timestep_s}")
-        if int(self.physics_steps) != self.physics_steps or self.physics_steps < 1:
-            raise ConfigError(f"{owner}: physics_steps must be a whole number >= 1, got {self.physics_steps}")
-        if int(self.delay_ticks) != self.delay_ticks or self.delay_ticks < 0:
-            raise ConfigError(f"{owner}: delay_ticks must be a whole number >= 0, got {self.delay_ticks}")
-        friction = tuple(float(value) for value in np.asarray(self.friction, dtype=float).reshape(-1))
-        if len(friction) != 2 or not all(math.isfinite(v) and v >= 0 for v in friction):
+        non_negative(owner, "physics_timestep_s", self.physics_timestep_s, "s")
+        whole(owner, "physics_steps", self.physics_steps, 1)
+        whole(owner, "delay_ticks", self.delay_ticks, 0)
+        friction = tuple(vector(owner, "friction", self.friction, 2, require_finite=False).tolist())
+        if not all(math.isfinite(v) and v >= 0 for v in friction):
             raise ConfigError(f"{owner}: friction must be [viscous >= 0 N m s/rad, Coulomb >= 0 N m], "
                               f"got {list(friction)}")
         object.__setattr__(self, "friction", friction)
-        if not (math.isfinite(self.refused_torque_rate) and self.refused_torque_rate > 0):
-            raise ConfigError(f"{owner}: refused_torque_rate must be finite and > 0 N m/s, "
-                              f"got {self.refused_torque_rate}")
+        positive(owner, "refused_torque_rate", self.refused_torque_rate, "N m/s")
         SensorModel(self.position_noise, self.velocity_noise, delay=self.delay_ticks, drop_rate=self.drop_rate)
 
     @classmethod
-    def preset_named(cls, name: str, **changes) -> "Plant":
+    def preset_named(cls, name: str, **changes) -> Plant:
         """The preset ``name`` with some settings changed (unknown names raise ConfigError)."""
         if name not in PRESETS:
             raise ConfigError(f"Plant: preset must be one of {PRESETS}, got '{name}'")
@@ -92,7 +86,7 @@ class Plant:
         return replace(base, **changes)
 
     @classmethod
-    def hardware(cls) -> "Plant":
+    def hardware(cls) -> Plant:
         """The hardware-faithful preset (see the module docstring)."""
         return cls(preset="hardware", physics_timestep_s=0.25e-3, robot_gravity_compensation=True, delay_ticks=1,
                    position_noise=1e-5, velocity_noise=1e-3)
@@ -101,8 +95,7 @@ class Plant:
         """(control rate actually run [Hz], physics step [s]) for a requested ``rate`` [Hz]: with a
         fixed physics step the rate is snapped to a whole number of steps per tick (1000/3 Hz
         stays 1000/3 Hz at 0.25 ms: 12 steps); otherwise the step is period / physics_steps."""
-        if not (math.isfinite(rate) and rate > 0):
-            raise ConfigError(f"Plant: the control rate must be finite and > 0 Hz, got {rate}")
+        positive("Plant", "the control rate", rate, "Hz")
         if self.physics_timestep_s == 0.0:
             return float(rate), 1.0 / (rate * self.physics_steps)
         steps = max(1, round(1.0 / (rate * self.physics_timestep_s)))

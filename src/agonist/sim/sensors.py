@@ -10,6 +10,7 @@ from typing import Optional
 import numpy as np
 
 from agonist._core import ConfigError
+from agonist.validation import non_negative, whole
 
 
 @dataclass
@@ -65,12 +66,9 @@ class SensorModel:
     _last: Optional[Readings] = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
-        for name in ("position_noise", "velocity_noise", "force_noise"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ConfigError(f"SensorModel: {name} must be finite and >= 0, got {value}")
-        if int(self.delay) != self.delay or self.delay < 0:
-            raise ConfigError(f"SensorModel: delay must be a whole number of ticks >= 0, got {self.delay}")
+        for name, unit in (("position_noise", "rad"), ("velocity_noise", "rad/s"), ("force_noise", "N or N m")):
+            non_negative("SensorModel", name, getattr(self, name), unit)
+        whole("SensorModel", "delay", self.delay, 0, "ticks")
         if not (0.0 <= self.drop_rate < 1.0):
             raise ConfigError(f"SensorModel: drop_rate must be in [0, 1), got {self.drop_rate}")
         if self.frozen_from is not None and (int(self.frozen_from) != self.frozen_from or self.frozen_from < 1):
@@ -109,7 +107,7 @@ class SensorModel:
         held, q_noise, dq_noise, force_noise = self._draw(self._reads, with_force=sample.force is not None,
                                                           nq=len(sample.q), nv=len(sample.dq))
         self._reads += 1
-        if held:
+        if held and self._last is not None:
             return self._last
         self._sequence += 1
         noisy = Readings(sample.q + q_noise if q_noise is not None else sample.q,

@@ -8,12 +8,12 @@ tick k. The compiled loop reads the arrays directly, with no Python per tick; ca
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Union
 
 import numpy as np
 
 from agonist._core import ConfigError, FrameTask, JointTask
-from agonist.robot import ROTATION_TOLERANCE, is_rotation
+from agonist.validation import rotations
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class TargetSchedule:
     A part left None keeps the task's own value (as ``set_target`` does).
     """
 
-    task: object
+    task: Union[FrameTask, JointTask]
     position: Optional[np.ndarray] = None
     rotation: Optional[np.ndarray] = None
     velocity: Optional[np.ndarray] = None
@@ -54,10 +54,7 @@ class TargetSchedule:
             if value is not None:
                 object.__setattr__(self, name, _rows(value, columns, owner, name))
         if self.rotation is not None:
-            refused = np.flatnonzero(~is_rotation(self.rotation.reshape(-1, 3, 3)))
-            if refused.size:
-                raise ConfigError(f"{owner}: rotation row {refused[0]} = {self.rotation[refused[0]].round(4).tolist()} "
-                                  f"is not a rotation (orthonormal with det +1 within {ROTATION_TOLERANCE:g})")
+            rotations(owner, "rotation", self.rotation.reshape(-1, 3, 3))
 
     def rows(self) -> int:
         """The ticks the schedule covers (a part of one row, or a periodic one, covers any number)."""

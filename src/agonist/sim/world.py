@@ -8,14 +8,17 @@ clamps them to the arm's limits.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence, Union
+from typing import Optional, Union
 
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from agonist._core import ConfigError
+from agonist.validation import finite, non_negative, positive, vector
 
 SHAPES = {"box": (mujoco.mjtGeom.mjGEOM_BOX, 3), "capsule": (mujoco.mjtGeom.mjGEOM_CAPSULE, 2),
           "sphere": (mujoco.mjtGeom.mjGEOM_SPHERE, 1)}
@@ -46,18 +49,13 @@ class Obstacle:
         owner = f"Obstacle '{self.name}'"
         if self.shape not in SHAPES:
             raise ConfigError(f"{owner}: shape must be one of {sorted(SHAPES)}, got '{self.shape}'")
-        count = SHAPES[self.shape][1]
-        size = np.asarray(self.size, dtype=float).reshape(-1)
-        if size.size != count:
-            raise ConfigError(f"{owner}: a {self.shape} needs {count} size entries, got {size.size}")
-        if not np.all(np.isfinite(size)) or np.any(size <= 0):
+        size = vector(owner, f"size of a {self.shape}", self.size, SHAPES[self.shape][1], "m", require_finite=False)
+        if not (np.isfinite(size).all() and (size > 0).all()):
             raise ConfigError(f"{owner}: size entries must be finite and > 0, got {size.tolist()}")
-        if np.asarray(self.position, dtype=float).size != 3:
-            raise ConfigError(f"{owner}: position must have 3 entries")
-        if np.asarray(self.quaternion, dtype=float).size != 4 or not np.any(self.quaternion):
-            raise ConfigError(f"{owner}: quaternion must be 4 numbers, not all zero")
-        if not (np.isfinite(self.friction) and self.friction >= 0):
-            raise ConfigError(f"{owner}: friction must be finite and >= 0, got {self.friction}")
+        vector(owner, "position", self.position, 3, "m")
+        if not vector(owner, "quaternion", self.quaternion, 4).any():
+            raise ConfigError(f"{owner}: quaternion must not be all zero, got {list(self.quaternion)}")
+        non_negative(owner, "friction", self.friction)
 
 
 class Environment:
@@ -77,15 +75,6 @@ class Environment:
     def reading(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         """The force sensor value (only when ``has_reading``)."""
         raise NotImplementedError
-
-
-def _require(value: float, owner: str, field_name: str, minimum: float = 0.0, strict: bool = False) -> float:
-    value = float(value)
-    ok = np.isfinite(value) and (value > minimum if strict else value >= minimum)
-    if not ok:
-        relation = ">" if strict else ">="
-        raise ConfigError(f"{owner}: {field_name} must be finite and {relation} {minimum:g}, got {value:g}")
-    return value
 
 
 @dataclass
@@ -113,10 +102,9 @@ class JointSpringDamper(Environment):
 
     def __post_init__(self):
         owner = f"JointSpringDamper '{self.joint}'"
-        self.stiffness = _require(self.stiffness, owner, "stiffness (K_env)")
-        self.damping = _require(self.damping, owner, "damping (D_env)")
-        if not np.isfinite(self.contact_angle):
-            raise ConfigError(f"{owner}: contact_angle must be finite, got {self.contact_angle}")
+        self.stiffness = non_negative(owner, "stiffness (K_env)", self.stiffness, "N m/rad")
+        self.damping = non_negative(owner, "damping (D_env)", self.damping, "N m s/rad")
+        self.contact_angle = finite(owner, "contact_angle (theta_c)", self.contact_angle, "rad")
 
     def bind(self, model):
         joint_id = named_id(model, mujoco.mjtObj.mjOBJ_JOINT, self.joint, "joint")
@@ -152,21 +140,21 @@ class RadialSpringDamper(Environment):
     """
 
     body: str
-    center: Sequence[float]
+    center: ArrayLike
     radius: float
     stiffness: float
     damping: float
-    offset: Sequence[float] = (0.0, 0.0, 0.0)
+    offset: ArrayLike = (0.0, 0.0, 0.0)
     has_reading = True
     _body: int = field(default=-1, init=False, repr=False)
 
     def __post_init__(self):
         owner = f"RadialSpringDamper '{self.body}'"
-        self.radius = _require(self.radius, owner, "radius", strict=True)
-        self.stiffness = _require(self.stiffness, owner, "stiffness")
-        self.damping = _require(self.damping, owner, "damping")
-        self.center = np.asarray(self.center, dtype=float).reshape(3)
-        self.offset = np.asarray(self.offset, dtype=float).reshape(3)
+        self.radius = positive(owner, "radius (R)", self.radius, "m")
+        self.stiffness = non_negative(owner, "stiffness (K)", self.stiffness, "N/m")
+        self.damping = non_negative(owner, "damping (D)", self.damping, "N s/m")
+        self.center = np.array(vector(owner, "center", self.center, 3, "m"))
+        self.offset = np.array(vector(owner, "offset", self.offset, 3, "m"))
 
     def bind(self, model):
         self._body = named_id(model, mujoco.mjtObj.mjOBJ_BODY, self.body, "body")
@@ -216,20 +204,6 @@ def _compensate_gravity(spec: mujoco.MjSpec) -> None:
             joint.actfrcrange = list(limits[joint.name])
 
 
-def _start_state(values, size: int, name: str) -> np.ndarray:
-    """A start q [rad] or dq [rad/s] as a flat array of ``size`` finite entries, or a
-    ConfigError naming it and the value."""
-    try:
-        array = np.asarray(values, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigError(f"World.reset: {name} must be {size} numbers, got {values!r}") from None
-    if array.size != size:
-        raise ConfigError(f"World.reset: {name} must have {size} entries, got {array.size}")
-    if not np.all(np.isfinite(array)):
-        raise ConfigError(f"World.reset: {name} = {array.tolist()} must be finite")
-    return array
-
-
 def named_id(model: mujoco.MjModel, kind, name: str, what: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
@@ -275,27 +249,27 @@ class World:
                                     rgba=[0.8, 0.3, 0.2, 0.6])
         if robot_gravity_compensation:
             _compensate_gravity(spec)
-        friction = np.asarray(friction, dtype=float).reshape(-1)
-        if friction.size != 2 or not np.all(np.isfinite(friction)) or np.any(friction < 0):
-            raise ConfigError(f"World: friction must be (viscous >= 0, Coulomb >= 0), got {friction.tolist()}")
+        joint_friction = np.array(vector("World", "friction (viscous, Coulomb)", friction, 2))
+        if np.any(joint_friction < 0):
+            raise ConfigError(f"World: friction must be (viscous >= 0, Coulomb >= 0), got {joint_friction.tolist()}")
         for joint in spec.joints:
             # MuJoCo 4 gives a joint's damping as polynomial coefficients: viscous friction is the first.
             damping = np.array(joint.damping, dtype=float, ndmin=1)
-            damping[0] += friction[0]
+            damping[0] += joint_friction[0]
             joint.damping = damping if np.ndim(joint.damping) else float(damping[0])
-            joint.frictionloss = joint.frictionloss + friction[1]
+            joint.frictionloss = joint.frictionloss + joint_friction[1]
         try:
             self.model = spec.compile()
         except ValueError as error:
             raise ConfigError(f"World: cannot compile '{path}': {error}") from error
         if timestep is not None:
-            self.model.opt.timestep = _require(timestep, "World", "timestep", strict=True)
+            self.model.opt.timestep = positive("World", "timestep", timestep, "s")
         self.data = mujoco.MjData(self.model)
         self.path = str(path)
         self.obstacles = tuple(obstacles)
         self.environments = tuple(environments)
         self.robot_gravity_compensation = bool(robot_gravity_compensation)
-        self.friction = tuple(friction.tolist())
+        self.friction = tuple(joint_friction.tolist())
         for environment in self.environments:
             environment.bind(self.model)
         self._obstacle_geoms = {mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names}
@@ -324,8 +298,8 @@ class World:
 
     def reset(self, q, dq=None) -> None:
         """Puts the robot at q [rad] with velocity dq [rad/s] (default 0), time 0."""
-        q = _start_state(q, self.model.nq, "q")
-        dq = None if dq is None else _start_state(dq, self.model.nv, "dq")
+        q = vector("World.reset", "q", q, self.model.nq, "rad")
+        dq = None if dq is None else vector("World.reset", "dq", dq, self.model.nv, "rad/s")
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = q
         if dq is not None:
@@ -378,7 +352,7 @@ class World:
         q = np.atleast_2d(np.asarray(q, dtype=float))
         scratch = mujoco.MjData(self.model)
         positions, rotations = np.zeros((len(q), 3)), np.zeros((len(q), 3, 3))
-        lever = np.zeros(3) if offset is None else np.asarray(offset, dtype=float).reshape(3)
+        lever = np.zeros(3) if offset is None else vector("World.frame_poses", "offset", offset, 3, "m")
         for k, configuration in enumerate(q):
             scratch.qpos[:] = configuration
             mujoco.mj_kinematics(self.model, scratch)
