@@ -145,7 +145,8 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_posture.cpp
     tests/cpp/test_tree.cpp
     tests/cpp/test_output_stage.cpp
-    tests/cpp/test_joint_limit_barrier.cpp)
+    tests/cpp/test_joint_limit_barrier.cpp
+    tests/cpp/test_validation.cpp)
   target_link_libraries(agonist_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
   target_compile_options(agonist_tests PRIVATE ${AGONIST_WARNINGS})
   target_compile_definitions(agonist_tests PRIVATE

@@ -10,4 +10,5 @@
 #include "agonist/pose.hpp"
 #include "agonist/profile.hpp"
 #include "agonist/sampled_data.hpp"
+#include "agonist/validation.hpp"
 #include "agonist/version.hpp"

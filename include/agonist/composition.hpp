@@ -11,10 +11,9 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Jacobi>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 
 namespace agonist {
 
@@ -176,8 +175,7 @@ struct ProjectionOptions {
   void validate(const std::string& owner) const {
     if (!std::isfinite(singular_threshold) || singular_threshold <= 0.0 || singular_threshold >= 1.0)
       detail::throw_config_error(owner, "singular_threshold (epsilon)", "in (0, 1)", singular_threshold);
-    if (!std::isfinite(max_damping) || max_damping <= 0.0)
-      detail::throw_config_error(owner, "max_damping (lambda^2_max)", "finite and > 0", max_damping);
+    detail::require_positive(owner, "max_damping (lambda^2_max)", max_damping);
   }
 };
 
@@ -240,13 +238,7 @@ class NullspaceProjector {
     const std::string owner = "NullspaceProjector";
     if (weighting.rows() != joints() || weighting.cols() != joints())
       detail::throw_size_error(owner, "weighting (W) rows and columns", joints(), weighting.rows());
-    if (!weighting.allFinite()) throw ConfigError(owner + ": weighting (W) must be finite");
-    const double asymmetry = (weighting - weighting.transpose()).cwiseAbs().maxCoeff();
-    if (asymmetry > 1e-12 * (1.0 + weighting.cwiseAbs().maxCoeff()))
-      detail::throw_config_error(owner, "weighting (W)", "symmetric (largest |W - W^T| entry)", asymmetry);
-    const double smallest = Eigen::SelfAdjointEigenSolver<JointMatrix>(weighting).eigenvalues().minCoeff();
-    if (!(smallest > 0.0))
-      detail::throw_config_error(owner, "weighting (W)", "positive definite (smallest eigenvalue)", smallest);
+    detail::require_symmetric_positive(owner, "weighting (W)", weighting, detail::Definiteness::definite);
     if (!invert(weighting)) throw ConfigError(owner + ": weighting (W) could not be factorized");
     superposition_ = false;
   }

@@ -1,7 +1,7 @@
-// agonist: the error type raised for invalid parameters, and the helpers that build its messages.
+// agonist: the error type raised for invalid parameters, and the helpers that build its messages
+// (the checks themselves are in validation.hpp).
 #pragma once
 
-#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -35,10 +35,6 @@ inline std::string format_value(double value) {
                                           long expected, long got) {
   throw ConfigError(owner + ": " + field + " must have " + std::to_string(expected) +
                     " entries, got " + std::to_string(got));
-}
-
-inline void require_finite(const std::string& owner, const std::string& field, double value) {
-  if (!std::isfinite(value)) throw_config_error(owner, field, "finite", value);
 }
 
 }  // namespace detail

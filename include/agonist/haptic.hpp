@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 
 namespace agonist {
 
@@ -31,8 +31,7 @@ class HapticExploration {
     const char* owner = "HapticExploration";
     if (!std::isfinite(desired_force) || desired_force == 0.0)
       detail::throw_config_error(owner, "desired_force (F_d)", "finite and non-zero", desired_force);
-    if (!std::isfinite(stiffness) || stiffness <= 0.0)
-      detail::throw_config_error(owner, "stiffness (K0)", "finite and > 0", stiffness);
+    detail::require_positive(owner, "stiffness (K0)", stiffness);
     detail::require_finite(owner, "contact_offset (x_d)", contact_offset);
     if (!std::isfinite(sigma) || sigma <= 0.0 || sigma > 1.0)
       detail::throw_config_error(owner, "sigma", "in (0, 1]", sigma);

@@ -2,13 +2,11 @@
 // joint space), the baseline law against which the fractal impedance is compared.
 #pragma once
 
-#include <cmath>
 #include <string>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 
 namespace agonist {
 
@@ -27,16 +25,14 @@ class LinearImpedance {
   LinearImpedance(const Matrix& stiffness, const Matrix& damping)
       : stiffness_(stiffness), damping_(damping) {
     check_matrix("stiffness (K)", stiffness_);
-    if (damping_.rows() != stiffness_.rows())
-      detail::throw_size_error("LinearImpedance", "damping (B) rows", stiffness_.rows(), damping_.rows());
+    detail::require_size("LinearImpedance", "damping (B) rows", stiffness_.rows(), damping_.rows());
     check_matrix("damping (B)", damping_);
     force_ = Vector::Zero(stiffness_.rows());
   }
 
   /// K = diag(k), B = diag(b).
   static LinearImpedance diagonal(const Vector& stiffness, const Vector& damping) {
-    if (damping.size() != stiffness.size())
-      detail::throw_size_error("LinearImpedance", "damping (B)", stiffness.size(), damping.size());
+    detail::require_size("LinearImpedance", "damping (B)", stiffness.size(), damping.size());
     return LinearImpedance(stiffness.asDiagonal(), damping.asDiagonal());
   }
 
@@ -74,17 +70,7 @@ class LinearImpedance {
 
  private:
   static void check_matrix(const std::string& field, const Matrix& matrix) {
-    const std::string owner = "LinearImpedance";
-    if (matrix.rows() != matrix.cols() || matrix.rows() == 0)
-      detail::throw_size_error(owner, field + " columns", matrix.rows(), matrix.cols());
-    for (Eigen::Index i = 0; i < matrix.size(); ++i)
-      detail::require_finite(owner, field + " entries", matrix.data()[i]);
-    const double asymmetry = (matrix - matrix.transpose()).cwiseAbs().maxCoeff();
-    if (asymmetry > 1e-12 * (1.0 + matrix.cwiseAbs().maxCoeff()))
-      detail::throw_config_error(owner, field, "symmetric (largest |M - M^T| entry)", asymmetry);
-    const double smallest = Eigen::SelfAdjointEigenSolver<Matrix>(matrix).eigenvalues().minCoeff();
-    if (smallest < -1e-12 * (1.0 + matrix.cwiseAbs().maxCoeff()))
-      detail::throw_config_error(owner, field, "positive semidefinite (smallest eigenvalue)", smallest);
+    detail::require_symmetric_positive("LinearImpedance", field, matrix, detail::Definiteness::semidefinite);
   }
 
   Matrix stiffness_;

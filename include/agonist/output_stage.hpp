@@ -12,7 +12,7 @@
 
 #include <Eigen/Core>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 #include "agonist/fault.hpp"
 
 namespace agonist {
@@ -115,27 +115,24 @@ class OutputStage {
 
   explicit OutputStage(const OutputStageOptions& options) : options_(options) {
     const std::string owner = "OutputStage";
-    require_positive(owner, "period [s]", options_.period);
+    detail::require_positive(owner, "period [s]", options_.period);
     const Eigen::Index n = options_.torque_limits.size();
     if (n == 0) throw ConfigError(owner + ": torque_limits [N m] must have one entry per joint, got none");
-    for (Eigen::Index i = 0; i < n; ++i) require_positive(owner, indexed("torque_limits", i, "N m"), options_.torque_limits[i]);
-    require_positive(owner, "max_torque_rate [N m/s]", options_.max_torque_rate);
+    for (Eigen::Index i = 0; i < n; ++i)
+      detail::require_positive(owner, indexed("torque_limits", i, "N m"), options_.torque_limits[i]);
+    detail::require_positive(owner, "max_torque_rate [N m/s]", options_.max_torque_rate);
     if (options_.stale_ticks < 0)
       detail::throw_config_error(owner, "stale_ticks", ">= 1 (or 0 for the default)", static_cast<double>(options_.stale_ticks));
     if (options_.stale_ticks == 0) options_.stale_ticks = default_stale_ticks(options_.period);
     if (options_.safe_damping.size() == 0) options_.safe_damping = default_safe_damping(options_.torque_limits);
-    if (options_.safe_damping.size() != n) detail::throw_size_error(owner, "safe_damping [N m s/rad]", n, options_.safe_damping.size());
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double damping = options_.safe_damping[i];
-      if (!std::isfinite(damping) || damping < 0.0)
-        detail::throw_config_error(owner, indexed("safe_damping", i, "N m s/rad"), "finite and >= 0", damping);
-    }
+    detail::require_size(owner, "safe_damping [N m s/rad]", n, options_.safe_damping.size());
+    for (Eigen::Index i = 0; i < n; ++i)
+      detail::require_non_negative(owner, indexed("safe_damping", i, "N m s/rad"), options_.safe_damping[i]);
     if (std::isnan(options_.stall_error) || options_.stall_error <= 0.0)
       detail::throw_config_error(owner, "stall_error [m or rad]", "> 0 (inf disables the status)", options_.stall_error);
-    if (!std::isfinite(options_.stall_speed) || options_.stall_speed < 0.0)
-      detail::throw_config_error(owner, "stall_speed [rad/s]", "finite and >= 0", options_.stall_speed);
-    require_positive(owner, "stall_time [s]", options_.stall_time);
-    require_positive(owner, "sustained_limit_time [s]", options_.sustained_limit_time);
+    detail::require_non_negative(owner, "stall_speed [rad/s]", options_.stall_speed);
+    detail::require_positive(owner, "stall_time [s]", options_.stall_time);
+    detail::require_positive(owner, "sustained_limit_time [s]", options_.sustained_limit_time);
     if (!(options_.sustained_limit_share > 0.0 && options_.sustained_limit_share <= 1.0))
       detail::throw_config_error(owner, "sustained_limit_share", "in (0, 1] (1 disables it)",
                                  options_.sustained_limit_share);
@@ -243,9 +240,6 @@ class OutputStage {
   double max_step() const noexcept { return max_step_; }
 
  private:
-  static void require_positive(const std::string& owner, const std::string& field, double value) {
-    if (!std::isfinite(value) || value <= 0.0) detail::throw_config_error(owner, field, "finite and > 0", value);
-  }
   static std::string indexed(const char* field, Eigen::Index i, const char* unit) {
     return std::string(field) + "[" + std::to_string(i) + "] [" + unit + "]";
   }

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <limits>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 #include "agonist/fic.hpp"
 #include "agonist/profile.hpp"
 
@@ -78,10 +78,9 @@ struct Widening {
 inline Widening widen_for_sampling(const Profile& profile, ConvergenceRule rule, double period, double mass,
                                    double max_gain) {
   const char* owner = "widen_for_sampling";
-  if (!std::isfinite(period) || period <= 0.0) detail::throw_config_error(owner, "period (T)", "finite and > 0", period);
-  if (!std::isfinite(mass) || mass <= 0.0) detail::throw_config_error(owner, "mass (m_eff)", "finite and > 0", mass);
-  if (!std::isfinite(max_gain) || max_gain <= 0.0)
-    detail::throw_config_error(owner, "max_gain (a_max)", "finite and > 0", max_gain);
+  detail::require_positive(owner, "period (T)", period);
+  detail::require_positive(owner, "mass (m_eff)", mass);
+  detail::require_positive(owner, "max_gain (a_max)", max_gain);
   auto gain = [&](const Profile& p) { return loop_gain(max_axis_slope(p, rule), period, mass); };
   Widening result{profile, true, gain(profile), gain(profile)};
   const double linear_gain = loop_gain(2.0 * profile.stiffness(), period, mass);

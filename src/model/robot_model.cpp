@@ -18,7 +18,7 @@
 #include <pinocchio/parsers/mjcf.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 
 namespace agonist {
 
@@ -117,11 +117,9 @@ RobotModel RobotModel::scaled(const Eigen::VectorXd& lengths, const Eigen::Vecto
   const pinocchio::Model& original = implementation_->model;
   const Eigen::Index joints = original.njoints - 1;
   for (const auto& [name, factors] : {std::pair{"lengths", &lengths}, std::pair{"masses", &masses}}) {
-    if (factors->size() != joints) detail::throw_size_error("RobotModel.scaled", name, joints, factors->size());
+    detail::require_size("RobotModel.scaled", name, joints, factors->size());
     for (Eigen::Index j = 0; j < joints; ++j)
-      if (!std::isfinite((*factors)[j]) || (*factors)[j] <= 0.0)
-        detail::throw_config_error("RobotModel.scaled", std::string(name) + "[" + std::to_string(j) + "]",
-                                   "finite and > 0", (*factors)[j]);
+      detail::require_positive("RobotModel.scaled", std::string(name) + "[" + std::to_string(j) + "]", (*factors)[j]);
   }
   // Index 0 is the universe: its frames and children keep their placements.
   const auto length = [&](std::size_t joint) { return joint == 0 ? 1.0 : lengths[static_cast<Eigen::Index>(joint) - 1]; };

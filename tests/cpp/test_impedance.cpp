@@ -52,7 +52,7 @@ TEST(LinearImpedance, InvalidMatricesNameTheField) {
   expect_config_error([&] { LinearImpedance<2>(asymmetric, identity); }, "stiffness (K) must be symmetric");
   expect_config_error([&] { LinearImpedance<2>(indefinite, identity); }, "stiffness (K) must be positive semidefinite");
   expect_config_error([&] { LinearImpedance<2>(identity, indefinite); }, "damping (B) must be positive semidefinite");
-  expect_config_error([&] { LinearImpedance<2>(with_nan, identity); }, "stiffness (K) entries");
+  expect_config_error([&] { LinearImpedance<2>(with_nan, identity); }, "stiffness (K)[1, 1] must be finite, got nan");
   expect_config_error([&] { LinearImpedance<>(Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd::Identity(3, 3)); },
                       "damping (B) rows");
   expect_config_error([&] { LinearImpedance<>(Eigen::MatrixXd::Identity(2, 3), Eigen::MatrixXd::Identity(2, 3)); },

@@ -356,8 +356,7 @@ class ForceFeedback : public Node {
         axis_(axis),
         period_(period),
         haptic_(desired_force, stiffness_of(task_, axis), contact_offset, sigma) {
-    if (!std::isfinite(period) || period <= 0.0)
-      detail::throw_config_error("ForceFeedback", "period (T)", "finite and > 0 s", period);
+    detail::require_positive("ForceFeedback", "period (T) [s]", period);
     for (const TelemetryField& field : task_->telemetry_fields()) task_telemetry_size_ += field.size;
   }
 

@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 #include "agonist/model/tasks.hpp"
 
 namespace agonist {
@@ -48,15 +48,13 @@ class JointLimitBarrier : public Task {
         upper_(model.upper_limits()) {
     const std::string owner = "JointLimitBarrier";
     const Eigen::Index n = model.nv();
-    if (!std::isfinite(margin) || margin <= 0.0) detail::throw_config_error(owner, "margin [rad]", "finite and > 0", margin);
-    if (stiffness_.size() != n) detail::throw_size_error(owner, "stiffness [N m/rad]", n, stiffness_.size());
-    if (damping_.size() != n) detail::throw_size_error(owner, "damping [N m s/rad]", n, damping_.size());
+    detail::require_positive(owner, "margin [rad]", margin);
+    detail::require_size(owner, "stiffness [N m/rad]", n, stiffness_.size());
+    detail::require_size(owner, "damping [N m s/rad]", n, damping_.size());
     for (Eigen::Index i = 0; i < n; ++i) {
       const std::string joint = "[" + std::to_string(i) + "]";
-      if (!std::isfinite(stiffness_[i]) || stiffness_[i] < 0.0)
-        detail::throw_config_error(owner, "stiffness" + joint + " [N m/rad]", "finite and >= 0", stiffness_[i]);
-      if (!std::isfinite(damping_[i]) || damping_[i] < 0.0)
-        detail::throw_config_error(owner, "damping" + joint + " [N m s/rad]", "finite and >= 0", damping_[i]);
+      detail::require_non_negative(owner, "stiffness" + joint + " [N m/rad]", stiffness_[i]);
+      detail::require_non_negative(owner, "damping" + joint + " [N m s/rad]", damping_[i]);
       if (limited(i) && 2.0 * margin > upper_[i] - lower_[i])
         detail::throw_config_error(owner, "margin [rad]", "at most half of joint " + std::to_string(i) + "'s range " +
                                                               detail::format_value(upper_[i] - lower_[i]) + " rad",

@@ -14,7 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 #include "agonist/model/robot_model.hpp"
 #include "agonist/pose.hpp"
 
@@ -84,7 +84,7 @@ class PostureSolver {
     const Eigen::Index nv = model_.nv();
     for (const auto& [name, vector] : {std::pair{"posture_weights", &settings_.posture_weights},
                                        std::pair{"lower", &settings_.lower}, std::pair{"upper", &settings_.upper}})
-      if (vector->size() != nv) detail::throw_size_error("PostureSolver", name, nv, vector->size());
+      detail::require_size("PostureSolver", name, nv, vector->size());
     const auto frames = static_cast<Eigen::Index>(model_.frame_names().size());
     if (settings_.frame < 0 || settings_.frame >= frames)
       detail::throw_config_error("PostureSolver", "frame", "in [0, " + std::to_string(frames) + ")",

@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-#include "agonist/errors.hpp"
+#include "agonist/validation.hpp"
 #include "agonist/fault.hpp"
 #include "agonist/fic.hpp"
 #include "agonist/impedance.hpp"
@@ -248,7 +248,7 @@ class FrameTask : public detail::LawTask {
       controls_position_ = controls_position_ || axes[i] <= FrameAxis::z;
       controls_rotation_ = controls_rotation_ || axes[i] >= FrameAxis::rx;
     }
-    detail::require_finite(owner, "offset", offset.sum());
+    detail::require_finite_entries(owner, "offset [m]", offset);
   }
 
   /// Sets the target position [m] (world).

@@ -1,6 +1,6 @@
-// agonist._core bindings: what every bindings file shares (array conversion, size checks, the
-// names of the core's enums). No logic lives in the bindings beyond argument conversion, size
-// checks and the Python-facing names.
+// agonist._core bindings: what every bindings file shares (array conversion, the names of the
+// core's enums; the checks are the core's own, include/agonist/validation.hpp). No logic lives in
+// the bindings beyond argument conversion, size checks and the Python-facing names.
 #pragma once
 
 #include <cstddef>
@@ -44,9 +44,7 @@ inline NumpyArray map_array(const DoubleArray& input, Function f) {
   return NumpyArray(output, input.ndim(), shape.data(), owner);
 }
 
-inline void require_size(const char* owner, const char* field, Eigen::Index expected, Eigen::Index got) {
-  if (expected != got) detail::throw_size_error(owner, field, expected, got);
-}
+using detail::require_size;
 
 /// Any array-like (sequence, scalar, array of another dtype) as a float64 NumPy array.
 inline nb::object as_float_array(nb::handle values) {

@@ -11,10 +11,6 @@ namespace {
 
 using RowMajorRef = Eigen::Ref<const RowMajorMatrix>;
 
-void require_finite_vector(const char* owner, const char* field, const VectorRef& values) {
-  if (!values.allFinite()) throw ConfigError(std::string(owner) + ": " + field + " must be finite");
-}
-
 /// (e, A, |e_p| [m], |e_r| [rad]) as Python sees a residual.
 nb::tuple residual_tuple(const PoseResidual& residual) {
   return nb::make_tuple(VectorX(residual.error), MatrixX(residual.jacobian), residual.position_error,
@@ -23,7 +19,7 @@ nb::tuple residual_tuple(const PoseResidual& residual) {
 
 void require_configuration(const PostureSolver& solver, const char* owner, const VectorRef& q) {
   require_size(owner, "q", solver.nv(), q.size());
-  require_finite_vector(owner, "q", q);
+  detail::require_finite_entries(owner, "q", q);
 }
 
 PostureSolver make_solver(const RobotModel& model, Eigen::Index frame, const VectorRef& lower, const VectorRef& upper,
