@@ -8,9 +8,9 @@ import json
 
 import numpy as np
 import pinocchio as pin
-from timing import report
 
 import agonist as ag
+from timing import report
 
 ROUNDS, CALLS = 15, 2000
 

@@ -13,7 +13,6 @@ import time
 import mujoco
 import numpy as np
 import pinocchio as pin
-from timing import report
 
 from agonist import models
 from agonist.experiments import registry
@@ -22,6 +21,7 @@ from agonist.experiments.plant_law import plant_from
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE, PosturalOptimizer
 from agonist.robot import Robot
 from agonist.sim import physics_steps_per_tick
+from timing import report
 
 ROUNDS = 5
 TOLERANCE = 1e-9  # the largest difference to the former plan allowed in any planned array
@@ -180,8 +180,8 @@ def main():
     physics_name = f"baseline: mj_step(m, d, {steps}) x {ticks} ticks"
     plan_name = "plan: postural optimisation + references, cold"
     cases = {physics_name: step_all, plan_name: lambda: plan(config, robot)}
-    timed = report(f"agonist planning benchmark: paper 000's figure-of-8, {ticks / first.rate:g} s at {first.rate:g} Hz "
-                   f"({ticks} samples)", cases, ROUNDS, unit="s")
+    timed = report(f"agonist planning benchmark: paper 000's figure-of-8, {ticks / first.rate:g} s at "
+                   f"{first.rate:g} Hz ({ticks} samples)", cases, ROUNDS, unit="s")
     ratios, baseline = timed.ratios, timed.medians[physics_name]
     start = time.perf_counter()
     former = former_plan(config, robot, first.times)

@@ -8,8 +8,6 @@ python bench/bench_sim.py"""
 import json
 
 import mujoco
-from timing import report
-
 
 from agonist import models
 from agonist.experiments import registry
@@ -17,6 +15,7 @@ from agonist.experiments.paper000 import plan, simulate_rule
 from agonist.experiments.plant_law import plant_from
 from agonist.robot import Robot
 from agonist.sim import World
+from timing import report
 
 ROUNDS = 3
 

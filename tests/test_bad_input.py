@@ -174,7 +174,8 @@ def _joint_model(tmp_path, joint_range: str) -> str:
 
 def _urdf_model(tmp_path, lower: str, upper: str) -> str:
     """A one-joint URDF arm whose joint limits are ``lower`` and ``upper``."""
-    inertial = '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+    inertial = ('<inertial><mass value="1"/>'
+                '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>')
     path = tmp_path / "arm.urdf"
     path.write_text(f'<robot name="arm"><link name="base">{inertial}</link><link name="link1">{inertial}</link>'
                     f'<joint name="joint1" type="revolute"><parent link="base"/><child link="link1"/>'

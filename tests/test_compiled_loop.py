@@ -36,7 +36,8 @@ def arm_run(loop: str, sensors=None, pushes=(), obstacles=(), output_stage=None)
     (through a root Controller with the output stage given)."""
     robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
     ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(ag.Sigmoid(2000, 0.01, 0.012, 60),
-                                                                ag.Sigmoid(60, 0.1, 0.6, 20), damping=[20] * 3 + [2] * 3))
+                                                                ag.Sigmoid(60, 0.1, 0.6, 20),
+                                                                damping=[20] * 3 + [2] * 3))
     elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(ag.Sigmoid(1000, 0.02, 0.022, 30), damping=10))
     schedules = circle_schedules(robot, ee, elbow)
     world = sim.World(ag.models.path("kuka_lwr4"), obstacles=obstacles, robot_gravity_compensation=True)
@@ -207,7 +208,8 @@ def test_both_loops_number_the_readings_alike_for_the_output_stages_watchdog():
                                frozen_from=500)
 
     stage = ag.OutputStage(rate_hz=RATE)
-    compiled, python = arm_run("compiled", sensors(), output_stage=stage), arm_run("python", sensors(), output_stage=stage)
+    compiled = arm_run("compiled", sensors(), output_stage=stage)
+    python = arm_run("python", sensors(), output_stage=stage)
     assert_same_trace(compiled, python)
     safe = compiled["output.safe_mode"].astype(bool)
     assert not safe[:500].any() and safe[500 + stage.build(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))).stale_ticks]

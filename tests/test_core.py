@@ -111,7 +111,8 @@ def test_bound_holds_through_python():
     for rule in ("original", "antagonist"):
         for hold in (0.0, 1e-3):
             profile = ag.Sigmoid(**EE)
-            fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=2.0, hold_period=hold, delay_ticks=1.0)
+            fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=2.0, hold_period=hold,
+                                      delay_ticks=1.0)
             for _ in range(20000):
                 e = rng.choice([rng.uniform(-0.02, 0.02), rng.uniform(-1, 1)])
                 de = rng.choice([rng.uniform(-1, 1), 1e-2, -1e-2, -np.sign(e) * rng.uniform(0, 5)])
@@ -134,7 +135,8 @@ def test_widening_through_python():
     widened = ag.widen_for_sampling(ee, "antagonist", 1e-3, 2.0, 0.02)
     assert widened.feasible and widened.profile.saturation > ee.saturation
     assert widened.gain_after <= 0.02 * (1 + 1e-9) < widened.gain_before
-    assert ag.loop_gain(ag.max_axis_slope(widened.profile, "antagonist"), 1e-3, 2.0) == pytest.approx(widened.gain_after)
+    slope = ag.max_axis_slope(widened.profile, "antagonist")
+    assert ag.loop_gain(slope, 1e-3, 2.0) == pytest.approx(widened.gain_after)
     assert not ag.widen_for_sampling(ee, "antagonist", 1e-3, 0.2, 0.02).feasible, "2 K0 T^2 / m = 0.05 > 0.02"
 
 

@@ -4,8 +4,6 @@ fails where the packaged laws pass."""
 
 import json
 
-import numpy as np
-
 import agonist as ag
 from agonist.experiments import faults, registry
 

@@ -31,13 +31,14 @@ def short_grid(tmp_path_factory):
 def test_every_run_writes_a_summary_with_every_field(short_grid):
     config, out, result = short_grid
     assert len(result.metrics) == 4
-    for label, metrics in result.metrics.items():
+    for label in result.metrics:
         summary = json.loads((out / label / "summary.json").read_text())
         for field in FIELDS:
             assert field in summary["metrics"], (label, field)
         m = summary["metrics"]
         assert set(m["ee_rmse_mm"]) == {"x", "y", "z"} and len(m["p99_torque_rate_per_joint_nm_per_s"]) == 7
-        assert m["p99_torque_rate_nm_per_s"] <= m["max_torque_rate_after_ramp_nm_per_s"] <= m["max_torque_rate_nm_per_s"]
+        assert (m["p99_torque_rate_nm_per_s"] <= m["max_torque_rate_after_ramp_nm_per_s"]
+                <= m["max_torque_rate_nm_per_s"])
         assert m["tables"]["plant"]["preset"] == "hardware" and m["tables"]["plant"]["control_rate_hz"] == 1000.0
         assert m["tables"]["law"]["kind"] == m["law"] and m["robot_gravity_compensation"] is True
         if m["law"] == "sampled-data":

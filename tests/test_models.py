@@ -9,11 +9,10 @@ shared reference folder is present (it is not shipped with the package).
 from itertools import permutations
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 import mujoco
+import numpy as np
 import pinocchio as pin
+import pytest
 
 from agonist import models
 

@@ -143,7 +143,7 @@ def test_the_watchdog_trips_on_a_frozen_sequence(robot):
         sequence += rng.random() > 0.2
         controller.torque(Q0, np.zeros(7), sequence=sequence)
     assert controller.fault_reason == ag.FaultReason.none, "20 % loss rides through"
-    for k in range(stale_ticks):
+    for _ in range(stale_ticks):
         controller.torque(Q0, np.zeros(7), sequence=sequence)
     assert controller.fault_reason == ag.FaultReason.stale_state
     assert controller.output_stage_counts["stale"] >= 1

@@ -25,7 +25,8 @@ class Constant:
 
 def test_presets_and_timing():
     hardware = Plant.hardware()
-    assert (hardware.physics_timestep_s, hardware.delay_ticks, hardware.robot_gravity_compensation) == (0.25e-3, 1, True)
+    assert hardware.physics_timestep_s == 0.25e-3
+    assert (hardware.delay_ticks, hardware.robot_gravity_compensation) == (1, True)
     assert (hardware.position_noise, hardware.velocity_noise) == (1e-5, 1e-3)
     rate, step = hardware.timing(1000.0 / 3.0)
     assert step == 0.25e-3 and rate == pytest.approx(1000.0 / 3.0, rel=1e-12), "3 ms is 12 whole steps"
@@ -105,7 +106,8 @@ def test_true_frame_poses_are_mujocos():
     for k in range(2):
         data.qpos[:] = q[k]
         mujoco.mj_forward(world.model, data)
-        assert np.allclose(positions[k], data.site_xpos[site]) and np.allclose(rotations[k].ravel(), data.site_xmat[site])
+        assert np.allclose(positions[k], data.site_xpos[site])
+        assert np.allclose(rotations[k].ravel(), data.site_xmat[site])
     body_positions, _ = world.frame_poses("link4", q, offset=[0.0, 0.0, 0.1])
     assert body_positions.shape == (2, 3)
     with pytest.raises(ag.ConfigError, match="no site or body 'hand'"):

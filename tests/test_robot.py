@@ -1,11 +1,10 @@
 """The model layer (agonist.Robot, Pinocchio) on the project's own MJCF models, checked against
 finite differences and against MuJoCo's dynamics of the same files."""
 
-import numpy as np
-import pytest
-
 import mujoco
+import numpy as np
 import pinocchio as pin
+import pytest
 
 import agonist as ag
 from agonist import models

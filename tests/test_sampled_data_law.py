@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist.control.sampled_data import (MAX_DAMPING_GAIN, REST_BAND_FLOOR, REST_BAND_SIGMAS, SampledDataLaw,
-                                          apply_sampled_data_law)
+from agonist.control.sampled_data import (
+    MAX_DAMPING_GAIN,
+    REST_BAND_FLOOR,
+    REST_BAND_SIGMAS,
+    SampledDataLaw,
+    apply_sampled_data_law,
+)
 
 LWR = ag.models.path("kuka_lwr4")
 POSTURES = np.array([[0.0, 0.7, 0.0, -1.4, 0.0, 0.9, 0.0], [0.3, 0.8, 0.1, -1.2, 0.2, 0.5, -0.3],

@@ -83,7 +83,8 @@ def test_scheduled_push_moves_the_named_body_and_no_other(tmp_path):
     assert np.all(trace["push_force"][(trace["time"] > 0.1) & (trace["time"] < 0.3), 0] == 4.0)
     np.testing.assert_allclose(trace["work_external"][-1], 0.5 * trace["dq"][-1, 0] ** 2, rtol=1e-3)
     with pytest.raises(ag.ConfigError, match="unknown body 'middle'; bodies: world, left, right"):
-        sim.simulate(world, Idle(), rate=1000, duration=0.1, initial_q=[0, 0], pushes=[sim.Push("middle", 0, 1, (1, 0, 0))])
+        sim.simulate(world, Idle(), rate=1000, duration=0.1, initial_q=[0, 0],
+                     pushes=[sim.Push("middle", 0, 1, (1, 0, 0))])
 
 
 def test_sensor_delay_noise_and_drops_act_as_configured():

@@ -281,7 +281,7 @@ def test_unreachable_ray_address_fails_before_ray_starts(answering, points, tmp_
     ray = pytest.importorskip("ray")
     with socket.socket() as listener:
         listener.bind(("127.0.0.1", 0))
-        address = "127.0.0.1:%d" % listener.getsockname()[1]
+        address = f"127.0.0.1:{listener.getsockname()[1]}"
         if answering == "silent server":
             listener.listen(1)
         else:
