@@ -11,7 +11,7 @@ analysis, the sweeps and the ``agonist`` command) comes with ``pip install "agon
 
 from importlib import metadata as _metadata
 
-from agonist import _build_info
+import agonist._build_info as _build_info
 
 
 def _check_pinocchio() -> None:
