@@ -35,8 +35,8 @@ build_wheel() {
 }
 
 install_wheel() {
-  echo "== installing $WHEEL with the app and the test tools ([test,experiments,ray])"
-  "${PIP[@]}" install --quiet "$WHEEL[test,experiments,ray]"
+  echo "== installing $WHEEL with the app, the test tools and the linters ([test,experiments,ray,lint])"
+  "${PIP[@]}" install --quiet "$WHEEL[test,experiments,ray,lint]"
   "${PIP[@]}" install --quiet --no-deps --force-reinstall "$WHEEL"  # this build, even at an installed version
 }
 
@@ -71,12 +71,18 @@ library_only() {
   echo "the library-only install and check took $((SECONDS - start)) s"
 }
 
-python_tests() {
-  echo "== Python tests (pytest)"
-  "$PYTHON" -m pytest -q tests
+lint() {
+  echo "== lint: ruff over the Python sources, tests, benchmarks and examples; mypy over the library"
+  "$PYTHON" -m ruff check src tests bench examples
+  "$PYTHON" -m mypy
 }
 
-STEPS=(build_requirements build_wheel install_wheel cpp_tests examples cpp_package library_only python_tests)
+python_tests() {
+  echo "== Python tests (pytest), with the coverage of the installed package"
+  "$PYTHON" -m pytest -q tests --cov=agonist --cov-report=term:skip-covered
+}
+
+STEPS=(build_requirements build_wheel install_wheel lint cpp_tests examples cpp_package library_only python_tests)
 for step in "${STEPS[@]}"; do
   "$step"
 done

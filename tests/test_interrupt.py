@@ -49,7 +49,7 @@ def test_sigint_mid_run_keeps_what_finished_and_says_so(tmp_path):
     assert not finished["interrupted"], "the rule that finished before the signal is whole"
     report = (out / "report.md").read_text()
     assert "interrupted" in report.lower(), report
-    assert "| yes |" not in report, "no check of an interrupted experiment reads as a pass"
+    assert "NO (interrupted)" in report, "the run the signal stopped reads as no pass"
     stopped = out / rules[1] / "summary.json"
     if stopped.exists():  # the signal came while the second rule ran (not before it began)
         summary = strict_json(stopped)

@@ -28,24 +28,25 @@ def _check_pinocchio() -> None:
 
 _check_pinocchio()
 
+from agonist import models, planning, sim
 from agonist._core import (
     ConvergenceRule,
     FaultReason,
     FicOptions,
-    OrientationError,
-    RestPhase,
-    RobotModel,
-    Weighting,
     FractalImpedance,
     HapticExploration,
     Linear,
     LinearImpedance,
     NullspaceProjector,
+    OrientationError,
     Profile,
+    RestPhase,
+    RobotModel,
     Sigmoid,
     SuccessiveProjector,
-    __version__,
+    Weighting,
     Widening,
+    __version__,
     euler_xyz,
     loop_gain,
     max_axis_slope,
@@ -56,12 +57,21 @@ from agonist._core import (
     widen_for_sampling,
     wrap_angle,
 )
+from agonist.control import (
+    Controller,
+    ForceFeedback,
+    FrameTask,
+    GravityCompensation,
+    Hierarchy,
+    JointLimitBarrier,
+    JointTask,
+    NullspaceProjection,
+    OutputStage,
+    Superposition,
+    Task,
+)
 from agonist.errors import AgonistError, ConfigError, SweepPointError, UnreachableTargetError
-from agonist import models
 from agonist.robot import Robot
-from agonist.control import (Controller, ForceFeedback, FrameTask, GravityCompensation, Hierarchy, JointLimitBarrier,
-                             JointTask, NullspaceProjection, OutputStage, Superposition, Task)
-from agonist import planning, sim
 
 __all__ = [
     "AgonistError",

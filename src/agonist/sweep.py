@@ -40,6 +40,7 @@ import threading
 import traceback
 import warnings
 from collections import deque
+from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager, nullcontext
@@ -47,7 +48,7 @@ from hashlib import sha256
 from multiprocessing import get_context
 from pathlib import Path
 from time import perf_counter
-from typing import Callable, Iterator, Optional, Union
+from typing import Callable, Optional, Union
 
 import pandas as pd
 
@@ -135,7 +136,8 @@ def run_sweep(point: Callable[[dict], dict], points: list, out_dir, *, name: Opt
     Everything is checked before any point runs: the point function is callable, the backend is
     ``"local"`` (one worker runs the points in this process; more are a pool of persistent
     processes started for the sweep, see :func:`local_start_method`) or ``"ray"``,
-    ``workers >= 1``, every point passes ``check``, and a Ray cluster's ``address`` answers. With ``backend="ray"`` and no address, a local Ray
+    ``workers >= 1``, every point passes ``check``, and a Ray cluster's ``address`` answers. With
+    ``backend="ray"`` and no address, a local Ray
     with ``workers`` CPUs is started for the run and shut down after it; with an address
     (``"host:port"``, ``"ray://host:port"`` or ``"auto"``) the sweep connects, lets the cluster's
     CPUs set the parallelism, and disconnects at the end; if Ray is already initialised in this

@@ -50,7 +50,8 @@ def energy_balance(trace, gravity_compensated: bool = False, relative_tolerance:
     kinetic = trace["energy_kinetic"]
     if storage is None:
         storage = trace["energy_controller"] if "energy_controller" in trace else np.zeros_like(kinetic)
-    potential = np.zeros_like(kinetic) if gravity_compensated else trace["energy_potential"] - trace["energy_potential"][0]
+    potential = (np.zeros_like(kinetic) if gravity_compensated
+                 else trace["energy_potential"] - trace["energy_potential"][0])
     total = kinetic + potential + storage
     bound = total[0] + trace["work_external"] + reference_work(trace)
     # The gravity potential is a reservoir, not a measure of the loop's integration error: it stays

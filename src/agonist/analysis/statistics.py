@@ -82,9 +82,11 @@ def _anova(data: pd.DataFrame, factors: list) -> list:
     replicated = frame.groupby([names[f] for f in used]).size().min() > 1
     formula = "difference ~ " + (" * ".join(terms) if replicated and len(terms) > 1 else " + ".join(terms))
     table = anova_lm(ols(formula, data=frame).fit(), typ=2)
-    return [{"source": source.replace("C(", "").replace(")", ""), "F": float(row["F"]) if np.isfinite(row["F"]) else float("nan"),
-             "df": float(row["df"]), "p": float(row["PR(>F)"]) if np.isfinite(row["PR(>F)"]) else float("nan")}
-            for source, row in table.iterrows()]
+    def finite(value) -> float:
+        return float(value) if np.isfinite(value) else float("nan")
+
+    return [{"source": source.replace("C(", "").replace(")", ""), "F": finite(row["F"]), "df": float(row["df"]),
+             "p": finite(row["PR(>F)"])} for source, row in table.iterrows()]
 
 
 def _t_test(values: np.ndarray) -> tuple:
@@ -111,9 +113,9 @@ def crank_anovas(results: pd.DataFrame) -> CrankStatistics:
                                       "table": _anova(superposition, ["case.nullspace", "case.condition"])})
             for dimension, group in superposition.groupby("case.nullspace"):
                 t, p = _t_test(group["difference"].to_numpy())
-                statistics.posthoc.append({"difference": "RMSE(0) - RMSE(I)", "group": f"{dimension}-D, constraint "
-                                           f"{'on' if constrained else 'off'}", "mean": float(group["difference"].mean()),
-                                           "unit": unit, "t": t, "p": p})
+                group_name = f"{dimension}-D, constraint {'on' if constrained else 'off'}"
+                statistics.posthoc.append({"difference": "RMSE(0) - RMSE(I)", "group": group_name,
+                                           "mean": float(group["difference"].mean()), "unit": unit, "t": t, "p": p})
         weighted = _differences(subset, metric, "identity", ["mass", "damping", "stiffness"])
         for dimension, group in (weighted.groupby("case.nullspace") if not weighted.empty else []):
             statistics.anovas.append({"name": "RMSE(I) - RMSE(W) ~ weighting x condition", "constrained": constrained,
@@ -158,7 +160,8 @@ def _claims(results: pd.DataFrame) -> tuple:
             gap_1 = summary[f"{state}_1d_superposition"] - summary[f"{state}_1d_identity"]
             gap_4 = summary[f"{state}_4d_superposition"] - summary[f"{state}_4d_identity"]
             lines.append(f"  with a 1-D nullspace superposition conflicts far more than projection (paper 002): "
-                         f"RMSE(0) - RMSE(I) = {gap_1:.2f} {unit}: {'holds' if gap_1 > 3 * bound else 'does not hold'}.")
+                         f"RMSE(0) - RMSE(I) = {gap_1:.2f} {unit}: "
+                         f"{'holds' if gap_1 > 3 * bound else 'does not hold'}.")
             lines.append(f"  with a 4-D nullspace superposition is comparable to projection (paper 002; taken as "
                          f"within {bound} {unit}, the paper's bound for the weightings): RMSE(0) - RMSE(I) = "
                          f"{gap_4:.2f} {unit}: {'holds' if abs(gap_4) < bound else 'does not hold'}"

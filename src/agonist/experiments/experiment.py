@@ -4,8 +4,9 @@ lookup by name is :mod:`agonist.experiments.registry`, which imports every exper
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Optional
+from typing import Callable, Optional
 
 from agonist._core import ConfigError
 from agonist.experiments.config import dotted, merge, packaged
@@ -47,7 +48,7 @@ class Experiment:
         checked against the schema."""
         return configuration(self.config_name, tables, source)
 
-    def sweep_point(self) -> "SweepPoint":
+    def sweep_point(self) -> SweepPoint:
         """This experiment's point function for the sweep engine (a ConfigError naming the
         sweepable experiments if it has none)."""
         if self.point is None:

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import replace
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Optional
@@ -255,8 +255,9 @@ def _judge_ride_through(config: dict, fault: dict, metrics: dict, free: Optional
     counts = metrics["output_stage_counts"] or {}
     acted = max(counts.get("saturated", 0), counts.get("rate_limited", 0))
     budget = config["suite"]["limiter_budget"]
-    soft_start = math.ceil(float(np.max(metrics["torque_limits_nm"])) / config["output_stage"]["max_torque_rate_nm_per_s"]
-                           * metrics["control_rate_hz"]) if config["output_stage"]["soft_start"] else 0
+    stage = config["output_stage"]
+    soft_start = math.ceil(float(np.max(metrics["torque_limits_nm"])) / stage["max_torque_rate_nm_per_s"]
+                           * metrics["control_rate_hz"]) if stage["soft_start"] else 0
     if counts.get("ticks") and acted - min(acted, soft_start) > budget * counts["ticks"]:
         failures.append(f"the limiter acted on {100 * acted / counts['ticks']:.1f} % of the ticks")
     budget_j = config["suite"]["energy_budget_j"]
@@ -316,7 +317,8 @@ def report(name: str, grid: list, results: dict, interrupted: bool) -> str:
              "The figure-of-8 on the hardware plant with the output stage on; each fault is judged against the "
              "expectation its configuration states. RMSE: the end-effector's on the true state, 3-D. Acted: the "
              "ticks the saturation / rate limiter acted on.", "",
-             "| fault | law | rule | expected | RMSE [mm] | max rate [N m/s] | reason | acted (sat. / rate) | verdict |",
+             "| fault | law | rule | expected | RMSE [mm] | max rate [N m/s] | reason | acted (sat. / rate) "
+             "| verdict |",
              "|---|---|---|---|---|---|---|---|---|"]
     passed = total = 0
     for fault, law, rule in grid:

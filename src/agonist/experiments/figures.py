@@ -35,7 +35,8 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     files = []
     for task, frame in (("end_effector", config["end_effector"]["frame"]), ("elbow", config["elbow"]["frame"])):
         reference = plan.references[frame].positions[:ticks]
-        executed = trace[f"truth.{task}.position"] if f"truth.{task}.position" in trace else trace[f"task.{task}.position"]
+        truth = f"truth.{task}.position"
+        executed = trace[truth] if truth in trace else trace[f"task.{task}.position"]
         figure = plt.figure(figsize=(11, 6))
         for axis in range(3):
             ax = figure.add_subplot(3, 2, 2 * axis + 1)
@@ -234,7 +235,8 @@ def crank_figures(directory: Path, config: dict, results, representative: dict, 
     _save(figure, files[-1], dpi=110)
     plt.close(figure)
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, (constrained, metric, unit) in zip(axes, ((False, "radial_rmse_mm", "mm"), (True, "normal_force_rmse_n", "N"))):
+    panels = ((False, "radial_rmse_mm", "mm"), (True, "normal_force_rmse_n", "N"))
+    for ax, (constrained, metric, unit) in zip(axes, panels):
         subset = results[results["case.constrained"] == constrained]
         if subset.empty:
             continue

@@ -12,12 +12,12 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from agonist import models
-from agonist.outputs import write_text
 from agonist._core import ConfigError
 from agonist.experiments import paper000
 from agonist.experiments.config import packaged
 from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import LAW_KINDS, plant_from
+from agonist.outputs import write_text
 from agonist.robot import Robot
 from agonist.runs import write_run
 

@@ -13,15 +13,21 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
-from agonist.outputs import write_text
 from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
 from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
 from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.experiments.experiment import RunResult, register
-from agonist.experiments.plant_law import plant_from, papers_options, sampled_data_law, tables_as_run
-from agonist.planning import (LWR4_FIGURE_EIGHT_POSTURE, LWR4_FIGURE_EIGHT_ROTATION, FigureEight, Line,
-                              PosturalOptimizer, task_references)
+from agonist.experiments.plant_law import papers_options, plant_from, sampled_data_law, tables_as_run
+from agonist.outputs import write_text
+from agonist.planning import (
+    LWR4_FIGURE_EIGHT_POSTURE,
+    LWR4_FIGURE_EIGHT_ROTATION,
+    FigureEight,
+    Line,
+    PosturalOptimizer,
+    task_references,
+)
 from agonist.progress import TICKS, ProgressBar
 from agonist.robot import Robot
 from agonist.runs import write_run
@@ -297,7 +303,8 @@ def report(name: str, config: dict, results: dict) -> str:
             ("energy bounded (excess [J])", lambda m: f"{verdict(m, 'energy_bounded')} ({m['energy_excess_j']:.3g})"),
             ("stable", lambda m: verdict(m, "stable"))]
     if obstacle:
-        rows.append(("contact time [s] (max force [N])", lambda m: f"{m['contact_time_s']:.2f} ({m['max_contact_force_n']:.0f})"))
+        rows.append(("contact time [s] (max force [N])",
+                     lambda m: f"{m['contact_time_s']:.2f} ({m['max_contact_force_n']:.0f})"))
     for label, cell in rows:
         lines.append(f"| {label} | | " + " | ".join(cell(m) for m in results.values()) + " |")
     return "\n".join(lines) + "\n" + interruption_note(results)
@@ -315,8 +322,8 @@ def interruption_note(results: dict) -> str:
     """The report's line for an interrupted run (empty when every run finished)."""
     if not any(metrics.get("interrupted") for metrics in results.values()):
         return ""
-    return ("\n**Interrupted** (Ctrl-C): this report covers only what ran before the interrupt; its metrics "
-            "are partial and no check in it is a pass.\n")
+    return ("\n**Interrupted** (Ctrl-C): the runs whose checks read NO (interrupted) did not finish (or were "
+            "being written when the interrupt came); their metrics are partial and none of their checks is a pass.\n")
 
 
 #: The key of RunResult.metrics that marks a run interrupted before any result (or mid-way).

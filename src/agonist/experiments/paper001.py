@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
-from agonist.outputs import write_text
 from agonist._core import ConfigError, FractalImpedance, Sigmoid
 from agonist.control import ForceFeedback, JointTask, Superposition
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import LAW_KINDS
+from agonist.outputs import write_text
 from agonist.robot import Robot
 from agonist.runs import write_run
 from agonist.sim import JointSpringDamper, World, simulate
@@ -154,7 +154,8 @@ def measure(config: dict, case: Case, trace) -> dict:
         why = (f"while |x_d^h - x| <= |x_d| Alg. 2 resets x_d^h = x_d + T_d/K0 instead of exploring: the force "
                f"settles at K_env T_d / (K0 + K_env) = {settled:.3g} N m")
     elif crossings > 20:
-        why = f"limit cycle: the exploration step sigma T_d/K0 = {step:.3g} rad per tick overshoots ({crossings} crossings in 5 s)"
+        why = (f"limit cycle: the exploration step sigma T_d/K0 = {step:.3g} rad per tick overshoots "
+               f"({crossings} crossings in 5 s)")
     else:
         why = (f"slow search: steps of sigma T_d/K0 = {step:.3g} rad per tick, scaled by the relative error"
                if case.stiffness * config["fic"]["linear_limit"] <= max_force else
@@ -255,7 +256,8 @@ def report(results: list, switches: list, law_table: str = "") -> str:
                  "Paper 001's claims:", ""] + _claims(results) + [""]
     if switches:
         rows = [[m["rule"], f"{m['peak_error_rad']:g}", f"{m['force_before_switch_nm']:.2f}",
-                 f"{m['force_at_switch_nm']:.2f}", f"{m['max_force_jump_at_switch']:.2f}", f"{m['predicted_jump_nm']:.2f}",
+                 f"{m['force_at_switch_nm']:.2f}", f"{m['max_force_jump_at_switch']:.2f}",
+                 f"{m['predicted_jump_nm']:.2f}",
                  f"{m['stored_energy_j']:.4f}", f"{m['released_energy_j']:.4f}"] for m in switches]
         text += ["Switch from divergence to convergence (001 Fig. 3): the axis released at rest from x_max.", "",
                  _table(["rule", "x_max [rad]", "F before [N m]", "F at switch [N m]", "jump [N m]",

@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
-from agonist.outputs import write_json, write_text
 from agonist._core import ConfigError, FractalImpedance, LinearImpedance, Sigmoid
 from agonist.analysis import rmse
 from agonist.control import FrameTask, JointTask, NullspaceProjection, Superposition
@@ -19,6 +18,7 @@ from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.experiments.config import flatten
 from agonist.experiments.experiment import RunResult, SweepPoint, register
 from agonist.experiments.plant_law import LAW_KINDS
+from agonist.outputs import write_json, write_text
 from agonist.robot import Robot
 from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
 
@@ -187,7 +187,7 @@ def crank_report(results, statistics) -> str:
     """Mean RMSE per composition x nullspace x condition, constraint off (mm) and on (N), next to
     paper 002's claims, then the ANOVA tables."""
     lines = ["## crank (paper 002)", ""]
-    for constrained, metric, unit in ((False, "radial_rmse_mm", "mm"), (True, "normal_force_rmse_n", "N")):
+    for constrained, metric in ((False, "radial_rmse_mm"), (True, "normal_force_rmse_n")):
         subset = results[results["case.constrained"] == constrained]
         if subset.empty:
             continue

@@ -11,8 +11,9 @@ experiments (``case.nullspace``); ``SPECIFIC`` narrows those per packaged config
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional
+from typing import Any, Optional
 
 from agonist._core import ConfigError
 

@@ -15,7 +15,8 @@ telemetry (each task's target, pose, error, FIC phase and storage), when it has 
 from __future__ import annotations
 
 import math
-from typing import Callable, Optional, Sequence
+from collections.abc import Sequence
+from typing import Callable, Optional
 
 import mujoco
 import numpy as np
@@ -62,7 +63,7 @@ class _Recorder:
     def trace(self, completed: int, meta: dict, telemetry_layout: Optional[list] = None) -> Trace:
         columns = {name: values[:completed] for name, values in self.columns.items()}
         packed = columns.pop(_PACKED_TELEMETRY, None)
-        if packed is not None:
+        if packed is not None and telemetry_layout is not None:
             columns.update(split_telemetry(packed, telemetry_layout))
         return Trace(columns, meta)
 
@@ -136,17 +137,18 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     due = _due_events(events, rate, ticks)
     sensors = sensors if sensors is not None else SensorModel()
     sensors.reset()
-    pushes = PushSchedule(world.model, pushes)
+    push_schedule = PushSchedule(world.model, pushes)
     world.reset(initial_q, initial_dq)
     world.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     tick = None
     if before_tick is None and not world.environments and not world.has_force_sensor:
         tick = getattr(controller, "compiled_tick", lambda: None)()
     if tick is not None:
-        run = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every, sensors, pushes, due, targets)
+        run: _CompiledRun | _PythonRun = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every,
+                                                      sensors, push_schedule, due, targets)
     else:
         calls = targets + ([before_tick] if before_tick is not None else [])
-        run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, pushes, due, calls)
+        run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, push_schedule, due, calls)
     try:
         run.run(progress)
     except KeyboardInterrupt:
@@ -178,7 +180,7 @@ class _CompiledRun:
 
     def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, record_every: int,
                  sensors: SensorModel, pushes: PushSchedule, events: dict, targets: list):
-        from agonist import _sim
+        from agonist import _sim  # type: ignore[attr-defined]
 
         self.controller, self.completed, self.ticks, self.events = controller, 0, ticks, events
         self.layout = [tuple(slot) for slot in tick.telemetry_layout]
@@ -250,7 +252,7 @@ class _PythonRun:
             readings = sensors.read(data.qpos, data.qvel, force)
             for call in calls:
                 call(k, time)
-            extra = {"sequence": readings.sequence} if numbers_readings else {}
+            extra: dict = {"sequence": readings.sequence} if numbers_readings else {}
             if with_force:
                 extra["force"] = readings.force
             torque = controller.torque(readings.q, readings.dq, **extra)
