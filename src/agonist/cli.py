@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
+import time
 from pathlib import Path
 
 #: The modules the reproduction app imports beyond the library's (the ``experiments`` extra).
@@ -98,6 +99,8 @@ def _run_options(parser) -> None:
                         help="write into an output folder that holds another configuration's results")
     _overrides_option(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--docs", type=Path, metavar="DIR",
+                        help="also write the report and figures as the docs page DIR/NAME.md")
 
 
 def _overrides(args) -> dict:
@@ -175,6 +178,7 @@ def main(argv=None) -> int:
                            args.force)
         options = {"workers": getattr(args, "workers", 2), "backend": getattr(args, "backend", "local"),
                    "address": getattr(args, "address", None), "quick": getattr(args, "quick", False)}
+        started = time.monotonic()
         result = experiment.run(config, out, not args.no_progress, **options)
     except ValueError as error:  # ConfigError is a ValueError
         return _fail(error)
@@ -190,6 +194,12 @@ def main(argv=None) -> int:
     print(result.report)
     print(f"written to {out}/")
     interrupted = any(isinstance(m, dict) and m.get("interrupted") for m in result.metrics.values())
+    if args.docs is not None and not interrupted:
+        from agonist.experiments.docs_pages import command_line, write_page
+
+        page = write_page(experiment.name, result, args.docs, command_line(sys.argv[1:] if argv is None else argv),
+                          out, time.monotonic() - started, experiment.description)
+        print(f"docs page: {page}")
     return 130 if interrupted else 0
 
 

@@ -1,0 +1,95 @@
+"""The results pages of the documentation site are the run's own output (agonist.experiments.docs_pages)."""
+
+import json
+import re
+
+import pytest
+
+from agonist.cli import main
+from agonist.experiments.docs_pages import caption, command_line, figure_name, promote_headings, write_page
+from agonist.experiments.registry import RunResult
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """A short figure-of-8 run, one rule, written as a docs page by the command line."""
+    root = tmp_path_factory.mktemp("docs_page")
+    out, docs = root / "run", root / "docs"
+    argv = ["reproduce", "figure8", "--duration", "2", "--rule", "antagonist", "--out", str(out),
+            "--no-progress", "--docs", str(docs)]
+    assert main(argv) == 0
+    return out, docs
+
+
+def test_the_page_holds_the_runs_metrics(short_run):
+    out, docs = short_run
+    page = (docs / "figure8.md").read_text()
+    metrics = json.loads((out / "antagonist" / "summary.json").read_text())["metrics"]
+    for axis in "xyz":
+        assert f"| {metrics['ee_rmse_mm'][axis]:.2f} |" in page
+    assert f"{metrics['max_torque_rate_nm_per_s']:.0f}" in page
+    assert page.startswith("# figure8\n")
+    assert (out / "report.md").read_text().split("\n", 1)[1].strip() in page
+
+
+def test_the_page_names_the_command_without_docs_and_the_revision(short_run):
+    out, docs = short_run
+    page = (docs / "figure8.md").read_text()
+    command = re.search(r"`(agonist reproduce [^`]*)`", page).group(1)
+    assert "--docs" not in command and "--rule antagonist" in command and "--duration 2" in command
+    revision = json.loads((out / "antagonist" / "summary.json").read_text())["git_revision"]
+    assert f"revision `{revision}`" in page
+
+
+def test_the_page_shows_every_figure_the_run_drew(short_run):
+    out, docs = short_run
+    page = (docs / "figure8.md").read_text()
+    drawn = sorted(path.relative_to(out) for path in out.rglob("*.png"))
+    assert drawn
+    for path in drawn:
+        name = "-".join(path.parts)
+        assert (docs / "figure8" / name).read_bytes() == (out / path).read_bytes()
+        assert f"](figure8/{name})" in page
+
+
+def test_a_rewrite_removes_the_figures_of_the_previous_run(tmp_path):
+    (tmp_path / "docs" / "demo").mkdir(parents=True)
+    stale = tmp_path / "docs" / "demo" / "old.png"
+    stale.write_bytes(b"old")
+    figure = tmp_path / "out" / "a" / "new.png"
+    figure.parent.mkdir(parents=True)
+    figure.write_bytes(b"new")
+    result = RunResult({"a": {"value": 1}}, "## demo\n\n### part\n\n| value |\n|---|\n| 1 |\n", [figure])
+    page = write_page("demo", result, tmp_path / "docs", "agonist reproduce demo", tmp_path / "out",
+                      revision="abc", versions={})
+    assert not stale.exists()
+    assert (tmp_path / "docs" / "demo" / "a-new.png").read_bytes() == b"new"
+    text = page.read_text()
+    assert text.startswith("# demo\n") and "\n## part\n" in text and "| 1 |" in text
+
+
+def test_an_interrupted_run_is_refused(tmp_path):
+    result = RunResult({"a": {"interrupted": True}}, "## demo\n", [])
+    with pytest.raises(ValueError, match="interrupted"):
+        write_page("demo", result, tmp_path, "agonist reproduce demo", revision="abc", versions={})
+    assert not (tmp_path / "demo.md").exists()
+
+
+def test_command_line_drops_only_the_docs_option():
+    assert command_line(["reproduce", "line", "--docs", "d", "--rate", "333.3"]) == "agonist reproduce line --rate 333.3"
+    assert command_line(["reproduce", "line", "--docs=d"]) == "agonist reproduce line"
+
+
+def test_headings_move_up_one_level_outside_code():
+    title, body = promote_headings("## name\n\n### table\n\n```\n## kept\n```\n#### deeper\n")
+    assert title == "name"
+    assert body.splitlines() == ["## table", "", "```", "## kept", "```", "### deeper"]
+    assert promote_headings("no heading\n") == (None, "no heading")
+
+
+def test_figure_names_are_flat_and_captioned(tmp_path):
+    path = tmp_path / "original" / "end_effector.png"
+    assert figure_name(path, tmp_path) == "original-end_effector.png"
+    assert figure_name(path, tmp_path / "elsewhere") == "end_effector.png"
+    assert caption("original-end_effector.png") == "original: end effector"
+    assert caption("torques.png") == "torques"
