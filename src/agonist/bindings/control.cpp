@@ -169,7 +169,7 @@ void bind_control(nb::module_& m) {
              return t.target_rotation();
            })
       .def_prop_ro("target_velocity", [](const FrameTask& t) { return Vector6d(t.target_twist()); },
-                   "[v_d; w_d] [m/s; rad/s].")
+                   "[v_d; w_d] in [m/s; rad/s].")
       .def("measured_position", [](const FrameTask& t) { return Vector3d(t.position()); },
            "The controlled point's position at the last tick [m].")
       .def_prop_ro("frame_index", &FrameTask::frame);

@@ -23,7 +23,7 @@ void bind_pose(nb::module_& m) {
                          const Vector3d& position, const Matrix3d& rotation, nb::handle mode) {
           return pose_error(desired_position, desired_rotation, position, rotation, parse_orientation(mode));
         }, "desired_position"_a, "desired_rotation"_a, "position"_a, "rotation"_a,
-        "mode"_a = "rotation_vector", "[p_d - p; orientation_error(R_d, R)] [m; rad].");
+        "mode"_a = "rotation_vector", "[p_d - p; orientation_error(R_d, R)] in [m; rad].");
 }
 
 }  // namespace agonist::bindings

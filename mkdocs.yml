@@ -1,0 +1,119 @@
+site_name: agonist
+site_description: Passive, composable impedance control of torque-controlled robots, and the simulations that reproduce its papers
+repo_name: agonist
+docs_dir: docs
+site_dir: build/site
+use_directory_urls: false
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.indexes
+    - content.code.copy
+    - toc.follow
+  palette:
+    - scheme: default
+      primary: indigo
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [build/docs/python]
+          options:
+            docstring_style: sphinx
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_submodules: false
+            members_order: source
+            filters: ["!^_"]
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+            heading_level: 2
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Home: index.md
+  - User guide:
+      - First arm: guide/first-arm.md
+      - Choosing gains: guide/gains.md
+      - FIC vs linear impedance: guide/fic-vs-linear.md
+      - Superposition vs projection: guide/composition.md
+      - Force feedback: guide/force-feedback.md
+      - Simulation and faults: guide/simulation.md
+      - On a real robot's loop: guide/real-robot.md
+      - The reproduction app: guide/reproduce.md
+      - Benchmarks: guide/benchmarks.md
+  - Theory: theory.md
+  - Results:
+      - Overview: results.md
+      - The fault suite: faults.md
+      - "Paper 000: figure-of-8 and line":
+          - figure8: results/figure8.md
+          - figure8-obstacle: results/figure8-obstacle.md
+          - line: results/line.md
+          - line-pushes: results/line-pushes.md
+          - figure8-hardware: results/figure8-hardware.md
+      - "Paper 001: rotary bench":
+          - rotary: results/rotary.md
+          - rotary-welded: results/rotary-welded.md
+          - rotary-contact: results/rotary-contact.md
+          - rotary-switch: results/rotary-switch.md
+          - rotary-case: results/rotary-case.md
+      - "Paper 002: crank and planar arm":
+          - crank: results/crank.md
+          - planar: results/planar.md
+      - "Beyond the papers":
+          - faults: results/faults.md
+  - API reference:
+      - "Python: core (compiled)": api/python/core.md
+      - "Python: model and control": api/python/control.md
+      - "Python: planning": api/python/planning.md
+      - "Python: simulation": api/python/sim.md
+      - "Python: the reproduction app": api/python/app.md
+      - "C++":
+          - api/cpp/index.md
+          - "agonist.hpp": api/cpp/agonist.md
+          - "profile.hpp": api/cpp/profile.md
+          - "fic.hpp": api/cpp/fic.md
+          - "impedance.hpp": api/cpp/impedance.md
+          - "pose.hpp": api/cpp/pose.md
+          - "composition.hpp": api/cpp/composition.md
+          - "haptic.hpp": api/cpp/haptic.md
+          - "sampled_data.hpp": api/cpp/sampled_data.md
+          - "output_stage.hpp": api/cpp/output_stage.md
+          - "fault.hpp": api/cpp/fault.md
+          - "errors.hpp": api/cpp/errors.md
+          - "version.hpp": api/cpp/version.md
+          - "model/robot_model.hpp": api/cpp/model/robot_model.md
+          - "model/tasks.hpp": api/cpp/model/tasks.md
+          - "model/compositions.hpp": api/cpp/model/compositions.md
+          - "model/controller.hpp": api/cpp/model/controller.md
+          - "model/joint_limit_barrier.hpp": api/cpp/model/joint_limit_barrier.md
+          - "model/posture.hpp": api/cpp/model/posture.md
