@@ -4,6 +4,7 @@ import json
 import re
 
 import pytest
+from PIL import Image
 
 from agonist.cli import main
 from agonist.experiments.docs_pages import caption, command_line, figure_name, promote_headings, write_page
@@ -48,7 +49,8 @@ def test_the_page_shows_every_figure_the_run_drew(short_run):
     assert drawn
     for path in drawn:
         name = "-".join(path.parts)
-        assert (docs / "figure8" / name).read_bytes() == (out / path).read_bytes()
+        with Image.open(docs / "figure8" / name) as copied, Image.open(out / path) as drawn_image:
+            assert copied.format == "PNG" and copied.size == drawn_image.size
         assert f"](figure8/{name})" in page
 
 
@@ -58,12 +60,13 @@ def test_a_rewrite_removes_the_figures_of_the_previous_run(tmp_path):
     stale.write_bytes(b"old")
     figure = tmp_path / "out" / "a" / "new.png"
     figure.parent.mkdir(parents=True)
-    figure.write_bytes(b"new")
+    Image.new("RGB", (4, 3), (10, 200, 30)).save(figure)
     result = RunResult({"a": {"value": 1}}, "## demo\n\n### part\n\n| value |\n|---|\n| 1 |\n", [figure])
     page = write_page("demo", result, tmp_path / "docs", "agonist reproduce demo", tmp_path / "out",
                       revision="abc", versions={})
     assert not stale.exists()
-    assert (tmp_path / "docs" / "demo" / "a-new.png").read_bytes() == b"new"
+    with Image.open(tmp_path / "docs" / "demo" / "a-new.png") as copied:
+        assert copied.size == (4, 3) and copied.convert("RGB").getpixel((1, 1)) == (10, 200, 30)
     text = page.read_text()
     assert text.startswith("# demo\n") and "\n## part\n" in text and "| 1 |" in text
 

@@ -3,8 +3,8 @@
 ``agonist reproduce NAME --docs DIR`` (or ``agonist run FILE --docs DIR``) writes ``DIR/NAME.md``:
 the report the run printed, as Markdown, under a header that names the command, the revision and
 the versions that produced it and how long it took, followed by every figure the run drew, copied
-into ``DIR/NAME/``. Because the page is the run's own output, its numbers cannot drift from the
-code: rerunning the command rewrites the page.
+into ``DIR/NAME/`` (as 256-colour PNGs, to keep the repository small). Because the page is the
+run's own output, its numbers cannot drift from the code: rerunning the command rewrites the page.
 """
 
 from __future__ import annotations
@@ -84,6 +84,18 @@ def caption(name: str) -> str:
     return ": ".join([", ".join(words[:-1]), words[-1]]) if len(words) > 1 else words[0]
 
 
+def copy_figure(source: Path, target: Path) -> None:
+    """Copies a figure for the site as a 256-colour PNG (a third of the size of matplotlib's
+    RGBA output, the same pixels to the eye), or byte for byte where Pillow is missing."""
+    try:
+        from PIL import Image
+    except ImportError:
+        shutil.copyfile(source, target)
+        return
+    with Image.open(source) as image:
+        image.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(target, "PNG", optimize=True)
+
+
 def write_page(name: str, result: RunResult, docs_dir, command: str, out_dir=None,
                elapsed_s: Optional[float] = None, description: str = "", revision: Optional[str] = None,
                versions: Optional[dict] = None) -> Path:
@@ -115,7 +127,7 @@ def write_page(name: str, result: RunResult, docs_dir, command: str, out_dir=Non
     names = []
     for path in drawn:
         target = figure_name(path, out_dir)
-        shutil.copyfile(path, figure_dir / target)
+        copy_figure(path, figure_dir / target)
         names.append(target)
     title, body = promote_headings(result.report)
     took = f" in {elapsed_s:.0f} s" if elapsed_s is not None else ""
