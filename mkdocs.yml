@@ -40,7 +40,10 @@ plugins:
         python:
           paths: [build/docs/python]
           options:
-            docstring_style: sphinx
+            docstring_style: google
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
             show_source: false
             show_root_heading: true
             show_root_full_path: true
