@@ -72,6 +72,7 @@ nav:
       - Simulation and faults: guide/simulation.md
       - On a real robot's loop: guide/real-robot.md
       - The reproduction app: guide/reproduce.md
+      - The parts: guide/parts.md
       - Benchmarks: guide/benchmarks.md
   - Theory: theory.md
   - Results:

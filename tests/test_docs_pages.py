@@ -79,7 +79,8 @@ def test_an_interrupted_run_is_refused(tmp_path):
 
 
 def test_command_line_drops_only_the_docs_option():
-    assert command_line(["reproduce", "line", "--docs", "d", "--rate", "333.3"]) == "agonist reproduce line --rate 333.3"
+    argv = ["reproduce", "line", "--docs", "d", "--rate", "333.3"]
+    assert command_line(argv) == "agonist reproduce line --rate 333.3"
     assert command_line(["reproduce", "line", "--docs=d"]) == "agonist reproduce line"
 
 
