@@ -8,7 +8,7 @@ from PIL import Image
 
 from agonist.cli import main
 from agonist.experiments.docs_pages import caption, command_line, figure_name, promote_headings, write_page
-from agonist.experiments.registry import RunResult
+from agonist.experiments.experiment import RunResult
 
 
 @pytest.fixture(scope="module")

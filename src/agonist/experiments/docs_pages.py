@@ -14,7 +14,7 @@ import shutil
 from pathlib import Path
 from typing import Iterable, Optional
 
-from agonist.experiments.registry import RunResult
+from agonist.experiments.experiment import RunResult
 from agonist.outputs import write_text
 
 #: The figures a page shows: the PNG files among a run's written files.
@@ -112,7 +112,7 @@ def write_page(name: str, result: RunResult, docs_dir, command: str, out_dir=Non
     if interrupted(result):
         raise ValueError(f"{name}: the run was interrupted; a results page needs a finished run")
     if revision is None or versions is None:
-        from agonist.sim.trace import git_revision, versions as current_versions
+        from agonist.runs import git_revision, versions as current_versions
 
         revision = git_revision() if revision is None else revision
         versions = current_versions() if versions is None else versions
