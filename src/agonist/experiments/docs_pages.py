@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import re
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable, Optional
+from typing import Optional
 
 from agonist.experiments.experiment import RunResult
 from agonist.outputs import write_text
@@ -112,7 +113,8 @@ def write_page(name: str, result: RunResult, docs_dir, command: str, out_dir=Non
     if interrupted(result):
         raise ValueError(f"{name}: the run was interrupted; a results page needs a finished run")
     if revision is None or versions is None:
-        from agonist.runs import git_revision, versions as current_versions
+        from agonist.runs import git_revision
+        from agonist.runs import versions as current_versions
 
         revision = git_revision() if revision is None else revision
         versions = current_versions() if versions is None else versions
