@@ -114,6 +114,7 @@ nav:
           - "output_stage.hpp": api/cpp/output_stage.md
           - "fault.hpp": api/cpp/fault.md
           - "errors.hpp": api/cpp/errors.md
+          - "validation.hpp": api/cpp/validation.md
           - "version.hpp": api/cpp/version.md
           - "model/robot_model.hpp": api/cpp/model/robot_model.md
           - "model/tasks.hpp": api/cpp/model/tasks.md
