@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Runs every test. One wheel is built, once: its CMake tree (build/tree) also builds the C++
 # GoogleTest suite, the examples and the benchmark. The wheel is installed here with the app and
-# the test tools; then ctest, the examples (C++ and Python print the same results), the C++
-# package built against from outside the tree, the library alone in a fresh virtual environment,
-# and pytest. Each step is a function below, run in the order of STEPS at the end: a new step is
+# the test tools and the linters; then ruff and mypy, ctest, the examples ladder (C++ and Python
+# print the same results), the C++ package built against from outside the tree, the library
+# alone in a fresh virtual environment, the documentation site (strict), and pytest with coverage. Each step is a function below, run in the order of STEPS at the end: a new step is
 # a new function and a new entry there.
 # Usage, from anywhere: bash scripts/test.sh
 set -euo pipefail
@@ -77,12 +77,18 @@ lint() {
   "$PYTHON" -m mypy
 }
 
+docs() {
+  echo "== the documentation site: stubs, Doxygen, mkdocs build --strict (scripts/docs.sh)"
+  "${PIP[@]}" install --quiet -r docs/requirements.txt
+  PYTHON=$PYTHON bash scripts/docs.sh
+}
+
 python_tests() {
   echo "== Python tests (pytest), with the coverage of the installed package"
   "$PYTHON" -m pytest -q tests --cov=agonist --cov-report=term:skip-covered
 }
 
-STEPS=(build_requirements build_wheel install_wheel lint cpp_tests examples cpp_package library_only python_tests)
+STEPS=(build_requirements build_wheel install_wheel lint cpp_tests examples cpp_package library_only docs python_tests)
 for step in "${STEPS[@]}"; do
   "$step"
 done
