@@ -13,7 +13,7 @@
       README): maximum joint torques A1..A7 = 320, 320, 176, 176, 110, 40, 40 N m; joint ranges
       +-170, +-120, +-170, +-120, +-170, +-120, +-175 deg (= the ranges of [M]); flange 126 mm
       beyond the A6 axis. The actuator ctrlrange below is [K].
-  [S] agonist SPEC section 7.3: paper 002's Table III joint damping with damping ratios of
+  [S] paper 002 (Hermus et al.), Table III: its joint damping with damping ratios of
       0.32-0.42 implies about 0.01-0.02 kg m^2 at joint 7 (reflected rotor inertia).
 
   Armature (reflected rotor inertia) - a documented ESTIMATE, not a measured value

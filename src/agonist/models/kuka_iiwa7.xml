@@ -1,6 +1,6 @@
 <!--
   KUKA LBR iiwa 7 R800 - agonist's own MJCF model (no meshes), written by hand for this project.
-  The robot of paper 002 (Hermus et al.), SPEC section 7.3.
+  The robot of paper 002 (Hermus et al.): its crank-turning study.
 
   Sources of every number
   ~~~~~~~~~~~~~~~~~~~~~~~
@@ -17,7 +17,7 @@
       rotations), so the inertial data of [D] is used in its own frames without conversion.
       Drake places A2 and A6 at 340.5 mm and 1139.5 mm; this model follows the datasheet [K]
       (340 mm and 1140 mm), a 0.5 mm difference.
-  [S] agonist SPEC section 7.3: Table III joint damping with damping ratios 0.32-0.42 implies
+  [S] paper 002 (Hermus et al.), Table III: its joint damping with damping ratios 0.32-0.42 implies
       about 0.01-0.02 kg m^2 at joint 7.
 
   Armature (reflected rotor inertia) - a documented ESTIMATE, not a measured value

@@ -1,6 +1,6 @@
 <!--
   KUKA LWR 4+ - agonist's own MJCF model (no meshes), written by hand for this project.
-  The robot of paper 000 (Tiseo et al.), SPEC section 7.1.
+  The robot of paper 000 (Tiseo et al.): its figure-of-8, line, obstacle and push experiments.
 
   Sources of every number
   ~~~~~~~~~~~~~~~~~~~~~~~
@@ -32,8 +32,8 @@
       Values are rounded to 6 significant digits; products of inertia below 1e-6 kg m^2 and
       centre-of-mass components below 1e-6 m are dropped. Arm mass (links 1-7) 12.4 kg, with
       the base 13.6 kg; KUKA gives about 16 kg for the LWR 4+ with its base.
-  [S] agonist SPEC section 7.3 (reflected rotor inertia of about 0.01-0.02 kg m^2 at the last
-      joint of a KUKA lightweight arm).
+  [S] paper 002 (Hermus et al.), Table III: its joint damping at damping ratios 0.32-0.42 implies a
+      reflected rotor inertia of about 0.01-0.02 kg m^2 at the last joint of a KUKA lightweight arm.
 
   Armature (reflected rotor inertia) - a documented ESTIMATE, not a measured value
   ~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
