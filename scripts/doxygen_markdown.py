@@ -148,8 +148,7 @@ def class_markdown(xml_dir: Path, refid: str, level: int = 2) -> list:
     if text:
         lines += [text, ""]
     for kind, title in CLASS_SECTIONS:
-        members = [m for section in compound.findall("sectiondef") if section.get("kind") == kind
-                   for m in section.findall("memberdef")]
+        members = members_of(compound, kind)
         if members:
             lines += [f"**{title}**", ""]
             for member in members:
@@ -158,6 +157,12 @@ def class_markdown(xml_dir: Path, refid: str, level: int = 2) -> list:
         if inner.get("prot") == "public":
             lines += class_markdown(xml_dir, inner.get("refid"), min(level + 1, 6))
     return lines
+
+
+def members_of(compound, kind: str) -> list:
+    """The member definitions of one section kind (e.g. ``public-func``) of a compound."""
+    return [member for section in compound.findall("sectiondef") if section.get("kind") == kind
+            for member in section.findall("memberdef")]
 
 
 def purpose(header: Path) -> str:
@@ -181,8 +186,7 @@ def header_page(xml_dir: Path, compound, include_root: Path) -> tuple:
         lines += [escape(text[0].upper() + text[1:]) + ("" if text.endswith(".") else "."), ""]
     lines += ["```cpp", f"#include <{relative}>", "```", ""]
     for kind, title in FILE_SECTIONS:
-        members = [m for section in compound.findall("sectiondef") if section.get("kind") == kind
-                   for m in section.findall("memberdef")]
+        members = members_of(compound, kind)
         if members:
             lines += [f"## {title}", ""]
             for member in members:
