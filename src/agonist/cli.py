@@ -193,14 +193,13 @@ def main(argv=None) -> int:
         return 130
     print(result.report)
     print(f"written to {out}/")
-    interrupted = any(isinstance(m, dict) and m.get("interrupted") for m in result.metrics.values())
-    if args.docs is not None and not interrupted:
+    if args.docs is not None and not result.interrupted:
         from agonist.experiments.docs_pages import command_line, write_page
 
         page = write_page(experiment.name, result, args.docs, command_line(sys.argv[1:] if argv is None else argv),
                           out, time.monotonic() - started, experiment.description)
         print(f"docs page: {page}")
-    return 130 if interrupted else 0
+    return 130 if result.interrupted else 0
 
 
 if __name__ == "__main__":

@@ -22,11 +22,6 @@ from agonist.outputs import write_text
 FIGURE_SUFFIX = ".png"
 
 
-def interrupted(result: RunResult) -> bool:
-    """True when any run of ``result`` was cut short (Ctrl-C): such a report is partial."""
-    return any(isinstance(m, dict) and m.get("interrupted") for m in result.metrics.values())
-
-
 def command_line(argv: Iterable) -> str:
     """The ``agonist`` command line of ``argv`` without its ``--docs DIR`` (or ``--docs=DIR``):
     the command that reproduces the run, as a page shows it."""
@@ -110,7 +105,7 @@ def write_page(name: str, result: RunResult, docs_dir, command: str, out_dir=Non
     installed package's git revision and the versions of what ran. An interrupted run is
     refused (ValueError): its report is partial.
     """
-    if interrupted(result):
+    if result.interrupted:
         raise ValueError(f"{name}: the run was interrupted; a results page needs a finished run")
     if revision is None or versions is None:
         from agonist.runs import git_revision

@@ -21,6 +21,11 @@ class RunResult:
     report: str
     files: list = field(default_factory=list)
 
+    @property
+    def interrupted(self) -> bool:
+        """True when any run of it was cut short (Ctrl-C): its report is partial."""
+        return any(isinstance(m, dict) and m.get("interrupted") for m in self.metrics.values())
+
 
 @dataclass(frozen=True)
 class Experiment:
