@@ -7,17 +7,30 @@ after the joints (ctrlrange = the arm's joint torque limits in N m) and the site
 (origin of link 4) and ``flange`` (tool flange of link 7). Pinocchio's
 ``buildModelFromMJCF`` turns the bodies and sites into frames of the same names.
 
+Other arms are named by :data:`ARMS`, a map from a short name to a URDF of the
+``example-robot-data`` wheel (``pip install 'agonist[robots]'``); :func:`resolve` turns a
+packaged name, a short name or a file path into a file.
+
 This module imports nothing from the rest of the package.
 """
 
 from pathlib import Path
 
-__all__ = ["names", "path"]
+__all__ = ["ARMS", "names", "path", "resolve"]
 
 _DIRECTORY = Path(__file__).resolve().parent
 _NAMES = ("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")
 #: The benches of papers 001 and 002 (not arms: no elbow or flange sites, unlimited motors).
 _BENCHES = ("rotary_bench", "planar_3link")
+#: Arms by short name: (distribution, file inside its ``cmeel.prefix/share``). Nothing else about
+#: them lives here: frames, gains, postures and paths come from the file and the design.
+ARMS = {
+    "panda": ("example-robot-data", "example-robot-data/robots/panda_description/urdf/panda.urdf"),
+    "ur3": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur3_robot.urdf"),
+    "ur5": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"),
+    "ur10": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur10_robot.urdf"),
+    "xarm7": ("example-robot-data", "example-robot-data/robots/xarm_description/urdf/xarm7.urdf"),
+}
 
 
 def names() -> list[str]:
@@ -40,3 +53,31 @@ def path(name: str) -> str:
             f"unknown model {name!r}; available models: {', '.join(_NAMES + _BENCHES)}"
         )
     return str(_DIRECTORY / f"{name}.xml")
+
+
+def resolve(name_or_path: str) -> str:
+    """Return the model file of a packaged model, a short arm name (:data:`ARMS`) or a path.
+
+    Raises:
+        ValueError: an unknown name (the message lists the known ones), or an arm whose package is
+            not installed (the message says how to install it).
+    """
+    if name_or_path in _NAMES + _BENCHES:
+        return path(name_or_path)
+    if name_or_path in ARMS:
+        from importlib.metadata import PackageNotFoundError, distribution
+
+        package, inside = ARMS[name_or_path]
+        try:
+            found = Path(distribution(package).locate_file(f"cmeel.prefix/share/{inside}"))
+        except PackageNotFoundError:
+            raise ValueError(f"the arm {name_or_path!r} comes from the {package} wheel, which is not installed: "
+                             f"pip install 'agonist[robots]'") from None
+        if not found.is_file():
+            raise ValueError(f"the arm {name_or_path!r}: {found} is missing from the installed {package}")
+        return str(found)
+    candidate = Path(name_or_path).expanduser()
+    if candidate.suffix.lower() in (".urdf", ".xml") and candidate.is_file():
+        return str(candidate.resolve())
+    raise ValueError(f"unknown robot {name_or_path!r}: give a packaged model ({', '.join(_NAMES)}), an arm "
+                     f"({', '.join(ARMS)}) or the path of a .urdf or MJCF .xml file")

@@ -1,9 +1,9 @@
-"""The simulated world: one of the project's MJCF models in MuJoCo (the truth), with unsensed
+"""The simulated world: an arm's MJCF or URDF model in MuJoCo (the truth), with unsensed
 obstacles and environment forces (springs, the crank constraint) added by configuration.
 
 The controller never reads this module's state: the loop (``agonist.sim.loop``) hands it sensor
-readings only. Torques are applied through the model's motor actuators, whose ``ctrlrange``
-clamps them to the arm's limits.
+readings only. Torques are applied through the model's motor actuators (added on every joint of a model that has none), whose
+``ctrlrange`` clamps them to the arm's limits.
 """
 
 from __future__ import annotations
@@ -204,6 +204,35 @@ def _compensate_gravity(spec: mujoco.MjSpec) -> None:
             joint.actfrcrange = list(limits[joint.name])
 
 
+def _add_motors(spec: mujoco.MjSpec, path: Path, torque_limits) -> None:
+    """A torque motor on every hinge and slide joint of a model that has no actuators (a URDF, or
+    an MJCF written without them), its ctrlrange +-|tau|_max [N m]: the given limit (one per
+    joint, in the model's order), else the joint's actuator force range (MuJoCo reads a URDF's
+    ``effort`` into it). A joint with neither is an error that names it."""
+    joints = [joint for joint in spec.joints
+              if joint.type in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)]
+    given = None
+    if torque_limits is not None:
+        given = vector("World", "torque_limits", torque_limits, len(joints), "N m", require_finite=False)
+    for index, joint in enumerate(joints):
+        limit = given[index] if given is not None else min(abs(float(v)) for v in joint.actfrcrange)
+        if not (np.isfinite(limit) and limit > 0):
+            raise ConfigError(f"World: joint '{joint.name}' of '{path}' has no torque limit (no actuator and no "
+                              f"effort / actuatorfrcrange); give torque_limits=[...] [N m], one per joint")
+        motor = spec.add_actuator(name=f"{joint.name}_motor", target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        motor.ctrlrange = [-limit, limit]
+
+
+def _no_self_collision(spec: mujoco.MjSpec) -> None:
+    """The imported arm's geoms collide with the world's obstacles but not with each other (an
+    arm description's collision meshes often overlap at the joints): contype 2, conaffinity 1
+    against the obstacles' 1 and 1."""
+    for geom in spec.geoms:
+        if geom.contype or geom.conaffinity:
+            geom.contype, geom.conaffinity = 2, 1
+
+
 def named_id(model: mujoco.MjModel, kind, name: str, what: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
@@ -228,15 +257,31 @@ class World:
             controller sends is then the torque beyond gravity. Model error never touches it: it
             is the simulated arm's own g.
         friction: joint friction (viscous [N m s/rad], Coulomb [N m]) added to every joint.
+        torque_limits: for a model with no actuators (a URDF): |tau| limits [N m] of the torque
+            motors the world adds on every joint; default each joint's effort limit.
+
+    A URDF (best prepared by :func:`agonist.describe_arm`, which locks the fingers and keeps the
+    fixed links) gets a torque motor per joint and no self-collision.
     """
 
     def __init__(self, model_path: Union[str, Path], obstacles: Sequence[Obstacle] = (),
                  environments: Sequence[Environment] = (), timestep: Optional[float] = None,
-                 robot_gravity_compensation: bool = False, friction: Sequence[float] = (0.0, 0.0)):
+                 robot_gravity_compensation: bool = False, friction: Sequence[float] = (0.0, 0.0),
+                 torque_limits: Optional[ArrayLike] = None):
         path = Path(model_path)
         if not path.is_file():
             raise ConfigError(f"World: model file '{path}' does not exist")
-        spec = mujoco.MjSpec.from_file(str(path))
+        try:
+            spec = mujoco.MjSpec.from_file(str(path))
+        except ValueError as error:
+            raise ConfigError(f"World: cannot read '{path}': {error}") from error
+        if not spec.actuators:
+            _add_motors(spec, path, torque_limits)
+        elif torque_limits is not None:
+            raise ConfigError(f"World: torque_limits is for a model without actuators; '{path}' has "
+                              f"{len(spec.actuators)}, whose ctrlrange are the limits")
+        if path.suffix.lower() == ".urdf":
+            _no_self_collision(spec)
         names = [obstacle.name for obstacle in obstacles]
         if len(set(names)) != len(names):
             raise ConfigError(f"World: obstacle names must be unique, got {names}")
