@@ -91,6 +91,14 @@ def _shortcuts(parser) -> None:
     parser.add_argument("--duration", type=float, metavar="S", help="stop after S > 0 seconds of simulated time")
     parser.add_argument("--seed", type=int, metavar="N", help="seed of noise and pushes")
     parser.add_argument("--trials", type=int, metavar="N", help="seeded trials per cell (crank)")
+    arm = parser.add_argument_group("your own arm (figure8, line, figure8-hardware, faults)")
+    arm.add_argument("--robot", metavar="NAME|PATH",
+                     help="kuka_lwr4 (default), kuka_iiwa7, kuka_iiwa14, panda, ur3, ur5, ur10, xarm7, or a .urdf or "
+                          "MJCF file; its frames default to auto")
+    arm.add_argument("--end-effector", metavar="FRAME", help='the end-effector frame ("auto": the tip of the arm)')
+    arm.add_argument("--elbow", metavar="FRAME", help='the elbow frame; "none" for no elbow task, "auto" to find it')
+    arm.add_argument("--gains", choices=["table", "auto"],
+                     help="table: the configuration's profiles (Table 1's); auto: designed for the arm and the rate")
 
 
 def _run_options(parser) -> None:
@@ -113,10 +121,14 @@ def _overrides(args) -> dict:
         key, value = item.split("=", 1)
         overrides[key.strip()] = parse_value(value.strip())
     for option, key in (("rule", "run.rules"), ("rate", "run.rate_hz"), ("duration", "run.duration_s"),
-                        ("seed", "run.seed"), ("trials", "sweep.trials")):
+                        ("seed", "run.seed"), ("trials", "sweep.trials"), ("robot", "run.robot"),
+                        ("end_effector", "end_effector.frame"), ("elbow", "elbow.frame"), ("gains", "gains.design")):
         value = getattr(args, option, None)
         if value is not None:
             overrides[key] = [value] if option == "rule" else value
+    if getattr(args, "robot", None) is not None:  # another arm's frames are not the LWR's: find them unless given
+        overrides.setdefault("end_effector.frame", "auto")
+        overrides.setdefault("elbow.frame", "auto")
     return overrides
 
 

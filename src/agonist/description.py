@@ -338,7 +338,8 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
     links = [link.get("name") for link in root.findall("link")]
     for name, frame in (("end_effector", end_effector), ("elbow", elbow)):
         if frame not in (None, "auto") and frame not in links:
-            raise ConfigError(f"describe_arm: {name} = '{frame}' is not a link of '{source}'; links: {', '.join(links)}")
+            raise ConfigError(f"describe_arm: {name} = '{frame}' is not a link of '{source}'; links: "
+                              f"{', '.join(links)}")
     end_effector = end_effector or default_end_effector(by_child, links)
     chain = _chain(by_child, end_effector)
     elbow = default_elbow(chain) if elbow == "auto" else elbow
@@ -390,7 +391,7 @@ def _describe_mjcf(source: Path, end_effector: Optional[str], elbow: Optional[st
     frames = set(robot.frame_names)
     end_effector = end_effector or ("flange" if "flange" in frames else robot.frame_names[-1])
     elbow = ("elbow" if "elbow" in frames and robot.nv > 6 else None) if elbow == "auto" else elbow
-    for name, frame in (("end_effector", end_effector), ("elbow", elbow)):
+    for frame in (end_effector, elbow):
         if frame is not None:
             robot.frame_id(frame)
     return ArmDescription(source, source, tuple(robot.joint_names), {}, limits, end_effector, elbow, ())

@@ -26,13 +26,11 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from agonist import models
 from agonist._core import ConfigError, Sigmoid
 from agonist.control import Controller, OutputStage
 from agonist.experiments import paper000
 from agonist.experiments.experiment import RunResult, merge_overrides, register
 from agonist.outputs import write_text
-from agonist.robot import Robot
 from agonist.runs import write_run
 from agonist.sim import Trace
 
@@ -158,8 +156,7 @@ def run_case(name: str, config: dict, fault: dict, law: str, rule: str, out_dir:
     ``build(config, setup)`` may replace the controller's tree (a test's broken law). Returns
     (fault name, law, rule, metrics)."""
     variant = case_config(config, fault, law, rule)
-    robot = Robot.from_mjcf(models.path(variant["run"]["robot"]))
-    plan_ = paper000.plan(variant, robot)
+    variant, plan_ = paper000.plan_arm(variant)
     setup = paper000.prepare_rule(variant, plan_, rule)
     if build is not None:
         setup.controller = build(variant, setup)

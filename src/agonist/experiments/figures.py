@@ -33,7 +33,8 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     ticks = len(trace)
     time = trace["time"]
     files = []
-    for task, frame in (("end_effector", config["end_effector"]["frame"]), ("elbow", config["elbow"]["frame"])):
+    tasks = [("end_effector", config["end_effector"]["frame"]), ("elbow", config["elbow"]["frame"])]
+    for task, frame in [(task, frame) for task, frame in tasks if frame in plan.references]:
         reference = plan.references[frame].positions[:ticks]
         truth = f"truth.{task}.position"
         executed = trace[truth] if truth in trace else trace[f"task.{task}.position"]
@@ -64,7 +65,7 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     torque = trace["torque_applied"]
     for joint in range(torque.shape[1]):
         ax.plot(time, torque[:, joint], lw=0.8, label=f"joint {joint + 1}")
-    ax.set_xlabel("t [s]"), ax.set_ylabel("applied torque [N m]"), ax.legend(ncol=7, fontsize=7)
+    ax.set_xlabel("t [s]"), ax.set_ylabel("applied torque [N m]"), ax.legend(ncol=torque.shape[1], fontsize=7)
     ax.set_title("joint torques, clamped to the arm's limits by the actuators")
     figure.tight_layout()
     files.append(directory / "torques.png")

@@ -11,14 +11,12 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
 
-from agonist import models
 from agonist._core import ConfigError
 from agonist.experiments import paper000
 from agonist.experiments.config import packaged
 from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import LAW_KINDS, plant_from
 from agonist.outputs import write_text
-from agonist.robot import Robot
 from agonist.runs import write_run
 
 #: What a real arm's torque interface asks (libfranka refuses more than 1000 N m/s).
@@ -90,12 +88,11 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     if workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}")
     grid = cases(config)
-    robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
-    plan_ = paper000.plan(config, robot)
+    config, plan_ = paper000.plan_arm(config)
     if progress and "sampled-data" in config["grid"]["laws"]:
         first = (config["run"]["rules"][0], "sampled-data", True, False, config["grid"]["a_max"][0])
         sized = case_config(config, first)
-        print(paper000.size_law(sized, robot, plan_).table(), flush=True)
+        print(paper000.size_law(sized, plan_).table(), flush=True)
     results, law_tables, files = {}, {}, []
     interrupted = False
     context = get_context("spawn")
@@ -146,7 +143,7 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
     plant = plant_from(config["plant"])
     rate, timestep = plant.timing(config["run"]["rate_hz"])
     paper = paper000.PAPER_RMSE_MM["free"]
-    lines = [f"## {name}", "",
+    lines = [f"## {name}", "", *(paper000.arm_lines(config, next(iter(results.values()))) if results else []),
              f"Plant: {plant.preset} preset, control at {rate:.6g} Hz (period {1e3 / rate:.6g} ms), physics "
              f"{timestep * 1e3:g} ms, delay {plant.delay_ticks} tick(s), noise {plant.position_noise:g} rad / "
              f"{plant.velocity_noise:g} rad/s, torque saturation at the actuators; model-free controller. Torque rates "

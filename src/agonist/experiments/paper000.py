@@ -1,8 +1,11 @@
-"""Paper 000 in simulation: the LWR 4+ tracking a figure-of-8 or a straight line with an
-end-effector 6-D FIC and an elbow 3-D FIC superimposed, model-free, free, against an unsensed
+"""Paper 000 in simulation: an arm (the LWR 4+ of the paper, or any arm from a URDF or MJCF)
+tracking a figure-of-8 or a straight line with an end-effector 6-D FIC and an elbow 3-D FIC
+superimposed (no elbow task on an arm without a nullspace), model-free, free, against an unsensed
 obstacle, or pushed at the elbow, on the plant and with the law of the ``[plant]`` and ``[law]``
-tables. One runner serves every configuration; each run is made once per convergence rule so that
-the two can be compared. Tracking metrics read the simulator's true state."""
+tables. On another arm the path is placed from the arm's own reach and a found nominal posture,
+and the gains may be designed for it (``gains.design = "auto"``). One runner serves every
+configuration; each run is made once per convergence rule so that the two can be compared.
+Tracking metrics read the simulator's true state."""
 
 from __future__ import annotations
 
@@ -17,6 +20,8 @@ from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_er
 from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
 from agonist.control.sampled_data import apply_sampled_data_law
+from agonist.description import ArmDescription, describe_arm
+from agonist.errors import UnreachableTargetError
 from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import papers_options, plant_from, sampled_data_law, tables_as_run
 from agonist.outputs import write_text
@@ -28,6 +33,7 @@ from agonist.planning import (
     PosturalOptimizer,
     task_references,
 )
+from agonist.planning.placement import find_nominal_postures, place
 from agonist.progress import TICKS, ProgressBar
 from agonist.robot import Robot
 from agonist.runs import write_run
@@ -47,6 +53,9 @@ class Plan:
     measured: np.ndarray  # mask of the measured ticks (after the ramp and the first period)
     rate: float  # the control rate the plan is sampled at [Hz] (the plant's, snapped)
     period: float  # the trajectory's period [s]
+    arm: ArmDescription  # the file the world and the controller load, the frames, the locked joints
+    placement: dict  # where the path went: centre [m], scale, rotation (the paper's on the LWR 4+)
+    design: object = None  # the GainDesign under gains.design = "auto", else None
 
 
 @dataclass
@@ -67,14 +76,67 @@ def _sigmoid(table: dict, field: str) -> Sigmoid:
         raise ConfigError(f"{field}: {error}") from error
 
 
-def _trajectory(config: dict):
-    kind = config["trajectory"]["kind"]
-    ramp = config["run"]["ramp_s"]
-    if kind == "figure8":
-        return FigureEight(speed=config["trajectory"]["speed"], rotation=LWR4_FIGURE_EIGHT_ROTATION, ramp=ramp)
-    if kind == "line":
-        return Line(peak_speed=config["trajectory"]["peak_speed"], rotation=LWR4_FIGURE_EIGHT_ROTATION, ramp=ramp)
-    raise ConfigError(f"trajectory.kind must be 'figure8' or 'line', got '{kind}'")
+#: The arm of paper 000, on which "auto" placements and postures are the paper's own.
+PAPER_ARM = "kuka_lwr4"
+#: How many found nominal postures planning tries, best first, before it gives up.
+NOMINAL_TRIES = 5
+
+
+def arm(config: dict) -> ArmDescription:
+    """The configured arm (``run.robot``: a packaged model, a short arm name or a file) with its
+    end-effector frame and its elbow frame (``"none"``: no elbow task; ``"auto"``: found)."""
+    try:
+        source = models.resolve(config["run"]["robot"])
+    except ValueError as error:
+        raise ConfigError(f"run.robot: {error}") from None
+    end_effector, elbow = config["end_effector"]["frame"], config["elbow"]["frame"]
+    return describe_arm(source, None if end_effector == "auto" else end_effector, None if elbow == "none" else elbow)
+
+
+def _on_paper_arm(config: dict) -> bool:
+    """True when the path and the posture are paper 000's own (the LWR 4+, nothing placed by hand)."""
+    trajectory = config["trajectory"]
+    return (config["run"]["robot"] == PAPER_ARM and config["run"]["nominal_posture"] == "auto"
+            and trajectory["centre"] == "auto" and trajectory["scale"] == "auto")
+
+
+def _nominal(config: dict, robot: Robot) -> np.ndarray:
+    posture = config["run"]["nominal_posture"]
+    if posture == "auto":
+        if config["run"]["robot"] == PAPER_ARM:
+            return np.array(LWR4_FIGURE_EIGHT_POSTURE)
+        raise ConfigError("run.nominal_posture = \"auto\" on another arm than the LWR 4+ is found by plan_arm(config); "
+                          "plan(config, robot) needs it given")
+    if len(posture) != robot.nq:
+        raise ConfigError(f"run.nominal_posture: needs {robot.nq} values [rad] (joints "
+                          f"{', '.join(robot.joint_names)}), got {len(posture)}")
+    return np.array(posture, dtype=float)
+
+
+def _trajectory(config: dict, robot: Robot, nominal: np.ndarray):
+    """The path and where it was put: paper 000's on the LWR 4+, else placed from the arm's reach
+    at the nominal posture (or at the configured centre and scale)."""
+    trajectory, ramp = config["trajectory"], config["run"]["ramp_s"]
+    kind = trajectory["kind"]
+    if kind not in ("figure8", "line"):
+        raise ConfigError(f"trajectory.kind must be 'figure8' or 'line', got '{kind}'")
+    if _on_paper_arm(config):
+        placement = {"centre_m": "paper", "scale": 1.0, "rotation": np.round(LWR4_FIGURE_EIGHT_ROTATION, 6).tolist()}
+        if kind == "figure8":
+            return FigureEight(speed=trajectory["speed"], rotation=LWR4_FIGURE_EIGHT_ROTATION, ramp=ramp), placement
+        return Line(peak_speed=trajectory["peak_speed"], rotation=LWR4_FIGURE_EIGHT_ROTATION, ramp=ramp), placement
+    placed = place(robot, config["end_effector"]["frame"], nominal,
+                   None if trajectory["centre"] == "auto" else np.array(trajectory["centre"], dtype=float),
+                   None if trajectory["scale"] == "auto" else trajectory["scale"])
+    path = (placed.figure_eight(trajectory["speed"], ramp) if kind == "figure8"
+            else placed.line(trajectory["peak_speed"], ramp))
+    return path, placed.as_dict()
+
+
+def elbow_frame(config: dict):
+    """The elbow task's frame, or None when there is none."""
+    frame = config["elbow"]["frame"]
+    return None if frame == "none" else frame
 
 
 def control_rate(config: dict) -> float:
@@ -83,23 +145,84 @@ def control_rate(config: dict) -> float:
 
 
 def plan(config: dict, robot: Robot) -> Plan:
-    """q_ref(t) by postural optimisation, and the flange's and elbow's references by FK."""
+    """q_ref(t) by postural optimisation on ``robot`` (the model the references are planned with),
+    and the flange's and elbow's references by FK. Frames and the nominal posture must be given
+    (:func:`plan_arm` finds them on another arm)."""
     run = config["run"]
     if run["periods"] < 2:
         raise ConfigError(f"run.periods must be >= 2 (the first is not measured), got {run['periods']}")
-    trajectory = _trajectory(config)
+    nominal = _nominal(config, robot)
+    trajectory, placement = _trajectory(config, robot, nominal)
     rate = control_rate(config)
     full = run["ramp_s"] + run["periods"] * trajectory.period
     duration = full if run["duration_s"] == "full" else run["duration_s"]
     times = np.arange(int(round(duration * rate))) / rate
-    optimizer = PosturalOptimizer(robot, config["end_effector"]["frame"], nominal=LWR4_FIGURE_EIGHT_POSTURE)
-    track = optimizer.track(trajectory, times, q_start=LWR4_FIGURE_EIGHT_POSTURE)
-    frames = [config["end_effector"]["frame"], config["elbow"]["frame"]]
+    optimizer = PosturalOptimizer(robot, config["end_effector"]["frame"], nominal=nominal)
+    track = optimizer.track(trajectory, times, q_start=nominal)
+    frames = [config["end_effector"]["frame"]] + ([elbow_frame(config)] if elbow_frame(config) else [])
     references = task_references(robot, track, frames)
     measured = times >= run["ramp_s"] + trajectory.period
     if not measured.any():  # a short run: measure everything after the ramp
         measured = times >= min(run["ramp_s"], times[-1])
-    return Plan(times, track, references, measured, rate, trajectory.period)
+    return Plan(times, track, references, measured, rate, trajectory.period, arm(config), placement)
+
+
+def plan_arm(config: dict) -> tuple:
+    """The configuration as it runs on its arm, and its plan: frames found where "auto", the
+    nominal posture found where "auto" (the best of the found postures whose plan reaches the
+    whole path), the path's placement recorded, and the gains designed where
+    ``gains.design = "auto"``. Returns (config as run, Plan)."""
+    import copy
+
+    description = arm(config)
+    robot = Robot.load(description.path)
+    config = copy.deepcopy(config)
+    config["end_effector"]["frame"] = description.end_effector
+    config["elbow"]["frame"] = description.elbow or "none"
+    if config["run"]["nominal_posture"] == "auto" and config["run"]["robot"] != PAPER_ARM:
+        failures = []
+        for candidate in find_nominal_postures(robot, description.end_effector, count=NOMINAL_TRIES):
+            config["run"]["nominal_posture"] = np.round(candidate.q, 6).tolist()
+            try:
+                plan_ = plan(config, robot)
+                break
+            except UnreachableTargetError as error:
+                failures.append(str(error))
+        else:
+            raise ConfigError(f"run.nominal_posture = \"auto\": none of the {NOMINAL_TRIES} best postures found on "
+                              f"{config['run']['robot']} reaches the whole path (last: {failures[-1]}); give "
+                              f"run.nominal_posture or a smaller trajectory.scale")
+    else:
+        plan_ = plan(config, robot)
+    if config["gains"]["design"] == "auto":
+        plan_.design = design_gains_for(config, robot, plan_)
+        config.update(_designed_tables(config, plan_.design))
+    return config, plan_
+
+
+def design_gains_for(config: dict, robot: Robot, plan_: Plan):
+    """The gains designed for the configured arm, its planned postures and the plant's rate,
+    delay and noise (``[gains]``; docs/guide/gains.md)."""
+    from agonist.control.gain_design import design_gains
+
+    table, plant = config["gains"], plant_from(config["plant"])
+    bandwidth = None if table["bandwidth_hz"] == "auto" else table["bandwidth_hz"]
+    return design_gains(robot, config["end_effector"]["frame"], elbow_frame(config),
+                        plan_.track.q[::LAW_POSTURE_STRIDE], plan_.rate, torque_share=table["torque_share"],
+                        bandwidth_hz=bandwidth, rule=config["run"]["rules"][0], delay_ticks=plant.delay_ticks,
+                        position_noise=plant.position_noise, velocity_noise=plant.velocity_noise)
+
+
+def _designed_tables(config: dict, design) -> dict:
+    """The ``[end_effector]`` and ``[elbow]`` tables with the designed profiles in place of the table's."""
+    from agonist.control.gain_design import profile_parameters
+
+    tables = {"end_effector": {**config["end_effector"],
+                               "translation": profile_parameters(design.end_effector_translation),
+                               "rotation": profile_parameters(design.end_effector_rotation)}}
+    if design.elbow_translation is not None:
+        tables["elbow"] = {**config["elbow"], "translation": profile_parameters(design.elbow_translation)}
+    return tables
 
 
 #: Postures the sampled-data law sizes over: every this many planned samples.
@@ -108,7 +231,8 @@ LAW_POSTURE_STRIDE = 50
 
 def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
     """The end-effector and elbow FICs superimposed, with the papers' law or sized by the
-    sampled-data law over the planned postures; returns (ee, elbow, controller, law report)."""
+    sampled-data law over the planned postures; returns (ee, elbow or None, controller, law
+    report)."""
     law_table = config["law"]
     ee_config, elbow_config = config["end_effector"], config["elbow"]
     ee = FrameTask(robot, ee_config["frame"], FractalImpedance.pose(
@@ -116,18 +240,22 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
         _sigmoid(ee_config["rotation"], "end_effector.rotation"), rule=rule,
         **papers_options(law_table, ["translation"] * 3 + ["rotation"] * 3)),
         orientation=ee_config["orientation"], name="end_effector")
-    elbow = FrameTask(robot, elbow_config["frame"], FractalImpedance.position(
-        _sigmoid(elbow_config["translation"], "elbow.translation"), rule=rule,
-        **papers_options(law_table, ["translation"] * 3)), name="elbow")
-    controller = Superposition([ee, elbow], gravity_compensation=config["run"]["gravity_compensation"])
+    elbow = None
+    if elbow_frame(config):
+        elbow = FrameTask(robot, elbow_config["frame"], FractalImpedance.position(
+            _sigmoid(elbow_config["translation"], "elbow.translation"), rule=rule,
+            **papers_options(law_table, ["translation"] * 3)), name="elbow")
+    controller = Superposition([task for task in (ee, elbow) if task is not None],
+                               gravity_compensation=config["run"]["gravity_compensation"])
     law = sampled_data_law(law_table, plant, 1.0 / plan_.rate)
     report = None if law is None else apply_sampled_data_law(controller, law, plan_.track.q[::LAW_POSTURE_STRIDE])
     return ee, elbow, controller, report
 
 
-def size_law(config: dict, robot: Robot, plan_: Plan):
+def size_law(config: dict, plan_: Plan):
     """The sampled-data law's report for this configuration's controller (what a run prints at
     start); None under the papers' law."""
+    robot = Robot.load(plan_.arm.path)
     return build_controller(config, robot, config["run"]["rules"][0], plan_, plant_from(config["plant"]))[3]
 
 
@@ -147,7 +275,7 @@ class RuleSetup:
     some of it: the controller's output stage, the sensors, the targets, events)."""
 
     world: World
-    tasks: dict  # {"end_effector": FrameTask, "elbow": FrameTask}
+    tasks: dict  # {"end_effector": FrameTask, "elbow": FrameTask (when there is an elbow task)}
     controller: object
     law_report: object
     targets: list  # TargetSchedule per task
@@ -163,15 +291,18 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     run of the configured experiment with one convergence rule."""
     run = config["run"]
     plant = plant_from(config["plant"])
-    path = models.path(run["robot"])
-    believed = Robot.from_mjcf(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
+    path = plan_.arm.path
+    believed = Robot.load(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
     ee, elbow, controller, law_report = build_controller(config, believed, rule, plan_, plant)
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     ee_reference = plan_.references[config["end_effector"]["frame"]]
-    elbow_reference = plan_.references[config["elbow"]["frame"]]
     targets = [TargetSchedule(ee, ee_reference.positions, plan_.track.rotation, ee_reference.velocities[:, :3],
-                              ee_reference.velocities[:, 3:]),
-               TargetSchedule(elbow, elbow_reference.positions, velocity=elbow_reference.velocities[:, :3])]
+                              ee_reference.velocities[:, 3:])]
+    tasks = {"end_effector": ee}
+    if elbow is not None:
+        elbow_reference = plan_.references[config["elbow"]["frame"]]
+        targets.append(TargetSchedule(elbow, elbow_reference.positions, velocity=elbow_reference.velocities[:, :3]))
+        tasks["elbow"] = elbow
     pushes = []
     if config["pushes"]["enabled"]:
         p = config["pushes"]
@@ -179,7 +310,7 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
                                magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
                                start=run["ramp_s"])
     tables = tables_as_run(plant, run["rate_hz"], config["law"], law_report)
-    return RuleSetup(world, {"end_effector": ee, "elbow": elbow}, controller, law_report, targets, pushes,
+    return RuleSetup(world, tasks, controller, law_report, targets, pushes,
                      plant.sensors(run["seed"]), plan_.track.q[0], tables)
 
 
@@ -225,13 +356,13 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     errors = true_errors(config, plan_, result)
     ee_error = errors["end_effector"][:, :3]
     ee_rmse = np.sqrt(np.mean(ee_error[window] ** 2, axis=0)) * 1e3
-    elbow_rmse = np.sqrt(np.mean(errors["elbow"][window] ** 2, axis=0)) * 1e3
+    elbow_rmse = np.sqrt(np.mean(errors["elbow"][window] ** 2, axis=0)) * 1e3 if "elbow" in errors else None
     ee_reference = plan_.references[config["end_effector"]["frame"]].positions[:ticks]
     belief_rmse = rmse(ee_reference, trace["task.end_effector.position"], window) * 1e3
     torque = trace["torque_joint"]
     limits = world.torque_limits
     rate = plan_.rate
-    period_ticks = int(round(_trajectory(config).period * rate))
+    period_ticks = int(round(plan_.period * rate))
     measured_ticks = np.flatnonzero(window)
     first = np.linalg.norm(ee_error[measured_ticks[:period_ticks]], axis=1)
     last = np.linalg.norm(ee_error[measured_ticks[-period_ticks:]], axis=1)
@@ -262,7 +393,7 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "ee_rmse_mm": dict(zip("xyz", ee_rmse.round(3).tolist())),
         "ee_rmse_belief_mm": dict(zip("xyz", belief_rmse.round(3).tolist())),
         "ee_max_error_mm": round(max_error * 1e3, 3),
-        "elbow_rmse_mm": dict(zip("xyz", elbow_rmse.round(3).tolist())),
+        "elbow_rmse_mm": None if elbow_rmse is None else dict(zip("xyz", elbow_rmse.round(3).tolist())),
         "max_abs_torque_nm": np.abs(torque).max(axis=0).round(2).tolist(),
         "torque_limits_nm": limits.tolist(),
         "max_abs_torque_command_nm": np.abs(trace["torque_command"]).max(axis=0).round(2).tolist(),
@@ -280,7 +411,41 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "interrupted": trace.meta["interrupted"],
         "phases": phases,
         "tables": result.tables,
+        **arm_metrics(config, plan_),
     }
+
+
+def arm_metrics(config: dict, plan_: Plan) -> dict:
+    """What a summary records of the arm: its description, the nominal posture, where the path
+    went and the gain design (its TOML fragment too, to paste into a configuration)."""
+    design = None
+    if plan_.design is not None:
+        design = {**plan_.design.as_dict(), "toml": plan_.design.as_toml()}
+    return {"arm": plan_.arm.as_dict(), "nominal_posture": np.round(plan_.track.q[0], 6).tolist(),
+            "placement": plan_.placement, "gain_design": design}
+
+
+def arm_lines(config: dict, metrics: dict) -> list:
+    """The report's lines on the arm: what ran, where the path went, where the gains came from
+    (and the designed fragment), on any arm but the paper's own."""
+    arm_, placement, design = metrics["arm"], metrics["placement"], metrics["gain_design"]
+    if config["run"]["robot"] == PAPER_ARM and design is None and placement["centre_m"] == "paper":
+        return []
+    locked = ", ".join(f"{name} at {value:g}" for name, value in arm_["locked"].items()) or "none"
+    lines = [f"Arm: **{config['run']['robot']}** ({len(arm_['arm_joints'])} joints; end-effector "
+             f"`{arm_['end_effector']}`, elbow `{arm_['elbow'] or 'none'}`; locked: {locked}; torque limits "
+             f"{' / '.join(f'{v:g}' for v in arm_['torque_limits_nm'])} N m). Path: "
+             f"{config['trajectory']['kind']} centred at {placement['centre_m']} m, x{placement['scale']:g} paper "
+             f"000's size; nominal posture {metrics['nominal_posture']} rad. The paper's column is the LWR 4+'s.", ""]
+    lines += [f"Note: {note}." for note in arm_["notes"]] + [""]
+    if design is None:
+        lines += ["Gains: the configuration's profiles (Table 1's, the LWR 4+'s); `--gains auto` designs them for this "
+                  "arm.", ""]
+    else:
+        lines += ["Gains designed for this arm and rate (paste into a configuration):", "", "```toml",
+                  design["toml"].rstrip(), "```", ""]
+    return lines
+
 
 
 def report(name: str, config: dict, results: dict) -> str:
@@ -288,14 +453,15 @@ def report(name: str, config: dict, results: dict) -> str:
     obstacle = bool(config["obstacles"])
     case = "obstacle" if obstacle else "hardware line" if config["trajectory"]["kind"] == "line" else "free"
     paper = PAPER_RMSE_MM[case]
-    lines = [f"## {name}", "",
+    lines = [f"## {name}", "", *arm_lines(config, next(iter(results.values()))),
              f"| | paper 000, {case} | " + " | ".join(f"rule = {rule}" for rule in results) + " |",
              "|---|---|" + "---|" * len(results)]
     for i, axis in enumerate("xyz"):
         ours = " | ".join(f"{m['ee_rmse_mm'][axis]:.2f}" for m in results.values())
         lines.append(f"| end-effector RMSE {axis} [mm] | {paper[i]:.1f} | {ours} |")
     rows = [("end-effector max error [mm]", lambda m: f"{m['ee_max_error_mm']:.2f}"),
-            ("elbow RMSE x / y / z [mm]", lambda m: " / ".join(f"{m['elbow_rmse_mm'][a]:.1f}" for a in "xyz")),
+            ("elbow RMSE x / y / z [mm]", lambda m: " / ".join(f"{m['elbow_rmse_mm'][a]:.1f}" for a in "xyz")
+             if m["elbow_rmse_mm"] else "no elbow task"),
             ("max torque rate [N m/s]", lambda m: f"{m['max_torque_rate_nm_per_s']:.0f}"),
             ("max / p99 torque rate after the ramp [N m/s]",
              lambda m: f"{m['max_torque_rate_after_ramp_nm_per_s']:.0f} / {m['p99_torque_rate_nm_per_s']:.0f}"),
@@ -336,8 +502,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False) -> RunRe
     that rule's summary marked interrupted, and a report that says so."""
     from agonist.experiments import figures
 
-    robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
-    plan_ = plan(config, robot)
+    config, plan_ = plan_arm(config)
     results, files, pending = {}, [], None
     try:
         for rule in config["run"]["rules"]:

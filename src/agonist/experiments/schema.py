@@ -178,7 +178,8 @@ def _sigmoid(prefix: str, band_high: float) -> dict:
 
 FIELDS: dict = {
     # the arms of paper 000 and paper 002
-    "run.robot": choice("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14"),
+    "run.robot": text(),  # a packaged model, a short arm name or a file: agonist.models.resolve checks it
+    "run.nominal_posture": number(-2 * math.pi, 2 * math.pi, "rad", items="any", words=("auto",)),
     "run.rate_hz": number(1.0, 1e4, "Hz"),
     "run.physics_steps": whole(1, 1000, "physics steps per tick"),
     "run.periods": whole(2, 1000, "periods"),
@@ -204,12 +205,17 @@ FIELDS: dict = {
     "trajectory.kind": choice("figure8", "line"),
     "trajectory.speed": positive(10.0, "x the paper's speed"),
     "trajectory.peak_speed": positive(5.0, "m/s"),
+    "trajectory.centre": number(-10.0, 10.0, "m", items=3, words=("auto",)),
+    "trajectory.scale": positive(10.0, "x paper 000's path sizes", words=("auto",)),
     "end_effector.frame": text(),
     "end_effector.orientation": choice("rotation_vector", "euler_xyz"),
     **_sigmoid("end_effector.translation.", 1.0),
     **_sigmoid("end_effector.rotation.", math.pi),
     "elbow.frame": text(),
     **_sigmoid("elbow.translation.", 1.0),
+    "gains.design": choice("table", "auto"),
+    "gains.torque_share": number(0.0, 1.0, low_open=True),
+    "gains.bandwidth_hz": positive(1e3, "Hz", words=("auto",)),
     "plant.preset": choice("papers", "hardware"),
     "plant.physics_timestep_s": number(0.0, 0.01, "s", words=("preset",)),
     "plant.robot_gravity_compensation": flag(words=("preset",)),
@@ -336,7 +342,7 @@ FIELDS: dict = {
 
 #: Paths whose meaning depends on the packaged configuration (its name, e.g. "crank").
 SPECIFIC: dict = {
-    "crank": {"case.nullspace": choice(1, 4)},
+    "crank": {"case.nullspace": choice(1, 4), "run.robot": choice("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")},
     "planar": {"case.nullspace": choice(0, 1)},
 }
 

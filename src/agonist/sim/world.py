@@ -2,8 +2,8 @@
 obstacles and environment forces (springs, the crank constraint) added by configuration.
 
 The controller never reads this module's state: the loop (``agonist.sim.loop``) hands it sensor
-readings only. Torques are applied through the model's motor actuators (added on every joint of a model that has none), whose
-``ctrlrange`` clamps them to the arm's limits.
+readings only. Torques are applied through the model's motor actuators (added on every joint of a
+model that has none), whose ``ctrlrange`` clamps them to the arm's limits.
 """
 
 from __future__ import annotations
