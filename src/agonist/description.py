@@ -164,8 +164,8 @@ def _resolve_uri(uri: str, base: Path, roots: list) -> Path:
 
 
 def _meshes(root: ElementTree.Element, base: Path, roots: list) -> list:
-    """Resolves every mesh to an absolute path; drops visuals and collisions MuJoCo cannot read.
-    Returns the notes."""
+    """Drops the visuals and collisions whose mesh MuJoCo cannot read and resolves the others to
+    absolute paths. Returns the notes."""
     dropped = {"visual": [], "collision": []}
     for link in root.findall("link"):
         for kind in ("visual", "collision"):
@@ -173,12 +173,13 @@ def _meshes(root: ElementTree.Element, base: Path, roots: list) -> list:
                 mesh = element.find("geometry/mesh")
                 if mesh is None:
                     continue
-                path = _resolve_uri(mesh.get("filename", ""), base, roots)
-                if path.suffix.lower() in MESH_FORMATS:
-                    mesh.set("filename", str(path))
+                uri = mesh.get("filename", "")
+                suffix = Path(uri).suffix.lower()
+                if suffix in MESH_FORMATS:
+                    mesh.set("filename", str(_resolve_uri(uri, base, roots)))
                 else:
                     link.remove(element)
-                    dropped[kind].append(f"{link.get('name')} ({path.suffix})")
+                    dropped[kind].append(f"{link.get('name')} ({suffix or 'no extension'})")
     notes = []
     for kind, entries in dropped.items():
         if entries:

@@ -80,7 +80,8 @@ class NominalPosture:
 def _score(robot: Robot, frame: FrameRef, q: np.ndarray, shoulder: np.ndarray, length: float,
            lower: np.ndarray, upper: np.ndarray) -> float:
     """The mean log singular value of the Jacobian (its linear rows per reach), less penalties for
-    the frame away from the working point in front of the shoulder (+x) and above it, and for joints within 15 % of their range from a limit."""
+    the frame away from the working point in front of the shoulder (+x) and above it, and for
+    joints within 15 % of their range from a limit."""
     robot.update(q)
     position = robot.frame_position(frame)
     jacobian = robot.frame_jacobian(frame).copy()
