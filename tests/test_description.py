@@ -99,9 +99,13 @@ def test_a_locked_joint_holds_its_given_value(cache):
     assert clipped.locked["panda_finger_joint1"] == 0.04  # the joint's upper limit
 
 
-def test_collada_visuals_are_dropped_with_a_warning_and_collisions_kept(cache):
+def test_collada_visuals_are_dropped_with_a_warning_and_collisions_kept(tmp_path):
     with pytest.warns(UserWarning, match=r"visual meshes MuJoCo cannot read were dropped \(panda_link0 \(\.dae\)"):
-        arm = describe_arm(_arm_file("panda"), cache_dir=cache)
+        arm = describe_arm(_arm_file("panda"), cache_dir=tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the same description again: no second warning, the notes keep it
+        again = describe_arm(_arm_file("panda"), cache_dir=tmp_path)
+    assert again.notes == arm.notes and any("visual meshes" in note for note in arm.notes)
     assert any("no armature" in note for note in arm.notes)
     world = World(arm.path)
     assert world.model.nmesh > 0 and world.model.ngeom > 0

@@ -9,9 +9,10 @@ Pinocchio read the same arm:
   given value (default 0, or its nearest limit);
 - fixed links keep their frames: MuJoCo's importer is told not to fuse them (``fusestatic``), so
   the bodies the tasks name exist in the world too;
-- ``package://`` URIs resolve against the given package paths and then the installed
-  ``example-robot-data`` (``pip install 'agonist[robots]'``); meshes in a format MuJoCo cannot
-  read (e.g. COLLADA visuals) are dropped with a warning, and the collision meshes stay;
+- ``package://`` URIs resolve against the given package paths, ``ROS_PACKAGE_PATH`` and then the
+  installed ``example-robot-data`` (``pip install 'agonist[robots]'``); meshes in a format MuJoCo
+  cannot read (e.g. COLLADA visuals) are dropped with a warning (when the description is first
+  written; ``notes`` keeps it), and the collision meshes stay;
 - every arm joint needs a torque limit [N m] (the URDF's ``effort``, or the user's); a missing
   one is an error that names the joint.
 
@@ -180,14 +181,9 @@ def _meshes(root: ElementTree.Element, base: Path, roots: list) -> list:
                 else:
                     link.remove(element)
                     dropped[kind].append(f"{link.get('name')} ({suffix or 'no extension'})")
-    notes = []
-    for kind, entries in dropped.items():
-        if entries:
-            note = (f"{kind} meshes MuJoCo cannot read were dropped ({', '.join(entries)})"
-                    + ("; the collision meshes are drawn instead" if kind == "visual" else ""))
-            warnings.warn(f"describe_arm: {note}", stacklevel=3)
-            notes.append(note)
-    return notes
+    return [f"{kind} meshes MuJoCo cannot read were dropped ({', '.join(entries)})"
+            + ("; the collision meshes are drawn instead" if kind == "visual" else "")
+            for kind, entries in dropped.items() if entries]
 
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -369,7 +365,9 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
     folder = Path(cache_dir) if cache_dir is not None else _cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{source.stem}-{digest}.urdf"
-    if not path.is_file():
+    if not path.is_file():  # a new description: say once what the import changed (the notes keep it)
+        for note in notes[:-1]:
+            warnings.warn(f"describe_arm: {note}", stacklevel=2)
         temporary = path.with_suffix(f".{os.getpid()}.tmp")
         temporary.write_text(text)
         temporary.replace(path)

@@ -31,13 +31,19 @@ from agonist.control import Controller, OutputStage
 from agonist.experiments import paper000
 from agonist.experiments.experiment import RunResult, merge_overrides, register
 from agonist.outputs import write_text
+from agonist.robot import Robot
 from agonist.runs import write_run
 from agonist.sim import Trace
 
-#: The posture the "stretched" start is near: the arm straight up (a singular posture).
-STRETCHED = np.zeros(7)
-#: How far from it the stretched start is, on every joint [rad].
+#: How far from the stretched posture (every joint at zero: a KUKA straight up, singular) the
+#: stretched start is, on every joint [rad].
 STRETCHED_OFFSET_RAD = 0.02
+
+
+def stretched_start(robot: Robot) -> np.ndarray:
+    """The "stretched" start [rad]: every joint at zero plus the offset, inside the arm's limits
+    (an arm whose zero is outside a range, such as the Panda's fourth joint, starts at that limit)."""
+    return np.clip(np.zeros(robot.nq) + STRETCHED_OFFSET_RAD, robot.lower_limits, robot.upper_limits)
 
 
 def faults(config: dict, quick: bool = False) -> list:
@@ -127,7 +133,7 @@ def apply_faults(config: dict, setup: paper000.RuleSetup, plan_: paper000.Plan) 
     burst = (int(round(fault["nan_burst_s"] * rate)), fault["nan_burst_ticks"]) if fault["nan_burst_s"] > 0 else None
     setup.sensors = replace(setup.sensors, frozen_from=frozen, nan_ticks=burst)
     if fault["start"] == "stretched":
-        setup.initial_q = STRETCHED + STRETCHED_OFFSET_RAD
+        setup.initial_q = stretched_start(Robot.load(plan_.arm.path))
     return setup
 
 
@@ -296,7 +302,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
         if interrupted:
             metrics["interrupted"] = True
         judged[f"{fault_name}/{law}/{rule}"] = metrics
-    text = report(name, grid, results, interrupted)
+    text = report(name, config, grid, results, interrupted)
     write_text(out_dir / "report.md", text)
     return RunResult(judged or {"interrupted": {"interrupted": True}}, text, [out_dir / "report.md"])
 
@@ -308,9 +314,9 @@ def _collect(results: dict, outcome: tuple, progress: bool) -> None:
         print(f"  {fault_name} / {law} / {rule}: done", flush=True)
 
 
-def report(name: str, grid: list, results: dict, interrupted: bool) -> str:
+def report(name: str, config: dict, grid: list, results: dict, interrupted: bool) -> str:
     """One table: fault x law x rule, the expectation, pass or fail with the measured reason."""
-    lines = [f"## {name}", "",
+    lines = [f"## {name}", "", *(paper000.arm_lines(config, next(iter(results.values()))) if results else []),
              "The figure-of-8 on the hardware plant with the output stage on; each fault is judged against the "
              "expectation its configuration states. RMSE: the end-effector's on the true state, 3-D. Acted: the "
              "ticks the saturation / rate limiter acted on.", "",

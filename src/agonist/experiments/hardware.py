@@ -39,7 +39,7 @@ def cases(config: dict) -> list:
 
     found = [(rule, law, bool(compensated), False, gain) for compensated in grid["robot_gravity_compensation"]
              for law in grid["laws"] for gain in gains(law) for rule in config["run"]["rules"]]
-    if grid["obstacle"]:
+    if grid["obstacle"] and config["run"]["robot"] == paper000.PAPER_ARM:  # the box sits under the LWR's forearm
         found += [(rule, law, True, True, gain) for law in grid["laws"] for gain in gains(law)
                   for rule in config["run"]["rules"]]
     if not found:

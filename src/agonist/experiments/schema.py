@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Optional
 
+from agonist import models
 from agonist._core import ConfigError
 
 #: Largest durations and periods the schema accepts [s]: an hour of simulated time.
@@ -26,7 +27,8 @@ class Field:
     """What one configuration field accepts.
 
     Args:
-        kind: ``"number"``, ``"integer"``, ``"bool"``, ``"text"``, ``"table"`` (a table whose
+        kind: ``"number"``, ``"integer"``, ``"bool"``, ``"text"``, ``"model"`` (a robot that
+            :func:`agonist.models.resolve` finds), ``"table"`` (a table whose
             entries the code that applies it checks) or ``"tables"`` (a list of tables, each
             checked by the ``<path>[].<key>`` fields).
         low, high: the range of a number; ``low_open`` / ``high_open`` exclude the bound.
@@ -76,6 +78,10 @@ class Field:
             return "a table"
         if self.kind == "text":
             return "a text"
+        if self.kind == "model":
+            return (f"a packaged model ({', '.join(models.names())}), an arm of example-robot-data "
+                    f"({', '.join(models.ARMS)}; pip install 'agonist[robots]') or the path of a .urdf or MJCF "
+                    f".xml file")
         noun = "a whole number" if self.kind == "integer" else "a number"
         if math.isinf(self.low) and math.isinf(self.high):
             return f"a finite {noun.split()[-1]}" + (f" [{self.unit}]" if self.unit else "")
@@ -113,6 +119,8 @@ class Field:
             return isinstance(value, Mapping)
         if self.kind == "text":
             return isinstance(value, str) and (not self.choices or value in self.choices)
+        if self.kind == "model":
+            return isinstance(value, str) and _resolves(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             return False
         if self.kind == "integer" and not isinstance(value, int):
@@ -124,6 +132,14 @@ class Field:
         above = value > self.low if self.low_open else value >= self.low
         below = value < self.high if self.high_open else value <= self.high
         return above and below
+
+
+def _resolves(name: str) -> bool:
+    try:
+        models.resolve(name)
+    except ValueError:
+        return False
+    return True
 
 
 def _show(value) -> str:
@@ -178,7 +194,7 @@ def _sigmoid(prefix: str, band_high: float) -> dict:
 
 FIELDS: dict = {
     # the arms of paper 000 and paper 002
-    "run.robot": text(),  # a packaged model, a short arm name or a file: agonist.models.resolve checks it
+    "run.robot": Field("model"),
     "run.nominal_posture": number(-2 * math.pi, 2 * math.pi, "rad", items="any", words=("auto",)),
     "run.rate_hz": number(1.0, 1e4, "Hz"),
     "run.physics_steps": whole(1, 1000, "physics steps per tick"),
