@@ -4,10 +4,11 @@ per-tick root controller, all nodes of the C++ control tree."""
 from agonist.control.composition import WEIGHTINGS, GravityCompensation, Hierarchy, NullspaceProjection, Superposition
 from agonist.control.controller import Controller
 from agonist.control.force import ForceFeedback
+from agonist.control.gain_design import GainDesign, design_gains
 from agonist.control.joint_limits import JointLimitBarrier
 from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
 
-__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy",
+__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GainDesign", "GravityCompensation", "Hierarchy",
            "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task",
-           "WEIGHTINGS"]
+           "WEIGHTINGS", "design_gains"]

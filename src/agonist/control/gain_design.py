@@ -1,0 +1,400 @@
+"""Fractal impedance gains designed for any arm and a control rate (docs/guide/gains.md, "Gains
+for your own arm"): the end-effector's translation and rotation profiles and the elbow's
+translation profile of paper 000's superimposed tasks, from the arm's model, the postures the run
+will visit and the loop's rate, so that a user does not need Table 1's LWR 4+ numbers.
+
+Per axis kind (end-effector translation, end-effector rotation, elbow translation), one
+``Sigmoid(K_0, x_0, x_b, F_max, S)`` shared by its three world-aligned axes:
+
+- m_eff of every axis u: 1 / (u^T J M^-1 J^T u), translation rows for translations, rotation rows
+  for rotations (docs/theory.md, "Every slope counts"), its minimum and maximum over the postures;
+  M is the model's, armature included, restricted to the joints that move the task frames (the
+  others, e.g. a gripper's fingers, count as locked and are skipped everywhere);
+- F_max from the joints' torque limits tau_max (``robot.torque_limits``): with every axis
+  saturated at its worst-case sign, the torque of joint j is sum_k |J_kj| F_kind(k), and it must
+  stay within ``torque_share`` x tau_max_j at every posture. Each kind's standalone maximum
+  F_alone (the largest it could have with the other kinds at zero) is weighted by ``weights``, and
+  one common scale s, the largest the superimposed constraint allows, sets
+  F_kind = s w_kind F_alone_kind: the constraint is an equality at one joint and posture (the
+  binding one), so no F_max could grow without another shrinking;
+- K_0 given (``stiffness``), or from a bandwidth f: K_0 = m_min (2 pi f)^2 with m_min the lightest
+  axis of the kind over the postures (the bandwidth is f there and lower on heavier axes and
+  postures), or by default the largest the slope bound allows; in every case at most
+  ``STIFFNESS_CAP_MARGIN`` x a_lin m_eff / (2 T^2) on every axis of the kind, so that the linear
+  region's convergence spring 2 K_0 meets the bound of the sampled-data law (a_lin is that law's
+  a_max of the axis without the motion bound's allowance for K_0 itself);
+- x_0 with K_0 x_0 = ``linear_force_share`` x F_max (below F_max: the profile rises to F_max
+  beyond x_0); x_b first F_max / K_0 (where the linear spring would reach F_max), then widened by
+  the sampled-data law's ``widen_for_sampling`` until every slope the axis presents meets that
+  law's a_max of each axis (``SampledDataLaw.axis_max_gain``), the widest over the kind's axes;
+  S is ``shape`` and never reduced.
+
+The design is made for a stated delay, encoder and velocity noise: ``GainDesign.law`` is the
+``SampledDataLaw`` that states them, so that ``apply_sampled_data_law(tree, design.law, postures)``
+keeps these profiles as they are and sets the hold, rest bands and damping.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from agonist._core import ConfigError, Sigmoid, loop_gain, max_axis_slope, widen_for_sampling
+from agonist.control.sampled_data import SampledDataLaw
+from agonist.robot import Robot
+from agonist.validation import non_negative, number, positive, whole
+
+#: The axis kinds, as the configs name them (``[end_effector] translation``, ...).
+KINDS = ("end_effector.translation", "end_effector.rotation", "elbow.translation")
+#: A capped K_0 sits this far below the slope bound (at the bound itself the law reports infeasible).
+STIFFNESS_CAP_MARGIN = 0.99
+#: A posture may exceed a joint limit by this much [rad] (rounding of planned references).
+LIMIT_TOLERANCE = 1e-9
+
+_ROWS = {"translation": slice(0, 3), "rotation": slice(3, 6)}
+_AXES = {"translation": ("x", "y", "z"), "rotation": ("rx", "ry", "rz")}
+
+
+@dataclass
+class KindDesign:
+    """One axis kind's profile and the numbers behind it (translation: m, N, kg; rotation: rad,
+    N m, kg m^2)."""
+
+    name: str  #: e.g. "end_effector.translation"
+    frame: str
+    axes: tuple  #: the world-aligned axes that share the profile
+    profile: Sigmoid
+    effective_mass_min: list  #: m_eff per axis, smallest over the postures
+    effective_mass_max: list  #: m_eff per axis, largest over the postures
+    design_mass: float  #: m_min: the lightest axis over the postures, used for K_0 from a bandwidth
+    stiffness_reason: str
+    stiffness_bound: float  #: the largest K_0 the slope bound allows on every axis [N/m or N m/rad]
+    bandwidth_hz: float  #: sqrt(K_0 / m_min) / (2 pi): the bandwidth on the lightest axis [Hz]
+    max_force_alone: float  #: F_alone: the largest F_max with the other kinds at zero
+    max_gain: list  #: a_max per axis, the sampled-data law's
+    max_gain_reason: list
+    gain: list  #: a = k T^2 / m_eff of the steepest slope per axis (<= a_max)
+
+    def as_dict(self) -> dict:
+        """Plain numbers and strings (the profile as its parameters)."""
+        values = {item.name: getattr(self, item.name) for item in fields(self)}
+        return values | {"profile": profile_parameters(self.profile), "axes": list(self.axes)}
+
+
+@dataclass
+class GainDesign:
+    """What :func:`design_gains` gives: the profiles, the numbers behind them and notes."""
+
+    robot: str  #: the model's source
+    end_effector: str
+    elbow: Optional[str]
+    rate_hz: float  #: the control rate 1 / T [Hz]
+    rule: str
+    torque_share: float  #: the share of every joint's torque limit all saturated axes may take
+    weights: dict  #: w per kind: F_max = s w F_alone
+    scale: float  #: s, the common scale of the weighted standalone maxima
+    worst_share: float  #: max over joints and postures of sum_k |J_kj| F_max(k) / tau_max_j
+    binding_joint: str
+    binding_posture: int
+    joint_share: dict  #: the worst share per joint of the chain over the postures
+    postures: int
+    loop_gain: float  #: a_loop = lambda_max(M^-1 sum_i J_i^T K_i J_i) T^2, worst over the postures [-]
+    law: SampledDataLaw  #: the loop the design was sized for
+    kinds: list  #: KindDesign per axis kind, in KINDS' order
+    notes: list = field(default_factory=list)
+
+    @property
+    def period(self) -> float:
+        """T = 1 / rate [s]."""
+        return self.law.period
+
+    def profile(self, name: str) -> Optional[Sigmoid]:
+        """The profile of a kind (``"end_effector.translation"``, ...), None for an elbow not designed."""
+        if name not in KINDS:
+            raise ConfigError(f"GainDesign: kind must be one of {', '.join(KINDS)}, got {name!r}")
+        return next((kind.profile for kind in self.kinds if kind.name == name), None)
+
+    @property
+    def end_effector_translation(self) -> Sigmoid:
+        return self.profile("end_effector.translation")
+
+    @property
+    def end_effector_rotation(self) -> Sigmoid:
+        return self.profile("end_effector.rotation")
+
+    @property
+    def elbow_translation(self) -> Optional[Sigmoid]:
+        return self.profile("elbow.translation")
+
+    def as_dict(self) -> dict:
+        """The design for a run's summary (plain numbers, strings and lists)."""
+        values = {name: getattr(self, name) for name in (
+            "robot", "end_effector", "elbow", "rate_hz", "rule", "torque_share", "weights", "scale", "worst_share",
+            "binding_joint", "binding_posture", "joint_share", "postures", "loop_gain", "notes")}
+        values.update(period_s=self.period, law=asdict(self.law), kinds=[kind.as_dict() for kind in self.kinds])
+        return values
+
+    def as_toml(self) -> str:
+        """A TOML fragment in the experiment configs' format (``[end_effector]`` with ``frame``,
+        ``translation`` and ``rotation``; ``[elbow]`` with ``frame`` and ``translation``), to paste
+        into a config; every number is written so that it reads back exactly."""
+        lines = [f"# FIC gains from agonist.control.design_gains: {Path(self.robot.split(' (')[0]).name} at "
+                 f"{self.rate_hz:g} Hz, delay {self.law.assumed_delay_ticks} tick(s), {self.rule} rule, "
+                 f"torque share {self.torque_share:g}"]
+        for task, frame in (("end_effector", self.end_effector), ("elbow", self.elbow)):
+            if frame is None:
+                continue
+            lines += ["", f"[{task}]", f'frame = "{frame}"']
+            for kind in self.kinds:
+                if kind.name.startswith(task + "."):
+                    entries = ", ".join(f"{key} = {value!r}" for key, value in profile_parameters(kind.profile).items())
+                    lines.append(f"{kind.name.split('.')[1]} = {{ {entries} }}")
+        return "\n".join(lines) + "\n"
+
+    def table(self) -> str:
+        """The design as a Markdown table, with the budget and the notes below it."""
+        lines = [f"FIC gains for {self.robot} at {self.rate_hz:g} Hz (T = {self.period * 1e3:g} ms), "
+                 f"{self.postures} posture(s), {self.rule} rule",
+                 "",
+                 "| kind | K_0 | x_0 | x_b | F_max | S | m_eff min-max | f [Hz] | a / a_max | K_0 from |",
+                 "|---|---|---|---|---|---|---|---|---|---|"]
+        for kind in self.kinds:
+            p = kind.profile
+            gains = max(a / bound for a, bound in zip(kind.gain, kind.max_gain))
+            lines.append(f"| {kind.name} | {p.stiffness:.4g} | {p.linear_limit:.4g} | {p.saturation:.4g} "
+                         f"| {p.max_force:.4g} | {p.shape:g} | {min(kind.effective_mass_min):.3g}-"
+                         f"{max(kind.effective_mass_max):.3g} | {kind.bandwidth_hz:.3g} | {gains:.3g} "
+                         f"| {kind.stiffness_reason} |")
+        lines += ["", f"F_max = s w F_alone with s = {self.scale:.4g}; worst joint share {self.worst_share:.4g} of "
+                      f"the limit at {self.binding_joint}, posture {self.binding_posture}; "
+                      f"a_loop = {self.loop_gain:.3g}", ""]
+        lines += [f"- {note}" for note in self.notes]
+        return "\n".join(lines) + "\n"
+
+
+def profile_parameters(profile: Sigmoid) -> dict:
+    """A Sigmoid's parameters as ``Sigmoid(**parameters)`` takes them (plain floats)."""
+    return {name: float(getattr(profile, name))
+            for name in ("stiffness", "linear_limit", "saturation", "max_force", "shape")}
+
+
+def _frame(robot: Robot, field_name: str, frame) -> str:
+    if not isinstance(frame, str):
+        raise ConfigError(f"design_gains: {field_name} must be a frame name, got {frame!r}")
+    try:
+        robot.frame_id(frame)
+    except ConfigError:
+        raise ConfigError(f"design_gains: {field_name} = '{frame}' is not a frame of {robot.source}; frames: "
+                          f"{', '.join(robot.frame_names)}") from None
+    return frame
+
+
+def _postures(robot: Robot, postures) -> np.ndarray:
+    try:
+        array = np.atleast_2d(np.asarray(postures, dtype=float))
+    except (TypeError, ValueError):
+        raise ConfigError(f"design_gains: postures must be N x {robot.nq} numbers [rad], got {postures!r}") from None
+    if array.ndim != 2 or array.shape[1] != robot.nq or len(array) == 0:
+        raise ConfigError(f"design_gains: postures must be N x {robot.nq} [rad] (N >= 1), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ConfigError("design_gains: postures must be finite")
+    outside = (array < robot.lower_limits - LIMIT_TOLERANCE) | (array > robot.upper_limits + LIMIT_TOLERANCE)
+    if outside.any():
+        p, j = np.argwhere(outside)[0]
+        raise ConfigError(f"design_gains: postures[{p}] has joint '{robot.joint_names[j]}' at {array[p, j]:g} rad, "
+                          f"outside its limits [{robot.lower_limits[j]:g}, {robot.upper_limits[j]:g}]")
+    return array
+
+
+def _named_numbers(field_name: str, values: Optional[Mapping], names: tuple, unit: str) -> dict:
+    if values is None:
+        return {}
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"design_gains: {field_name} must map kinds ({', '.join(names)}) to numbers, got {values!r}")
+    for name, value in values.items():
+        if name not in names:
+            raise ConfigError(f"design_gains: {field_name} has an unknown kind {name!r}; kinds: {', '.join(names)}")
+        positive("design_gains", f"{field_name}['{name}']", value, unit)
+    return {name: float(value) for name, value in values.items()}
+
+
+def _fraction(field_name: str, value, closed: bool) -> float:
+    value = number("design_gains", field_name, value)
+    if not (0.0 < value < 1.0 or (closed and value == 1.0)):
+        raise ConfigError(f"design_gains: {field_name} must be in (0, 1{']' if closed else ')'}, got {value:g}")
+    return value
+
+
+def _armature_note(robot: Robot) -> Optional[str]:
+    """A note when the model carries no armature (a URDF never does; an MJCF may set it)."""
+    path = Path(robot.source.split(" (")[0])
+    if path.suffix.lower() == ".urdf":
+        found = False
+    else:
+        try:
+            found = any(float(element.get("armature", "0")) > 0 for element in ElementTree.parse(path).getroot().iter())
+        except (OSError, ElementTree.ParseError, ValueError):
+            return None
+    if found:
+        return None
+    return ("no armature in the model (rotor inertias): m_eff is the links' alone, the smallest a real arm can "
+            "have, so the slope bound is sized for it (conservative for the real arm, and the rotations' m_eff is "
+            "small: their K_0 and damping are the first a missing armature limits)")
+
+
+def _kinematics(robot: Robot, frames: dict, postures: np.ndarray):
+    """Per posture: the stacked task Jacobian (rows of every kind, in KINDS' order) and M(q)."""
+    q_before, dq_before = robot.q.copy(), robot.dq.copy()
+    jacobians, masses = [], []
+    try:
+        for q in postures:
+            robot.update(q)
+            full = {task: robot.frame_jacobian(frame) for task, frame in frames.items()}
+            jacobians.append(np.vstack([full[name.split(".")[0]][_ROWS[name.split(".")[1]]]
+                                        for name in KINDS if name.split(".")[0] in frames]))
+            masses.append(robot.mass_matrix())
+    finally:
+        robot.update(q_before, dq_before)
+    return np.array(jacobians), np.array(masses)
+
+
+def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures, rate_hz: float, *,
+                 torque_share: float = 0.5, bandwidth_hz: Optional[float] = None,
+                 rotation_bandwidth_hz: Optional[float] = None, stiffness: Optional[Mapping] = None,
+                 weights: Optional[Mapping] = None, linear_force_share: float = 0.5, shape: float = 20.0,
+                 rule: str = "antagonist", delay_ticks: int = 1, position_noise: float = 1e-5,
+                 velocity_noise: float = 1e-3, max_gain: Optional[float] = None) -> GainDesign:
+    """Designs the FIC profiles of paper 000's superimposed tasks for ``robot`` at ``rate_hz``
+    (see the module for the method and docs/guide/gains.md for the equations).
+
+    Args:
+        robot: the controller's model; its ``torque_limits`` tau_max [N m] must be finite and > 0
+            on every joint that moves the task frames.
+        end_effector: the end-effector frame (6-D task: translation and rotation).
+        elbow: the elbow frame (3-D translation task), or None (a 6-DoF arm with no nullspace).
+        postures: N x nq configurations the run will visit [rad], e.g. the planned q_ref(t).
+        rate_hz: the control rate 1 / T [Hz].
+        torque_share: the share of every joint's limit that all saturated axes together may take,
+            in (0, 1] (the rest is left to gravity, other tasks and margins).
+        bandwidth_hz: f of the translations (end-effector and elbow) [Hz]: K_0 = m_min (2 pi f)^2.
+        rotation_bandwidth_hz: f of the end-effector rotations [Hz]; default ``bandwidth_hz``.
+        stiffness: K_0 per kind (``{"end_effector.translation": ..., ...}``) [N/m or N m/rad]; a kind
+            given here ignores the bandwidth; a kind with neither gets the largest the slope bound allows.
+        weights: w per kind (relative, > 0; default 1 each): F_max = s w F_alone.
+        linear_force_share: K_0 x_0 / F_max, in (0, 1).
+        shape: S [-].
+        rule: ``"antagonist"`` or ``"original"``: the convergence rule whose slopes count.
+        delay_ticks: d, the whole ticks of transport delay the loop has.
+        position_noise: the encoder noise sigma_q [rad] the slope bound is sized for.
+        velocity_noise: the velocity noise sigma_dq [rad/s] (for the law's rest bands).
+        max_gain: a_max [-] for every axis instead of the law's per-axis bound.
+
+    Returns:
+        GainDesign; the robot's state is left as it was.
+    """
+    owner = "design_gains"
+    if not isinstance(robot, Robot):
+        raise ConfigError(f"{owner}: robot must be an agonist Robot, got {type(robot).__name__}")
+    rate = positive(owner, "rate_hz", rate_hz, "Hz")
+    share = _fraction("torque_share", torque_share, closed=True)
+    linear_share = _fraction("linear_force_share", linear_force_share, closed=False)
+    shape = positive(owner, "shape (S)", shape)
+    if rule not in ("antagonist", "original"):
+        raise ConfigError(f"{owner}: rule must be 'antagonist' or 'original', got {rule!r}")
+    translation_f = None if bandwidth_hz is None else positive(owner, "bandwidth_hz", bandwidth_hz, "Hz")
+    rotation_f = (translation_f if rotation_bandwidth_hz is None
+                  else positive(owner, "rotation_bandwidth_hz", rotation_bandwidth_hz, "Hz"))
+    frames = {"end_effector": _frame(robot, "end_effector", end_effector)}
+    if elbow is not None:
+        frames["elbow"] = _frame(robot, "elbow", elbow)
+    names = tuple(name for name in KINDS if name.split(".")[0] in frames)
+    given_stiffness = _named_numbers("stiffness", stiffness, names, "N/m or N m/rad")
+    weight = {name: 1.0 for name in names} | _named_numbers("weights", weights, names, "")
+    law = SampledDataLaw(period=1.0 / rate, assumed_delay_ticks=whole(owner, "delay_ticks", delay_ticks),
+                         max_gain=None if max_gain is None else positive(owner, "max_gain (a_max)", max_gain),
+                         position_noise=non_negative(owner, "position_noise", position_noise, "rad"),
+                         velocity_noise=non_negative(owner, "velocity_noise", velocity_noise, "rad/s"))
+    postures = _postures(robot, postures)
+    period = law.period
+
+    jacobians, mass_matrices = _kinematics(robot, frames, postures)
+    chain = np.flatnonzero(np.any(jacobians != 0.0, axis=(0, 1)))
+    limits = robot.torque_limits[chain]
+    for joint, limit in zip(chain, limits):
+        if not (math.isfinite(limit) and limit > 0.0):
+            raise ConfigError(f"{owner}: the torque limit of joint '{robot.joint_names[joint]}' must be finite and "
+                              f"> 0 (robot.torque_limits [N m]), got {limit:g}")
+    jacobians = jacobians[:, :, chain]
+    inverse = np.linalg.inv(mass_matrices[:, chain][:, :, chain])
+    axis_masses = 1.0 / np.einsum("pij,pjk,pik->pi", jacobians, inverse, jacobians)
+    noise_gains = np.abs(jacobians).max(axis=2) * np.linalg.norm(jacobians, axis=2)
+
+    # The torque budget: lever[p, j, kind] = sum over the kind's rows of |J_kj| at posture p.
+    lever = np.abs(jacobians).reshape(len(postures), len(names), 3, len(chain)).sum(axis=2).transpose(0, 2, 1)
+    budget = np.broadcast_to(share * limits, lever.shape[:2])
+    alone = np.array([np.min(budget[lever[:, :, i] > 0] / lever[:, :, i][lever[:, :, i] > 0])
+                      for i in range(len(names))])
+    weighted = alone * np.array([weight[name] for name in names])
+    load = lever @ weighted
+    scale = float(np.min(budget[load > 0] / load[load > 0]))
+    max_forces = scale * weighted
+    shares = (lever @ max_forces) / limits[None, :]
+    binding_posture, binding = np.unravel_index(np.argmax(shares), shares.shape)
+
+    notes = [note for note in [_armature_note(robot)] if note]
+    notes.append(f"F_max = s w F_alone, s = {scale:.4g}: binding at joint '{robot.joint_names[chain[binding]]}', "
+                 f"posture {binding_posture}")
+    skipped = [robot.joint_names[j] for j in range(robot.nv) if j not in set(chain)]
+    if skipped:
+        notes.append(f"joints that move no task frame are skipped (locked): {', '.join(skipped)}")
+    kinds = []
+    for i, name in enumerate(names):
+        rows = slice(3 * i, 3 * i + 3)
+        m_min, m_max = axis_masses[:, rows].min(axis=0), axis_masses[:, rows].max(axis=0)
+        g_max = noise_gains[:, rows].max(axis=0)
+        bounds = [law.axis_max_gain(float(m), float(g), 0.0)[0] for m, g in zip(m_min, g_max)]
+        bound = STIFFNESS_CAP_MARGIN * min(a * m for a, m in zip(bounds, m_min)) / (2.0 * period**2)
+        design_mass = float(m_min.min())
+        frequency = rotation_f if name.endswith("rotation") else translation_f
+        if name in given_stiffness:
+            k0, reason = given_stiffness[name], "given"
+        elif frequency is not None:
+            k0, reason = design_mass * (2.0 * math.pi * frequency) ** 2, f"bandwidth {frequency:g} Hz on m_min"
+        else:
+            k0, reason = bound, "the largest the slope bound allows"
+        if k0 > bound:
+            notes.append(f"{name}: K_0 = {k0:.4g} ({reason}) capped at {bound:.4g}, the slope bound at {rate:g} Hz "
+                         f"(2 K_0 T^2 / m_eff <= {STIFFNESS_CAP_MARGIN:g} a_max)")
+            k0, reason = bound, f"{reason}, capped by the slope bound"
+        force = float(max_forces[i])
+        x0 = linear_share * force / k0
+        start = Sigmoid(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
+        axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(2.0 * k0, period, float(m)))
+                       for m, g in zip(m_min, g_max)]
+        widened = [widen_for_sampling(start, rule, period, float(m), a) for m, (a, _) in zip(m_min, axis_bounds)]
+        if not all(w.feasible for w in widened):  # K_0 is below every bound: unreachable
+            raise RuntimeError(f"{owner}: {name}: no band meets the slope bound although K_0 does")
+        profile = Sigmoid(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
+                          max_force=force, shape=shape)
+        frame = frames[name.split(".")[0]]
+        kinds.append(KindDesign(
+            name, frame, _AXES[name.split(".")[1]], profile, m_min.tolist(), m_max.tolist(), design_mass, reason,
+            bound, math.sqrt(k0 / design_mass) / (2.0 * math.pi), float(alone[i]), [a for a, _ in axis_bounds],
+            [why for _, why in axis_bounds],
+            [loop_gain(max_axis_slope(profile, rule), period, float(m)) for m in m_min]))
+    slopes = np.concatenate([[max_axis_slope(kind.profile, rule)] * 3 for kind in kinds])
+    loop = max(float(np.max(np.linalg.eigvals(m_inverse @ (jacobian.T * slopes) @ jacobian).real)) * period**2
+               for m_inverse, jacobian in zip(inverse, jacobians))
+    if loop > law.stable_gain():
+        notes.append(f"the superimposed axes' a_loop = {loop:.3g} exceeds the stability bound {law.stable_gain():.3g} "
+                     f"of each axis: state lower bandwidths")
+    return GainDesign(robot.source, end_effector, elbow, rate, rule, share, weight, scale, float(shares.max()),
+                      robot.joint_names[chain[binding]], int(binding_posture),
+                      {robot.joint_names[j]: float(s) for j, s in zip(chain, shares.max(axis=0))},
+                      len(postures), loop, law, kinds, notes)
