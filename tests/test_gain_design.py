@@ -248,3 +248,17 @@ def test_an_infinite_torque_limit_is_refused_naming_the_joint():
     limits[3] = np.inf
     with pytest.raises(ag.ConfigError, match="joint4.*torque_limits.*inf"):
         design_gains(ag.Robot(robot.model.copy(), limits), "flange", "link4", postures, 1000.0)
+
+
+def test_the_gravity_share_is_the_largest_over_the_postures_and_warns_past_the_budget():
+    robot, postures = kuka()
+    shares = []
+    for q in postures:
+        robot.update(q)
+        shares.append(np.abs(robot.gravity()) / robot.torque_limits)
+    design = design_gains(robot, "flange", "link4", postures, 1000.0)
+    assert design.gravity_share == pytest.approx(np.max(shares), rel=1e-12)
+    assert not any(note.startswith("WARNING") for note in design.notes)
+    weak = ag.Robot(robot.model.copy(), robot.torque_limits * 0.9 * design.gravity_share / 0.5)
+    assert any("cannot carry the arm" in note for note in design_gains(weak, "flange", "link4", postures,
+                                                                       1000.0).notes)

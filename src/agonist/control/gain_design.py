@@ -100,6 +100,7 @@ class GainDesign:
     weights: dict  #: w per kind: F_max = s w F_alone
     scale: float  #: s, the common scale of the weighted standalone maxima
     worst_share: float  #: max over joints and postures of sum_k |J_kj| F_max(k) / tau_max_j
+    gravity_share: float  #: max over joints and postures of |g_j(q)| / tau_max_j
     binding_joint: str
     binding_posture: int
     joint_share: dict  #: the worst share per joint of the chain over the postures
@@ -136,7 +137,7 @@ class GainDesign:
         """The design for a run's summary (plain numbers, strings and lists)."""
         values = {name: getattr(self, name) for name in (
             "robot", "end_effector", "elbow", "rate_hz", "rule", "torque_share", "weights", "scale", "worst_share",
-            "binding_joint", "binding_posture", "joint_share", "postures", "loop_gain", "notes")}
+            "gravity_share", "binding_joint", "binding_posture", "joint_share", "postures", "loop_gain", "notes")}
         values.update(period_s=self.period, law=asdict(self.law), kinds=[kind.as_dict() for kind in self.kinds])
         return values
 
@@ -249,9 +250,9 @@ def _armature_note(robot: Robot) -> Optional[str]:
 
 
 def _kinematics(robot: Robot, frames: dict, postures: np.ndarray):
-    """Per posture: the stacked task Jacobian (rows of every kind, in KINDS' order) and M(q)."""
+    """Per posture: the stacked task Jacobian (rows of every kind, in KINDS' order), M(q) and g(q)."""
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
-    jacobians, masses = [], []
+    jacobians, masses, gravity = [], [], []
     try:
         for q in postures:
             robot.update(q)
@@ -259,9 +260,10 @@ def _kinematics(robot: Robot, frames: dict, postures: np.ndarray):
             jacobians.append(np.vstack([full[name.split(".")[0]][_ROWS[name.split(".")[1]]]
                                         for name in KINDS if name.split(".")[0] in frames]))
             masses.append(robot.mass_matrix())
+            gravity.append(robot.gravity())
     finally:
         robot.update(q_before, dq_before)
-    return np.array(jacobians), np.array(masses)
+    return np.array(jacobians), np.array(masses), np.array(gravity)
 
 
 def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures, rate_hz: float, *,
@@ -323,7 +325,7 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
     postures = _postures(robot, postures)
     period = law.period
 
-    jacobians, mass_matrices = _kinematics(robot, frames, postures)
+    jacobians, mass_matrices, gravity = _kinematics(robot, frames, postures)
     chain = np.flatnonzero(np.any(jacobians != 0.0, axis=(0, 1)))
     limits = robot.torque_limits[chain]
     for joint, limit in zip(chain, limits):
@@ -347,9 +349,21 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
     shares = (lever @ max_forces) / limits[None, :]
     binding_posture, binding = np.unravel_index(np.argmax(shares), shares.shape)
 
+    gravity_shares = np.abs(gravity[:, chain]) / limits
+    gravity_posture, gravity_joint = np.unravel_index(np.argmax(gravity_shares), gravity_shares.shape)
     notes = [note for note in [_armature_note(robot)] if note]
     notes.append(f"F_max = s w F_alone, s = {scale:.4g}: binding at joint '{robot.joint_names[chain[binding]]}', "
                  f"posture {binding_posture}")
+    notes.append(f"gravity takes up to {gravity_shares.max():.3g} of a limit (joint "
+                 f"'{robot.joint_names[chain[gravity_joint]]}', posture {gravity_posture}): without gravity "
+                 f"compensation the axes carry it within their share {share:g}; with the robot's own, the command "
+                 f"adds it to theirs")
+    if gravity_shares.max() > share:
+        notes.append(f"WARNING: gravity alone needs more than the share {share:g} of a limit: without gravity "
+                     f"compensation the saturated axes cannot carry the arm there")
+    if gravity_shares.max() + share > 1.0:
+        notes.append(f"WARNING: with the robot's own gravity compensation the command can reach "
+                     f"{gravity_shares.max() + share:.3g} of a limit: lower torque_share")
     skipped = [robot.joint_names[j] for j in range(robot.nv) if j not in set(chain)]
     if skipped:
         notes.append(f"joints that move no task frame are skipped (locked): {', '.join(skipped)}")
@@ -382,6 +396,10 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
             raise RuntimeError(f"{owner}: {name}: no band meets the slope bound although K_0 does")
         profile = Sigmoid(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
                           max_force=force, shape=shape)
+        if name.endswith("rotation") and profile.force(math.pi) < (1.0 - 1e-3) * force:
+            notes.append(f"{name}: the band ends at x_b = {profile.saturation:.3g} rad: the largest torque a rotation "
+                         f"error (at most pi) reaches is F(pi) = {profile.force(math.pi):.3g} N m of F_max = "
+                         f"{force:.3g} N m")
         frame = frames[name.split(".")[0]]
         kinds.append(KindDesign(
             name, frame, _AXES[name.split(".")[1]], profile, m_min.tolist(), m_max.tolist(), design_mass, reason,
@@ -395,6 +413,7 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         notes.append(f"the superimposed axes' a_loop = {loop:.3g} exceeds the stability bound {law.stable_gain():.3g} "
                      f"of each axis: state lower bandwidths")
     return GainDesign(robot.source, end_effector, elbow, rate, rule, share, weight, scale, float(shares.max()),
+                      float(gravity_shares.max()),
                       robot.joint_names[chain[binding]], int(binding_posture),
                       {robot.joint_names[j]: float(s) for j, s in zip(chain, shares.max(axis=0))},
                       len(postures), loop, law, kinds, notes)
