@@ -262,3 +262,19 @@ def test_the_gravity_share_is_the_largest_over_the_postures_and_warns_past_the_b
     weak = ag.Robot(robot.model.copy(), robot.torque_limits * 0.9 * design.gravity_share / 0.5)
     assert any("cannot carry the arm" in note for note in design_gains(weak, "flange", "link4", postures,
                                                                        1000.0).notes)
+
+
+@pytest.mark.parametrize("rate", [1000.0, 100.0])
+def test_the_toml_fragment_passes_the_experiment_configs_checks(rate):
+    """At 100 Hz the LWR's rotation band would end beyond pi: its F_max is lowered so that it ends
+    inside (a rotation error never exceeds pi), and the other kinds still use the whole budget."""
+    from agonist.experiments.config import merge, packaged
+    from agonist.experiments.schema import validate
+
+    robot, postures = kuka()
+    design = design_gains(robot, "flange", "link4", postures, rate)
+    defaults = packaged("figure8")
+    validate(merge(defaults, tomllib.loads(design.as_toml()), "design"), defaults, "design", "figure8")
+    assert design.end_effector_rotation.saturation <= math.pi
+    assert (rate == 100.0) == any("inside pi" in note for note in design.notes)
+    assert worst_shares(robot, design, postures).max() == pytest.approx(design.torque_share, rel=1e-9)

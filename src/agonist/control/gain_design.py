@@ -27,11 +27,20 @@ Per axis kind (end-effector translation, end-effector rotation, elbow translatio
   beyond x_0); x_b first F_max / K_0 (where the linear spring would reach F_max), then widened by
   the sampled-data law's ``widen_for_sampling`` until every slope the axis presents meets that
   law's a_max of each axis (``SampledDataLaw.axis_max_gain``), the widest over the kind's axes;
-  S is ``shape`` and never reduced.
+  S is ``shape`` and never reduced. A rotation error never exceeds pi: where the rotation band
+  would end beyond it (a low rate, a soft K_0), its F_max is lowered until the band ends at
+  ``ROTATION_BAND_MARGIN`` x pi (with K_0 kept, F_max, x_0 and x_b scale together and the slopes
+  do not change), and the other kinds' common scale is raised to use what it leaves.
 
 The design is made for a stated delay, encoder and velocity noise: ``GainDesign.law`` is the
 ``SampledDataLaw`` that states them, so that ``apply_sampled_data_law(tree, design.law, postures)``
-keeps these profiles as they are and sets the hold, rest bands and damping.
+keeps these profiles as they are and sets the hold, rest bands and damping. It also reports the
+whole tree's a_loop = lambda_max(M^-1 sum_i J_i^T K_i J_i) T^2 (K_i each axis's steepest slope)
+and the share of the limits gravity takes, and warns where either leaves no room.
+
+Without encoder noise the K_0 cap falls as 1 / T^2 (a lower rate never gives a stiffer axis);
+the noise bound (a torque rate per sigma_q) allows a K_0 that grows with T, so where it binds a
+higher rate can give a softer axis.
 """
 
 from __future__ import annotations
@@ -54,6 +63,8 @@ from agonist.validation import non_negative, number, positive, whole
 KINDS = ("end_effector.translation", "end_effector.rotation", "elbow.translation")
 #: A capped K_0 sits this far below the slope bound (at the bound itself the law reports infeasible).
 STIFFNESS_CAP_MARGIN = 0.99
+#: A rotation band that would end beyond pi is shrunk (with F_max) to end at this share of pi.
+ROTATION_BAND_MARGIN = 0.999
 #: A posture may exceed a joint limit by this much [rad] (rounding of planned references).
 LIMIT_TOLERANCE = 1e-9
 
@@ -98,7 +109,7 @@ class GainDesign:
     rule: str
     torque_share: float  #: the share of every joint's torque limit all saturated axes may take
     weights: dict  #: w per kind: F_max = s w F_alone
-    scale: float  #: s, the common scale of the weighted standalone maxima
+    scale: float  #: s, the common scale of the weighted standalone maxima (of the kinds not lowered)
     worst_share: float  #: max over joints and postures of sum_k |J_kj| F_max(k) / tau_max_j
     gravity_share: float  #: max over joints and postures of |g_j(q)| / tau_max_j
     binding_joint: str
@@ -266,6 +277,78 @@ def _kinematics(robot: Robot, frames: dict, postures: np.ndarray):
     return np.array(jacobians), np.array(masses), np.array(gravity)
 
 
+def _budget(jacobians: np.ndarray, limits: np.ndarray, share: float, weights: list, fixed: Optional[dict] = None):
+    """The torque budget (see the module): jacobians (P x 3 n_kinds x n_chain), limits tau_max
+    (n_chain) [N m]; ``fixed`` maps a kind's index to an F_max it keeps. Returns F_alone per kind,
+    the common scale s of the others, F_max per kind and the share of every joint's limit the
+    saturated axes take at every posture (P x n_chain)."""
+    postures, rows, joints = jacobians.shape
+    lever = np.abs(jacobians).reshape(postures, rows // 3, 3, joints).sum(axis=2).transpose(0, 2, 1)  # P x j x kind
+    budget = np.broadcast_to(share * limits, lever.shape[:2])
+    alone = np.array([np.min(budget[lever[:, :, i] > 0] / lever[:, :, i][lever[:, :, i] > 0])
+                      for i in range(lever.shape[2])])
+    kept = np.zeros(lever.shape[2])
+    for i, force in (fixed or {}).items():
+        kept[i] = force
+    weighted = np.where(kept > 0, 0.0, alone * np.asarray(weights))
+    load, remaining = lever @ weighted, budget - lever @ kept
+    scale = float(np.min(remaining[load > 0] / load[load > 0]))
+    forces = kept + scale * weighted
+    return alone, scale, forces, (lever @ forces) / limits
+
+
+def _gravity_notes(gravity_shares: np.ndarray, share: float, joint_names: list) -> list:
+    """What gravity's share |g_j(q)| / tau_max_j (P x n_chain) leaves of the budget."""
+    posture, joint = np.unravel_index(np.argmax(gravity_shares), gravity_shares.shape)
+    worst = float(gravity_shares.max())
+    notes = [f"gravity takes up to {worst:.3g} of a limit (joint '{joint_names[joint]}', posture {posture}): without "
+             f"gravity compensation the axes carry it within their share {share:g}; with the robot's own, the "
+             f"command adds it to theirs"]
+    if worst > share:
+        notes.append(f"WARNING: gravity alone needs more than the share {share:g} of a limit: without gravity "
+                     f"compensation the saturated axes cannot carry the arm there")
+    if worst + share > 1.0:
+        notes.append(f"WARNING: with the robot's own gravity compensation the command can reach {worst + share:.3g} "
+                     f"of a limit: lower torque_share")
+    return notes
+
+
+def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndarray, force: float, alone: float,
+                 stiffness: Optional[float], frequency: Optional[float], law: SampledDataLaw, rule: str,
+                 linear_share: float, shape: float, notes: list) -> KindDesign:
+    """One kind's profile from its axes' m_eff and noise gains over the postures (P x 3) and its
+    F_max (see the module); appends its notes."""
+    period = law.period
+    m_min, m_max = masses.min(axis=0), masses.max(axis=0)
+    g_max = noise_gains.max(axis=0)
+    linear_bounds = [law.axis_max_gain(float(m), float(g), 0.0)[0] for m, g in zip(m_min, g_max)]
+    bound = STIFFNESS_CAP_MARGIN * min(a * m for a, m in zip(linear_bounds, m_min)) / (2.0 * period**2)
+    design_mass = float(m_min.min())
+    if stiffness is not None:
+        k0, reason = stiffness, "given"
+    elif frequency is not None:
+        k0, reason = design_mass * (2.0 * math.pi * frequency) ** 2, f"bandwidth {frequency:g} Hz on m_min"
+    else:
+        k0, reason = bound, "the largest the slope bound allows"
+    if k0 > bound:
+        notes.append(f"{name}: K_0 = {k0:.4g} ({reason}) capped at {bound:.4g}, the slope bound at {1 / period:g} Hz "
+                     f"(2 K_0 T^2 / m_eff <= {STIFFNESS_CAP_MARGIN:g} a_max)")
+        k0, reason = bound, f"{reason}, capped by the slope bound"
+    x0 = linear_share * force / k0
+    start = Sigmoid(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
+    axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(2.0 * k0, period, float(m)))
+                   for m, g in zip(m_min, g_max)]
+    widened = [widen_for_sampling(start, rule, period, float(m), a) for m, (a, _) in zip(m_min, axis_bounds)]
+    if not all(w.feasible for w in widened):  # 2 K_0 is below every axis's a_max: cannot happen
+        raise RuntimeError(f"design_gains: {name}: no band meets the slope bound although K_0 does")
+    profile = Sigmoid(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
+                      max_force=force, shape=shape)
+    return KindDesign(name, frame, _AXES[name.split(".")[1]], profile, m_min.tolist(), m_max.tolist(), design_mass,
+                      reason, bound, math.sqrt(k0 / design_mass) / (2.0 * math.pi), alone,
+                      [a for a, _ in axis_bounds], [why for _, why in axis_bounds],
+                      [loop_gain(max_axis_slope(profile, rule), period, float(m)) for m in m_min])
+
+
 def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures, rate_hz: float, *,
                  torque_share: float = 0.5, bandwidth_hz: Optional[float] = None,
                  rotation_bandwidth_hz: Optional[float] = None, stiffness: Optional[Mapping] = None,
@@ -336,82 +419,46 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
     inverse = np.linalg.inv(mass_matrices[:, chain][:, :, chain])
     axis_masses = 1.0 / np.einsum("pij,pjk,pik->pi", jacobians, inverse, jacobians)
     noise_gains = np.abs(jacobians).max(axis=2) * np.linalg.norm(jacobians, axis=2)
-
-    # The torque budget: lever[p, j, kind] = sum over the kind's rows of |J_kj| at posture p.
-    lever = np.abs(jacobians).reshape(len(postures), len(names), 3, len(chain)).sum(axis=2).transpose(0, 2, 1)
-    budget = np.broadcast_to(share * limits, lever.shape[:2])
-    alone = np.array([np.min(budget[lever[:, :, i] > 0] / lever[:, :, i][lever[:, :, i] > 0])
-                      for i in range(len(names))])
-    weighted = alone * np.array([weight[name] for name in names])
-    load = lever @ weighted
-    scale = float(np.min(budget[load > 0] / load[load > 0]))
-    max_forces = scale * weighted
-    shares = (lever @ max_forces) / limits[None, :]
+    alone, scale, max_forces, shares = _budget(jacobians, limits, share, [weight[name] for name in names])
     binding_posture, binding = np.unravel_index(np.argmax(shares), shares.shape)
-
     gravity_shares = np.abs(gravity[:, chain]) / limits
-    gravity_posture, gravity_joint = np.unravel_index(np.argmax(gravity_shares), gravity_shares.shape)
+
     notes = [note for note in [_armature_note(robot)] if note]
-    notes.append(f"F_max = s w F_alone, s = {scale:.4g}: binding at joint '{robot.joint_names[chain[binding]]}', "
-                 f"posture {binding_posture}")
-    notes.append(f"gravity takes up to {gravity_shares.max():.3g} of a limit (joint "
-                 f"'{robot.joint_names[chain[gravity_joint]]}', posture {gravity_posture}): without gravity "
-                 f"compensation the axes carry it within their share {share:g}; with the robot's own, the command "
-                 f"adds it to theirs")
-    if gravity_shares.max() > share:
-        notes.append(f"WARNING: gravity alone needs more than the share {share:g} of a limit: without gravity "
-                     f"compensation the saturated axes cannot carry the arm there")
-    if gravity_shares.max() + share > 1.0:
-        notes.append(f"WARNING: with the robot's own gravity compensation the command can reach "
-                     f"{gravity_shares.max() + share:.3g} of a limit: lower torque_share")
-    skipped = [robot.joint_names[j] for j in range(robot.nv) if j not in set(chain)]
+    notes += _gravity_notes(gravity_shares, share, [robot.joint_names[j] for j in chain])
+    skipped = [name for j, name in enumerate(robot.joint_names) if j not in set(chain)]
     if skipped:
         notes.append(f"joints that move no task frame are skipped (locked): {', '.join(skipped)}")
-    kinds = []
-    for i, name in enumerate(names):
-        rows = slice(3 * i, 3 * i + 3)
-        m_min, m_max = axis_masses[:, rows].min(axis=0), axis_masses[:, rows].max(axis=0)
-        g_max = noise_gains[:, rows].max(axis=0)
-        bounds = [law.axis_max_gain(float(m), float(g), 0.0)[0] for m, g in zip(m_min, g_max)]
-        bound = STIFFNESS_CAP_MARGIN * min(a * m for a, m in zip(bounds, m_min)) / (2.0 * period**2)
-        design_mass = float(m_min.min())
-        frequency = rotation_f if name.endswith("rotation") else translation_f
-        if name in given_stiffness:
-            k0, reason = given_stiffness[name], "given"
-        elif frequency is not None:
-            k0, reason = design_mass * (2.0 * math.pi * frequency) ** 2, f"bandwidth {frequency:g} Hz on m_min"
-        else:
-            k0, reason = bound, "the largest the slope bound allows"
-        if k0 > bound:
-            notes.append(f"{name}: K_0 = {k0:.4g} ({reason}) capped at {bound:.4g}, the slope bound at {rate:g} Hz "
-                         f"(2 K_0 T^2 / m_eff <= {STIFFNESS_CAP_MARGIN:g} a_max)")
-            k0, reason = bound, f"{reason}, capped by the slope bound"
-        force = float(max_forces[i])
-        x0 = linear_share * force / k0
-        start = Sigmoid(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
-        axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(2.0 * k0, period, float(m)))
-                       for m, g in zip(m_min, g_max)]
-        widened = [widen_for_sampling(start, rule, period, float(m), a) for m, (a, _) in zip(m_min, axis_bounds)]
-        if not all(w.feasible for w in widened):  # K_0 is below every bound: unreachable
-            raise RuntimeError(f"{owner}: {name}: no band meets the slope bound although K_0 does")
-        profile = Sigmoid(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
-                          max_force=force, shape=shape)
-        if name.endswith("rotation") and profile.force(math.pi) < (1.0 - 1e-3) * force:
-            notes.append(f"{name}: the band ends at x_b = {profile.saturation:.3g} rad: the largest torque a rotation "
-                         f"error (at most pi) reaches is F(pi) = {profile.force(math.pi):.3g} N m of F_max = "
-                         f"{force:.3g} N m")
-        frame = frames[name.split(".")[0]]
-        kinds.append(KindDesign(
-            name, frame, _AXES[name.split(".")[1]], profile, m_min.tolist(), m_max.tolist(), design_mass, reason,
-            bound, math.sqrt(k0 / design_mass) / (2.0 * math.pi), float(alone[i]), [a for a, _ in axis_bounds],
-            [why for _, why in axis_bounds],
-            [loop_gain(max_axis_slope(profile, rule), period, float(m)) for m in m_min]))
+
+    def design(forces: np.ndarray) -> tuple:
+        kind_notes: list = []
+        return [_design_kind(name, frames[name.split(".")[0]], axis_masses[:, 3 * i:3 * i + 3],
+                             noise_gains[:, 3 * i:3 * i + 3], float(forces[i]), float(alone[i]),
+                             given_stiffness.get(name), rotation_f if name.endswith("rotation") else translation_f,
+                             law, rule, linear_share, shape, kind_notes) for i, name in enumerate(names)], kind_notes
+
+    kinds, kind_notes = design(max_forces)
+    rotation = names.index("end_effector.rotation")
+    if kinds[rotation].profile.saturation > math.pi:
+        # A rotation error never exceeds pi: with K_0 kept, F_max, x_0 and x_b scale together (the
+        # slopes do not change), so F_max is lowered until the band ends inside pi and the other
+        # kinds share what it leaves.
+        lowered = ROTATION_BAND_MARGIN * math.pi / kinds[rotation].profile.saturation * max_forces[rotation]
+        notes.append(f"end_effector.rotation: F_max lowered from {max_forces[rotation]:.4g} to {lowered:.4g} N m so "
+                     f"that its band ends inside pi (it needed x_b = {kinds[rotation].profile.saturation:.3g} rad); "
+                     f"the other kinds share what it leaves")
+        alone, scale, max_forces, shares = _budget(jacobians, limits, share, [weight[name] for name in names],
+                                                   fixed={rotation: lowered})
+        binding_posture, binding = np.unravel_index(np.argmax(shares), shares.shape)
+        kinds, kind_notes = design(max_forces)
+    notes += kind_notes
+    notes.append(f"F_max = s w F_alone, s = {scale:.4g}: binding at joint '{robot.joint_names[chain[binding]]}', "
+                 f"posture {binding_posture}")
     slopes = np.concatenate([[max_axis_slope(kind.profile, rule)] * 3 for kind in kinds])
     loop = max(float(np.max(np.linalg.eigvals(m_inverse @ (jacobian.T * slopes) @ jacobian).real)) * period**2
                for m_inverse, jacobian in zip(inverse, jacobians))
     if loop > law.stable_gain():
-        notes.append(f"the superimposed axes' a_loop = {loop:.3g} exceeds the stability bound {law.stable_gain():.3g} "
-                     f"of each axis: state lower bandwidths")
+        notes.append(f"WARNING: the superimposed axes' a_loop = {loop:.3g} exceeds the stability bound "
+                     f"{law.stable_gain():.3g} of each axis: state lower bandwidths")
     return GainDesign(robot.source, end_effector, elbow, rate, rule, share, weight, scale, float(shares.max()),
                       float(gravity_shares.max()),
                       robot.joint_names[chain[binding]], int(binding_posture),
