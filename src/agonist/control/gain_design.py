@@ -27,7 +27,10 @@ Per axis kind (end-effector translation, end-effector rotation, elbow translatio
   beyond x_0); x_b first F_max / K_0 (where the linear spring would reach F_max), then widened by
   the sampled-data law's ``widen_for_sampling`` until every slope the axis presents meets that
   law's a_max of each axis (``SampledDataLaw.axis_max_gain``), the widest over the kind's axes;
-  S is ``shape`` and never reduced.
+  S is ``shape`` and never reduced. A rotation error never exceeds pi: where the rotation band
+  would end beyond it (a low rate, a soft K_0), its F_max is lowered until the band ends at
+  ``ROTATION_BAND_MARGIN`` x pi (with K_0 kept, F_max, x_0 and x_b scale together and the slopes
+  do not change), and the other kinds' common scale is raised to use what it leaves.
 
 The design is made for a stated delay, encoder and velocity noise: ``GainDesign.law`` is the
 ``SampledDataLaw`` that states them, so that ``apply_sampled_data_law(tree, design.law, postures)``
@@ -106,7 +109,7 @@ class GainDesign:
     rule: str
     torque_share: float  #: the share of every joint's torque limit all saturated axes may take
     weights: dict  #: w per kind: F_max = s w F_alone
-    scale: float  #: s, the common scale of the weighted standalone maxima
+    scale: float  #: s, the common scale of the weighted standalone maxima (of the kinds not lowered)
     worst_share: float  #: max over joints and postures of sum_k |J_kj| F_max(k) / tau_max_j
     gravity_share: float  #: max over joints and postures of |g_j(q)| / tau_max_j
     binding_joint: str
