@@ -66,6 +66,7 @@ nav:
   - User guide:
       - First arm: guide/first-arm.md
       - Choosing gains: guide/gains.md
+      - Your own arm: guide/your-arm.md
       - FIC vs linear impedance: guide/fic-vs-linear.md
       - Superposition vs projection: guide/composition.md
       - Force feedback: guide/force-feedback.md

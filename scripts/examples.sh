@@ -3,7 +3,9 @@
 # languages disagree:
 #   rungs 01-06  the C++ program and its Python twin print identical output (diff);
 #   rung 07      the figure-of-8 replayed in C++ gives the RMSE lines the Python run printed,
-#                to the printed precision (1e-9 mm).
+#                to the printed precision (1e-9 mm);
+#   rung 08      (Python) your own arm from a URDF (example-robot-data's Panda and UR5) moves its
+#                hand with designed gains and no fault.
 # Usage: scripts/examples.sh TREE PYTHON
 #   TREE    a CMake build tree of this repository configured with AGONIST_BUILD_EXAMPLES=ON and
 #           built (its examples are TREE/examples/NN_name)
@@ -68,8 +70,23 @@ else
   failed+=("$rung")
 fi
 
+rung=08_your_arm
+for arm in panda ur5; do
+  start=$(now)
+  file=$("$PYTHON" -c "from agonist import models; print(models.resolve('$arm'))")
+  "$PYTHON" "examples/$rung.py" "$file" >"$work/$rung.$arm.txt"
+  stop=$(now)
+  if grep -q '^final error .*fault none, .*all finite True$' "$work/$rung.$arm.txt"; then
+    echo "== $rung ($arm): $(tail -n 1 "$work/$rung.$arm.txt") (Python $(elapsed "$start" "$stop"))"
+  else
+    cat "$work/$rung.$arm.txt"
+    echo "FAILED: $rung ($arm): the move latched a fault or gave a non-finite torque" >&2
+    failed+=("$rung ($arm)")
+  fi
+done
+
 if [ ${#failed[@]} -gt 0 ]; then
   echo "FAILED: ${#failed[@]} rung(s) of the examples ladder: ${failed[*]}" >&2
   exit 1
 fi
-echo "== the examples ladder: every rung agrees in C++ and Python"
+echo "== the examples ladder: every rung agrees in C++ and Python, and rung 08 moves both arms"

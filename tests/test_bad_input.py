@@ -255,13 +255,15 @@ def test_every_packaged_field_is_declared_in_the_schema():
             assert field(path, experiment.config_name) is not None, (experiment.name, path)
 
 
-def test_a_full_duration_is_the_ramp_and_the_periods():
-    from agonist.experiments.paper000 import _trajectory
+def test_a_full_duration_is_the_ramp_and_the_periods(robot):
+    from agonist.experiments.paper000 import plan
 
-    config = registry.resolve("figure8", {"run.duration_s": "full"})
+    config = registry.resolve("figure8", {"run.duration_s": "full", "run.periods": 2})
     assert config["run"]["duration_s"] == "full"
     assert registry.resolve("figure8", {"run.duration_s": 2.5})["run"]["duration_s"] == 2.5
-    assert _trajectory(config).period > 0
+    planned = plan(config, robot)
+    assert planned.period > 0
+    assert len(planned.times) == round((config["run"]["ramp_s"] + 2 * planned.period) * planned.rate)
 
 
 def test_frame_placement_is_a_copy(robot):

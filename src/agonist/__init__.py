@@ -61,6 +61,7 @@ from agonist.control import (
     Controller,
     ForceFeedback,
     FrameTask,
+    GainDesign,
     GravityCompensation,
     Hierarchy,
     JointLimitBarrier,
@@ -69,12 +70,18 @@ from agonist.control import (
     OutputStage,
     Superposition,
     Task,
+    design_gains,
 )
+from agonist.description import ArmDescription, describe_arm
 from agonist.errors import AgonistError, ConfigError, SweepPointError, UnreachableTargetError
 from agonist.robot import Robot
 
 __all__ = [
     "AgonistError",
+    "ArmDescription",
+    "GainDesign",
+    "describe_arm",
+    "design_gains",
     "ConfigError",
     "Controller",
     "ConvergenceRule",

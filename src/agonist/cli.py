@@ -111,6 +111,16 @@ def _run_options(parser) -> None:
                         help="also write the report and figures as the docs page DIR/NAME.md")
 
 
+def _page_name(experiment, config: dict) -> str:
+    """A docs page's name: the experiment's, then the arm's when it is not the packaged one and
+    ``designed`` for designed gains (``figure8-hardware-panda-designed``), so that another arm's
+    page sits beside the paper's."""
+    run, defaults = config.get("run", {}), experiment.defaults().get("run", {})
+    robot = [Path(run["robot"]).stem] if run.get("robot", defaults.get("robot")) != defaults.get("robot") else []
+    designed = ["designed"] if config.get("gains", {}).get("design") == "auto" else []
+    return "-".join([experiment.name, *robot, *designed])
+
+
 def _overrides(args) -> dict:
     from agonist.experiments.config import parse_value
 
@@ -208,8 +218,9 @@ def main(argv=None) -> int:
     if args.docs is not None and not result.interrupted:
         from agonist.experiments.docs_pages import command_line, write_page
 
-        page = write_page(experiment.name, result, args.docs, command_line(sys.argv[1:] if argv is None else argv),
-                          out, time.monotonic() - started, experiment.description)
+        page = write_page(_page_name(experiment, config), result, args.docs,
+                          command_line(sys.argv[1:] if argv is None else argv), out, time.monotonic() - started,
+                          experiment.description)
         print(f"docs page: {page}")
     return 130 if result.interrupted else 0
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -55,7 +56,7 @@ class Plan:
     period: float  # the trajectory's period [s]
     arm: ArmDescription  # the file the world and the controller load, the frames, the locked joints
     placement: dict  # where the path went: centre [m], scale, rotation (the paper's on the LWR 4+)
-    design: object = None  # the GainDesign under gains.design = "auto", else None
+    design: Optional[dict] = None  # the GainDesign's as_dict() and its TOML under gains.design = "auto", else None
 
 
 @dataclass
@@ -195,8 +196,9 @@ def plan_arm(config: dict) -> tuple:
     else:
         plan_ = plan(config, robot)
     if config["gains"]["design"] == "auto":
-        plan_.design = design_gains_for(config, robot, plan_)
-        config.update(_designed_tables(config, plan_.design))
+        design = design_gains_for(config, robot, plan_)
+        config.update(_designed_tables(config, design))
+        plan_.design = {**design.as_dict(), "toml": design.as_toml()}
     return config, plan_
 
 
@@ -418,11 +420,8 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
 def arm_metrics(config: dict, plan_: Plan) -> dict:
     """What a summary records of the arm: its description, the nominal posture, where the path
     went and the gain design (its TOML fragment too, to paste into a configuration)."""
-    design = None
-    if plan_.design is not None:
-        design = {**plan_.design.as_dict(), "toml": plan_.design.as_toml()}
     return {"arm": plan_.arm.as_dict(), "nominal_posture": np.round(plan_.track.q[0], 6).tolist(),
-            "placement": plan_.placement, "gain_design": design}
+            "placement": plan_.placement, "gain_design": plan_.design}
 
 
 def arm_lines(config: dict, metrics: dict) -> list:
