@@ -96,6 +96,12 @@ nav:
           - planar: results/planar.md
       - "Beyond the papers":
           - faults: results/faults.md
+      - "Any arm, designed gains":
+          - Franka Panda: results/figure8-hardware-panda-designed.md
+          - UR5: results/figure8-hardware-ur5-designed.md
+          - KUKA iiwa 7: results/figure8-hardware-kuka_iiwa7-designed.md
+          - KUKA iiwa 14: results/figure8-hardware-kuka_iiwa14-designed.md
+          - KUKA LWR 4+: results/figure8-hardware-designed.md
   - API reference:
       - "Python: core (compiled)": api/python/core.md
       - "Python: model and control": api/python/control.md

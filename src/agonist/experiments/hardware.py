@@ -176,9 +176,9 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
     for name, metrics in results.items():
         if "phases" not in metrics:
             continue
-        ee, elbow = metrics["phases"]["end_effector"], metrics["phases"]["elbow"]
+        ee, elbow = metrics["phases"]["end_effector"], metrics["phases"].get("elbow")
         lines.append(f"| {name} | {' '.join(f'{v:.0f}' for v in ee['switches_per_s'])} "
-                     f"| {' '.join(f'{v:.0f}' for v in elbow['switches_per_s'])} "
+                     f"| {' '.join(f'{v:.0f}' for v in elbow['switches_per_s']) if elbow else 'no elbow task'} "
                      f"| {' '.join(f'{v:.3g}' for v in ee['convergence_stiffness_max'][:3])} "
                      f"| {sum(ee['exit_energy_above_x0_j']) * 1e3:.3g} |")
     lines.append("")
