@@ -25,12 +25,14 @@ EPILOG = """examples:
   agonist reproduce figure8 --out runs/a --force  write into a folder that holds another configuration
   agonist demo                                   the force profile and a 1-DoF FIC trajectory
 
-Results go to --out (default runs/NAME): report.md, and per rule trace.parquet, summary.json
-and PNG figures, each written atomically. A folder holding another configuration's results is
-refused unless --force is given (a rerun of the same configuration overwrites its own). A bad
-experiment name, option, config field or output folder exits with code 2 and a one-line reason
-(`agonist check` reports the same without running); Ctrl-C keeps what has finished, says so in
-the report and the summaries, and exits with 130."""
+Results go to --out (default runs/NAME): report.md, report.html (the report, figures, videos,
+configuration and versions on one self-contained page), and per rule trace.parquet,
+summary.json and PNG figures (and an MP4 with --video), each written atomically. A folder
+holding another configuration's results is refused unless --force is given (a rerun of the
+same configuration overwrites its own). A bad experiment name, option, config field or output
+folder exits with code 2 and a one-line reason (`agonist check` reports the same without
+running); Ctrl-C keeps what has finished, says so in the report, the summaries and
+report.html, and exits with 130."""
 
 
 class UsageError(ValueError):
@@ -101,6 +103,8 @@ def _run_options(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--docs", type=Path, metavar="DIR",
                         help="also write the report and figures as the docs page DIR/NAME.md")
+    parser.add_argument("--video", action="store_true",
+                        help="also write an MP4 of the simulated arm (experiments that have one; needs imageio)")
 
 
 def _overrides(args) -> dict:
@@ -130,6 +134,18 @@ def _configuration(args) -> tuple:
         experiment, config = registry.load(target)
         return experiment, registry.merge_overrides(config, _overrides(args), experiment=experiment)
     return registry.get(target), registry.resolve(target, _overrides(args))
+
+
+def _write_html(argv, name: str, report: str, files: list, config: dict, options: dict, out: Path,
+                started: float, interrupted: bool) -> Path:
+    """Writes the run's report.html into ``out`` (agonist.experiments.html_report)."""
+    from agonist.experiments.docs_pages import command_line
+    from agonist.experiments.html_report import write_report
+
+    shown = {key: value for key, value in options.items() if value is not None}
+    return write_report(out, name, report, files, config, interrupted=interrupted, options=shown,
+                        command=command_line(sys.argv[1:] if argv is None else argv),
+                        elapsed_s=time.monotonic() - started)
 
 
 def _fail(message) -> int:
@@ -163,7 +179,7 @@ def main(argv=None) -> int:
     from agonist.experiments import registry
     from agonist.experiments.folders import claim_folder
 
-    out = None
+    out, options, started = None, {}, time.monotonic()
     try:
         if args.command == "list":
             for name, experiment in sorted(registry.experiments().items()):
@@ -177,7 +193,8 @@ def main(argv=None) -> int:
                            {"experiment": experiment.name, "config": config, "quick": getattr(args, "quick", False)},
                            args.force)
         options = {"workers": getattr(args, "workers", 2), "backend": getattr(args, "backend", "local"),
-                   "address": getattr(args, "address", None), "quick": getattr(args, "quick", False)}
+                   "address": getattr(args, "address", None), "quick": getattr(args, "quick", False),
+                   "video": args.video}
         started = time.monotonic()
         result = experiment.run(config, out, not args.no_progress, **options)
     except ValueError as error:  # ConfigError is a ValueError
@@ -187,12 +204,16 @@ def main(argv=None) -> int:
 
         if out is None:
             return 130
-        write_text(out / "report.md", f"## {experiment.name}\n\n**Interrupted** (Ctrl-C) before the report was "
-                                      "written: the files here are the runs that finished.\n")
+        text = (f"## {experiment.name}\n\n**Interrupted** (Ctrl-C) before the report was written: the files here "
+                "are the runs that finished.\n")
+        write_text(out / "report.md", text)
+        _write_html(argv, experiment.name, text, [], config, options, out, started, interrupted=True)
         print(f"agonist: interrupted; what finished is in {out}/", file=sys.stderr)
         return 130
     print(result.report)
-    print(f"written to {out}/")
+    page = _write_html(argv, experiment.name, result.report, result.files, config, options, out, started,
+                       result.interrupted)
+    print(f"written to {out}/ (the page: {page})")
     if args.docs is not None and not result.interrupted:
         from agonist.experiments.docs_pages import command_line, write_page
 

@@ -204,7 +204,8 @@ def crank_report(results, statistics) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _crank(config: dict, out_dir: Path, progress: bool = False, **options) -> RunResult:
+def _crank(config: dict, out_dir: Path, progress: bool = False, video: bool = False, **options) -> RunResult:
+    """run_crank with the command line's sweep options (a sweep has no video: ``video`` is ignored)."""
     return run_crank(config, out_dir, progress, **options)
 
 

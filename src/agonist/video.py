@@ -1,0 +1,236 @@
+"""Videos of a run (the reproduction app's): the simulated arm replayed from a trace's joint
+positions, rendered offscreen with MuJoCo, the reference path drawn in the scene as a polyline
+and the tracked point's trail behind it, written as an H.264 MP4 with imageio's bundled ffmpeg.
+
+Rendering needs an offscreen OpenGL context: EGL (a GPU, or Mesa's software renderer), else
+OSMesa. ``MUJOCO_GL=egl`` or ``MUJOCO_GL=osmesa`` picks one; without it both are tried.
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import math
+import os
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import mujoco
+import numpy as np
+
+from agonist._core import ConfigError
+from agonist.outputs import replacing
+from agonist.validation import positive, whole
+
+#: The reference path's colour (RGBA): a magenta no part of the project's models has.
+PATH_RGBA = (1.0, 0.0, 1.0, 1.0)
+#: The tracked point's trail colour (RGBA).
+TRAIL_RGBA = (0.0, 0.8, 1.0, 1.0)
+#: Radius [m] of the path's and the trail's capsules.
+LINE_RADIUS = 0.003
+#: The most segments the reference path is drawn with (a long path is subsampled).
+PATH_SEGMENTS = 400
+#: The automatic camera's view direction [deg]: MuJoCo's free camera azimuth and elevation.
+AZIMUTH_DEG, ELEVATION_DEG = 150.0, -20.0
+#: The offscreen OpenGL backends tried in turn, as MUJOCO_GL names them.
+BACKENDS = ("egl", "osmesa")
+#: What to install for a video.
+INSTALL = "pip install 'agonist[experiments]'"
+
+
+def _writer_modules():
+    """imageio (and its ffmpeg), or an ImportError saying how to install them."""
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401  (the ffmpeg binary imageio writes MP4 with)
+    except ImportError as error:
+        raise ImportError(f"writing a video needs imageio and imageio-ffmpeg ({error.name} is missing): "
+                          f"{INSTALL}") from error
+    return imageio
+
+
+def gl_context(width: int, height: int):
+    """A current offscreen OpenGL context of ``width`` x ``height`` pixels: the backend
+    MUJOCO_GL names (egl or osmesa), else the first of BACKENDS that works; a RuntimeError
+    listing why each failed when none does."""
+    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+    backends = (chosen,) if chosen in BACKENDS else BACKENDS
+    failures = []
+    for backend in backends:
+        try:
+            context = importlib.import_module(f"mujoco.{backend}").GLContext(width, height)
+            context.make_current()
+            return context
+        except Exception as error:  # an import, a missing library or a display that will not open
+            failures.append(f"{backend}: {type(error).__name__}: {error}")
+    raise RuntimeError("no offscreen OpenGL for rendering a video (" + "; ".join(failures) + "); install EGL "
+                       "(libegl1, with a GPU driver or Mesa) or OSMesa (libosmesa6), or set MUJOCO_GL=egl|osmesa")
+
+
+def _points(owner: str, field: str, value) -> Optional[np.ndarray]:
+    if value is None:
+        return None
+    points = np.asarray(value, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2 or not np.all(np.isfinite(points)):
+        raise ConfigError(f"{owner}: {field} must be a finite M x 3 array [m] with M >= 2, "
+                          f"got shape {points.shape}")
+    return points
+
+
+def _tracked(model: mujoco.MjModel, name: Optional[str]):
+    """(kind, id) of the site or body called ``name`` (a site first), or None."""
+    if name is None:
+        return None
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
+    if site >= 0:
+        return "site", site
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    if body >= 0:
+        return "body", body
+    raise ConfigError(f"write_video: trail '{name}' is no site or body of the model")
+
+
+def frame_indices(times: np.ndarray, fps: float) -> np.ndarray:
+    """The samples of ``times`` [s] (increasing) shown at ``fps`` frames per second: for each
+    frame time t_k = t_0 + k / fps up to the last sample, the last sample at or before it."""
+    count = int(math.floor((times[-1] - times[0]) * fps + 1e-9)) + 1
+    frame_times = times[0] + np.arange(count) / fps
+    return np.clip(np.searchsorted(times, frame_times + 1e-12, side="right") - 1, 0, len(times) - 1)
+
+
+def _camera(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, path: Optional[np.ndarray],
+            camera: Union[None, str, int, dict]) -> mujoco.MjvCamera:
+    """The camera: a model camera (name or id), or a free camera whose ``lookat``, ``distance``,
+    ``azimuth`` and ``elevation`` default to framing every body over the run and the path."""
+    view = mujoco.MjvCamera()
+    if isinstance(camera, (str, int)) and not isinstance(camera, bool):
+        index = camera if isinstance(camera, int) else mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if not 0 <= index < model.ncam:
+            raise ConfigError(f"write_video: camera {camera!r} is not a camera of the model ({model.ncam} cameras)")
+        view.type, view.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, index
+        return view
+    if camera is not None and not isinstance(camera, dict):
+        raise ConfigError(f"write_video: camera must be None, a camera name or id, or a dict, got {camera!r}")
+    settings = dict(camera or {})
+    unknown = sorted(set(settings) - {"lookat", "distance", "azimuth", "elevation"})
+    if unknown:
+        raise ConfigError(f"write_video: camera has unknown keys {unknown} (lookat, distance, azimuth, elevation)")
+    seen = [path] if path is not None else []
+    for configuration in q[np.linspace(0, len(q) - 1, min(len(q), 20)).astype(int)]:
+        data.qpos[:] = configuration
+        mujoco.mj_kinematics(model, data)
+        seen.append(data.xpos[1:])
+    points = np.vstack(seen) if seen else np.zeros((1, 3))
+    low, high = points.min(axis=0), points.max(axis=0)
+    radius = max(0.5 * float(np.linalg.norm(high - low)), 0.1)
+    view.type = mujoco.mjtCamera.mjCAMERA_FREE
+    view.lookat[:] = settings.get("lookat", 0.5 * (low + high))
+    view.distance = settings.get("distance", 1.15 * radius / math.sin(math.radians(model.vis.global_.fovy) / 2))
+    view.azimuth = settings.get("azimuth", AZIMUTH_DEG)
+    view.elevation = settings.get("elevation", ELEVATION_DEG)
+    return view
+
+
+def _add_polyline(scene: mujoco.MjvScene, points: np.ndarray, rgba) -> None:
+    """Adds ``points`` (M x 3 [m]) to ``scene`` as M - 1 capsules, unlit (emission 1), as far as it has room."""
+    for start, end in zip(points[:-1], points[1:]):
+        if scene.ngeom >= scene.maxgeom or np.allclose(start, end):
+            continue
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                            np.asarray(rgba, dtype=np.float32))
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, LINE_RADIUS, start, end)
+        geom.emission = 1.0
+        scene.ngeom += 1
+
+
+def _check_size(width: Any, height: Any) -> tuple:
+    width, height = whole("write_video", "width", width, 16), whole("write_video", "height", height, 16)
+    for field, value in (("width", width), ("height", height)):
+        if value % 2:
+            raise ConfigError(f"write_video: {field} must be even (H.264), got {value}")
+    return width, height
+
+
+def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, path_points=None,
+                trail: Optional[str] = None, width: int = 640, height: int = 480,
+                camera: Union[None, str, int, dict] = None) -> Path:
+    """Writes the arm's motion as an H.264 MP4 at ``path``, atomically; returns the path.
+
+    Args:
+        path: the MP4 file to write.
+        model: the simulated world's MuJoCo model (not changed).
+        q: joint positions [rad], N x nq, one row per sample of ``times``.
+        times: the samples' times [s], N, increasing; the video lasts times[-1] - times[0] and
+            shows, at each frame time, the last sample at or before it.
+        fps: frames per second [1/s], > 0.
+        path_points: the reference path [m], M x 3, drawn as a magenta polyline (PATH_RGBA).
+        trail: a site or body of ``model`` whose positions over the frames shown so far are drawn
+            as a cyan trail (TRAIL_RGBA).
+        width, height: the frame size [pixels], even, >= 16.
+        camera: a camera of the model (its name or id), or a dict of a free camera's ``lookat``
+            [m], ``distance`` [m], ``azimuth`` and ``elevation`` [deg]; what it omits frames the
+            arm over the run and the path.
+    """
+    imageio = _writer_modules()
+    fps = positive("write_video", "fps", fps, "1/s")
+    width, height = _check_size(width, height)
+    q = np.asarray(q, dtype=float)
+    times = np.asarray(times, dtype=float).ravel()
+    if q.ndim != 2 or q.shape[1] != model.nq or len(q) != len(times) or len(q) == 0:
+        raise ConfigError(f"write_video: q must be N x nq = N x {model.nq} with N = len(times) = {len(times)} > 0, "
+                          f"got shape {q.shape}")
+    if not (np.all(np.isfinite(times)) and np.all(np.diff(times) >= 0)):
+        raise ConfigError("write_video: times [s] must be finite and non-decreasing")
+    reference = _points("write_video", "path_points", path_points)
+    if reference is not None and len(reference) > PATH_SEGMENTS + 1:
+        reference = reference[np.linspace(0, len(reference) - 1, PATH_SEGMENTS + 1).round().astype(int)]
+    model = copy.copy(model)  # the offscreen buffer is sized on a copy
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+    tracked = _tracked(model, trail)
+    data = mujoco.MjData(model)
+    view = _camera(model, data, q, reference, camera)
+    indices = frame_indices(times, fps)
+    extra = (0 if reference is None else len(reference)) + (len(indices) if tracked else 0)
+    scene = mujoco.MjvScene(model, maxgeom=model.ngeom + extra + 100)
+    options, viewport = mujoco.MjvOption(), mujoco.MjrRect(0, 0, width, height)
+    options.geomgroup[:] = 1  # every geom group: the project's models draw their collision geoms (group 3)
+    pixels = np.empty((height, width, 3), dtype=np.uint8)
+    context = gl_context(width, height)
+    trail_points = []
+    render = None
+    try:
+        render = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, render)
+        with replacing(path) as temporary, imageio.get_writer(str(temporary), fps=fps, codec="libx264",
+                                                              macro_block_size=2) as writer:
+            for index in indices:
+                data.qpos[:] = q[index]
+                mujoco.mj_forward(model, data)
+                mujoco.mjv_updateScene(model, data, options, None, view, mujoco.mjtCatBit.mjCAT_ALL, scene)
+                if reference is not None:
+                    _add_polyline(scene, reference, PATH_RGBA)
+                if tracked:
+                    kind, number = tracked
+                    trail_points.append((data.site_xpos if kind == "site" else data.xpos)[number].copy())
+                    if len(trail_points) > 1:
+                        _add_polyline(scene, np.array(trail_points), TRAIL_RGBA)
+                mujoco.mjr_render(viewport, scene, render)
+                mujoco.mjr_readPixels(pixels, None, viewport, render)
+                writer.append_data(np.flipud(pixels))
+    finally:
+        if render is not None:
+            render.free()
+        context.free()
+    return Path(path)
+
+
+def write_run_video(path, world, trace, reference_positions=None, *, trail: Optional[str] = None,
+                    **options: Any) -> Path:
+    """:func:`write_video` of a run: the world's model (an :class:`agonist.sim.World`), the
+    trace's ``q`` [rad] and ``time`` [s], the reference positions [m] (N x 3, e.g. a task's
+    planned positions) as the path, and ``trail`` (a site or body, e.g. the end-effector's
+    frame) as the trail; ``options`` are write_video's (fps, width, height, camera)."""
+    return write_video(path, world.model, trace["q"], trace["time"], path_points=reference_positions,
+                       trail=trail, **options)
