@@ -20,9 +20,10 @@ LIBRARY = ("agonist", "agonist._core", "agonist._sim", "agonist._build_info", "a
            "agonist.robot", "agonist.models", "agonist.telemetry", "agonist.control", "agonist.planning", "agonist.sim")
 #: The reproduction app's.
 APP = ("agonist.experiments", "agonist.analysis", "agonist.sweep", "agonist.cli", "agonist.outputs",
-       "agonist.runs", "agonist.progress", "agonist.demo")
+       "agonist.runs", "agonist.progress", "agonist.demo", "agonist.video")
 #: What `pip install "agonist[experiments]"` (and the ray extra) adds to the library's dependencies.
-APP_DEPENDENCIES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm", "ray", "tomli")
+APP_DEPENDENCIES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm", "ray", "tomli", "imageio",
+                    "imageio_ffmpeg")
 
 
 def under(module: str, roots) -> bool:

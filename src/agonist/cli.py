@@ -12,6 +12,8 @@ from pathlib import Path
 #: The modules the reproduction app imports beyond the library's (the ``experiments`` extra).
 APP_MODULES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm") + (
     ("tomli",) if sys.version_info < (3, 11) else ())
+#: The modules ``--video`` needs beyond them (also in the ``experiments`` extra).
+VIDEO_MODULES = ("imageio", "imageio_ffmpeg")
 
 EPILOG = """examples:
   agonist list                                   what can be reproduced
@@ -153,9 +155,9 @@ def _fail(message) -> int:
     return 2
 
 
-def missing_app_modules() -> list:
-    """The modules of APP_MODULES that cannot be imported here."""
-    return [name for name in APP_MODULES if importlib.util.find_spec(name) is None]
+def missing_app_modules(modules=APP_MODULES) -> list:
+    """The ``modules`` (default APP_MODULES) that cannot be imported here."""
+    return [name for name in modules if importlib.util.find_spec(name) is None]
 
 
 def main(argv=None) -> int:
@@ -171,6 +173,9 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    missing = missing_app_modules(VIDEO_MODULES) if getattr(args, "video", False) else []
+    if missing:
+        return _fail(f"--video needs {', '.join(missing)}: pip install \"agonist[experiments]\"")
     if args.command == "demo":
         from agonist import demo
 

@@ -1,6 +1,6 @@
 """Videos of a run (the reproduction app's): the simulated arm replayed from a trace's joint
-positions, rendered offscreen with MuJoCo, the reference path drawn in the scene as a polyline
-and the tracked point's trail behind it, written as an H.264 MP4 with imageio's bundled ffmpeg.
+positions, rendered offscreen with MuJoCo, the reference path drawn in the scene as a dotted
+line and the tracked point's trail as a solid line through it, written as an H.264 MP4 with imageio's bundled ffmpeg.
 
 Rendering needs an offscreen OpenGL context: EGL (a GPU, or Mesa's software renderer), else
 OSMesa. ``MUJOCO_GL=egl`` or ``MUJOCO_GL=osmesa`` picks one; without it both are tried.
@@ -26,10 +26,12 @@ from agonist.validation import positive, whole
 PATH_RGBA = (1.0, 0.0, 1.0, 1.0)
 #: The tracked point's trail colour (RGBA).
 TRAIL_RGBA = (0.0, 0.8, 1.0, 1.0)
-#: Radius [m] of the path's and the trail's capsules.
-LINE_RADIUS = 0.003
-#: The most segments the reference path is drawn with (a long path is subsampled).
-PATH_SEGMENTS = 400
+#: Sizes [pixels at the camera's point of interest]: the radius of the path's dots and their
+#: spacing along it, and the radius of the trail's capsules. A trail that tracks the path runs
+#: through the dots and shows between them.
+PATH_DOT_PX, PATH_SPACING_PX, TRAIL_RADIUS_PX = 2.5, 9.0, 1.5
+#: The most dots the reference path is drawn with (a longer path gets them further apart).
+PATH_DOTS = 2000
 #: The automatic camera's view direction [deg]: MuJoCo's free camera azimuth and elevation.
 AZIMUTH_DEG, ELEVATION_DEG = 150.0, -20.0
 #: The offscreen OpenGL backends tried in turn, as MUJOCO_GL names them.
@@ -42,11 +44,17 @@ def _writer_modules():
     """imageio (and its ffmpeg), or an ImportError saying how to install them."""
     try:
         import imageio.v2 as imageio
-        import imageio_ffmpeg  # noqa: F401  (the ffmpeg binary imageio writes MP4 with)
+
+        importlib.import_module("imageio_ffmpeg")  # the ffmpeg binary imageio writes MP4 with
     except ImportError as error:
         raise ImportError(f"writing a video needs imageio and imageio-ffmpeg ({error.name} is missing): "
                           f"{INSTALL}") from error
     return imageio
+
+
+def _backend(name: str):
+    """The GLContext class of MuJoCo's offscreen backend ``name`` (egl or osmesa)."""
+    return importlib.import_module(f"mujoco.{name}").GLContext
 
 
 def gl_context(width: int, height: int):
@@ -58,7 +66,7 @@ def gl_context(width: int, height: int):
     failures = []
     for backend in backends:
         try:
-            context = importlib.import_module(f"mujoco.{backend}").GLContext(width, height)
+            context = _backend(backend)(width, height)
             context.make_current()
             return context
         except Exception as error:  # an import, a missing library or a display that will not open
@@ -131,17 +139,51 @@ def _camera(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, path: Opt
     return view
 
 
-def _add_polyline(scene: mujoco.MjvScene, points: np.ndarray, rgba) -> None:
-    """Adds ``points`` (M x 3 [m]) to ``scene`` as M - 1 capsules, unlit (emission 1), as far as it has room."""
+def pixel_size(model: mujoco.MjModel, view: mujoco.MjvCamera, height: int) -> float:
+    """The length [m] one pixel spans at a free camera's point of interest (a fixed camera's:
+    1/500 of the model's extent)."""
+    if view.type != mujoco.mjtCamera.mjCAMERA_FREE:
+        return float(model.stat.extent) / 500.0
+    return 2.0 * view.distance * math.tan(math.radians(model.vis.global_.fovy) / 2) / height
+
+
+def dots_along(points: np.ndarray, spacing: float, most: int = PATH_DOTS) -> np.ndarray:
+    """Points every ``spacing`` [m] of arc length along the polyline ``points`` (M x 3 [m]),
+    its first included; at most ``most`` of them (spaced further apart if needed)."""
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    count = min(int(arc[-1] / spacing + 1e-9) + 1, most)
+    if count < 2:
+        return points[:1]
+    at = np.linspace(0.0, (count - 1) * max(spacing, arc[-1] / (most - 1)), count)
+    at = at[at <= arc[-1] + 1e-12]
+    return np.stack([np.interp(at, arc, points[:, axis]) for axis in range(3)], axis=1)
+
+
+def _add_geom(scene: mujoco.MjvScene, kind, size, position, rgba) -> Optional[mujoco.MjvGeom]:
+    """A new unlit (emission 1) geom at the end of ``scene``, or None when it has no room."""
+    if scene.ngeom >= scene.maxgeom:
+        return None
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(geom, kind, np.asarray(size, dtype=float), np.asarray(position, dtype=float),
+                        np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+    geom.emission = 1.0
+    scene.ngeom += 1
+    return geom
+
+
+def _add_dots(scene: mujoco.MjvScene, points: np.ndarray, rgba, radius: float) -> None:
+    """Adds a sphere of ``radius`` [m] at each of ``points`` (M x 3 [m]) to ``scene``."""
+    for point in points:
+        _add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, [radius, 0.0, 0.0], point, rgba)
+
+
+def _add_polyline(scene: mujoco.MjvScene, points: np.ndarray, rgba, radius: float) -> None:
+    """Adds ``points`` (M x 3 [m]) to ``scene`` as M - 1 capsules of ``radius`` [m]."""
     for start, end in zip(points[:-1], points[1:]):
-        if scene.ngeom >= scene.maxgeom or np.allclose(start, end):
-            continue
-        geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
-                            np.asarray(rgba, dtype=np.float32))
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, LINE_RADIUS, start, end)
-        geom.emission = 1.0
-        scene.ngeom += 1
+        if not np.allclose(start, end):
+            geom = _add_geom(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), rgba)
+            if geom is not None:
+                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, start, end)
 
 
 def _check_size(width: Any, height: Any) -> tuple:
@@ -164,9 +206,9 @@ def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, pat
         times: the samples' times [s], N, increasing; the video lasts times[-1] - times[0] and
             shows, at each frame time, the last sample at or before it.
         fps: frames per second [1/s], > 0.
-        path_points: the reference path [m], M x 3, drawn as a magenta polyline (PATH_RGBA).
+        path_points: the reference path [m], M x 3, drawn as magenta dots (PATH_RGBA).
         trail: a site or body of ``model`` whose positions over the frames shown so far are drawn
-            as a cyan trail (TRAIL_RGBA).
+            as a cyan line (TRAIL_RGBA).
         width, height: the frame size [pixels], even, >= 16.
         camera: a camera of the model (its name or id), or a dict of a free camera's ``lookat``
             [m], ``distance`` [m], ``azimuth`` and ``elevation`` [deg]; what it omits frames the
@@ -183,8 +225,6 @@ def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, pat
     if not (np.all(np.isfinite(times)) and np.all(np.diff(times) >= 0)):
         raise ConfigError("write_video: times [s] must be finite and non-decreasing")
     reference = _points("write_video", "path_points", path_points)
-    if reference is not None and len(reference) > PATH_SEGMENTS + 1:
-        reference = reference[np.linspace(0, len(reference) - 1, PATH_SEGMENTS + 1).round().astype(int)]
     model = copy.copy(model)  # the offscreen buffer is sized on a copy
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
     model.vis.global_.offheight = max(model.vis.global_.offheight, height)
@@ -192,7 +232,9 @@ def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, pat
     data = mujoco.MjData(model)
     view = _camera(model, data, q, reference, camera)
     indices = frame_indices(times, fps)
-    extra = (0 if reference is None else len(reference)) + (len(indices) if tracked else 0)
+    pixel = pixel_size(model, view, height)
+    dots = None if reference is None else dots_along(reference, PATH_SPACING_PX * pixel)
+    extra = (0 if dots is None else len(dots)) + (len(indices) if tracked else 0)
     scene = mujoco.MjvScene(model, maxgeom=model.ngeom + extra + 100)
     options, viewport = mujoco.MjvOption(), mujoco.MjrRect(0, 0, width, height)
     options.geomgroup[:] = 1  # every geom group: the project's models draw their collision geoms (group 3)
@@ -209,13 +251,13 @@ def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, pat
                 data.qpos[:] = q[index]
                 mujoco.mj_forward(model, data)
                 mujoco.mjv_updateScene(model, data, options, None, view, mujoco.mjtCatBit.mjCAT_ALL, scene)
-                if reference is not None:
-                    _add_polyline(scene, reference, PATH_RGBA)
+                if dots is not None:
+                    _add_dots(scene, dots, PATH_RGBA, PATH_DOT_PX * pixel)
                 if tracked:
                     kind, number = tracked
                     trail_points.append((data.site_xpos if kind == "site" else data.xpos)[number].copy())
                     if len(trail_points) > 1:
-                        _add_polyline(scene, np.array(trail_points), TRAIL_RGBA)
+                        _add_polyline(scene, np.array(trail_points), TRAIL_RGBA, TRAIL_RADIUS_PX * pixel)
                 mujoco.mjr_render(viewport, scene, render)
                 mujoco.mjr_readPixels(pixels, None, viewport, render)
                 writer.append_data(np.flipud(pixels))
