@@ -2,6 +2,7 @@
 decodes, has a frame per 1/fps of the run at the size asked, shows the arm moving, and draws the
 reference path and the tracked point's trail in their colours."""
 
+import os
 import sys
 
 import mujoco
@@ -20,8 +21,19 @@ DURATION_S, FPS, WIDTH, HEIGHT = 1.0, 30.0, 320, 240
 
 
 @pytest.fixture(scope="module")
-def short_run():
-    """A 1 s figure-of-8 run with one rule: (config, plan, RuleRun)."""
+def offscreen_opengl():
+    """A skip where there is no offscreen OpenGL (a failure in CI: .ci/run installs EGL)."""
+    try:
+        video.gl_context(16, 16).free()
+    except RuntimeError as error:
+        if os.environ.get("CI"):
+            pytest.fail(f"no offscreen OpenGL in CI: {error}")
+        pytest.skip(f"no offscreen OpenGL here: {error}")
+
+
+@pytest.fixture(scope="module")
+def short_run(offscreen_opengl):
+    """A 1 s figure-of-8 run with one rule, where a video can be rendered: (config, plan, RuleRun)."""
     config = registry.resolve("figure8", {"run.duration_s": DURATION_S, "run.rules": ["antagonist"]})
     plan = paper000.plan(config, Robot.from_mjcf(models.path(config["run"]["robot"])))
     return config, plan, paper000.simulate_rule(config, plan, "antagonist")
