@@ -196,23 +196,71 @@ window.addEventListener("load", () => {
 </script>"""
 
 
-def test_a_headless_browser_renders_the_page_with_its_images_and_no_error(short_run, tmp_path):
+def in_browser(page_text: str, folder, check: str, profile) -> tuple:
+    """(the check's JSON result, the browser's console lines) of ``page_text`` opened from
+    ``folder`` in headless chromium with the script ``check`` added (it writes its result into
+    a <pre id="agonist-check">)."""
     binary = chromium()
-    out, text = short_run
-    checked = out / "checked.html"
-    checked.write_text(text.replace("</body>", CHECK + "</body>"))
+    checked = folder / "checked.html"
+    checked.write_text(page_text.replace("</body>", check + "</body>"))
     try:
         done = subprocess.run([binary, "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr",
-                               "--v=0", f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=5000",
+                               "--v=0", f"--user-data-dir={profile}", "--virtual-time-budget=8000",
                                "--dump-dom", checked.as_uri()], capture_output=True, text=True, timeout=180)
     finally:
         checked.unlink()
     assert done.returncode == 0, done.stderr[-2000:]
     found = re.search(r'<pre id="agonist-check">(.*?)</pre>', done.stdout)
     assert found, f"the check did not run: {done.stdout[-1000:]}\n{done.stderr[-2000:]}"
-    result = json.loads(html.unescape(found.group(1)))
+    console = [line for line in done.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line]
+    return json.loads(html.unescape(found.group(1))), console
+
+
+def test_a_headless_browser_renders_the_page_with_its_images_and_no_error(short_run, tmp_path):
+    out, text = short_run
+    result, console = in_browser(text, out, CHECK, tmp_path / "profile")
     figures = len(list(out.rglob("*.png")))
     assert result["images"] == figures and result["decoded"] == figures, result
     assert result["tables"] >= 2 and result["cells"] > 10, result
-    console = [line for line in done.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line]
+    assert not console, console
+
+
+#: Injected into a page with a video: its size once the browser has decoded its first frame.
+VIDEO_CHECK = """<script>
+const report = (result) => {
+  const out = document.createElement("pre");
+  out.id = "agonist-check";
+  out.textContent = JSON.stringify(result);
+  document.body.appendChild(out);
+};
+const video = document.querySelector("video");
+video.addEventListener("loadeddata", () => report({width: video.videoWidth, height: video.videoHeight,
+                                                   duration: video.duration}));
+video.addEventListener("error", () => report({error: video.error && video.error.code}));
+video.load();
+</script>"""
+
+
+def test_a_headless_browser_plays_a_runs_video(tmp_path):
+    video = pytest.importorskip("agonist.video")
+    import mujoco
+    import numpy as np
+
+    from agonist import models
+
+    chromium()
+    try:
+        video.gl_context(16, 16).free()
+    except RuntimeError as error:
+        if os.environ.get("CI"):
+            pytest.fail(f"no offscreen OpenGL in CI: {error}")
+        pytest.skip(f"no offscreen OpenGL here: {error}")
+    model = mujoco.MjModel.from_xml_path(str(models.path("kuka_lwr4")))
+    times = np.arange(0.0, 0.5, 0.01)
+    clip = video.write_video(tmp_path / "run" / "arm.mp4", model, np.outer(times, np.ones(model.nq)), times,
+                             fps=10, width=160, height=128)
+    text = page("demo", "## demo\n", [clip], tmp_path / "run", {"run": {}})
+    result, console = in_browser(text, tmp_path / "run", VIDEO_CHECK, tmp_path / "profile")
+    assert result.get("width") == 160 and result.get("height") == 128, result
+    assert abs(result["duration"] - 0.5) <= 0.1 + 1e-9, result
     assert not console, console
