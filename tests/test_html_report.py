@@ -19,6 +19,7 @@ from PIL import Image
 from agonist.cli import main
 from agonist.experiments import experiment as experiment_module
 from agonist.experiments import registry
+from agonist.experiments.experiment import RunResult
 from agonist.experiments.html_report import PAGE, page
 from agonist.experiments.markdown_html import inline, to_html
 from agonist.outputs import finite_json
@@ -149,14 +150,18 @@ def test_the_markdown_subset_becomes_the_right_elements():
     assert len(parsed.all("table")) == 1
 
 
-def test_an_interrupted_run_gets_a_page_that_says_so(tmp_path, monkeypatch):
+@pytest.mark.parametrize("how", ["raises KeyboardInterrupt", "returns a result marked interrupted"])
+def test_an_interrupted_run_gets_a_page_that_says_so(how, tmp_path, monkeypatch):
     seen = {}
 
     def interrupted_run(config, out_dir, progress=False, **options):
         seen.update(options)
         (out_dir / "antagonist").mkdir(parents=True)
-        Image.new("RGB", (16, 8), (200, 40, 40)).save(out_dir / "antagonist" / "end_effector_tracking.png")
-        raise KeyboardInterrupt
+        figure = out_dir / "antagonist" / "end_effector_tracking.png"
+        Image.new("RGB", (16, 8), (200, 40, 40)).save(figure)
+        if how.startswith("raises"):
+            raise KeyboardInterrupt
+        return RunResult({"antagonist": {"interrupted": True}}, "## figure8\n\n**Interrupted**\n", [figure])
 
     real = registry.get("figure8")
     monkeypatch.setitem(experiment_module._EXPERIMENTS, "figure8",
