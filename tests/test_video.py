@@ -100,6 +100,7 @@ BAD = {
     "a tiny height": ({"height": 8}, ["height", "8"]),
     "a path of 2-D points": ({"path_points": np.zeros((4, 2))}, ["path_points", "(4, 2)"]),
     "an unknown trail": ({"trail": "nowhere"}, ["trail", "nowhere"]),
+    "q not finite from the start": ({"q": np.full((5, 7), np.nan)}, ["q", "finite"]),
     "an unknown camera": ({"camera": "nowhere"}, ["camera", "nowhere"]),
     "a camera with an unknown key": ({"camera": {"zoom": 2}}, ["camera", "zoom"]),
 }
@@ -147,3 +148,12 @@ def test_path_dots_are_evenly_spaced_along_the_arc():
     assert np.allclose(np.diff(along), 0.05)
     capped = video.dots_along(corner, 1e-6, most=8)
     assert len(capped) == 8 and np.allclose(capped[-1], corner[-1])
+
+
+def test_a_run_that_diverged_is_shown_up_to_its_first_non_finite_row(offscreen_opengl, tmp_path):
+    model = mujoco.MjModel.from_xml_path(str(models.path("kuka_lwr4")))
+    times = np.arange(0.0, 1.0, 0.01)
+    q = np.outer(times, np.ones(model.nq))
+    q[60:] = np.nan
+    frames = frames_of(video.write_video(tmp_path / "diverged.mp4", model, q, times, fps=10, width=64, height=48))
+    assert abs(len(frames) - 0.6 * 10) <= 1 and np.all(np.isfinite(frames))

@@ -202,7 +202,8 @@ def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, pat
     Args:
         path: the MP4 file to write.
         model: the simulated world's MuJoCo model (not changed).
-        q: joint positions [rad], N x nq, one row per sample of ``times``.
+        q: joint positions [rad], N x nq, one row per sample of ``times``; a run that diverged is
+            shown up to its first row that is not finite.
         times: the samples' times [s], N, increasing; the video lasts times[-1] - times[0] and
             shows, at each frame time, the last sample at or before it.
         fps: frames per second [1/s], > 0.
@@ -224,6 +225,10 @@ def write_video(path, model: mujoco.MjModel, q, times, *, fps: float = 30.0, pat
                           f"got shape {q.shape}")
     if not (np.all(np.isfinite(times)) and np.all(np.diff(times) >= 0)):
         raise ConfigError("write_video: times [s] must be finite and non-decreasing")
+    shown = int(np.argmin(np.all(np.isfinite(q), axis=1))) if not np.all(np.isfinite(q)) else len(q)
+    if shown == 0:
+        raise ConfigError("write_video: q [rad] has no finite first row to show")
+    q, times = q[:shown], times[:shown]  # a run that diverged is shown up to its first non-finite row
     reference = _points("write_video", "path_points", path_points)
     model = copy.copy(model)  # the offscreen buffer is sized on a copy
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
