@@ -213,6 +213,9 @@ def main(argv=None) -> int:
                 print(f"{name:<20} {experiment.description}")
             return 0
         experiment, config = _configuration(args)
+        if args.video and not experiment.videos:
+            filmed = sorted(name for name, known in registry.experiments().items() if known.videos)
+            raise ValueError(f"--video: {experiment.name} makes no video; those that do: {', '.join(filmed)}")
         if args.command == "check":
             print(f"agonist: OK: {experiment.name} configuration is valid")
             return 0
@@ -220,8 +223,9 @@ def main(argv=None) -> int:
                            {"experiment": experiment.name, "config": config, "quick": getattr(args, "quick", False)},
                            args.force)
         options = {"workers": getattr(args, "workers", 2), "backend": getattr(args, "backend", "local"),
-                   "address": getattr(args, "address", None), "quick": getattr(args, "quick", False),
-                   "video": args.video}
+                   "address": getattr(args, "address", None), "quick": getattr(args, "quick", False)}
+        if experiment.videos:
+            options["video"] = args.video
         started = time.monotonic()
         result = experiment.run(config, out, not args.no_progress, **options)
     except ValueError as error:  # ConfigError is a ValueError

@@ -39,6 +39,7 @@ class Experiment:
     run: Callable[..., RunResult]
     config_name: str
     point: Optional[Callable[[dict], dict]] = None
+    videos: bool = False  # its run takes video=True (--video) and writes an MP4 per run
 
     def defaults(self) -> dict:
         return packaged(self.config_name)
@@ -93,12 +94,13 @@ class SweepPoint:
 _EXPERIMENTS: dict = {}
 
 
-def register(name: str, description: str, config_name: Optional[str] = None, point=None):
+def register(name: str, description: str, config_name: Optional[str] = None, point=None, videos: bool = False):
     """Decorator registering ``run`` under ``name`` with the packaged ``<config_name>.toml``
-    (and, for a sweepable experiment, its ``point`` function)."""
+    (and, for a sweepable experiment, its ``point`` function; ``videos`` for one whose run
+    takes ``video=True``)."""
 
     def decorate(run):
-        _EXPERIMENTS[name] = Experiment(name, description, run, config_name or name, point)
+        _EXPERIMENTS[name] = Experiment(name, description, run, config_name or name, point, videos)
         return run
 
     return decorate

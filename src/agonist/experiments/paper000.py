@@ -495,10 +495,11 @@ def interruption_note(results: dict) -> str:
 INTERRUPTED = "interrupted"
 
 
-def run(name: str, config: dict, out_dir: Path, progress: bool = False) -> RunResult:
-    """Plans once, runs each rule, writes each run's figures, then its trace and summary, and the
-    report. Ctrl-C while a rule runs or its files are written keeps what was written, writes
-    that rule's summary marked interrupted, and a report that says so."""
+def run(name: str, config: dict, out_dir: Path, progress: bool = False, video: bool = False) -> RunResult:
+    """Plans once, runs each rule, writes each run's figures (and with ``video`` its MP4, the
+    end-effector's reference path drawn), then its trace and summary, and the report. Ctrl-C
+    while a rule runs or its files are written keeps what was written, writes that rule's summary
+    marked interrupted, and a report that says so."""
     from agonist.experiments import figures
 
     config, plan_ = plan_arm(config)
@@ -511,6 +512,12 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False) -> RunRe
             pending = (out_dir / rule, result.trace, {"experiment": name, **config,
                                                       "run": {**config["run"], "rule": rule}}, metrics)
             files += figures.arm_figures(pending[0], result.trace, plan_, config)
+            if video:
+                from agonist.video import write_run_video
+
+                frame = config["end_effector"]["frame"]
+                files.append(write_run_video(pending[0] / "video.mp4", result.world, result.trace,
+                                             plan_.references[frame].positions, trail=frame))
             files.append(write_run(*pending))
             pending = None
             if result.trace.meta["interrupted"]:
@@ -529,8 +536,8 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False) -> RunRe
 
 
 def _registered(name: str, description: str, config_name: str):
-    register(name, description, config_name)(
-        lambda config, out_dir, progress=False, **_options: run(name, config, out_dir, progress))
+    register(name, description, config_name, videos=True)(
+        lambda config, out_dir, progress=False, video=False, **_options: run(name, config, out_dir, progress, video))
 
 
 _registered("figure8", "paper 000: LWR 4+ figure-of-8, end-effector and elbow FICs superimposed, model-free", "figure8")
