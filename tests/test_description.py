@@ -201,3 +201,35 @@ def test_a_six_joint_arm_has_no_elbow_and_packaged_models_pass_through(cache):
 def test_the_world_refuses_limits_for_a_model_with_actuators():
     with pytest.raises(ConfigError, match="torque_limits is for a model without actuators"):
         World(models.path("kuka_lwr4"), torque_limits=np.ones(7))
+
+
+def _lwr_without_motors(folder: Path, force_range: bool) -> Path:
+    """The LWR's MJCF with its actuators removed, each joint's torque limit moved to its
+    ``actuatorfrcrange`` (or dropped)."""
+    tree = ElementTree.parse(models.path("kuka_lwr4"))
+    root = tree.getroot()
+    limits = {motor.get("joint"): motor.get("ctrlrange") for motor in root.iter("motor")}
+    for actuator in root.findall("actuator"):
+        root.remove(actuator)
+    for joint in root.iter("joint"):
+        if force_range and joint.get("name") in limits:
+            joint.set("actuatorfrcrange", limits[joint.get("name")])
+    path = folder / "lwr_without_motors.xml"
+    tree.write(path)
+    return path
+
+
+def test_an_mjcf_without_actuators_gets_motors_from_its_force_ranges(tmp_path):
+    packaged = World(models.path("kuka_lwr4")).torque_limits
+    arm = describe_arm(_lwr_without_motors(tmp_path, force_range=True), elbow="link4")
+    world = World(arm.path)
+    assert world.model.nu == 7
+    np.testing.assert_array_equal(world.torque_limits, packaged)
+    np.testing.assert_array_equal(Robot.load(arm.path).torque_limits, packaged)
+    np.testing.assert_array_equal(arm.torque_limits, packaged)
+    bare = _lwr_without_motors(tmp_path, force_range=False)
+    with pytest.raises(ConfigError, match="joint 'joint1'.*no torque limit"):
+        describe_arm(bare)
+    with pytest.raises(ConfigError, match="World: joint 'joint1'.*no torque limit"):
+        World(bare)
+    np.testing.assert_array_equal(World(bare, torque_limits=packaged).torque_limits, packaged)

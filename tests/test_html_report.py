@@ -165,7 +165,8 @@ def test_an_interrupted_run_gets_a_page_that_says_so(how, tmp_path, monkeypatch)
 
     real = registry.get("figure8")
     monkeypatch.setitem(experiment_module._EXPERIMENTS, "figure8",
-                        experiment_module.Experiment("figure8", real.description, interrupted_run, "figure8"))
+                        experiment_module.Experiment("figure8", real.description, interrupted_run, "figure8",
+                                                     videos=True))
     out = tmp_path / "figure8"
     assert main(["reproduce", "figure8", "--duration", "0.5", "--out", str(out), "--no-progress", "--video"]) == 130
     assert seen["video"] is True, "--video reaches the experiment as video=True"

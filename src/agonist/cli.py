@@ -213,7 +213,7 @@ def main(argv=None) -> int:
                 print(f"{name:<20} {experiment.description}")
             return 0
         experiment, config = _configuration(args)
-        if args.video and not experiment.videos:
+        if getattr(args, "video", False) and not experiment.videos:
             filmed = sorted(name for name, known in registry.experiments().items() if known.videos)
             raise ValueError(f"--video: {experiment.name} makes no video; those that do: {', '.join(filmed)}")
         if args.command == "check":

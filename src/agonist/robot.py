@@ -32,17 +32,25 @@ class Placement(NamedTuple):
 
 
 def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
-    """|tau| limits [N m] from the MJCF's motor actuators' ctrlrange (inf where none)."""
+    """|tau| limits [N m] from the MJCF's motor actuators' ctrlrange, else from the joint's
+    ``actuatorfrcrange`` (what the world's added motors then take), inf where neither is given."""
     limits = dict.fromkeys(joint_names, np.inf)
     try:
-        motors = list(ElementTree.parse(path).getroot().iter("motor"))
+        root = ElementTree.parse(path).getroot()
     except ElementTree.ParseError as error:
         raise ConfigError(f"Robot: cannot read the MJCF file '{path}': {error}") from error
-    for motor in motors:
+
+    def smaller(text: str) -> float:
+        low, high = (float(v) for v in text.split())
+        return min(abs(low), abs(high))
+
+    for joint in root.iter("joint"):
+        if joint.get("name") in limits and joint.get("actuatorfrcrange"):
+            limits[joint.get("name")] = smaller(joint.get("actuatorfrcrange"))
+    for motor in root.iter("motor"):
         joint, ctrlrange = motor.get("joint"), motor.get("ctrlrange")
         if joint in limits and ctrlrange:
-            low, high = (float(v) for v in ctrlrange.split())
-            limits[joint] = min(abs(low), abs(high)) * abs(float(motor.get("gear", "1").split()[0]))
+            limits[joint] = smaller(ctrlrange) * abs(float(motor.get("gear", "1").split()[0]))
     return np.array([limits[name] for name in joint_names])
 
 

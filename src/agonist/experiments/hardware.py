@@ -65,9 +65,13 @@ def case_config(config: dict, case) -> dict:
     return variant
 
 
-def _run_case(name: str, config: dict, plan_, case, out_dir: str) -> tuple:
-    """One run of the grid (a worker's job): simulate, measure, write; returns (case, metrics,
-    law table or "", files)."""
+#: Frames per second of a grid's videos (half a single run's: a grid renders one per run).
+GRID_VIDEO_FPS = 15
+
+
+def _run_case(name: str, config: dict, plan_, case, out_dir: str, video: bool = False) -> tuple:
+    """One run of the grid (a worker's job): simulate, measure, write (with ``video`` its MP4);
+    returns (case, metrics, law table or "", files)."""
     from agonist.experiments import figures
 
     variant = case_config(config, case)
@@ -76,13 +80,20 @@ def _run_case(name: str, config: dict, plan_, case, out_dir: str) -> tuple:
     directory = Path(out_dir) / label(case)
     files = [write_run(directory, result.trace, {"experiment": name, **variant}, metrics)]
     files += figures.arm_figures(directory, result.trace, plan_, variant)
+    if video:
+        from agonist.video import write_run_video
+
+        frame = variant["end_effector"]["frame"]
+        files.append(write_run_video(directory / "video.mp4", result.world, result.trace,
+                                     plan_.references[frame].positions, trail=frame, fps=GRID_VIDEO_FPS))
     law_table = result.law_report.table() if result.law_report is not None else ""
     return case, metrics, law_table, [str(f) for f in files]
 
 
-def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers: int = 2, **_options) -> RunResult:
-    """Plans once, runs the grid on ``workers`` processes, writes the report and the torque-rate
-    figure. An interrupted grid keeps the runs that finished."""
+def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers: int = 2, video: bool = False,
+        **_options) -> RunResult:
+    """Plans once, runs the grid on ``workers`` processes (with ``video`` an MP4 of each run),
+    writes the report and the torque-rate figure. An interrupted grid keeps the runs that finished."""
     from agonist.experiments import figures
 
     if workers < 1:
@@ -98,7 +109,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     context = get_context("spawn")
     try:
         with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=context) as pool:
-            futures = [pool.submit(_run_case, name, config, plan_, case, str(out_dir)) for case in grid]
+            futures = [pool.submit(_run_case, name, config, plan_, case, str(out_dir), video) for case in grid]
             for future in as_completed(futures):
                 case, metrics, law_table, written = future.result()
                 results[label(case)] = metrics
@@ -150,9 +161,9 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
              f"are the command's, after the {config['run']['ramp_s']:g} s ramp; refused = ticks above "
              f"{plant.refused_torque_rate:g} N m/s (counted, not limited).", "",
              f"| rule | law | a_max | arm's g comp. | obstacle | EE RMSE x / y / z [mm] (paper {paper[0]} / "
-             f"{paper[1]} / {paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | energy bounded "
-             f"| stable | goals |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             f"{paper[1]} / {paper[2]}) | max rate [N m/s] | p99 rate [N m/s] | refused ticks | torques within "
+             f"limits | energy bounded | stable | goals |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for metrics in results.values():
         if "ee_rmse_mm" not in metrics:
             continue
@@ -163,7 +174,7 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
                      f"| {'yes' if metrics['obstacle'] else 'no'} | {rmse} "
                      f"| {metrics['max_torque_rate_after_ramp_nm_per_s']:.0f} "
                      f"| {metrics['p99_torque_rate_nm_per_s']:.0f} "
-                     f"| {metrics['refused_ticks_after_ramp']} "
+                     f"| {metrics['refused_ticks_after_ramp']} | {paper000.verdict(metrics, 'torque_within_limits')} "
                      f"| {paper000.verdict(metrics, 'energy_bounded')} ({metrics['energy_excess_j']:.2g} J) "
                      f"| {paper000.verdict(metrics, 'stable')} | {_goal_cells(metrics)} |")
     lines += ["", "Goals: with the arm's compensation, RMSE at or below the paper's, max rate <= 1000 and p99 <= 300 "
@@ -188,6 +199,6 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
 
 
 register("figure8-hardware", "paper 000's figure-of-8 on the hardware-faithful plant: rules x laws x the arm's "
-         "gravity compensation, and the obstacle", "figure8_hardware")(
-    lambda config, out_dir, progress=False, workers=2, **_options: run("figure8-hardware", config, out_dir, progress,
-                                                                       workers))
+         "gravity compensation, and the obstacle", "figure8_hardware", videos=True)(
+    lambda config, out_dir, progress=False, workers=2, video=False, **_options: run(
+        "figure8-hardware", config, out_dir, progress, workers, video))
