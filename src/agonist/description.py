@@ -36,6 +36,7 @@ from typing import Optional, Union
 import numpy as np
 
 from agonist._core import ConfigError
+from agonist.robot import Robot
 
 #: Mesh formats MuJoCo reads.
 MESH_FORMATS = (".stl", ".obj", ".msh")
@@ -377,9 +378,7 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
 
 def _describe_mjcf(source: Path, end_effector: Optional[str], elbow: Optional[str], torque_limits) -> ArmDescription:
     """An MJCF arm, used as it is: its every hinge and slide joint is the arm's, and its motors'
-    ctrlrange (or the given limits) bound the torques."""
-    from agonist.robot import Robot
-
+    ctrlrange or its joints' actuatorfrcrange (or the given limits) bound the torques."""
     robot = Robot.from_mjcf(source)
     given = _named_limits(torque_limits, robot.joint_names)
     limits = np.array([given.get(name, limit) for name, limit in zip(robot.joint_names, robot.torque_limits)])

@@ -81,11 +81,7 @@ def _run_case(name: str, config: dict, plan_, case, out_dir: str, video: bool = 
     files = [write_run(directory, result.trace, {"experiment": name, **variant}, metrics)]
     files += figures.arm_figures(directory, result.trace, plan_, variant)
     if video:
-        from agonist.video import write_run_video
-
-        frame = variant["end_effector"]["frame"]
-        files.append(write_run_video(directory / "video.mp4", result.world, result.trace,
-                                     plan_.references[frame].positions, trail=frame, fps=GRID_VIDEO_FPS))
+        files.append(paper000.write_video(directory, result, plan_, variant, fps=GRID_VIDEO_FPS))
     law_table = result.law_report.table() if result.law_report is not None else ""
     return case, metrics, law_table, [str(f) for f in files]
 

@@ -9,6 +9,7 @@ Tracking metrics read the simulator's true state."""
 
 from __future__ import annotations
 
+import copy
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from agonist import models
 from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
 from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
+from agonist.control.gain_design import design_gains, profile_parameters
 from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.description import ArmDescription, describe_arm
 from agonist.errors import UnreachableTargetError
@@ -173,8 +175,6 @@ def plan_arm(config: dict) -> tuple:
     nominal posture found where "auto" (the best of the found postures whose plan reaches the
     whole path), the path's placement recorded, and the gains designed where
     ``gains.design = "auto"``. Returns (config as run, Plan)."""
-    import copy
-
     description = arm(config)
     robot = Robot.load(description.path)
     config = copy.deepcopy(config)
@@ -205,8 +205,6 @@ def plan_arm(config: dict) -> tuple:
 def design_gains_for(config: dict, robot: Robot, plan_: Plan):
     """The gains designed for the configured arm, its planned postures and the plant's rate,
     delay and noise (``[gains]``; docs/guide/gains.md)."""
-    from agonist.control.gain_design import design_gains
-
     table, plant = config["gains"], plant_from(config["plant"])
     bandwidth = None if table["bandwidth_hz"] == "auto" else table["bandwidth_hz"]
     return design_gains(robot, config["end_effector"]["frame"], elbow_frame(config),
@@ -217,8 +215,6 @@ def design_gains_for(config: dict, robot: Robot, plan_: Plan):
 
 def _designed_tables(config: dict, design) -> dict:
     """The ``[end_effector]`` and ``[elbow]`` tables with the designed profiles in place of the table's."""
-    from agonist.control.gain_design import profile_parameters
-
     tables = {"end_effector": {**config["end_effector"],
                                "translation": profile_parameters(design.end_effector_translation),
                                "rotation": profile_parameters(design.end_effector_rotation)}}
@@ -413,11 +409,11 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "interrupted": trace.meta["interrupted"],
         "phases": phases,
         "tables": result.tables,
-        **arm_metrics(config, plan_),
+        **arm_metrics(plan_),
     }
 
 
-def arm_metrics(config: dict, plan_: Plan) -> dict:
+def arm_metrics(plan_: Plan) -> dict:
     """What a summary records of the arm: its description, the nominal posture, where the path
     went and the gain design (its TOML fragment too, to paste into a configuration)."""
     return {"arm": plan_.arm.as_dict(), "nominal_posture": np.round(plan_.track.q[0], 6).tolist(),
@@ -445,6 +441,15 @@ def arm_lines(config: dict, metrics: dict) -> list:
                   design["toml"].rstrip(), "```", ""]
     return lines
 
+
+def write_video(directory: Path, result: RuleRun, plan_: Plan, config: dict, **options) -> Path:
+    """``directory/video.mp4`` of a run: the arm, the end-effector's planned path and its trail
+    (``options`` are :func:`agonist.video.write_video`'s: fps, width, height, camera)."""
+    from agonist.video import write_run_video
+
+    frame = config["end_effector"]["frame"]
+    return write_run_video(Path(directory) / "video.mp4", result.world, result.trace,
+                           plan_.references[frame].positions, trail=frame, **options)
 
 
 def report(name: str, config: dict, results: dict) -> str:
@@ -513,11 +518,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, video: b
                                                       "run": {**config["run"], "rule": rule}}, metrics)
             files += figures.arm_figures(pending[0], result.trace, plan_, config)
             if video:
-                from agonist.video import write_run_video
-
-                frame = config["end_effector"]["frame"]
-                files.append(write_run_video(pending[0] / "video.mp4", result.world, result.trace,
-                                             plan_.references[frame].positions, trail=frame))
+                files.append(write_video(pending[0], result, plan_, config))
             files.append(write_run(*pending))
             pending = None
             if result.trace.meta["interrupted"]:
