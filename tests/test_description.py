@@ -228,8 +228,10 @@ def test_an_mjcf_without_actuators_gets_motors_from_its_force_ranges(tmp_path):
     np.testing.assert_array_equal(Robot.load(arm.path).torque_limits, packaged)
     np.testing.assert_array_equal(arm.torque_limits, packaged)
     bare = _lwr_without_motors(tmp_path, force_range=False)
-    with pytest.raises(ConfigError, match="joint 'joint1'.*no torque limit"):
+    with pytest.raises(ConfigError, match="joint 'joint1'.*no torque limit: give it a motor"):
         describe_arm(bare)
+    with pytest.raises(ConfigError, match="torque_limits is for a URDF"):
+        describe_arm(bare, torque_limits=packaged)
     with pytest.raises(ConfigError, match="World: joint 'joint1'.*no torque limit"):
         World(bare)
     np.testing.assert_array_equal(World(bare, torque_limits=packaged).torque_limits, packaged)

@@ -311,8 +311,9 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
             of revolute joints (:func:`default_end_effector`).
         elbow: the elbow frame; ``"auto"`` (default) the link of the chain's middle joint on an
             arm of 7 or more joints, None on fewer; None for no elbow task.
-        torque_limits: |tau| limits [N m] of the arm joints: one value, one per arm joint (root to
-            tip), or a mapping joint name -> value; default the URDF's ``effort``.
+        torque_limits: |tau| limits [N m] of a URDF's arm joints: one value, one per arm joint (root
+            to tip), or a mapping joint name -> value; default the URDF's ``effort``. An MJCF states
+            its limits itself (motors' ctrlrange or joints' actuatorfrcrange).
         package_paths: folders to resolve ``package://NAME/...`` against (each holds NAME), searched
             before ``ROS_PACKAGE_PATH`` and the installed example-robot-data.
         lock: values [rad or m] to lock non-arm joints at (default 0, clipped to their limits).
@@ -378,18 +379,21 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
 
 def _describe_mjcf(source: Path, end_effector: Optional[str], elbow: Optional[str], torque_limits) -> ArmDescription:
     """An MJCF arm, used as it is: its every hinge and slide joint is the arm's, and its motors'
-    ctrlrange or its joints' actuatorfrcrange (or the given limits) bound the torques."""
+    ctrlrange or its joints' actuatorfrcrange bound the torques (an MJCF states its limits in the
+    file, where both models read them)."""
+    if torque_limits is not None:
+        raise ConfigError(f"describe_arm: torque_limits is for a URDF; '{source}' is an MJCF: give each joint a motor "
+                          f"with a ctrlrange or an actuatorfrcrange in the file")
     robot = Robot.from_mjcf(source)
-    given = _named_limits(torque_limits, robot.joint_names)
-    limits = np.array([given.get(name, limit) for name, limit in zip(robot.joint_names, robot.torque_limits)])
-    for name, value in zip(robot.joint_names, limits):
+    for name, value in zip(robot.joint_names, robot.torque_limits):
         if not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"describe_arm: joint '{name}' in '{source}' has no torque limit (no motor with a "
-                              f"ctrlrange); give torque_limits={{'{name}': N_m, ...}}")
+            raise ConfigError(f"describe_arm: joint '{name}' in '{source}' has no torque limit: give it a motor with a "
+                              f"ctrlrange or an actuatorfrcrange [N m]")
     frames = set(robot.frame_names)
     end_effector = end_effector or ("flange" if "flange" in frames else robot.frame_names[-1])
     elbow = ("elbow" if "elbow" in frames and robot.nv > 6 else None) if elbow == "auto" else elbow
     for frame in (end_effector, elbow):
         if frame is not None:
             robot.frame_id(frame)
-    return ArmDescription(source, source, tuple(robot.joint_names), {}, limits, end_effector, elbow, ())
+    return ArmDescription(source, source, tuple(robot.joint_names), {}, robot.torque_limits.copy(), end_effector,
+                          elbow, ())
