@@ -144,6 +144,7 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_impedance.cpp
     tests/cpp/test_vectors.cpp
     tests/cpp/test_composition.cpp
+    tests/cpp/test_cartesian_impedance.cpp
     tests/cpp/test_haptic.cpp
     tests/cpp/test_posture.cpp
     tests/cpp/test_tree.cpp

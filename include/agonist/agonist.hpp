@@ -2,6 +2,7 @@
 #pragma once
 
 #include "agonist/composition.hpp"
+#include "agonist/damped_projection.hpp"
 #include "agonist/errors.hpp"
 #include "agonist/fic.hpp"
 #include "agonist/haptic.hpp"

@@ -31,6 +31,7 @@ _check_pinocchio()
 from agonist import models, planning, sim
 from agonist._core import (
     ConvergenceRule,
+    DampedNullspaceProjector,
     FaultReason,
     FicOptions,
     FractalImpedance,
@@ -58,6 +59,7 @@ from agonist._core import (
     wrap_angle,
 )
 from agonist.control import (
+    CartesianImpedance,
     Controller,
     ForceFeedback,
     FrameTask,
@@ -75,9 +77,11 @@ from agonist.robot import Robot
 
 __all__ = [
     "AgonistError",
+    "CartesianImpedance",
     "ConfigError",
     "Controller",
     "ConvergenceRule",
+    "DampedNullspaceProjector",
     "FaultReason",
     "FicOptions",
     "GravityCompensation",

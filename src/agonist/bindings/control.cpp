@@ -8,6 +8,7 @@
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/trampoline.h>
 
+#include "agonist/model/cartesian_impedance.hpp"
 #include "agonist/model/controller.hpp"
 #include "common.hpp"
 
@@ -238,6 +239,18 @@ void bind_control(nb::module_& m) {
              return MatrixX(h.projector().projector(k).nullspace());
            }, "k"_a, "The projector into the nullspace of levels 1..k+1 at the last tick.")
       .def_prop_ro("weighting", &Hierarchy::weighting);
+
+  nb::class_<CartesianImpedance, detail::Composition>(
+      m, "CartesianImpedance",
+      "Franka's Cartesian impedance example: tau = J^T F + (I - J^T (J^T)^#) tau_ns (+ C(q, dq) dq),\n"
+      "J^# = J^T (J J^T + lambda^2 I)^-1 (lambda = pseudo_inverse_damping); no gravity term.")
+      .def(nb::init<TaskPtr, NodePtr, double, bool>(), "task"_a, "posture"_a, "pseudo_inverse_damping"_a = 0.2,
+           "coriolis"_a = true)
+      .def("nullspace", [](const CartesianImpedance& c) { return MatrixX(c.projector().nullspace()); },
+           "N = I - J^T (J J^T + lambda^2 I)^-1 J of the last tick.")
+      .def_prop_ro("pseudo_inverse_damping", [](const CartesianImpedance& c) { return c.projector().damping(); },
+                   "lambda.")
+      .def_prop_ro("coriolis", &CartesianImpedance::coriolis);
 
   nb::class_<ForceFeedback, Node>(m, "ForceFeedback",
                                   "A task whose axis reference is adapted by haptic exploration (paper 001 Alg. 2).")

@@ -1,13 +1,22 @@
 """The control layer: tasks on frames or joints, compositions into joint torques, and the
 per-tick root controller, all nodes of the C++ control tree."""
 
-from agonist.control.composition import WEIGHTINGS, GravityCompensation, Hierarchy, NullspaceProjection, Superposition
+from agonist.control.composition import (
+    WEIGHTINGS,
+    CartesianImpedance,
+    GravityCompensation,
+    Hierarchy,
+    NullspaceProjection,
+    Superposition,
+    critical_damping,
+    effective_masses,
+)
 from agonist.control.controller import Controller
 from agonist.control.force import ForceFeedback
 from agonist.control.joint_limits import JointLimitBarrier
 from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
 
-__all__ = ["Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy",
+__all__ = ["CartesianImpedance", "Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy",
            "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task",
-           "WEIGHTINGS"]
+           "WEIGHTINGS", "critical_damping", "effective_masses"]

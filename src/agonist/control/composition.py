@@ -6,6 +6,9 @@
   W in {I, M(q), B_q, K_q} or W^-1 = 0 (paper 002 eqs. 3, 5, 15, 16).
 - :class:`Hierarchy`: more than two levels by successive projection.
 - :class:`GravityCompensation`: tau = g(q) of the model, a node like any other.
+- :class:`CartesianImpedance`: Franka's Cartesian impedance example controller, a baseline:
+  tau = J^T F + (I - J^T (J^T)^#) tau_ns + C(q, dq) dq with the damped pseudo-inverse
+  J^# = J^T (J J^T + lambda^2 I)^-1; :func:`critical_damping` gives D = 2 zeta sqrt(K m_eff).
 
 Each is a node of the C++ control tree and may be nested in another. Each is also a controller:
 ``torque(q, dq, force=None)`` runs the tree below it as a root :class:`Controller` does (the
@@ -22,8 +25,9 @@ import numpy as np
 from agonist import _core
 from agonist._core import ConfigError, FaultReason, LinearImpedance, Weighting
 from agonist.control.controller import Controller
-from agonist.control.tasks import JointTask
+from agonist.control.tasks import FrameTask, JointTask
 from agonist.robot import Robot
+from agonist.validation import non_negative, positive, vector
 
 WEIGHTINGS = ("none", "identity", "mass", "damping", "stiffness")
 
@@ -213,3 +217,96 @@ class Hierarchy(_Composed, _core.Hierarchy):
         super().__init__(upper, levels[-1], kind, matrix, bool(gravity_compensation), singular_threshold, max_damping)
         self.robot, self.levels = robot, levels
         self._parts = [part for level in levels for part in level]
+
+
+class CartesianImpedance(_Composed, _core.CartesianImpedance):
+    """Franka's Cartesian impedance example controller (libfranka / franka_ros
+    ``cartesian_impedance_example_controller``) as a composition, a baseline beside
+    :class:`Superposition` and :class:`NullspaceProjection`:
+
+        tau = J^T F + (I - J^T (J^T)^#) tau_ns (+ C(q, dq) dq),   J^# = J^T (J J^T + lambda^2 I)^-1,
+
+    with F the task's wrench (for the example a :class:`~agonist.LinearImpedance`,
+    F = K (x_d - x) - D J dq) and tau_ns the posture's torque (K_ns (q_d - q) - 2 sqrt(K_ns) dq).
+    The damped projector is symmetric with eigenvalues in (0, 1] (bounded at singular postures);
+    it lets ||J N|| <= lambda / 2 of the posture torque reach the task. No gravity term: the arm's
+    own compensation carries the arm, as on a Franka. :meth:`franka_example` builds the example.
+
+    Args:
+        task: the primary task (a FrameTask), its Jacobian J projected against.
+        posture: the nullspace task or composition (e.g. a JointTask over every joint).
+        pseudo_inverse_damping: lambda [-] (J's units) of J^#, > 0; the example's 0.2.
+        coriolis: add the model's C(q, dq) dq (the example does).
+    """
+
+    def __init__(self, task, posture, pseudo_inverse_damping: float = 0.2, coriolis: bool = True):
+        owner = "CartesianImpedance"
+        primary = _tasks(_listed(task, owner), owner)
+        secondary = _listed(posture, owner)
+        if len(primary) != 1 or len(secondary) != 1:
+            raise ConfigError(f"{owner}: needs one task and one posture node, got {len(primary)} and {len(secondary)}")
+        if secondary[0].robot is not primary[0].robot:
+            raise ConfigError(f"{owner}: every task must use the same Robot")
+        lam = positive(owner, "pseudo_inverse_damping (lambda)", pseudo_inverse_damping)
+        super().__init__(primary[0], secondary[0], lam, bool(coriolis))
+        self.robot, self.task, self.posture = primary[0].robot, primary[0], secondary[0]
+        self._parts = [self.task, self.posture]
+
+    @classmethod
+    def franka_example(cls, robot: Robot, frame: str, posture, translation_stiffness: float = 200.0,
+                       rotation_stiffness: float = 10.0, damping=None, nullspace_stiffness: float = 10.0,
+                       pseudo_inverse_damping: float = 0.2, coriolis: bool = True, orientation="rotation_vector",
+                       name: str = "end_effector") -> CartesianImpedance:
+        """The example's controller on ``frame``: K = diag(translation_stiffness [N/m] x 3,
+        rotation_stiffness [N m/rad] x 3), D = ``damping`` (6 values [N s/m, N m s/rad]; default
+        the example's 2 sqrt(K), which assumes a unit mass: see :func:`critical_damping`), and a
+        posture task over every joint towards ``posture`` (q_d_ns [rad]) with K_ns =
+        ``nullspace_stiffness`` [N m/rad] and 2 sqrt(K_ns). The example's orientation error is
+        the quaternion's vector part (about half the rotation vector near the target); this one
+        uses the task's ``orientation`` error."""
+        owner = "CartesianImpedance.franka_example"
+        stiffness = np.array([positive(owner, "translation_stiffness [N/m]", translation_stiffness)] * 3
+                             + [positive(owner, "rotation_stiffness [N m/rad]", rotation_stiffness)] * 3)
+        gains = 2.0 * np.sqrt(stiffness) if damping is None else np.array(vector(owner, "damping", damping, 6,
+                                                                                   "N s/m, N m s/rad"))
+        if np.any(gains < 0):
+            raise ConfigError(f"{owner}: damping must be >= 0 on every axis, got {gains.tolist()}")
+        task = FrameTask(robot, frame, LinearImpedance(stiffness, gains), orientation=orientation, name=name)
+        k_ns = positive(owner, "nullspace_stiffness (K_ns) [N m/rad]", nullspace_stiffness)
+        joints = JointTask(robot, LinearImpedance(np.full(robot.nv, k_ns), np.full(robot.nv, 2.0 * np.sqrt(k_ns))),
+                           target=posture, name="posture")
+        return cls(task, joints, pseudo_inverse_damping, coriolis)
+
+    @property
+    def nullspace(self) -> np.ndarray:
+        """N = I - J^T (J J^T + lambda^2 I)^-1 J of the last tick."""
+        return super().nullspace()
+
+
+def effective_masses(task, postures) -> np.ndarray:
+    """m_eff = 1 / diag(J M^-1 J^T) of a task's rows [kg or kg m^2] at each posture (N x nq
+    [rad]), N x rows, on the task's robot (its state is restored)."""
+    robot = task.robot
+    postures = np.atleast_2d(np.asarray(postures, dtype=float))
+    if postures.ndim != 2 or postures.shape[1] != robot.nq or not np.isfinite(postures).all():
+        raise ConfigError(f"effective_masses: postures must be finite, N x {robot.nq} [rad], got {postures.shape}")
+    q_before, dq_before = robot.q.copy(), robot.dq.copy()
+    masses = []
+    for q in postures:
+        robot.update(q)
+        jacobian = task.jacobian()
+        masses.append(1.0 / np.einsum("ij,ji->i", jacobian, np.linalg.solve(robot.mass_matrix(), jacobian.T)))
+    robot.update(q_before, dq_before)
+    return np.array(masses)
+
+
+def critical_damping(task, stiffness, postures, ratio: float = 1.0) -> np.ndarray:
+    """D = 2 zeta sqrt(K m_eff) per row of ``task`` [N s/m or N m s/rad], m_eff the smallest
+    :func:`effective_masses` over ``postures``; ``stiffness`` K per row [N/m or N m/rad] and
+    ``ratio`` zeta >= 0. (D = 2 sqrt(K), Franka's example, is the case m_eff = 1.)"""
+    owner = "critical_damping"
+    gains = np.array(vector(owner, "stiffness", stiffness, task.rows, "N/m or N m/rad"))
+    if np.any(gains < 0):
+        raise ConfigError(f"{owner}: stiffness must be >= 0 on every row, got {gains.tolist()}")
+    zeta = non_negative(owner, "ratio (zeta)", ratio)
+    return 2.0 * zeta * np.sqrt(gains * effective_masses(task, postures).min(axis=0))
