@@ -1,3 +1,10 @@
 """Imports every experiment module, so that each registers itself."""
 
-from agonist.experiments import faults, hardware, paper000, paper001, paper002  # noqa: F401
+from agonist.experiments import (  # noqa: F401
+    faults,
+    hardware,
+    paper000,
+    paper001,
+    paper002,
+    singularity,
+)

@@ -82,12 +82,13 @@ def control_rate(config: dict) -> float:
     return plant_from(config["plant"]).timing(config["run"]["rate_hz"])[0]
 
 
-def plan(config: dict, robot: Robot) -> Plan:
-    """q_ref(t) by postural optimisation, and the flange's and elbow's references by FK."""
+def plan(config: dict, robot: Robot, trajectory=None) -> Plan:
+    """q_ref(t) by postural optimisation, and the flange's and elbow's references by FK; the
+    end-effector follows ``trajectory`` (default the configured one)."""
     run = config["run"]
     if run["periods"] < 2:
         raise ConfigError(f"run.periods must be >= 2 (the first is not measured), got {run['periods']}")
-    trajectory = _trajectory(config)
+    trajectory = _trajectory(config) if trajectory is None else trajectory
     rate = control_rate(config)
     full = run["ramp_s"] + run["periods"] * trajectory.period
     duration = full if run["duration_s"] == "full" else run["duration_s"]
