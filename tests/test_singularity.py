@@ -83,7 +83,7 @@ def test_a_short_run_counts_stalls_as_the_flag_was_set(tmp_path):
     # after stall_time, and the counter must equal the ticks it was set.
     config = registry.resolve("singularity", {
         "singularity.cases": ["stretched"], "singularity.compositions": ["superposition", "franka_example"],
-        "singularity.quick_duration_s": 1.0, "run.rules": ["original"], "output_stage.stall_error": 1e-6,
+        "singularity.quick_duration_s": 1.0, "singularity.torque_rate_limits": ["none"], "output_stage.stall_error": 1e-6,
         "output_stage.stall_speed": 10.0, "output_stage.stall_time": 0.1})
     result = registry.get("singularity").run(config, tmp_path, quick=True)
     assert len(result.metrics) == 2
@@ -92,4 +92,4 @@ def test_a_short_run_counts_stalls_as_the_flag_was_set(tmp_path):
         assert metrics["stalled_s"] <= 1.0 - 0.1 + 1e-3 + 1e-9  # set from the stall_time-th tick on
         assert metrics["conditioning_max"] >= metrics["conditioning_median"] >= 1
         assert metrics["torque_within_limits"]
-    assert (tmp_path / "report.md").is_file() and (tmp_path / "stretched_error.png").is_file()
+    assert (tmp_path / "report.md").is_file() and (tmp_path / "stretched_rate-none_error.png").is_file()

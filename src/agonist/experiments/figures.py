@@ -277,31 +277,32 @@ def planar_figures(directory: Path, traces: dict, results: list) -> list:
 
 
 def singularity_figures(directory: Path, series: dict, results: dict, labels: dict) -> list:
-    """The singularity study's figure per case, as the papers draw tracking: the end-effector's
-    true error against time for each composition (its first rule), and below it the
-    conditioning of J M^-1 J^T along each run. ``series`` and ``results`` are keyed alike
-    (``case/composition/rule``); ``labels`` names the compositions. Returns the files written."""
+    """The singularity study's figures, one per case and torque-rate limit, as the papers draw
+    tracking: the end-effector's true error against time for each composition (its first law
+    and rule), and below it the conditioning of J M^-1 J^T along each run. ``series`` and
+    ``results`` are keyed alike; ``labels`` names the compositions. Returns the files written."""
     plt = _pyplot()
     files = []
-    for case in dict.fromkeys(m["case"] for m in results.values()):
+    for case, limit in dict.fromkeys((m["case"], m["torque_rate_limit"]) for m in results.values()):
         figure, (top, bottom) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
         drawn = set()
         for key, metrics in results.items():
-            if metrics["case"] != case or metrics["composition"] in drawn:
+            if (metrics["case"], metrics["torque_rate_limit"]) != (case, limit) or metrics["composition"] in drawn:
                 continue
             drawn.add(metrics["composition"])
             run = series[key]
-            rule = "" if metrics["rule"] == "none" else f" ({metrics['rule']})"
+            fic = "" if metrics["rule"] == "none" else f" ({metrics['law']}, {metrics['rule']})"
             top.semilogy(run["time"], np.maximum(run["error"], 1e-5) * 1e3, lw=1,
-                         label=labels[metrics["composition"]] + rule)
+                         label=labels[metrics["composition"]] + fic)
             bottom.semilogy(run["conditioning_time"], run["conditioning"], lw=1)
         top.set_ylabel("|e| end-effector [mm]")
         top.legend(loc="upper right", fontsize=8)
         bottom.set_ylabel("cond(J M^-1 J^T)")
         bottom.set_xlabel("t [s]")
-        figure.suptitle(f"singularity, {case}: end-effector error through the singular path")
+        rate = "no rate limit" if limit == "none" else f"rate limit {limit:g} N m/s"
+        figure.suptitle(f"singularity, {case}, {rate}: end-effector error through the singular path")
         figure.tight_layout()
-        files.append(Path(directory) / f"{case}_error.png")
+        files.append(Path(directory) / f"{case}_rate-{limit if limit == 'none' else f'{limit:g}'}_error.png")
         _save(figure, files[-1], dpi=110)
         plt.close(figure)
     return files

@@ -29,7 +29,7 @@ from agonist.control import (
 )
 from agonist.experiments import paper000
 from agonist.experiments.experiment import RunResult, register
-from agonist.experiments.faults import STRETCHED_OFFSET_RAD
+from agonist.experiments.faults import STRETCHED, STRETCHED_OFFSET_RAD
 from agonist.experiments.faults import _summary_trace as decimated
 from agonist.experiments.plant_law import plant_from, tables_as_run
 from agonist.outputs import write_text
@@ -75,7 +75,11 @@ def boundary_line(config: dict, robot: Robot, from_boundary: bool = False) -> Li
 
 def initial_posture(plan_: paper000.Plan, case: str) -> np.ndarray:
     """The run's start: the planned one on the line; for ``stretched`` the planned start at the
-    boundary with the elbow joint STRETCHED_OFFSET_RAD from straight (the stretched posture)."""
+    boundary with the elbow joint STRETCHED_OFFSET_RAD from straight (the stretched posture); for
+    ``upright`` the fault suite's stretched start, every joint STRETCHED_OFFSET_RAD from the arm
+    straight up (far from the line's start)."""
+    if case == "upright":
+        return STRETCHED + STRETCHED_OFFSET_RAD
     q = plan_.track.q[0].copy()
     if case == "stretched":
         q[ELBOW_JOINT] = np.copysign(STRETCHED_OFFSET_RAD, q[ELBOW_JOINT])
@@ -89,6 +93,37 @@ class Composed:
     controller: Controller
     tasks: dict  # name -> FrameTask, the tasks whose true error is measured
     posture: object  # the Franka baseline's posture JointTask, or None
+
+
+#: The output stage's r_max for a limit of "none" [N m/s]: no command of an arm changes this fast.
+UNLIMITED_RATE = 1e12
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the study: the start case, the output stage's torque-rate limit (a number
+    [N m/s], or "none"), the FIC law, the composition and the FIC rule ("none" for Franka's)."""
+
+    case: str
+    limit: object
+    law: str
+    composition: str
+    rule: str
+
+    @property
+    def key(self) -> str:
+        """``case/limit/law/composition/rule``, the run's folder."""
+        limit = self.limit if self.limit == "none" else f"{self.limit:g}"
+        return f"{self.case}/rate-{limit}/{self.law}/{self.composition}/{self.rule}"
+
+    @property
+    def max_torque_rate(self) -> float:
+        return UNLIMITED_RATE if self.limit == "none" else float(self.limit)
+
+    def configured(self, config: dict) -> dict:
+        """``config`` with this run's law and rate limit."""
+        return {**config, "law": {**config["law"], "kind": self.law if self.law != "none" else config["law"]["kind"]},
+                "output_stage": {**config["output_stage"], "max_torque_rate_nm_per_s": self.max_torque_rate}}
 
 
 def compose(config: dict, name: str, rule: str, robot: Robot, plan_: paper000.Plan, plant) -> Composed:
@@ -132,13 +167,13 @@ def franka(config: dict, name: str, robot: Robot, plan_: paper000.Plan) -> Carte
                                              **options)
 
 
-def simulate_case(config: dict, plan_: paper000.Plan, case: str, name: str, rule: str, duration: float):
-    """One run: (trace, world, Composed, tables)."""
+def simulate_case(config: dict, plan_: paper000.Plan, spec: RunSpec, duration: float):
+    """One run (``config`` already ``spec.configured``): (trace, world, Composed, tables)."""
     run = config["run"]
     plant = plant_from(config["plant"])
     path = models.path(run["robot"])
     believed = Robot.from_mjcf(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
-    composed = compose(config, name, rule, believed, plan_, plant)
+    composed = compose(config, spec.composition, spec.rule, believed, plan_, plant)
     world = plant.world(path, plan_.rate)
     ee_reference = plan_.references[config["end_effector"]["frame"]]
     elbow_reference = plan_.references[config["elbow"]["frame"]]
@@ -147,8 +182,8 @@ def simulate_case(config: dict, plan_: paper000.Plan, case: str, name: str, rule
     if "elbow" in composed.tasks:
         targets.append(TargetSchedule(composed.tasks["elbow"], elbow_reference.positions,
                                       velocity=elbow_reference.velocities[:, :3]))
-    trace = simulate(world, composed.controller, plan_.rate, duration, initial_posture(plan_, case),
-                              sensors=plant.sensors(run["seed"]), targets=targets)
+    trace = simulate(world, composed.controller, plan_.rate, duration, initial_posture(plan_, spec.case),
+                     sensors=plant.sensors(run["seed"]), targets=targets)
     return trace, world, composed, tables_as_run(plant, run["rate_hz"], config["law"])
 
 
@@ -181,7 +216,7 @@ def storage(composed: Composed, errors: dict, trace) -> np.ndarray:
     return total
 
 
-def measure(config: dict, plan_: paper000.Plan, case: str, name: str, rule: str, outcome) -> tuple:
+def measure(config: dict, plan_: paper000.Plan, spec: RunSpec, outcome) -> tuple:
     """The metrics of one run (tracking on the true state, stalls by the output stage's counter,
     torques and their rate, energy from the true error, the conditioning of J M^-1 J^T) and the
     series its figure draws: {"time", "error" [m], "conditioning_time", "conditioning"}."""
@@ -204,7 +239,8 @@ def measure(config: dict, plan_: paper000.Plan, case: str, name: str, rule: str,
     series = {"time": trace["time"], "error": distance, "conditioning_time": trace["time"][::stride],
               "conditioning": kappa}
     return {
-        "case": case, "composition": name, "rule": rule,
+        "case": spec.case, "torque_rate_limit": spec.limit, "law": spec.law, "composition": spec.composition,
+        "rule": spec.rule,
         "ee_rmse_mm": round(float(np.sqrt(np.mean(distance[after] ** 2))) * 1e3, 3),
         "ee_max_error_after_ramp_mm": round(float(distance[after].max()) * 1e3, 3),
         "ee_final_error_mm": round(float(distance[last].mean()) * 1e3, 3),
@@ -229,51 +265,70 @@ def measure(config: dict, plan_: paper000.Plan, case: str, name: str, rule: str,
 
 
 def runs(config: dict, quick: bool) -> list:
-    """(case, composition, rule) of every run: each FIC composition with each rule (the first
-    only under --quick), the Franka baselines once."""
-    rules = config["run"]["rules"][:1] if quick else config["run"]["rules"]
+    """Every RunSpec: each case and rate limit; each FIC composition with each law and rule (the
+    first law and rule only under --quick), the Franka baselines (no FIC law, no rule) once."""
     study = config["singularity"]
-    return [(case, name, rule) for case in study["cases"] for name in study["compositions"]
-            for rule in (["none"] if name.startswith("franka") else rules)]
+    rules = config["run"]["rules"][:1] if quick else config["run"]["rules"]
+    laws = study["laws"][:1] if quick else study["laws"]
+    specs = []
+    for case in study["cases"]:
+        for limit in study["torque_rate_limits"]:
+            for name in study["compositions"]:
+                pairs = [("none", "none")] if name.startswith("franka") else [(law, rule) for law in laws
+                                                                               for rule in rules]
+                specs += [RunSpec(case, limit, law, name, rule) for law, rule in pairs]
+    return specs
+
+
+#: The report's columns: (heading, cell of a run's metrics).
+COLUMNS = [("RMSE [mm]", lambda m: f"{m['ee_rmse_mm']:.1f}"),
+           ("max [mm]", lambda m: f"{m['ee_max_error_after_ramp_mm']:.1f}"),
+           ("final [mm]", lambda m: f"{m['ee_final_error_mm']:.1f}"),
+           ("stalled [s]", lambda m: f"{m['stalled_s']:.2f}"),
+           ("fault", lambda m: m["fault_reason"]),
+           ("max abs tau [N m]", lambda m: f"{m['max_abs_torque_nm']:.1f}"),
+           ("torque rate max / p99 [N m/s]",
+            lambda m: f"{m['max_torque_rate_after_ramp_nm_per_s']:.0f} / {m['p99_torque_rate_nm_per_s']:.0f}"),
+           ("rate-limited ticks", lambda m: str(m["output_stage_counts"]["rate_limited"])),
+           ("energy bounded (excess [J])",
+            lambda m: f"{paper000.verdict(m, 'energy_bounded')} ({m['energy_excess_j']:.3g})"),
+           ("cond(J M^-1 J^T) max / median", lambda m: f"{m['conditioning_max']:.3g} / {m['conditioning_median']:.3g}")]
+
+
+def _limit_text(limit) -> str:
+    return "no torque-rate limit" if limit == "none" else f"torque rate limited to {limit:g} N m/s"
 
 
 def report(name: str, config: dict, results: dict) -> str:
-    """One table per case: each run a column, each metric a row."""
+    """One table per case and rate limit: a row per run, a column per metric."""
+    output = config["output_stage"]
     lines = [f"## {name}", "",
              f"The line runs {config['trajectory']['peak_speed']:g} m/s out to an elbow angle of "
-             f"{config['trajectory']['elbow_angle_rad']:g} rad and back; the stretched case starts there with the "
-             f"elbow {STRETCHED_OFFSET_RAD:g} rad from straight and runs the line in and back out. Hardware plant; "
-             f"errors on the true state after the {config['run']['ramp_s']:g} s ramp; stalled: the output stage's "
-             f"status (error above {config['output_stage']['stall_error']:g} with every |dq| below "
-             f"{config['output_stage']['stall_speed']:g} rad/s for {config['output_stage']['stall_time']:g} s).", ""]
-    rows = [("EE RMSE [mm]", lambda m: f"{m['ee_rmse_mm']:.1f}"),
-            ("EE max error [mm]", lambda m: f"{m['ee_max_error_after_ramp_mm']:.1f}"),
-            ("EE final error [mm]", lambda m: f"{m['ee_final_error_mm']:.1f}"),
-            ("time stalled [s]", lambda m: f"{m['stalled_s']:.2f}"),
-            ("fault", lambda m: m["fault_reason"]),
-            ("max torque [N m]", lambda m: f"{m['max_abs_torque_nm']:.1f}"),
-            ("max / p99 torque rate [N m/s]",
-             lambda m: f"{m['max_torque_rate_after_ramp_nm_per_s']:.0f} / {m['p99_torque_rate_nm_per_s']:.0f}"),
-            ("rate-limited ticks", lambda m: str(m["output_stage_counts"]["rate_limited"])),
-            ("energy bounded (excess [J])",
-             lambda m: f"{paper000.verdict(m, 'energy_bounded')} ({m['energy_excess_j']:.3g})"),
-            ("max / median cond(J M^-1 J^T)",
-             lambda m: f"{m['conditioning_max']:.3g} / {m['conditioning_median']:.3g}")]
+             f"{config['trajectory']['elbow_angle_rad']:g} rad and back (`line`); `stretched` starts there with the "
+             f"elbow {STRETCHED_OFFSET_RAD:g} rad from straight and runs the line in and back out; `upright` starts "
+             f"{STRETCHED_OFFSET_RAD:g} rad from the arm straight up on every joint (the fault suite's stretched "
+             f"start) with the `line` reference. Hardware plant, an output stage after every composition; errors "
+             f"of the end-effector's position on the true state after the {config['run']['ramp_s']:g} s ramp (final: "
+             f"the last 0.5 s); stalled: the output stage's `stalled` status (the largest task error above "
+             f"{output['stall_error']:g} with every |dq| below {output['stall_speed']:g} rad/s for "
+             f"{output['stall_time']:g} s).", ""]
+    heading = "| run | " + " | ".join(title for title, _ in COLUMNS) + " |"
     for case in config["singularity"]["cases"]:
-        chosen = {key: m for key, m in results.items() if m.get("case") == case}
-        if not chosen:
-            continue
-        heads = [LABELS[m["composition"]] + ("" if m["rule"] == "none" else f", {m['rule']}") for m in chosen.values()]
-        lines += [f"### {case}", "", "| | " + " | ".join(heads) + " |", "|---|" + "---|" * len(heads)]
-        for label, cell in rows:
-            lines.append(f"| {label} | " + " | ".join(cell(m) for m in chosen.values()) + " |")
-        lines.append("")
+        for limit in config["singularity"]["torque_rate_limits"]:
+            chosen = [m for m in results.values() if m.get("case") == case and m.get("torque_rate_limit") == limit]
+            if not chosen:
+                continue
+            lines += [f"### {case}, {_limit_text(limit)}", "", heading, "|---|" + "---|" * len(COLUMNS)]
+            for m in chosen:
+                label = LABELS[m["composition"]] + ("" if m["rule"] == "none" else f", {m['law']}, {m['rule']}")
+                lines.append(f"| {label} | " + " | ".join(cell(m) for _, cell in COLUMNS) + " |")
+            lines.append("")
     return "\n".join(lines) + paper000.interruption_note(results)
 
 
 def run(name: str, config: dict, out_dir: Path, progress: bool = False, quick: bool = False) -> RunResult:
-    """Plans each case's line once, runs every (case, composition, rule), writes each run's
-    summary, the error figures and the report."""
+    """Plans each case's line once, runs every RunSpec, writes each run's summary, the error
+    figures and the report."""
     from agonist.experiments import figures
 
     robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
@@ -281,15 +336,14 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, quick: b
              for case in config["singularity"]["cases"]}
     results, series, files = {}, {}, []
     try:
-        for case, composition, rule in runs(config, quick):
-            plan_ = plans[case]
+        for spec in runs(config, quick):
+            plan_, variant = plans[spec.case], spec.configured(config)
             full = len(plan_.times) / plan_.rate
             duration = min(config["singularity"]["quick_duration_s"], full) if quick else full
-            outcome = simulate_case(config, plan_, case, composition, rule, duration)
-            key = f"{case}/{composition}/{rule}"
-            results[key], series[key] = measure(config, plan_, case, composition, rule, outcome)
-            files.append(write_run(out_dir / key, decimated(outcome[0]), {"experiment": name, **config},
-                                   results[key]))
+            outcome = simulate_case(variant, plan_, spec, duration)
+            results[spec.key], series[spec.key] = measure(variant, plan_, spec, outcome)
+            files.append(write_run(out_dir / spec.key, decimated(outcome[0]), {"experiment": name, **variant},
+                                   results[spec.key]))
             if outcome[0].meta["interrupted"]:
                 break
     except KeyboardInterrupt:
