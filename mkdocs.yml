@@ -95,6 +95,7 @@ nav:
           - planar: results/planar.md
       - "Beyond the papers":
           - faults: results/faults.md
+          - singularity: results/singularity.md
   - API reference:
       - "Python: core (compiled)": api/python/core.md
       - "Python: model and control": api/python/control.md
@@ -109,6 +110,7 @@ nav:
           - "impedance.hpp": api/cpp/impedance.md
           - "pose.hpp": api/cpp/pose.md
           - "composition.hpp": api/cpp/composition.md
+          - "damped_projection.hpp": api/cpp/damped_projection.md
           - "haptic.hpp": api/cpp/haptic.md
           - "sampled_data.hpp": api/cpp/sampled_data.md
           - "output_stage.hpp": api/cpp/output_stage.md
@@ -119,6 +121,7 @@ nav:
           - "model/robot_model.hpp": api/cpp/model/robot_model.md
           - "model/tasks.hpp": api/cpp/model/tasks.md
           - "model/compositions.hpp": api/cpp/model/compositions.md
+          - "model/cartesian_impedance.hpp": api/cpp/model/cartesian_impedance.md
           - "model/controller.hpp": api/cpp/model/controller.md
           - "model/joint_limit_barrier.hpp": api/cpp/model/joint_limit_barrier.md
           - "model/posture.hpp": api/cpp/model/posture.md

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "agonist/agonist.hpp"
+#include "agonist/model/cartesian_impedance.hpp"
 #include "agonist/model/joint_limit_barrier.hpp"
 #include "allocation_counter.hpp"
 #include "tree_fixture.hpp"
@@ -202,8 +203,9 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
   auto hierarchy = std::make_shared<agonist::Hierarchy>(std::vector<std::vector<agonist::TaskPtr>>{{f.elbow}},
                                                         std::vector<NodePtr>{f.ee, f.joints}, agonist::Weighting::identity);
   auto feedback = std::make_shared<agonist::ForceFeedback>(f.elbow, 5.0);
+  auto franka = std::make_shared<agonist::CartesianImpedance>(f.ee, f.joints);  // damped projector, C(q, dq) dq
   std::vector<agonist::Controller> controllers;
-  for (const NodePtr& root : std::vector<NodePtr>{superposition, projection, hierarchy, feedback})
+  for (const NodePtr& root : std::vector<NodePtr>{superposition, projection, hierarchy, feedback, franka})
     controllers.emplace_back(f.model, root);
   agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7)), bad = state, short_state = state;
   bad.q[1] = std::nan("");

@@ -1,13 +1,14 @@
 """The singularity study (beyond the papers): the end-effector reference runs along a straight
-line outward from the shoulder until the elbow is nearly straight (the arm's boundary) and back,
-and a second case starts the arm at that boundary with the elbow 0.02 rad from straight (the
-stretched posture) and the line run inward and back.
-Superposition of the end-effector and elbow FICs (J^T h, no inversion), the end-effector FIC
-alone, nullspace projection (the elbow's FIC projected, W = I and W = M) and Franka's Cartesian
-impedance example (damped pseudo-inverse nullspace) run on the hardware plant behind an output
-stage whose ``stalled`` status counts the time an error stays above a bound while the arm stays
-still. The papers' claim that superposition is robust at singularities because it inverts
-nothing is tested where it holds (the line) and where it stalls (the stretched start)."""
+line outward from the shoulder until the elbow is nearly straight (the arm's boundary) and back
+(``line``); ``stretched`` starts at that boundary with the elbow 0.02 rad from straight and runs
+the line inward and back; ``upright`` starts 0.02 rad from the arm straight up on every joint
+(the fault suite's stretched start) with the outward line. Superposition of the end-effector and
+elbow FICs (J^T h, no inversion), the end-effector FIC alone, nullspace projection (the elbow's
+FIC projected, W = I and W = M) and Franka's Cartesian impedance example (damped pseudo-inverse
+nullspace) run on the hardware plant behind an output stage, with and without its torque-rate
+limit; its ``stalled`` status counts the time an error stays above a bound while the arm stays
+still. This tests the papers' claim that superposition is robust at singularities because it
+inverts nothing, and whether any composition stalls there."""
 
 from __future__ import annotations
 
@@ -258,7 +259,7 @@ def measure(config: dict, plan_: paper000.Plan, spec: RunSpec, outcome) -> tuple
         "energy_tolerance_j": round(balance.tolerance, 6),
         "conditioning_max": float(kappa.max()),
         "conditioning_median": float(np.median(kappa)),
-        "min_abs_elbow_rad": float(np.abs(trace["q"][:, 3]).min()),
+        "min_abs_elbow_rad": float(np.abs(trace["q"][:, ELBOW_JOINT]).min()),
         "interrupted": trace.meta["interrupted"],
         "tables": tables,
     }, series
