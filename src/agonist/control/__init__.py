@@ -17,6 +17,6 @@ from agonist.control.joint_limits import JointLimitBarrier
 from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
 
-__all__ = ["CartesianImpedance", "Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation", "Hierarchy",
-           "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task",
+__all__ = ["CartesianImpedance", "Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GravityCompensation",
+           "Hierarchy", "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage", "Superposition", "Task",
            "WEIGHTINGS", "critical_damping", "effective_masses"]
