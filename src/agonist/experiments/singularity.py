@@ -30,7 +30,7 @@ from agonist.control import (
 )
 from agonist.experiments import paper000
 from agonist.experiments.experiment import RunResult, register
-from agonist.experiments.faults import STRETCHED, STRETCHED_OFFSET_RAD
+from agonist.experiments.faults import STRETCHED_OFFSET_RAD
 from agonist.experiments.faults import _summary_trace as decimated
 from agonist.experiments.plant_law import plant_from, tables_as_run
 from agonist.outputs import write_text
@@ -80,7 +80,7 @@ def initial_posture(plan_: paper000.Plan, case: str) -> np.ndarray:
     ``upright`` the fault suite's stretched start, every joint STRETCHED_OFFSET_RAD from the arm
     straight up (far from the line's start)."""
     if case == "upright":
-        return STRETCHED + STRETCHED_OFFSET_RAD
+        return np.full(len(plan_.track.q[0]), STRETCHED_OFFSET_RAD)  # every joint at zero is straight up
     q = plan_.track.q[0].copy()
     if case == "stretched":
         q[ELBOW_JOINT] = np.copysign(STRETCHED_OFFSET_RAD, q[ELBOW_JOINT])
