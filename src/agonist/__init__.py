@@ -31,6 +31,7 @@ _check_pinocchio()
 from agonist import models, planning, sim
 from agonist._core import (
     ConvergenceRule,
+    DampedNullspaceProjector,
     FaultReason,
     FicOptions,
     FractalImpedance,
@@ -58,6 +59,7 @@ from agonist._core import (
     wrap_angle,
 )
 from agonist.control import (
+    CartesianImpedance,
     Controller,
     ForceFeedback,
     FrameTask,
@@ -82,9 +84,11 @@ __all__ = [
     "GainDesign",
     "describe_arm",
     "design_gains",
+    "CartesianImpedance",
     "ConfigError",
     "Controller",
     "ConvergenceRule",
+    "DampedNullspaceProjector",
     "FaultReason",
     "FicOptions",
     "GravityCompensation",

@@ -147,15 +147,19 @@ def control_rate(config: dict) -> float:
     return plant_from(config["plant"]).timing(config["run"]["rate_hz"])[0]
 
 
-def plan(config: dict, robot: Robot) -> Plan:
+def plan(config: dict, robot: Robot, trajectory=None) -> Plan:
     """q_ref(t) by postural optimisation on ``robot`` (the model the references are planned with),
-    and the flange's and elbow's references by FK. Frames and the nominal posture must be given
+    and the flange's and elbow's references by FK; the end-effector follows ``trajectory``
+    (default the configured path, placed on the arm). Frames and the nominal posture must be given
     (:func:`plan_arm` finds them on another arm)."""
     run = config["run"]
     if run["periods"] < 2:
         raise ConfigError(f"run.periods must be >= 2 (the first is not measured), got {run['periods']}")
     nominal = _nominal(config, robot)
-    trajectory, placement = _trajectory(config, robot, nominal)
+    if trajectory is None:
+        trajectory, placement = _trajectory(config, robot, nominal)
+    else:
+        placement = {"centre_m": "the experiment's own path", "scale": 1.0, "rotation": None}
     rate = control_rate(config)
     full = run["ramp_s"] + run["periods"] * trajectory.period
     duration = full if run["duration_s"] == "full" else run["duration_s"]
