@@ -443,6 +443,7 @@ def arm_lines(config: dict, metrics: dict) -> list:
     else:
         lines += ["Gains designed for this arm and rate (paste into a configuration):", "", "```toml",
                   design["toml"].rstrip(), "```", ""]
+        lines += [f"- {note}" for note in design["notes"]] + [""]
     return lines
 
 
