@@ -10,6 +10,8 @@ from tqdm import tqdm
 
 #: The options of a simulation's bar: ticks, counted in thousands, gone when the run ends.
 TICKS = {"unit": "tick", "unit_scale": True, "mininterval": 0.5, "leave": False}
+#: The options of a grid's bar: its runs, the bar kept when the grid ends.
+RUNS = {"unit": "run", "mininterval": 0.5}
 #: A bar's layout (tqdm's): done of total, the time elapsed, the ETA (the time left at the rate
 #: so far, "?" before there is one) and the rate.
 BAR_FORMAT = "{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed} elapsed, ETA {remaining}, {rate_fmt}{postfix}]"

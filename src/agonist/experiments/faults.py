@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import re
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import nullcontext
 from dataclasses import replace
 from multiprocessing import get_context
 from pathlib import Path
@@ -31,6 +32,7 @@ from agonist.control import Controller, OutputStage
 from agonist.experiments import paper000
 from agonist.experiments.experiment import RunResult, merge_overrides, register
 from agonist.outputs import write_text
+from agonist.progress import RUNS, ProgressBar
 from agonist.robot import Robot
 from agonist.runs import write_run
 from agonist.sim import Trace
@@ -283,18 +285,20 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     results: dict = {}
     interrupted = False
     try:
-        if workers == 1 or build is not None:
-            for fault, law, rule in grid:  # the fault-free runs come first
-                free = None if fault["name"] == "none" else results[("none", law, rule)]
-                _collect(results, run_case(name, config, fault, law, rule, str(out_dir), free, build), progress)
-        else:
-            with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=get_context("spawn")) as pool:
-                for phase in (True, False):  # the fault-free runs, then every fault judged against them
-                    jobs = [pool.submit(run_case, name, config, fault, law, rule, str(out_dir),
-                                        None if phase else results[("none", law, rule)])
-                            for fault, law, rule in grid if (fault["name"] == "none") == phase]
-                    for future in as_completed(jobs):
-                        _collect(results, future.result(), progress)
+        with ProgressBar(desc=name, **RUNS) if progress else nullcontext() as bar:
+            if workers == 1 or build is not None:
+                for fault, law, rule in grid:  # the fault-free runs come first
+                    free = None if fault["name"] == "none" else results[("none", law, rule)]
+                    _collect(results, run_case(name, config, fault, law, rule, str(out_dir), free, build), bar,
+                             len(grid))
+            else:
+                with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=get_context("spawn")) as pool:
+                    for phase in (True, False):  # the fault-free runs, then every fault judged against them
+                        jobs = [pool.submit(run_case, name, config, fault, law, rule, str(out_dir),
+                                            None if phase else results[("none", law, rule)])
+                                for fault, law, rule in grid if (fault["name"] == "none") == phase]
+                        for future in as_completed(jobs):
+                            _collect(results, future.result(), bar, len(grid))
     except KeyboardInterrupt:
         interrupted = True
     judged = {}
@@ -307,11 +311,12 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     return RunResult(judged or {"interrupted": {"interrupted": True}}, text, [out_dir / "report.md"])
 
 
-def _collect(results: dict, outcome: tuple, progress: bool) -> None:
+def _collect(results: dict, outcome: tuple, bar, total: int) -> None:
+    """Keeps a run's metrics and moves the progress bar (None: no bar) to its count of ``total``."""
     fault_name, law, rule, metrics = outcome
     results[(fault_name, law, rule)] = metrics
-    if progress:
-        print(f"  {fault_name} / {law} / {rule}: done", flush=True)
+    if bar is not None:
+        bar(len(results), total)
 
 
 def report(name: str, config: dict, grid: list, results: dict, interrupted: bool) -> str:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import nullcontext
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from agonist.experiments.config import packaged
 from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import LAW_KINDS, plant_from
 from agonist.outputs import write_text
+from agonist.progress import RUNS, ProgressBar
 from agonist.runs import write_run
 
 #: What a real arm's torque interface asks (libfranka refuses more than 1000 N m/s).
@@ -104,7 +106,8 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     interrupted = False
     context = get_context("spawn")
     try:
-        with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=context) as pool:
+        with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=context) as pool, \
+                (ProgressBar(desc=name, **RUNS) if progress else nullcontext()) as bar:
             futures = [pool.submit(_run_case, name, config, plan_, case, str(out_dir), video) for case in grid]
             for future in as_completed(futures):
                 case, metrics, law_table, written = future.result()
@@ -112,8 +115,8 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
                 files += [Path(f) for f in written]
                 if law_table:
                     law_tables.setdefault(case[0], law_table)
-                if progress:
-                    print(f"  {label(case)}: done", flush=True)
+                if bar is not None:
+                    bar(len(results), len(grid))
     except KeyboardInterrupt:
         interrupted = True
     ordered = {label(case): results[label(case)] for case in grid if label(case) in results}
