@@ -220,7 +220,7 @@ def crank_figures(directory: Path, config: dict, results, representative: dict, 
         if constrained:
             force_ax.plot(trace["time"], trace["force_reading"], lw=0.8, label=label)
         else:
-            position = trace["task.end_effector.position"][measured] - origin
+            position = trace["truth.end_effector.position"][measured] - origin  # the true hand
             path_ax.plot(position[:, 0] * 1e3, position[:, 1] * 1e3, lw=0.8, label=label)
     angle = np.linspace(0, 2 * np.pi, 200)
     radius = config["task"]["radius_m"] * 1e3

@@ -38,23 +38,42 @@ def _check_case(case: dict) -> None:
 
 
 def _tool_point(robot: Robot, config: dict) -> np.ndarray:
-    """The U-joint centre in link 7's frame: the flange frame's origin plus the tool offset."""
+    """The true U-joint centre in link 7's frame: the flange frame's origin plus the tool offset."""
     flange = robot.frame_in_joint("flange")
-    return flange.translation + flange.rotation @ np.array([0.0, 0.0, config["run"]["tool_offset_m"]])
+    return flange.translation + flange.rotation @ true_tool_offset(config)
+
+
+def true_tool_offset(config: dict) -> np.ndarray:
+    """The true U-joint centre in the flange's axes [m]: ``run.tool_offset_m`` along its z."""
+    return np.array([0.0, 0.0, config["run"]["tool_offset_m"]])
+
+
+def believed_tool_offset(config: dict) -> np.ndarray:
+    """The U-joint centre the controller believes, in the flange's axes [m]: the true one moved
+    ``model_error.tool_offset_m`` further along the flange's z (a tool-calibration error)."""
+    return true_tool_offset(config) + np.array([0.0, 0.0, config["model_error"]["tool_offset_m"]])
 
 
 def crank_run(config: dict):
-    """One run of the [case] table; returns (trace, crank origin, ticks of the measured window)."""
+    """One run of the [case] table; returns (trace, crank origin, ticks of the measured window).
+
+    The crank is where the real hand (the true U-joint centre) is at q0; the controller plans
+    its zero-force circle about where its model (``[model_error]``: lengths, masses, tool
+    offset) puts the hand at q0, as a real robot would (``trace.meta["planned_crank_origin_m"]``).
+    The trace gains the true hand's
+    position, ``truth.end_effector.position`` [m] (the simulator's flange site at the true tool
+    offset, for each recorded q): the metrics read it, not the belief."""
     run, case = config["run"], config["case"]
     _check_case(case)
     path = models.path(run["robot"])
     truth = Robot.from_mjcf(path)
     q0 = np.deg2rad(run["q0_deg"])
     truth.update(q0)
-    offset = np.array([0.0, 0.0, run["tool_offset_m"]])
-    origin = truth.frame_position("flange", offset)  # the crank is where the real hand is at q0
+    origin = truth.frame_position("flange", true_tool_offset(config))  # the crank is where the real hand is at q0
     robot = truth.scaled(config["model_error"]["lengths"], config["model_error"]["masses"])  # the belief
     robot.update(q0)
+    offset = believed_tool_offset(config)
+    planned_origin = robot.frame_position("flange", offset)  # where the belief puts the hand at q0
     rotation = robot.frame_rotation("flange")
     rows = 6 if case["nullspace"] == 1 else 3
     axes = ("x", "y", "z", "rx", "ry", "rz")[:rows]
@@ -68,7 +87,7 @@ def crank_run(config: dict):
         law = LinearImpedance((task["translation_stiffness"] + task["rotation_stiffness"])[:rows],
                               (task["translation_damping"] + task["rotation_damping"])[:rows])
         end_effector = FrameTask(robot, "flange", law, axes=axes, offset=offset, name="end_effector")
-    end_effector.set_target(origin, rotation)
+    end_effector.set_target(planned_origin, rotation)
     factor = 1.0
     if case["condition"] == "low_stiffness":
         factor = config["joints"]["low_stiffness_factor_1d" if rows == 6 else "low_stiffness_factor_4d"]
@@ -114,7 +133,7 @@ def crank_run(config: dict):
         angle, speed = 2 * math.pi * time / period, 2 * math.pi / period
         direction = np.array([math.cos(angle), math.sin(angle), 0.0])
         tangent = np.array([-math.sin(angle), math.cos(angle), 0.0])
-        end_effector.set_target(origin + radius * grow * direction,
+        end_effector.set_target(planned_origin + radius * grow * direction,
                                 velocity=radius * (grow_rate * direction + grow * speed * tangent))
 
     rng = np.random.default_rng(case["trial"])
@@ -122,27 +141,40 @@ def crank_run(config: dict):
     sensors = SensorModel(position_noise=run["position_noise_rad"], velocity_noise=run["velocity_noise_rad_s"],
                           seed=case["trial"])
     trace = simulate(world, controller, rate, run["revolutions"] * period, start, sensors=sensors, before_tick=follow)
+    trace.columns["truth.end_effector.position"] = world.frame_poses("flange", trace["q"], true_tool_offset(config))[0]
+    trace.meta["planned_crank_origin_m"] = planned_origin.tolist()
     measured = trace["time"] >= period
     return trace, origin, measured
 
 
 def point(config: dict) -> dict:
-    """One crank run's metrics: radial_rmse_mm (unconstrained, dx = 0.1 - r_n) or
-    normal_force_rmse_n (constrained, df = 20.93 - f_n), over the revolutions after the first."""
+    """One crank run's metrics, over the revolutions after the first, on the true state: the
+    true hand's radius r_n about the crank, its mean_radius_mm and radial_rmse_mm
+    (unconstrained, dx = 0.1 - r_n), and normal_force_rmse_n (constrained, df = 20.93 - f_n,
+    the simulated handle's force). The controller's belief (its model's hand about its planned
+    centre) is beside them as mean_radius_belief_mm and radial_rmse_belief_mm."""
     trace, origin, measured = crank_run(config)
     case = config["case"]
-    position = trace["task.end_effector.position"]
-    radius = np.hypot(position[:, 0] - origin[0], position[:, 1] - origin[1])
+    target = config["task"]["radius_m"]
+    radius = _radius(trace["truth.end_effector.position"], origin)
+    belief = _radius(trace["task.end_effector.position"], np.array(trace.meta["planned_crank_origin_m"]))
     metrics = {"composition": case["composition"], "nullspace": case["nullspace"], "condition": case["condition"],
                "constrained": case["constrained"], "trial": case["trial"],
                "mean_radius_mm": float(radius[measured].mean() * 1e3),
-               "radial_rmse_mm": float(rmse(config["task"]["radius_m"], radius, measured) * 1e3),
+               "radial_rmse_mm": float(rmse(target, radius, measured) * 1e3),
+               "mean_radius_belief_mm": float(belief[measured].mean() * 1e3),
+               "radial_rmse_belief_mm": float(rmse(target, belief, measured) * 1e3),
                "finite": bool(np.all(np.isfinite(trace["q"]))), "interrupted": trace.meta["interrupted"]}
     if case["constrained"]:
         force = trace["force_reading"]
         metrics["normal_force_rmse_n"] = float(rmse(config["run"]["expected_normal_force_n"], force, measured))
         metrics["mean_normal_force_n"] = float(force[measured].mean())
     return metrics
+
+
+def _radius(positions: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """The horizontal distance [m] of each position (N x 3) from ``centre``."""
+    return np.hypot(positions[:, 0] - centre[0], positions[:, 1] - centre[1])
 
 
 def grid(config: dict, quick: bool = False) -> list:

@@ -233,6 +233,7 @@ FIELDS: dict = {
     "pushes.duration_s": positive(60.0, "s", items=2, ordered=True),
     "model_error.lengths": positive(10.0, "x the true lengths"),
     "model_error.masses": positive(10.0, "x the true masses"),
+    "model_error.tool_offset_m": number(-0.5, 0.5, "m beyond the true tool point"),
     "stability.max_error_m": positive(10.0, "m"),
     "stability.max_growth": positive(1e6, "x the first period's RMSE"),
     "grid.laws": choice(*LAWS, items="any", unique=True),
