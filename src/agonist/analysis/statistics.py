@@ -64,9 +64,12 @@ def _differences(results: pd.DataFrame, metric: str, reference: str, others: lis
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
 
 
-def _anova(data: pd.DataFrame, factors: list) -> list:
-    """A two-way ANOVA (type II) of ``difference`` over the factors that have more than one
-    level; with one observation per cell the interaction is left out."""
+def _anova(data: pd.DataFrame, factors: list, response: str = "difference") -> list:
+    """A two-way ANOVA (type II) of ``response`` over the factors that have more than one
+    level; with one observation per cell the interaction is left out. Each row has the source,
+    F, df, p, its sum of squares and two effect sizes: eta squared, SS / SS_total (its share of
+    all the variance), and partial eta squared, SS / (SS + SS_residual) (its share of what the
+    other sources leave, close to 1 whenever trials barely differ)."""
     from statsmodels.formula.api import ols
     from statsmodels.stats.anova import anova_lm
 
@@ -80,13 +83,17 @@ def _anova(data: pd.DataFrame, factors: list) -> list:
         return []
     terms = [f"C({names[f]})" for f in used]
     replicated = frame.groupby([names[f] for f in used]).size().min() > 1
-    formula = "difference ~ " + (" * ".join(terms) if replicated and len(terms) > 1 else " + ".join(terms))
+    formula = f"{response} ~ " + (" * ".join(terms) if replicated and len(terms) > 1 else " + ".join(terms))
     table = anova_lm(ols(formula, data=frame).fit(), typ=2)
+    residual, total = float(table.loc["Residual", "sum_sq"]), float(table["sum_sq"].sum())
+
     def finite(value) -> float:
         return float(value) if np.isfinite(value) else float("nan")
 
     return [{"source": source.replace("C(", "").replace(")", ""), "F": finite(row["F"]), "df": float(row["df"]),
-             "p": finite(row["PR(>F)"])} for source, row in table.iterrows()]
+             "p": finite(row["PR(>F)"]), "sum_sq": float(row["sum_sq"]), "eta_sq": finite(row["sum_sq"] / total),
+             "eta_sq_partial": finite(row["sum_sq"] / (row["sum_sq"] + residual)) if source != "Residual"
+             else float("nan")} for source, row in table.iterrows()]
 
 
 def _t_test(values: np.ndarray) -> tuple:
@@ -172,3 +179,101 @@ def _claims(results: pd.DataFrame) -> tuple:
                  "than 10 N constrained'; 10 cm is the crank's radius and 10 N is about 1 cm at the combined "
                  "stiffness, so 10 mm is likely meant: compare the 1-D superposition values above.")
     return lines, summary
+
+
+# --- the model-error study ---------------------------------------------------------------------
+
+#: The composition the model-error study compares every projection against.
+SUPERPOSITION = "superposition"
+#: The nullspace projections (paper 002's weightings W = I, M(q), B_q, K_q) the verdict judges.
+PROJECTIONS = ("identity", "mass", "damping", "stiffness")
+#: Significance level of the composition x error interaction in the study's verdict.
+ALPHA = 0.05
+#: Sensitivities within this fraction of superposition's are "comparable" in the verdict.
+COMPARABLE = 0.1
+
+
+@dataclass
+class ModelErrorStatistics:
+    """Per setting (a plant, its nullspace and constraint): the mean RMSE per error x
+    composition, each composition's sensitivity, the ANOVA of composition x error, and the
+    verdicts on paper 002's hypothesis."""
+
+    settings: list = field(default_factory=list)  # dicts: setting, unit, means, sensitivity, anova, verdicts
+    conclusion: list = field(default_factory=list)  # the sentences the report and README give
+    summary: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return json.loads(json.dumps({"settings": self.settings, "conclusion": self.conclusion,
+                                      "summary": self.summary}, default=float))
+
+
+def model_error_statistics(results: pd.DataFrame, errors: list) -> ModelErrorStatistics:
+    """The statistics of a model-error sweep: ``results`` has one row per run with ``setting``,
+    ``unit``, ``composition``, ``error`` (the label of the one factor that is wrong, ``"none"``
+    for the true model) and ``rmse`` (on the true state); ``errors`` lists the labels in the
+    order to report them, ``"none"`` first.
+
+    A composition's sensitivity is the mean over the wrong models of |RMSE(error) - RMSE(none)|
+    (means over trials), in the setting's unit (also per kind of error: the label's first word,
+    masses, lengths or tool). Paper 002's hypothesis, that projection is the
+    more sensitive, holds in a setting for a projection when its sensitivity exceeds
+    superposition's by more than COMPARABLE (a fraction of superposition's) and the ANOVA's
+    composition x error interaction is significant (p < ALPHA); within COMPARABLE the two are
+    comparable."""
+    statistics = ModelErrorStatistics()
+    for setting, subset in results.groupby("setting", sort=False):
+        unit = str(subset["unit"].iloc[0])
+        means = subset.pivot_table(index="error", columns="composition", values="rmse", aggfunc="mean")
+        means = means.reindex([e for e in errors if e in means.index])
+        wrong = [e for e in means.index if e != "none"]
+        sensitivity = _sensitivity(means, wrong)
+        by_kind = {kind: _sensitivity(means, [e for e in wrong if e.split(" ")[0] == kind])
+                   for kind in dict.fromkeys(e.split(" ")[0] for e in wrong)}
+        anova = _anova(subset, ["composition", "error"], response="rmse")
+        interaction = next((row for row in anova if row["source"] == "composition:error"), None)
+        verdicts = {}
+        if SUPERPOSITION in sensitivity:
+            for composition in [c for c in sensitivity if c in PROJECTIONS]:
+                ratio = sensitivity[composition] / max(sensitivity[SUPERPOSITION], 1e-12)
+                significant = interaction is not None and interaction["p"] < ALPHA
+                verdicts[composition] = {"ratio": float(ratio), "interaction_significant": bool(significant),
+                                         "more_sensitive": bool(ratio > 1.0 + COMPARABLE),
+                                         "comparable": bool(abs(ratio - 1.0) <= COMPARABLE),
+                                         "holds": bool(ratio > 1.0 + COMPARABLE and significant)}
+        statistics.settings.append({"setting": setting, "unit": unit,
+                                    "means": {e: {c: float(v) for c, v in row.items()} for e, row in means.iterrows()},
+                                    "sensitivity": sensitivity, "sensitivity_by_kind": by_kind, "anova": anova,
+                                    "verdicts": verdicts})
+        for composition, value in sensitivity.items():
+            statistics.summary[f"{setting}: sensitivity {composition} [{unit}]"] = value
+    statistics.conclusion = _model_error_conclusion(statistics.settings)
+    return statistics
+
+
+def _sensitivity(means: pd.DataFrame, wrong: list) -> dict:
+    """{composition: mean over the ``wrong`` models of |RMSE(error) - RMSE(none)|} ({} without them)."""
+    if "none" not in means.index or not wrong:
+        return {}
+    return {c: float(np.mean(np.abs(means.loc[wrong, c] - means.loc["none", c]))) for c in means.columns}
+
+
+def _model_error_conclusion(settings: list) -> list:
+    """One sentence per projection on paper 002's hypothesis, with the settings' numbers."""
+    projections = sorted({c for s in settings for c in s["verdicts"]})
+    lines = []
+    for composition in projections:
+        judged = [s for s in settings if composition in s["verdicts"]]
+        held = [s for s in judged if s["verdicts"][composition]["holds"]]
+        comparable = [s for s in judged if s["verdicts"][composition]["comparable"]]
+        numbers = "; ".join(f"{s['setting']}: {s['sensitivity'][composition]:.2f} against "
+                            f"{s['sensitivity'][SUPERPOSITION]:.2f} {s['unit']}" for s in judged)
+        less = [s for s in judged if s["verdicts"][composition]["ratio"] < 1.0 - COMPARABLE]
+        verdict = "holds" if len(held) == len(judged) else "does not hold" if not held else "holds in part"
+        lines.append(f"Paper 002's hypothesis that projection ({composition}) is the more sensitive to model error "
+                     f"{verdict}: it is the more sensitive (by more than {COMPARABLE:.0%}, with a significant "
+                     f"composition x error interaction) in {len(held)} of {len(judged)} settings, comparable in "
+                     f"{len(comparable)}, less sensitive in {len(less)} (mean "
+                     f"|RMSE(error) - RMSE(none)|, {composition} against superposition: "
+                     f"{numbers}).")
+    return lines

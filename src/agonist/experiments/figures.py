@@ -256,6 +256,38 @@ def crank_figures(directory: Path, config: dict, results, representative: dict, 
     return files
 
 
+def model_error_figures(directory: Path, results, errors: list, compositions) -> list:
+    """The model-error study: RMSE on the true state against the controller's model error, one
+    line per composition (the mean over trials, bars one standard deviation), one panel per
+    setting (``results``' ``setting``, ``error``, ``composition``, ``rmse`` and ``unit``; the
+    errors in the order of ``errors``). Returns the files written."""
+    plt = _pyplot()
+    settings = list(dict.fromkeys(results["setting"]))
+    columns = min(3, len(settings))
+    rows = -(-len(settings) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(4.6 * columns, 3.8 * rows), squeeze=False)
+    for ax, setting in zip(axes.flat, settings):
+        subset = results[results["setting"] == setting]
+        levels = [e for e in errors if e in set(subset["error"])]
+        grouped = subset.groupby(["composition", "error"])["rmse"]
+        mean, spread = grouped.mean(), grouped.std().fillna(0.0)
+        shown = [c for c in compositions if c in set(subset["composition"])]
+        for rank, composition in enumerate(shown):
+            dodge = 0.12 * (rank - (len(shown) - 1) / 2)
+            ax.errorbar(np.arange(len(levels)) + dodge, [mean.get((composition, e), np.nan) for e in levels],
+                        yerr=[spread.get((composition, e), 0.0) for e in levels], marker="o", ls="none", capsize=3,
+                        label=composition)
+        ax.set_xticks(np.arange(len(levels)), levels, rotation=40, ha="right", fontsize=7)
+        ax.set_ylabel(f"RMSE [{subset['unit'].iloc[0]}]"), ax.set_title(setting, fontsize=9), ax.legend(fontsize=7)
+    for ax in list(axes.flat)[len(settings):]:
+        ax.set_visible(False)
+    figure.tight_layout()
+    path = Path(directory) / "model_error_rmse.png"
+    _save(figure, path, dpi=110)
+    plt.close(figure)
+    return [path]
+
+
 def planar_figures(directory: Path, traces: dict, results: list) -> list:
     """Paper 002 Appendix B: the tip's path against its reference, and the x-RMSE per nullspace."""
     plt = _pyplot()

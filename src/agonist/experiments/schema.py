@@ -272,6 +272,18 @@ FIELDS: dict = {
     "sweep.constrained": flag(items="any", unique=True),
     "sweep.trials": whole(1, 1000, "trials"),
     "sweep.quick_trials": whole(1, 1000, "trials"),
+    # the model-error study
+    "study.crank_revolutions": whole(2, 100, "revolutions"),
+    "study.figure8": flag(),
+    "study.figure8_rule": choice(*RULES),
+    "study.figure8_duration_s": positive(LONGEST_S, "s", words=("full",)),
+    "errors.masses": positive(10.0, "x the true masses", items="any", unique=True),
+    "errors.lengths": positive(10.0, "x the true lengths", items="any", unique=True),
+    "errors.tool_offsets_m": number(-0.5, 0.5, "m beyond the true tool point", items="any", unique=True),
+    "case.plant": choice("crank", "figure8"),
+    "sweep.condition": choice(*CONDITIONS),
+    "sweep.quick_condition": choice(*CONDITIONS),
+    "sweep.quick_compositions": choice(*COMPOSITIONS, items="any", unique=True),
     # paper 002 Appendix B: the planar arm
     "run.period_s": positive(LONGEST_S, "s"),
     "run.x_m": number(-1.0, 1.0, "m"),
@@ -338,6 +350,7 @@ FIELDS: dict = {
 #: Paths whose meaning depends on the packaged configuration (its name, e.g. "crank").
 SPECIFIC: dict = {
     "crank": {"case.nullspace": choice(1, 4)},
+    "model_error": {"case.nullspace": choice(1, 4)},
     "planar": {"case.nullspace": choice(0, 1)},
 }
 
