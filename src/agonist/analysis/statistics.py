@@ -211,7 +211,8 @@ class ModelErrorStatistics:
 def model_error_statistics(results: pd.DataFrame, errors: list) -> ModelErrorStatistics:
     """The statistics of a model-error sweep: ``results`` has one row per run with ``setting``,
     ``unit``, ``composition``, ``error`` (the label of the one factor that is wrong, ``"none"``
-    for the true model) and ``rmse`` (on the true state); ``errors`` lists the labels in the
+    for the true model), ``rmse`` (on the true state) and optionally ``rmse_belief`` (the
+    controller's own, NaN where it has none); ``errors`` lists the labels in the
     order to report them, ``"none"`` first.
 
     A composition's sensitivity is the mean over the wrong models of |RMSE(error) - RMSE(none)|
@@ -230,6 +231,7 @@ def model_error_statistics(results: pd.DataFrame, errors: list) -> ModelErrorSta
         sensitivity = _sensitivity(means, wrong)
         by_kind = {kind: _sensitivity(means, [e for e in wrong if e.split(" ")[0] == kind])
                    for kind in dict.fromkeys(e.split(" ")[0] for e in wrong)}
+        belief = subset.groupby(["composition", "error"])["rmse_belief"].mean() if "rmse_belief" in subset else []
         anova = _anova(subset, ["composition", "error"], response="rmse")
         interaction = next((row for row in anova if row["source"] == "composition:error"), None)
         verdicts = {}
@@ -240,10 +242,14 @@ def model_error_statistics(results: pd.DataFrame, errors: list) -> ModelErrorSta
                 verdicts[composition] = {"ratio": float(ratio), "interaction_significant": bool(significant),
                                          "more_sensitive": bool(ratio > 1.0 + COMPARABLE),
                                          "comparable": bool(abs(ratio - 1.0) <= COMPARABLE),
-                                         "holds": bool(ratio > 1.0 + COMPARABLE and significant)}
+                                         "holds": bool(ratio > 1.0 + COMPARABLE and significant),
+                                         "wrong_models": len(wrong),
+                                         "still_better": int((means.loc[wrong, composition]
+                                                              < means.loc[wrong, SUPERPOSITION]).sum())}
         statistics.settings.append({"setting": setting, "unit": unit,
                                     "means": {e: {c: float(v) for c, v in row.items()} for e, row in means.iterrows()},
                                     "sensitivity": sensitivity, "sensitivity_by_kind": by_kind, "anova": anova,
+                                    "belief_max": float(np.max(belief)) if len(belief) else float("nan"),
                                     "verdicts": verdicts})
         for composition, value in sensitivity.items():
             statistics.summary[f"{setting}: sensitivity {composition} [{unit}]"] = value
@@ -270,10 +276,20 @@ def _model_error_conclusion(settings: list) -> list:
                             f"{s['sensitivity'][SUPERPOSITION]:.2f} {s['unit']}" for s in judged)
         less = [s for s in judged if s["verdicts"][composition]["ratio"] < 1.0 - COMPARABLE]
         verdict = "holds" if len(held) == len(judged) else "does not hold" if not held else "holds in part"
+        better = sum(s["verdicts"][composition]["still_better"] for s in judged)
+        cells = sum(s["verdicts"][composition]["wrong_models"] for s in judged)
         lines.append(f"Paper 002's hypothesis that projection ({composition}) is the more sensitive to model error "
                      f"{verdict}: it is the more sensitive (by more than {COMPARABLE:.0%}, with a significant "
                      f"composition x error interaction) in {len(held)} of {len(judged)} settings, comparable in "
                      f"{len(comparable)}, less sensitive in {len(less)} (mean "
                      f"|RMSE(error) - RMSE(none)|, {composition} against superposition: "
-                     f"{numbers}).")
+                     f"{numbers}). Yet it keeps the lower RMSE in {better} of the {cells} (setting, wrong model) "
+                     "cells.")
+    for s in settings:
+        if len(s["sensitivity"]) == 1 and s["sensitivity_by_kind"]:
+            (composition,) = s["sensitivity"]
+            kinds = ", ".join(f"{kind} {values[composition]:.2f}" for kind, values in s["sensitivity_by_kind"].items())
+            belief = "" if not np.isfinite(s["belief_max"]) else \
+                f", while the controller's belief never exceeds {s['belief_max']:.2f} {s['unit']}"
+            lines.append(f"{s['setting']}, {composition} alone: sensitivity to {kinds} {s['unit']}{belief}.")
     return lines

@@ -194,7 +194,10 @@ def report(results, statistics, compositions: list) -> str:
     lines = ["## model-error (paper 002's hypothesis)", "",
              "RMSE on the simulator's true state (the controller's belief in parentheses), mean over trials; one "
              "factor of the controller's model wrong at a time, the references planned with that wrong model. "
-             "Sensitivity: the mean over the wrong models of |RMSE(error) - RMSE(none)|.", ""]
+             "A tool error of o: the controller believes the tool point o further along the flange's z than it is. "
+             "Sensitivity: the mean over the wrong models of |RMSE(error) - RMSE(none)|. The trials differ only by "
+             "seeded start perturbations and sensor noise, so the spread within a cell is tiny and every ANOVA's F is "
+             "huge and its p tiny: read the effect sizes (eta^2, the share of all the variance).", ""]
     beliefs = results.pivot_table(index=["setting", "error"], columns="composition", values="rmse_belief",
                                   aggfunc="mean")
     for entry in statistics.settings:
