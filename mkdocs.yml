@@ -95,6 +95,7 @@ nav:
           - planar: results/planar.md
       - "Beyond the papers":
           - faults: results/faults.md
+          - model-error: results/model-error.md
   - API reference:
       - "Python: core (compiled)": api/python/core.md
       - "Python: model and control": api/python/control.md

@@ -60,9 +60,9 @@ def crank_run(config: dict):
     The crank is where the real hand (the true U-joint centre) is at q0; the controller plans
     its zero-force circle about where its model (``[model_error]``: lengths, masses, tool
     offset) puts the hand at q0, as a real robot would (``trace.meta["planned_crank_origin_m"]``).
-    The trace gains the true hand's
-    position, ``truth.end_effector.position`` [m] (the simulator's flange site at the true tool
-    offset, for each recorded q): the metrics read it, not the belief."""
+    The trace gains the true hand's position, ``truth.end_effector.position`` [m] (the
+    simulator's flange site at the true tool offset, for each recorded q): the metrics read it,
+    not the belief."""
     run, case = config["run"], config["case"]
     _check_case(case)
     path = models.path(run["robot"])
