@@ -97,6 +97,7 @@ nav:
       - "Beyond the papers":
           - faults: results/faults.md
           - singularity: results/singularity.md
+          - model-error: results/model-error.md
       - "Any arm, designed gains":
           - Franka Panda: results/figure8-hardware-panda-designed.md
           - UR5: results/figure8-hardware-ur5-designed.md

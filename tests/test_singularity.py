@@ -83,8 +83,8 @@ def test_a_short_run_counts_stalls_as_the_flag_was_set(tmp_path):
     # after stall_time, and the counter must equal the ticks it was set.
     config = registry.resolve("singularity", {
         "singularity.cases": ["stretched"], "singularity.compositions": ["superposition", "franka_example"],
-        "singularity.quick_duration_s": 1.0, "singularity.torque_rate_limits": ["none"], "output_stage.stall_error": 1e-6,
-        "output_stage.stall_speed": 10.0, "output_stage.stall_time": 0.1})
+        "singularity.quick_duration_s": 1.0, "singularity.torque_rate_limits": ["none"],
+        "output_stage.stall_error": 1e-6, "output_stage.stall_speed": 10.0, "output_stage.stall_time": 0.1})
     result = registry.get("singularity").run(config, tmp_path, quick=True)
     assert len(result.metrics) == 2
     for metrics in result.metrics.values():

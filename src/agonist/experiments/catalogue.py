@@ -3,6 +3,7 @@
 from agonist.experiments import (  # noqa: F401
     faults,
     hardware,
+    model_error,
     paper000,
     paper001,
     paper002,

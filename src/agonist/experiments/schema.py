@@ -255,6 +255,7 @@ FIELDS: dict = {
     "pushes.duration_s": positive(60.0, "s", items=2, ordered=True),
     "model_error.lengths": positive(10.0, "x the true lengths"),
     "model_error.masses": positive(10.0, "x the true masses"),
+    "model_error.tool_offset_m": number(-0.5, 0.5, "m beyond the true tool point"),
     "stability.max_error_m": positive(10.0, "m"),
     "stability.max_growth": positive(1e6, "x the first period's RMSE"),
     "grid.laws": choice(*LAWS, items="any", unique=True),
@@ -293,6 +294,18 @@ FIELDS: dict = {
     "sweep.constrained": flag(items="any", unique=True),
     "sweep.trials": whole(1, 1000, "trials"),
     "sweep.quick_trials": whole(1, 1000, "trials"),
+    # the model-error study
+    "study.crank_revolutions": whole(2, 100, "revolutions"),
+    "study.figure8": flag(),
+    "study.figure8_rule": choice(*RULES),
+    "study.figure8_duration_s": positive(LONGEST_S, "s", words=("full",)),
+    "errors.masses": positive(10.0, "x the true masses", items="any", unique=True),
+    "errors.lengths": positive(10.0, "x the true lengths", items="any", unique=True),
+    "errors.tool_offsets_m": number(-0.5, 0.5, "m beyond the true tool point", items="any", unique=True),
+    "case.plant": choice("crank", "figure8"),
+    "sweep.condition": choice(*CONDITIONS),
+    "sweep.quick_condition": choice(*CONDITIONS),
+    "sweep.quick_compositions": choice(*COMPOSITIONS, items="any", unique=True),
     # paper 002 Appendix B: the planar arm
     "run.period_s": positive(LONGEST_S, "s"),
     "run.x_m": number(-1.0, 1.0, "m"),
@@ -377,6 +390,7 @@ FIELDS: dict = {
 #: Paths whose meaning depends on the packaged configuration (its name, e.g. "crank").
 SPECIFIC: dict = {
     "crank": {"case.nullspace": choice(1, 4), "run.robot": choice("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")},
+    "model_error": {"case.nullspace": choice(1, 4), "run.robot": choice("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")},
     "planar": {"case.nullspace": choice(0, 1)},
 }
 
