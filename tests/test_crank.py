@@ -47,3 +47,14 @@ def test_planar_zero_d_nullspace_conflicts_more_than_one_d():
 def test_bad_cases_are_refused(override, text):
     with pytest.raises(ag.ConfigError, match=text):
         point(registry.resolve("crank", override))
+
+
+def test_frankas_damped_nullspace_sits_between_projection_and_superposition():
+    """Franka's example projects the joint impedance with a damped pseudo-inverse (lambda 0.2): as
+    lambda -> 0 it is the W = I projector, as lambda grows it lets the whole joint torque through
+    (superposition). Its conflict with the crank lies between the two."""
+    names = ("identity", "franka", "superposition")
+    runs = {name: crank(composition=name, nullspace=1, condition="fast") for name in names}
+    assert all(run["finite"] for run in runs.values())
+    projected, damped, superimposed = (runs[name]["radial_rmse_mm"] for name in names)
+    assert projected < damped < superimposed

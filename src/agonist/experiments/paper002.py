@@ -13,7 +13,7 @@ import numpy as np
 from agonist import models
 from agonist._core import ConfigError, FractalImpedance, LinearImpedance, Sigmoid
 from agonist.analysis import rmse
-from agonist.control import FrameTask, JointTask, NullspaceProjection, Superposition
+from agonist.control import CartesianImpedance, FrameTask, JointTask, NullspaceProjection, Superposition
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.experiments.config import flatten
 from agonist.experiments.experiment import RunResult, SweepPoint, register
@@ -22,7 +22,7 @@ from agonist.outputs import write_json, write_text
 from agonist.robot import Robot
 from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
 
-COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic")
+COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")
 WEIGHTINGS = {"superposition": "none", "identity": "identity", "mass": "mass", "damping": "damping",
               "stiffness": "stiffness"}
 CONDITIONS = ("standard", "fast", "low_stiffness")
@@ -113,6 +113,8 @@ def crank_run(config: dict):
                                  damping_translation=fic["translation_damping"],
                                  damping_rotation=fic["rotation_damping"])
             apply_sampled_data_law(controller, law, [q0])
+    elif case["composition"] == "franka":  # Franka's example: the damped pseudo-inverse nullspace, with g(q) here
+        controller = Superposition([CartesianImpedance(end_effector, joints)], gravity_compensation=gravity)
     else:
         controller = NullspaceProjection(end_effector, joints, WEIGHTINGS[case["composition"]],
                                          gravity_compensation=gravity)
@@ -236,8 +238,8 @@ def crank_report(results, statistics) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _crank(config: dict, out_dir: Path, progress: bool = False, video: bool = False, **options) -> RunResult:
-    """run_crank with the command line's sweep options (a sweep has no video: ``video`` is ignored)."""
+def _crank(config: dict, out_dir: Path, progress: bool = False, **options) -> RunResult:
+    """run_crank with the command line's sweep options."""
     return run_crank(config, out_dir, progress, **options)
 
 

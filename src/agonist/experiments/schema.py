@@ -178,7 +178,7 @@ def text(**options) -> Field:
 
 RULES = ("original", "antagonist")
 LAWS = ("papers", "sampled-data")
-COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic")
+COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")
 CONDITIONS = ("standard", "fast", "low_stiffness")
 STIFFNESS = positive(1e6, "N/m or N m/rad")
 GAIN_LIST = number(0.0, 1e6, "N/m or N m/rad", items="same")
