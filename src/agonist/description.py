@@ -88,13 +88,14 @@ class _Joint:
 
 def _tree(root: ElementTree.Element, path: Path) -> tuple:
     """(joints by child link, the root link) of a URDF."""
-    links = [link.get("name") for link in root.findall("link")]
+    links = [link.get("name", "") for link in root.findall("link")]
     by_child = {}
     for element in root.findall("joint"):
         parent, child = element.find("parent"), element.find("child")
         if parent is None or child is None:
             raise ConfigError(f"describe_arm: joint '{element.get('name')}' in '{path}' needs <parent> and <child>")
-        joint = _Joint(element.get("name"), element.get("type"), parent.get("link"), child.get("link"), element)
+        joint = _Joint(element.get("name", ""), element.get("type", ""), parent.get("link", ""), child.get("link", ""),
+                       element)
         if joint.kind not in MOVABLE + ("fixed",):
             raise ConfigError(f"describe_arm: joint '{joint.name}' in '{path}' is of type '{joint.kind}'; a fixed-base "
                               f"arm has {', '.join(MOVABLE)} or fixed joints")
@@ -141,7 +142,7 @@ def _package_roots(package_paths: Sequence) -> list:
     try:
         from importlib.metadata import distribution
 
-        roots.append(Path(distribution("example-robot-data").locate_file("cmeel.prefix/share")))
+        roots.append(Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share"))))
     except Exception:  # not installed: the error below says how to get it
         pass
     return roots
@@ -168,7 +169,7 @@ def _resolve_uri(uri: str, base: Path, roots: list) -> Path:
 def _meshes(root: ElementTree.Element, base: Path, roots: list) -> list:
     """Drops the visuals and collisions whose mesh MuJoCo cannot read and resolves the others to
     absolute paths. Returns the notes."""
-    dropped = {"visual": [], "collision": []}
+    dropped: dict = {"visual": [], "collision": []}
     for link in root.findall("link"):
         for kind in ("visual", "collision"):
             for element in link.findall(kind):
@@ -218,7 +219,8 @@ def _lock(joint: _Joint, value: float) -> None:
     if origin is None:
         origin = ElementTree.SubElement(element, "origin")
     xyz, rpy = _numbers(origin.get("xyz"), 3), _numbers(origin.get("rpy"), 3)
-    axis = _numbers(element.find("axis").get("xyz") if element.find("axis") is not None else None, 3)
+    axis_element = element.find("axis")
+    axis = _numbers(None if axis_element is None else axis_element.get("xyz"), 3)
     if not axis.any():
         axis = np.array([1.0, 0.0, 0.0])  # the URDF default
     axis = axis / np.linalg.norm(axis)
@@ -334,7 +336,7 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
         raise ConfigError(f"describe_arm: cannot read the URDF '{source}': {error}") from error
     root = tree.getroot()
     by_child, _ = _tree(root, source)
-    links = [link.get("name") for link in root.findall("link")]
+    links = [link.get("name", "") for link in root.findall("link")]
     for name, frame in (("end_effector", end_effector), ("elbow", elbow)):
         if frame not in (None, "auto") and frame not in links:
             raise ConfigError(f"describe_arm: {name} = '{frame}' is not a link of '{source}'; links: "

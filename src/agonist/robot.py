@@ -44,11 +44,12 @@ def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
         low, high = (float(v) for v in text.split())
         return min(abs(low), abs(high))
 
-    for joint in root.iter("joint"):
-        if joint.get("name") in limits and joint.get("actuatorfrcrange"):
-            limits[joint.get("name")] = smaller(joint.get("actuatorfrcrange"))
+    for element in root.iter("joint"):
+        name, force_range = element.get("name", ""), element.get("actuatorfrcrange")
+        if name in limits and force_range:
+            limits[name] = smaller(force_range)
     for motor in root.iter("motor"):
-        joint, ctrlrange = motor.get("joint"), motor.get("ctrlrange")
+        joint, ctrlrange = motor.get("joint", ""), motor.get("ctrlrange")
         if joint in limits and ctrlrange:
             limits[joint] = smaller(ctrlrange) * abs(float(motor.get("gear", "1").split()[0]))
     return np.array([limits[name] for name in joint_names])

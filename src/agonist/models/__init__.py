@@ -69,7 +69,7 @@ def resolve(name_or_path: str) -> str:
 
         package, inside = ARMS[name_or_path]
         try:
-            found = Path(distribution(package).locate_file(f"cmeel.prefix/share/{inside}"))
+            found = Path(str(distribution(package).locate_file(f"cmeel.prefix/share/{inside}")))
         except PackageNotFoundError:
             raise ValueError(f"the arm {name_or_path!r} comes from the {package} wheel, which is not installed: "
                              f"pip install 'agonist[robots]'") from None
