@@ -117,3 +117,16 @@ def test_a_perturbed_arm_given_only_its_frames(capsys, tmp_path):
     assert all(metrics["ee_rmse_mm"][axis] <= TRACKING_BOUND_MM[axis] for axis in "xyz"), metrics["ee_rmse_mm"]
     assert metrics["stable"] and metrics["torque_within_limits"]
     assert any("no armature" in note for note in metrics["arm"]["notes"])
+
+
+def test_designed_gains_on_the_papers_plant_bring_the_models_gravity(capsys, tmp_path):
+    """The papers' plant leaves the arm's weight to the controller, and designed forces leave it
+    out: the controller then compensates its model's g(q), says so, and the arm tracks."""
+    assert main(["reproduce", "figure8", "--robot", "kuka_iiwa7", "--gains", "auto", "--duration", "3", "--rule",
+                 "antagonist", "--out", str(tmp_path), "--no-progress"]) == 0
+    summary = json.loads((tmp_path / "antagonist" / "summary.json").read_text())
+    assert summary["config"]["plant"]["preset"] == "papers" and summary["config"]["run"]["gravity_compensation"]
+    assert paper000.DESIGNED_GRAVITY_NOTE in summary["metrics"]["gain_design"]["notes"]
+    assert paper000.DESIGNED_GRAVITY_NOTE in capsys.readouterr().out
+    metrics = summary["metrics"]
+    assert metrics["stable"] and all(metrics["ee_rmse_mm"][axis] <= TRACKING_BOUND_MM[axis] for axis in "xyz")

@@ -178,7 +178,8 @@ def plan_arm(config: dict) -> tuple:
     """The configuration as it runs on its arm, and its plan: frames found where "auto", the
     nominal posture found where "auto" (the best of the found postures whose plan reaches the
     whole path), the path's placement recorded, and the gains designed where
-    ``gains.design = "auto"``. Returns (config as run, Plan)."""
+    ``gains.design = "auto"`` (with the model's gravity compensation in the controller on a plant
+    whose arm has none: :data:`DESIGNED_GRAVITY_NOTE`). Returns (config as run, Plan)."""
     description = arm(config)
     robot = Robot.load(description.path)
     config = copy.deepcopy(config)
@@ -203,7 +204,16 @@ def plan_arm(config: dict) -> tuple:
         design = design_gains_for(config, robot, plan_)
         config.update(_designed_tables(config, design))
         plan_.design = {**design.as_dict(), "toml": design.as_toml()}
+        if not (config["run"]["gravity_compensation"] or plant_from(config["plant"]).robot_gravity_compensation):
+            config["run"]["gravity_compensation"] = True
+            plan_.design["notes"] = [*plan_.design["notes"], DESIGNED_GRAVITY_NOTE]
     return config, plan_
+
+
+#: What designed gains do on a plant whose arm does not compensate its own gravity.
+DESIGNED_GRAVITY_NOTE = ("the plant's arm does not compensate its own gravity, and designed forces leave the "
+                         "weight out (they share the torque limits with it): the controller adds its model's g(q) "
+                         "(run.gravity_compensation = true)")
 
 
 def design_gains_for(config: dict, robot: Robot, plan_: Plan):
