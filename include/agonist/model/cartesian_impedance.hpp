@@ -23,12 +23,12 @@ namespace agonist {
 /// (the arm's own compensation carries it, as on a Franka): a tree that needs it superimposes a
 /// GravityCompensation. A non-finite Jacobian drops the posture torque and raises
 /// projection_fault.
-class CartesianImpedance : public detail::Composition {
+class CartesianImpedance : public detail::WithProjector<DampedNullspaceProjector<>> {
  public:
   CartesianImpedance(TaskPtr task, NodePtr posture, double damping = 0.2, bool coriolis = true)
-      : Composition("cartesian_impedance", std::vector<NodePtr>{task, posture}, false),
+      : WithProjector("cartesian_impedance", std::vector<NodePtr>{task, posture},
+                      DampedNullspaceProjector<>(task ? task->rows() : 1, task ? task->joints() : 1, damping), false),
         task_(std::move(task)),
-        projector_(task_ ? task_->rows() : 1, task_ ? task_->joints() : 1, damping),
         coriolis_(coriolis) {
     detail::require_parts(parts_, "CartesianImpedance", "task and posture");
     posture_torque_ = Eigen::VectorXd::Zero(joints());
@@ -42,23 +42,12 @@ class CartesianImpedance : public detail::Composition {
     torque_.noalias() += nullspace * posture_torque_;
     if (coriolis_) torque_ += context.model.nonlinear_effects() - context.model.gravity();
   }
-  FaultReason fault() const noexcept override {
-    if (projector_.fault()) return FaultReason::projection_fault;
-    return Composition::fault();
-  }
-  void reset() noexcept override {
-    Composition::reset();
-    projector_.clear_fault();
-  }
-
   const TaskPtr& task() const noexcept { return task_; }
   const NodePtr& posture() const noexcept { return parts_[1]; }
-  const DampedNullspaceProjector<>& projector() const noexcept { return projector_; }
   bool coriolis() const noexcept { return coriolis_; }
 
  private:
   TaskPtr task_;
-  DampedNullspaceProjector<> projector_;
   bool coriolis_;
   Eigen::VectorXd posture_torque_;
 };

@@ -123,10 +123,10 @@ enum class Weighting : std::uint8_t {
 
 namespace detail {
 
-/// What projections share: the tasks whose Jacobians are stacked, a core projector whose W may be
-/// the per-tick mass matrix, and the projector's fault.
+/// A composition with a core projector whose fault is the composition's (projection_fault), and
+/// whose reset clears it: the projections below and CartesianImpedance.
 template <typename Projector>
-class Projected : public Composition {
+class WithProjector : public Composition {
  public:
   FaultReason fault() const noexcept override {
     if (projector_.fault()) return FaultReason::projection_fault;
@@ -137,20 +137,32 @@ class Projected : public Composition {
     projector_.clear_fault();
   }
   const Projector& projector() const noexcept { return projector_; }
+
+ protected:
+  WithProjector(std::string name, std::vector<NodePtr> parts, Projector projector, bool gravity_compensation)
+      : Composition(std::move(name), std::move(parts), gravity_compensation), projector_(std::move(projector)) {}
+
+  Projector projector_;
+};
+
+/// What projections share: the tasks whose Jacobians are stacked and a core projector whose W may
+/// be the per-tick mass matrix.
+template <typename Projector>
+class Projected : public WithProjector<Projector> {
+ public:
   Weighting weighting() const noexcept { return weighting_; }
 
  protected:
   Projected(std::string name, std::vector<NodePtr> parts, std::vector<TaskPtr> projected, Projector projector,
             Weighting weighting, const Eigen::MatrixXd& matrix, bool gravity_compensation)
-      : Composition(std::move(name), std::move(parts), gravity_compensation),
+      : WithProjector<Projector>(std::move(name), std::move(parts), std::move(projector), gravity_compensation),
         projected_(std::move(projected)),
-        projector_(std::move(projector)),
         weighting_(weighting) {
     Eigen::Index rows = 0;
     for (const TaskPtr& task : projected_) rows += task->rows();
-    stacked_ = Eigen::MatrixXd::Zero(rows, joints());
-    if (weighting == Weighting::none) projector_.set_no_weighting();
-    if (weighting == Weighting::matrix) projector_.set_weighting(matrix);
+    stacked_ = Eigen::MatrixXd::Zero(rows, this->joints());
+    if (weighting == Weighting::none) this->projector_.set_no_weighting();
+    if (weighting == Weighting::matrix) this->projector_.set_weighting(matrix);
   }
 
   /// Stacks the projected tasks' Jacobians (after their update) and updates the projector.
@@ -161,14 +173,13 @@ class Projected : public Composition {
       row += task->rows();
     }
     if (weighting_ == Weighting::mass) {
-      projector_.update(stacked_, context.model.mass_matrix());
+      this->projector_.update(stacked_, context.model.mass_matrix());
     } else {
-      projector_.update(stacked_);
+      this->projector_.update(stacked_);
     }
   }
 
   std::vector<TaskPtr> projected_;
-  Projector projector_;
   Weighting weighting_;
   Eigen::MatrixXd stacked_;
 };
