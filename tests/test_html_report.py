@@ -24,6 +24,7 @@ from agonist.experiments.html_report import PAGE, page
 from agonist.experiments.markdown_html import inline, to_html
 from agonist.outputs import finite_json
 from agonist.runs import git_revision, versions
+from offscreen import require_offscreen_opengl
 
 
 class Elements(HTMLParser):
@@ -255,12 +256,7 @@ def test_a_headless_browser_plays_a_runs_video(tmp_path):
     from agonist import models
 
     chromium()
-    try:
-        video.gl_context(16, 16).free()
-    except RuntimeError as error:
-        if os.environ.get("CI"):
-            pytest.fail(f"no offscreen OpenGL in CI: {error}")
-        pytest.skip(f"no offscreen OpenGL here: {error}")
+    require_offscreen_opengl()
     model = mujoco.MjModel.from_xml_path(str(models.path("kuka_lwr4")))
     times = np.arange(0.0, 0.5, 0.01)
     clip = video.write_video(tmp_path / "run" / "arm.mp4", model, np.outer(times, np.ones(model.nq)), times,

@@ -2,7 +2,6 @@
 decodes, has a frame per 1/fps of the run at the size asked, shows the arm moving, and draws the
 reference path and the tracked point's trail in their colours."""
 
-import os
 import sys
 
 import mujoco
@@ -13,6 +12,7 @@ from agonist import models
 from agonist.errors import ConfigError
 from agonist.experiments import paper000, registry
 from agonist.robot import Robot
+from offscreen import require_offscreen_opengl
 
 video = pytest.importorskip("agonist.video")
 imageio = pytest.importorskip("imageio.v2")
@@ -23,12 +23,7 @@ DURATION_S, FPS, WIDTH, HEIGHT = 1.0, 30.0, 320, 240
 @pytest.fixture(scope="module")
 def offscreen_opengl():
     """A skip where there is no offscreen OpenGL (a failure in CI: .ci/run installs EGL)."""
-    try:
-        video.gl_context(16, 16).free()
-    except RuntimeError as error:
-        if os.environ.get("CI"):
-            pytest.fail(f"no offscreen OpenGL in CI: {error}")
-        pytest.skip(f"no offscreen OpenGL here: {error}")
+    require_offscreen_opengl()
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,17 @@
+"""What the rendering tests need: offscreen OpenGL (EGL or OSMesa), which .ci/run installs."""
+
+import os
+
+import pytest
+
+
+def require_offscreen_opengl() -> None:
+    """A skip where there is no offscreen OpenGL; a failure in CI, which must run these tests."""
+    from agonist import video
+
+    try:
+        video.gl_context(16, 16).free()
+    except RuntimeError as error:
+        if os.environ.get("CI"):
+            pytest.fail(f"no offscreen OpenGL in CI: {error}")
+        pytest.skip(f"no offscreen OpenGL here: {error}")
