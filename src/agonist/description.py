@@ -30,6 +30,7 @@ import warnings
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import Optional, Union
 
@@ -137,13 +138,13 @@ def default_elbow(chain: list) -> Optional[str]:
 
 
 def _package_roots(package_paths: Sequence) -> list:
+    """The folders ``package://`` URIs resolve against: the given ones, ``ROS_PACKAGE_PATH``'s, then
+    the installed example-robot-data's share folder."""
     roots = [Path(p) for p in package_paths]
     roots += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
     try:
-        from importlib.metadata import distribution
-
         roots.append(Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share"))))
-    except Exception:  # not installed: the error below says how to get it
+    except PackageNotFoundError:  # not installed: _resolve_uri's error says how to get it
         pass
     return roots
 
