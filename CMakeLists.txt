@@ -139,6 +139,8 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_profile.cpp
     tests/cpp/test_fic.cpp
     tests/cpp/test_fic_bound.cpp
+    tests/cpp/test_fic_continuous.cpp
+    tests/cpp/test_governor.cpp
     tests/cpp/test_sampled_data.cpp
     tests/cpp/test_pose.cpp
     tests/cpp/test_impedance.cpp

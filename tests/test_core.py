@@ -195,11 +195,13 @@ def test_retune_keeps_state():
 
 
 def simulate_unit_mass(rule, damping, periods=100.0):
-    """A unit mass pushed from the origin at 8 m/s towards a still target, semi-implicit Euler."""
+    """A unit mass pushed from the origin at 8 m/s away from a still target, semi-implicit Euler."""
     profile = ag.Sigmoid(100.0, 0.1, 0.2, 15.0)
-    fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=damping)
     period = 2 * math.pi / math.sqrt(profile.stiffness)
     dt = period / 400
+    fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=damping)
+    if rule == "continuous":  # an overdamped axis can stall off its profile: the restart, timed by dt, re-arms it
+        fic.configure(0, hold_period=dt, restart_rate=10.0)
     x, v = 0.0, 8.0
     totals = []
     for _ in range(int(periods * period / dt)):
@@ -210,7 +212,7 @@ def simulate_unit_mass(rule, damping, periods=100.0):
     return 0.5 * 8.0**2, np.array(totals)
 
 
-@pytest.mark.parametrize("rule", ["original", "antagonist"])
+@pytest.mark.parametrize("rule", ["original", "antagonist", "continuous"])
 def test_unit_mass_energy_bounded_and_decays_with_damping(rule):
     initial, free = simulate_unit_mass(rule, damping=0.0)
     assert np.all(np.isfinite(free))

@@ -39,7 +39,7 @@ def effective_masses(robot, task):
     return masses
 
 
-@pytest.mark.parametrize("rule", ["original", "antagonist"])
+@pytest.mark.parametrize("rule", ["original", "antagonist", "continuous"])
 def test_sizing_keeps_the_gains_and_meets_each_bound(rule):
     robot, ee, elbow, tree = table1_tree(rule)
     before = {id(task): list(task.law.profiles) for task in (ee, elbow)}
@@ -59,7 +59,7 @@ def test_sizing_keeps_the_gains_and_meets_each_bound(rule):
                 assert gain <= row.max_gain * (1 + 1e-9) and gain == pytest.approx(row.gain_after)
             else:
                 assert new.saturation == old.saturation
-                assert ag.loop_gain(2 * old.stiffness, law.period, masses[i]) >= row.max_gain
+                assert ag.loop_gain(ag.linear_region_slope(old.stiffness, rule), law.period, masses[i]) >= row.max_gain
     assert report.loop_gain_after < report.loop_gain_before
     assert "a_loop" in report.table() and "| ee | x |" in report.table()
 
@@ -140,9 +140,11 @@ def test_phase_statistics_count_switches_and_the_storage_an_episode_creates():
     rows = []
     for e, de in [(0.004, 1), (0.006, 1), (0.006, 1e-9), (0.0055, -1), (0.005, -1), (0.0055, 1), (0.006, 1)]:
         fic.update([e], [de])
-        rows.append((e, fic.diverging[0], fic.peak_error[0], fic.convergence_stiffness[0]))
-    column = [np.array([[row[i]] for row in rows]) for i in range(4)]
-    stats = phase_statistics([profile], column[0], column[1].astype(bool), column[2], column[3], 1000.0)
+        rows.append((e, fic.diverging[0], fic.peak_error[0], fic.convergence_stiffness[0], fic.force[0], 0.0))
+    column = [np.array([[row[i]] for row in rows]) for i in range(6)]
+    state = dict(zip(("diverging", "peak_error", "convergence_stiffness", "spring_force", "storage_stiffness"),
+                     [column[1].astype(bool), *column[2:]]))
+    stats = phase_statistics([profile], column[0], state, 1000.0)
     k_c = column[3][3, 0]
     spring = [0.5 * k_c * e * (e - 0.006) for e in (0.0055, 0.005)]
     entering = spring[0] - profile.energy(0.006)

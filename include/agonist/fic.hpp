@@ -24,7 +24,19 @@ enum class ConvergenceRule {
   /// Paper 001's virtual antagonist: K_c = 2 F(x_max) / x_max beyond the linear region (and
   /// 4 E / x_max^2 = 2 K_0 inside it), so the force is continuous at the switch.
   antagonist,
+  /// This project's rule, continuous at every switch (docs/theory.md, "The continuous rule"):
+  /// the force is a state that moves with the error, with slope k_down = L F(x_max)/x_max while
+  /// |e| shrinks and k_up = k_down + (the profile's steepest slope) while it grows, kept between
+  /// the profile F(e) and a braking line -k_down e (capped at |F(x_max)|); x_max is the last error
+  /// at which the force lay on the profile. L = 1 + sqrt 2 makes the descent from x_max to 0 do
+  /// zero net work, as the papers' convergence does. Storage E(e) + (F(e) - h)^2 / (2 kappa).
+  continuous,
 };
+
+/// L of the continuous rule [-]: its descent slope over the secant F(x_max)/x_max, the smallest
+/// for which a continuous descent that ends at h(0) = 0 does zero net work from x_max to 0
+/// (a line of slope L F/x from (x_max, F) meeting the braking line -L (F/x) e).
+inline constexpr double kContinuousDescentRatio = 2.414213562373095;  // 1 + sqrt(2)
 
 /// What the phase test does with an axis at rest (|de/dt| < v_rest).
 enum class RestPhase {
@@ -60,15 +72,24 @@ struct FicOptions {
   /// d [ticks]: the transport delay of the measurement the hold predicts over (>= 0). For a still
   /// target (de = -v) the path's midpoint is e + (d + 1/2) T de.
   double delay_ticks = 0.0;
+  /// Restart on stall, continuous rule only [s]: an axis at rest (|de/dt| < v_rest) whose force
+  /// has been off its profile this long is re-armed (needs hold_period T > 0 to count time).
+  double restart_time = 0.05;
+  /// The rate [N/s or N m/s] at which a restart moves the force back onto the profile; 0: never.
+  double restart_rate = 0.0;
 
   /// The name of the first invalid field, or nullptr. Never throws, never allocates.
   const char* check() const noexcept {
-    if (rule != ConvergenceRule::original && rule != ConvergenceRule::antagonist) return "rule";
+    if (rule != ConvergenceRule::original && rule != ConvergenceRule::antagonist &&
+        rule != ConvergenceRule::continuous)
+      return "rule";
     if (!std::isfinite(rest_band) || rest_band < 0.0) return "rest_band (v_rest)";
     if (rest_phase != RestPhase::diverging && rest_phase != RestPhase::unchanged) return "rest_phase";
     if (!std::isfinite(damping) || damping < 0.0) return "damping (D)";
     if (!std::isfinite(hold_period) || hold_period < 0.0) return "hold_period (T)";
     if (!std::isfinite(delay_ticks) || delay_ticks < 0.0) return "delay_ticks (d)";
+    if (!std::isfinite(restart_time) || restart_time < 0.0) return "restart_time";
+    if (!std::isfinite(restart_rate) || restart_rate < 0.0) return "restart_rate";
     return nullptr;
   }
 
@@ -77,15 +98,23 @@ struct FicOptions {
     const char* field = check();
     if (field == nullptr) return;
     const std::string name(field);
-    if (name == "rule") detail::throw_config_error(owner, name, "original or antagonist", static_cast<double>(rule));
+    if (name == "rule")
+      detail::throw_config_error(owner, name, "original, antagonist or continuous", static_cast<double>(rule));
     if (name == "rest_phase")
       detail::throw_config_error(owner, name, "diverging or unchanged", static_cast<double>(rest_phase));
     if (name == "rest_band (v_rest)") detail::throw_config_error(owner, name, "finite and >= 0", rest_band);
     if (name == "damping (D)") detail::throw_config_error(owner, name, "finite and >= 0", damping);
     if (name == "hold_period (T)") detail::throw_config_error(owner, name, "finite and >= 0", hold_period);
-    detail::throw_config_error(owner, name, "finite and >= 0", delay_ticks);
+    if (name == "delay_ticks (d)") detail::throw_config_error(owner, name, "finite and >= 0", delay_ticks);
+    if (name == "restart_time") detail::throw_config_error(owner, name, "finite and >= 0 [s]", restart_time);
+    detail::throw_config_error(owner, name, "finite and >= 0 [N/s or N m/s]", restart_rate);
   }
 };
+
+/// k_down = L F(x_max)/x_max [N/m or N m/rad] of the continuous rule (L K_0 at x_max = 0).
+inline double continuous_descent_slope(const Profile& profile, double peak_error) noexcept {
+  return kContinuousDescentRatio * (peak_error != 0.0 ? profile.force(peak_error) / peak_error : profile.stiffness());
+}
 
 /// One axis of a fractal impedance controller: the state machine of docs/theory.md, "One FIC axis".
 ///
@@ -117,6 +146,7 @@ class FicAxis {
 
   FicAxis(const Profile& profile, const FicOptions& options) : profile_(profile), options_(options) {
     options_.validate("FractalImpedance");
+    refresh_slopes();
   }
 
   /// One control tick: returns the force h [N or N m]; always finite.
@@ -129,6 +159,12 @@ class FicAxis {
     // The error now: the measurement is d ticks old, the target is current (e itself without a hold).
     const double now = error - options_.delay_ticks * options_.hold_period * velocity;
     const double step = options_.hold_period * error_rate;
+    if (options_.rule == ConvergenceRule::continuous) {
+      spring_force_ = continuous_force(now + 0.5 * step, error_rate);
+      error_ = now;
+      force_ = spring_force_ - options_.damping * velocity;
+      return force_;
+    }
     diverging_ = diverging_phase(now, error_rate);
     if (diverging_) {
       peak_error_ = now;
@@ -156,13 +192,16 @@ class FicAxis {
       }
     }
     error_ = now;
+    spring_force_ = force_;
     force_ -= options_.damping * velocity;
     return force_;
   }
 
-  /// K_c [N/m or N m/rad] of the convergence spring for a peak error x_max.
+  /// K_c [N/m or N m/rad] of the convergence spring for a peak error x_max (the continuous rule:
+  /// its descent slope k_down = L F(x_max)/x_max, K_0 L at x_max = 0).
   double convergence_stiffness_at(double peak_error) const noexcept {
     const double magnitude = std::abs(peak_error);
+    if (options_.rule == ConvergenceRule::continuous) return continuous_descent_slope(profile_, peak_error);
     if (0.5 * magnitude < kMinHalfPeakError) return 0.0;
     if (magnitude <= profile_.linear_limit()) return 2.0 * profile_.stiffness();
     if (options_.rule == ConvergenceRule::antagonist)
@@ -173,7 +212,13 @@ class FicAxis {
   /// The storage function [J] at the last update (docs/theory.md, "Energy"): E(e) while diverging, and the
   /// convergence spring's potential K_c e (e - x_max) / 2 while converging (zero at e = x_max
   /// and at e = 0, so the switch to convergence lowers the storage from E(x_max) to 0).
+  /// The continuous rule's storage is E(e) + (F(e) - h)^2 / (2 kappa) at its evaluation point,
+  /// kappa = k_down + max(0, -min F') (docs/theory.md, "The continuous rule").
   double stored_energy() const noexcept {
+    if (options_.rule == ConvergenceRule::continuous) {
+      const double gap = profile_.force(play_point_) - play_force_;
+      return profile_.energy(play_point_) + (gap != 0.0 ? 0.5 * gap * gap / kappa_ : 0.0);
+    }
     if (diverging_) return profile_.energy(error_);
     return 0.5 * convergence_stiffness_ * error_ * (error_ - peak_error_);
   }
@@ -182,6 +227,7 @@ class FicAxis {
   void retune(const Profile& profile) noexcept {
     profile_ = profile;
     convergence_stiffness_current_ = false;
+    refresh_slopes();
   }
 
   /// Replaces the profile from raw numbers without throwing (for a real-time loop). Invalid
@@ -193,6 +239,7 @@ class FicAxis {
     }
     profile_ = Profile(parameters);
     convergence_stiffness_current_ = false;
+    refresh_slopes();
     return true;
   }
 
@@ -203,17 +250,23 @@ class FicAxis {
       fault_ = true;
       return false;
     }
+    if ((options.rule == ConvergenceRule::continuous) != (options_.rule == ConvergenceRule::continuous))
+      fresh_ = true;  // another rule's state is no force state: start again on the profile
     options_ = options;
     convergence_stiffness_current_ = false;
+    refresh_slopes();
     return true;
   }
 
   /// Forgets the phase and x_max (as at construction) and clears the fault.
   void reset() noexcept {
     diverging_ = true;
-    peak_error_ = error_ = force_ = convergence_stiffness_ = 0.0;
+    peak_error_ = error_ = force_ = spring_force_ = convergence_stiffness_ = 0.0;
     convergence_stiffness_current_ = false;
     fault_ = false;
+    play_point_ = play_force_ = rest_time_ = 0.0;
+    fresh_ = true;
+    refresh_slopes();
   }
 
   void clear_fault() noexcept { fault_ = false; }
@@ -225,8 +278,24 @@ class FicAxis {
   double peak_error() const noexcept { return peak_error_; }
   /// The error the last update worked on [m or rad]: e, or e_0 = e - d T v with the hold.
   double error() const noexcept { return error_; }
-  /// K_c of the current convergence (0 while diverging).
-  double convergence_stiffness() const noexcept { return convergence_stiffness_; }
+  /// K_c of the current convergence (0 while diverging); the continuous rule's k_down.
+  double convergence_stiffness() const noexcept {
+    if (options_.rule == ConvergenceRule::continuous) return diverging_ ? 0.0 : descent_slope_;
+    return convergence_stiffness_;
+  }
+  /// The continuous rule's slopes [N/m or N m/rad]: k_down while |e| shrinks, k_up while it grows.
+  double descent_slope() const noexcept { return descent_slope_; }
+  double reload_slope() const noexcept { return reload_slope_; }
+  /// The force of the last update before the damping, h + D v [N or N m] (the continuous rule's
+  /// force state).
+  double spring_force() const noexcept { return spring_force_; }
+  /// The continuous rule's evaluation point [m or rad] (the hold path's midpoint).
+  double force_point() const noexcept { return play_point_; }
+  /// kappa of the continuous rule's storage E(e) + (F(e) - h)^2 / (2 kappa) [N/m or N m/rad]; 0 for
+  /// the papers' rules.
+  double storage_stiffness() const noexcept {
+    return options_.rule == ConvergenceRule::continuous ? kappa_ : 0.0;
+  }
   /// The force returned by the last update.
   double force() const noexcept { return force_; }
   bool fault() const noexcept { return fault_; }
@@ -244,6 +313,56 @@ class FicAxis {
     return diverging | !within_spring;
   }
 
+  /// The continuous rule (see ConvergenceRule::continuous) at the evaluation point `point` (the
+  /// hold path's midpoint); `error_rate` only counts the rest time of a restart.
+  double continuous_force(double point, double error_rate) noexcept {
+    const double on_profile = profile_.force(point);
+    double held = on_profile;
+    if (!fresh_) {
+      // A path across the target passes e = 0, where the two bounds meet at h = 0.
+      const bool crossed = point * play_point_ < 0.0;
+      const double from = crossed ? 0.0 : play_point_, start = crossed ? 0.0 : play_force_;
+      const double moved = point - from;
+      double candidate = start + descent_slope_ * moved;
+      if (std::abs(point) >= std::abs(from)) {
+        // Growing: the reload slope, and at least the profile's own rise, so that a force on the
+        // profile stays on it where the profile is steeper than k_up (a band beyond x_max).
+        const double rise = profile_.force(point) - profile_.force(from);
+        candidate = start + (moved > 0.0 ? std::max(reload_slope_ * moved, rise) : std::min(reload_slope_ * moved, rise));
+      }
+      const double brake = -std::copysign(std::min(descent_slope_ * std::abs(point), brake_cap_), point);
+      held = std::clamp(candidate, std::min(on_profile, brake), std::max(on_profile, brake));
+    }
+    const bool restarts = options_.restart_rate > 0.0 && options_.hold_period > 0.0;
+    if (restarts && held != on_profile && std::abs(error_rate) < options_.rest_band) {
+      rest_time_ += options_.hold_period;
+      if (rest_time_ >= options_.restart_time) {
+        const double most = options_.restart_rate * options_.hold_period;
+        held += std::clamp(on_profile - held, -most, most);
+      }
+    } else {
+      rest_time_ = 0.0;
+    }
+    diverging_ = held == on_profile;
+    play_point_ = point;
+    play_force_ = held;
+    fresh_ = false;
+    if (diverging_) {
+      peak_error_ = point;
+      refresh_slopes();
+    }
+    return held;
+  }
+
+  /// The continuous rule's slopes and braking cap for x_max = peak_error_ and the profile.
+  void refresh_slopes() noexcept {
+    const Profile::SlopeRange range = profile_.slope_range(std::abs(peak_error_));
+    descent_slope_ = std::max(0.0, continuous_descent_slope(profile_, peak_error_));
+    kappa_ = descent_slope_ + std::max(0.0, -range.low);
+    reload_slope_ = kappa_ + std::max(0.0, range.high);
+    brake_cap_ = std::abs(profile_.force(peak_error_));
+  }
+
   double held_force(double error, double step) const noexcept {
     if (std::abs(step) < kMinHoldStep) return profile_.force(error + 0.5 * step);
     // The mean-value theorem bounds the quotient by sup|F|; the clamp only removes the rounding
@@ -258,10 +377,22 @@ class FicAxis {
   double peak_error_ = 0.0;
   double error_ = 0.0;
   double force_ = 0.0;
+  double spring_force_ = 0.0;
   double convergence_stiffness_ = 0.0;
   /// Whether convergence_stiffness_ is K_c of the current x_max, profile and rule.
   bool convergence_stiffness_current_ = false;
   bool fault_ = false;
+  // The continuous rule: the force state h at the evaluation point, its slopes, the storage's
+  // kappa, the braking cap |F(x_max)|, the time at rest off the profile, and whether the next
+  // update starts on the profile (after construction, a reset or a change of rule).
+  double play_point_ = 0.0;
+  double play_force_ = 0.0;
+  double descent_slope_ = 0.0;
+  double reload_slope_ = 0.0;
+  double kappa_ = 0.0;
+  double brake_cap_ = 0.0;
+  double rest_time_ = 0.0;
+  bool fresh_ = true;
 };
 
 /// N independent FicAxis with fixed size N (1, 3, 6, ...) or Eigen::Dynamic.

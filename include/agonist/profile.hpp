@@ -135,6 +135,19 @@ class Profile {
     return std::max(k0_, df_ / b_);
   }
 
+  /// The smallest and the largest slope dF/de [N/m or N m/rad] over |e| <= magnitude (magnitude
+  /// >= 0): K_0 inside the linear region; beyond x_0 the band's slope (dF/b) exp(-(|e| - x_0)/b)
+  /// is steepest at x_0 (negative when K_0 x_0 > F_max), and it is 0 beyond x_b.
+  struct SlopeRange {
+    double low, high;
+  };
+  SlopeRange slope_range(double magnitude) const noexcept {
+    if (parameters_.kind == ProfileKind::linear || magnitude < x0_) return {k0_, k0_};
+    const double band = df_ / b_;  // the band's slope at x_0; it decays towards 0 at x_b
+    const double band_end = magnitude >= xb_ ? 0.0 : band * std::exp((x0_ - magnitude) * inverse_b_);
+    return {std::min({k0_, band, band_end}), std::max({k0_, band, band_end})};
+  }
+
  private:
   /// x0 <= magnitude < xb for a magnitude >= 0 (false for a NaN), with one unsigned comparison
   /// and so one branch: non-negative doubles are ordered like their bit patterns read as unsigned

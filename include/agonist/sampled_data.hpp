@@ -22,22 +22,30 @@ inline double loop_gain(double slope, double period, double mass) noexcept {
   return slope * period * period / mass;
 }
 
+/// The slope a rule presents in the linear region (x_max <= x_0) [N/m or N m/rad]: the papers'
+/// convergence stiffness 2 K_0, or the continuous rule's reload slope (L + 1) K_0. Widening the
+/// band cannot lower it.
+inline double linear_region_slope(double stiffness, ConvergenceRule rule) noexcept {
+  return (rule == ConvergenceRule::continuous ? kContinuousDescentRatio + 1.0 : 2.0) * stiffness;
+}
+
 /// The largest convergence stiffness K_c(x_max) [N/m or N m/rad] over every peak error x_max,
 /// for a rule: 2 K_0 inside the linear region, then 2 F(x_max)/x_max (antagonist) or
 /// 4 E(x_max)/x_max^2 (original), whose maxima lie where F x = F (x) x, resp. F x = 2 E, beyond
 /// x_0 (found by bisection; both conditions change sign once there). A linear profile gives 2 K_0.
+/// For the continuous rule, the largest reload slope k_up = L F(x)/x + max(0, -min F') + max F'
+/// (min and max over |e| <= x): (L + 1) K_0 inside the linear region, and beyond it L times the
+/// largest F/x plus the band's slope at x_0 (and K_0).
 inline double max_convergence_stiffness(const Profile& profile, ConvergenceRule rule) noexcept {
   const double k0 = profile.stiffness();
-  if (profile.kind() == ProfileKind::linear) return 2.0 * k0;
+  const double linear = linear_region_slope(k0, rule);
+  if (profile.kind() == ProfileKind::linear) return linear;
   const double x0 = profile.linear_limit(), xb = profile.saturation();
   const double b = (xb - x0) / profile.shape();
   const double slope_at_x0 = (profile.max_force() - k0 * x0) / b;
-  if (slope_at_x0 <= k0) return 2.0 * k0;  // F/x and E/x^2 only fall beyond x_0
   auto slope = [&](double x) { return std::max(slope_at_x0 * std::exp(-(x - x0) / b), 0.0); };
   // g(x) = F'(x) x - F(x) falls from x_0 (F''< 0 in the band): its root maximises F/x.
   auto g = [&](double x) { return x < xb ? slope(x) * x - profile.force(x) : -profile.force(x); };
-  // q(x) = F(x) x - 2 E(x) rises while g > 0 and then falls: its root beyond x_0 maximises E/x^2.
-  auto q = [&](double x) { return profile.force(x) * x - 2.0 * profile.energy(x); };
   auto bisect = [](auto f, double low, double high) {
     for (int i = 0; i < 200 && high - low > 1e-15 * high; ++i) {
       const double middle = 0.5 * (low + high);
@@ -45,6 +53,16 @@ inline double max_convergence_stiffness(const Profile& profile, ConvergenceRule 
     }
     return 0.5 * (low + high);
   };
+  if (rule == ConvergenceRule::continuous) {
+    // F/x beyond x_0 is largest at x_0 when the band starts no steeper than K_0, else at g's root.
+    const double x_f = slope_at_x0 <= k0 ? x0 : bisect(g, x0, xb);
+    const double secant = profile.force(x_f) / x_f;
+    const Profile::SlopeRange range = profile.slope_range(xb);
+    return std::max(linear, kContinuousDescentRatio * secant + std::max(0.0, -range.low) + std::max(0.0, range.high));
+  }
+  if (slope_at_x0 <= k0) return linear;  // F/x and E/x^2 only fall beyond x_0
+  // q(x) = F(x) x - 2 E(x) rises while g > 0 and then falls: its root beyond x_0 maximises E/x^2.
+  auto q = [&](double x) { return profile.force(x) * x - 2.0 * profile.energy(x); };
   const double x_f = bisect(g, x0, xb);
   if (rule == ConvergenceRule::antagonist) return std::max(2.0 * k0, 2.0 * profile.force(x_f) / x_f);
   double high = std::max(xb, x_f);
@@ -62,7 +80,7 @@ inline double max_axis_slope(const Profile& profile, ConvergenceRule rule) noexc
 /// The outcome of widening one profile's band for a sampled-data loop.
 struct Widening {
   Profile profile;            ///< the widened profile (K_0, x_0, F_max and S unchanged)
-  bool feasible = true;       ///< false when no band meets the bound (the linear region's 2 K_0 breaks it)
+  bool feasible = true;       ///< false when no band meets the bound (the linear region's slope breaks it)
   double gain_before = 0.0;   ///< a of the steepest slope of the original profile [-]
   double gain_after = 0.0;    ///< a of the steepest slope of the widened profile [-]
 };
@@ -73,8 +91,9 @@ struct Widening {
 /// closed form for the profile's slope, then further by bisection until the convergence spring
 /// meets it too. K_0, x_0, F_max and S never change, and S is never reduced (that would reopen
 /// the force step at x_b). When 2 K_0 T^2 / m >= max_gain no band helps: `feasible` is false and
-/// the profile is returned unchanged. A linear profile is returned unchanged (feasible when its
-/// 2 K_0 meets the bound). Throws ConfigError on a non-positive period, mass or bound.
+/// the profile is returned unchanged (with the continuous rule: (L + 1) K_0, see
+/// linear_region_slope). A linear profile is returned unchanged (feasible when that slope meets
+/// the bound). Throws ConfigError on a non-positive period, mass or bound.
 inline Widening widen_for_sampling(const Profile& profile, ConvergenceRule rule, double period, double mass,
                                    double max_gain) {
   const char* owner = "widen_for_sampling";
@@ -83,7 +102,7 @@ inline Widening widen_for_sampling(const Profile& profile, ConvergenceRule rule,
   detail::require_positive(owner, "max_gain (a_max)", max_gain);
   auto gain = [&](const Profile& p) { return loop_gain(max_axis_slope(p, rule), period, mass); };
   Widening result{profile, true, gain(profile), gain(profile)};
-  const double linear_gain = loop_gain(2.0 * profile.stiffness(), period, mass);
+  const double linear_gain = loop_gain(linear_region_slope(profile.stiffness(), rule), period, mass);
   if (linear_gain >= max_gain) {
     result.feasible = false;
     return result;

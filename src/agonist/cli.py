@@ -89,8 +89,10 @@ def _overrides_option(parser) -> None:
 
 def _shortcuts(parser) -> None:
     """The options that stand for config fields (see _overrides)."""
-    parser.add_argument("--rule", choices=["original", "antagonist"],
-                        help="run one convergence rule only (default: both, side by side)")
+    from agonist._core import ConvergenceRule
+
+    parser.add_argument("--rule", choices=list(ConvergenceRule.__members__),
+                        help="run one convergence rule only (default: the config's rules, side by side)")
     parser.add_argument("--rate", type=float, metavar="HZ", help="control rate [Hz] (e.g. 1000, 333.3, 200)")
     parser.add_argument("--duration", type=float, metavar="S", help="stop after S > 0 seconds of simulated time")
     parser.add_argument("--seed", type=int, metavar="N", help="seed of noise and pushes")

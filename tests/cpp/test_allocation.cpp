@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 
@@ -204,9 +205,15 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
                                                         std::vector<NodePtr>{f.ee, f.joints}, agonist::Weighting::identity);
   auto feedback = std::make_shared<agonist::ForceFeedback>(f.elbow, 5.0);
   auto franka = std::make_shared<agonist::CartesianImpedance>(f.ee, f.joints);  // damped projector, C(q, dq) dq
+  f.ee->set_governor(1e-3, Eigen::VectorXd::Constant(6, 0.05));  // the reference governor on a frame and the joints
+  f.joints->set_governor(1e-3, Eigen::VectorXd::Constant(7, 0.5));
   std::vector<agonist::Controller> controllers;
   for (const NodePtr& root : std::vector<NodePtr>{superposition, projection, hierarchy, feedback, franka})
     controllers.emplace_back(f.model, root);
+  agonist::OutputStageOptions stage;  // with an output stage, a repeated sequence is a predicted state
+  stage.period = 1e-3;
+  stage.torque_limits = Eigen::VectorXd::Constant(7, 200.0);
+  controllers.emplace_back(f.model, superposition, stage);
   agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7)), bad = state, short_state = state;
   bad.q[1] = std::nan("");
   short_state.q.resize(5);
@@ -217,6 +224,7 @@ TEST(Allocation, TheWholeTickDoesNotAllocate) {
     state.q[0] = f.q0[0] + 0.01 * std::sin(0.1 * k);
     state.dq[0] = 0.1 * std::cos(0.1 * k);
     state.force = 0.1 * k;
+    state.sequence = static_cast<std::uint64_t>(k / 3);
     for (agonist::Controller& controller : controllers) {
       sink += controller.torque(state).sum() + controller.telemetry().sum();
       sink += controller.torque(bad).sum() + controller.torque(short_state).sum();

@@ -90,13 +90,16 @@ struct EnergyRun {
   bool finite = true;
 };
 
+/// The unit mass's profile and time step [s] (4000 per period of its linear region).
+const Sigmoid kUnitMassProfile(100, 0.1, 0.2, 15);
+const double kUnitMassStep = 2.0 * M_PI / std::sqrt(kUnitMassProfile.stiffness()) / 4000.0;
+
 /// A unit mass at x, target x_d = 0 (e = -x), semi-implicit Euler for `periods` periods of the
 /// linear region, starting at the origin with speed v0 (enough to reach saturation).
 EnergyRun simulate_unit_mass(const FicOptions& options, double periods) {
-  const Sigmoid profile(100, 0.1, 0.2, 15);
+  const Sigmoid& profile = kUnitMassProfile;
   FractalImpedance<1> fic(profile, options);
-  const double period = 2.0 * M_PI / std::sqrt(profile.stiffness());
-  const double dt = period / 4000.0;
+  const double dt = kUnitMassStep, period = 4000.0 * dt;
   double x = 0.0, v = 8.0;
   EnergyRun run;
   run.initial = 0.5 * v * v;
@@ -120,7 +123,7 @@ EnergyRun simulate_unit_mass(const FicOptions& options, double periods) {
 }
 
 TEST(FractalImpedance, UndampedUnitMassKeepsEnergyBoundedFor100Oscillations) {
-  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist}) {
+  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous}) {
     for (double rest_band : {0.0, 1e-2}) {
       FicOptions options = with_rule(rule);
       options.rest_band = rest_band;
@@ -135,9 +138,14 @@ TEST(FractalImpedance, UndampedUnitMassKeepsEnergyBoundedFor100Oscillations) {
 }
 
 TEST(FractalImpedance, DampingMakesTheEnergyDecay) {
-  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist}) {
+  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous}) {
     FicOptions options = with_rule(rule);
     options.rest_band = 1e-2;
+    if (rule == ConvergenceRule::continuous) {
+      // an overdamped axis can stall off its profile: the restart (timed by the step) re-arms it
+      options.hold_period = kUnitMassStep;
+      options.restart_rate = 10.0;
+    }
     const EnergyRun free = simulate_unit_mass(options, 100.0);
     options.damping = 2.0;
     const EnergyRun damped = simulate_unit_mass(options, 100.0);

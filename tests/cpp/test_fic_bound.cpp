@@ -1,6 +1,6 @@
 // The force bound of the fractal impedance controller (docs/theory.md, "The bound"): an axis
 // converges only between 0 and x_max, so |h| <= peak_force + D |v| on any input sequence. Checked
-// on millions of random and adversarial inputs for both rules, with and without the hold, and
+// on millions of random and adversarial inputs for every rule, with and without the hold, and
 // on the cases that broke the unbounded rule; and the strict rest band and the held rest phase.
 #include <cmath>
 #include <cstdint>
@@ -28,7 +28,7 @@ std::vector<Profile> profiles() {
 
 std::vector<FicOptions> option_sets() {
   std::vector<FicOptions> sets;
-  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist})
+  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous})
     for (double hold : {0.0, 1e-3})
       for (double delay : {0.0, 1.0, 3.0})
         for (RestPhase phase : {RestPhase::diverging, RestPhase::unchanged})
@@ -112,7 +112,7 @@ TEST(FicBound, HoldsOnMillionsOfRandomAndAdversarialInputs) {
         ASSERT_LE(std::abs(h), bound * (1.0 + 1e-12))
             << "rule " << static_cast<int>(options.rule) << " hold " << options.hold_period << " e " << in.error
             << " de " << in.error_rate << " x_max " << axis.peak_error();
-        if (!axis.diverging()) {
+        if (!axis.diverging() && options.rule != ConvergenceRule::continuous) {
           ASSERT_GE(axis.error() * axis.peak_error(), 0.0) << "converging on the wrong side of the target";
           ASSERT_LE(std::abs(axis.error()), std::abs(axis.peak_error())) << "converging beyond x_max";
         }

@@ -50,11 +50,11 @@ TEST(SampledData, MaxConvergenceStiffnessMatchesADenseScan) {
 TEST(SampledData, WideningKeepsTheGainsAndMeetsTheBound) {
   const double period = 1e-3;
   for (const Profile& p : profiles()) {
-    for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist}) {
+    for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous}) {
       for (double mass : {0.005, 0.02, 0.5, 2.0, 10.0}) {
         for (double bound : {0.01, 0.03, 0.2}) {
           const agonist::Widening w = agonist::widen_for_sampling(p, rule, period, mass, bound);
-          const double linear = agonist::loop_gain(2.0 * p.stiffness(), period, mass);
+          const double linear = agonist::loop_gain(agonist::linear_region_slope(p.stiffness(), rule), period, mass);
           EXPECT_EQ(w.feasible, linear < bound);
           const agonist::ProfileParameters& before = p.parameters();
           const agonist::ProfileParameters& after = w.profile.parameters();

@@ -78,10 +78,17 @@ class Controller {
   }
 
   /// A controller whose output goes through an output stage built from `output_stage` (its
-  /// torque_limits must have one entry per joint).
-  Controller(std::shared_ptr<RobotModel> model, NodePtr root, const OutputStageOptions& output_stage)
+  /// torque_limits must have one entry per joint). With `predict_lost_states`, a state whose
+  /// sequence number did not advance (a lost packet) is replaced by the prediction from the last
+  /// fresh one, q + dq T per missed tick with its dq (docs/theory.md, "Dropped packets"; an arm
+  /// whose q and dq differ in size is given the state as it came); the watchdog still counts it.
+  Controller(std::shared_ptr<RobotModel> model, NodePtr root, const OutputStageOptions& output_stage,
+             bool predict_lost_states = true)
       : Controller(std::move(model), std::move(root)) {
     stage_.emplace(output_stage);
+    predict_ = predict_lost_states && model_->nq() == model_->nv();
+    fresh_.q = predicted_.q = Eigen::VectorXd::Zero(model_->nq());
+    fresh_.dq = predicted_.dq = Eigen::VectorXd::Zero(model_->nv());
     if (stage_->joints() != model_->nv())
       detail::throw_size_error("Controller", "output_stage torque_limits", model_->nv(), stage_->joints());
     std::vector<const Node*> nodes;
@@ -93,14 +100,16 @@ class Controller {
     layout_.push_back({"output.limiter_active", output_offset_ + 1, 1, true, true});
     layout_.push_back({"output.stalled", output_offset_ + 2, 1, true, true});
     layout_.push_back({"output.fault_reason", output_offset_ + 3, 1, false, true});  // the FaultReason's value
-    telemetry_ = Eigen::VectorXd::Zero(output_offset_ + 4);
+    layout_.push_back({"output.predicted_state", output_offset_ + 4, 1, true, true});
+    telemetry_ = Eigen::VectorXd::Zero(output_offset_ + 5);
   }
 
   /// One tick: the joint torque [N m], always finite.
   const Eigen::VectorXd& torque(const RobotState& state) noexcept {
-    const FaultReason reason = compose(state);
+    const RobotState& used = stage_ ? received(state) : state;
+    const FaultReason reason = compose(used);
     if (fault_ == FaultReason::none) fault_ = reason;
-    if (stage_) return torque_ = stage_output(state, reason);
+    if (stage_) return torque_ = stage_output(used, reason);
     if (fault_ != FaultReason::none) return torque_ = safe_torque_;
     return torque_ = root_->torque();
   }
@@ -112,6 +121,7 @@ class Controller {
   void reset() noexcept {
     clear_fault();
     root_->reset();
+    has_fresh_ = false;
   }
   /// Clears the latched reason only (the laws keep their state).
   void clear_fault() noexcept {
@@ -150,6 +160,30 @@ class Controller {
     for (const Writer& writer : writers_) writer.node->write_telemetry(telemetry_.data() + writer.offset);
   }
 
+  /// The state a tick works on: `state`, or for a repeated sequence number the prediction from
+  /// the last fresh state (see the constructor).
+  const RobotState& received(const RobotState& state) noexcept {
+    const bool sized = state.q.size() == fresh_.q.size() && state.dq.size() == fresh_.dq.size();
+    predicting_ = predict_ && sized && has_fresh_ && state.sequence == fresh_.sequence;
+    if (!predicting_) {
+      if (sized) {
+        fresh_.q = state.q;
+        fresh_.dq = state.dq;
+        fresh_.sequence = state.sequence;
+        has_fresh_ = true;
+      }
+      missed_ = 0;
+      return state;
+    }
+    ++missed_;
+    predicted_.q = fresh_.q + (static_cast<double>(missed_) * stage_->options().period) * fresh_.dq;
+    predicted_.dq = fresh_.dq;
+    predicted_.force = state.force;
+    predicted_.has_force = state.has_force;
+    predicted_.sequence = state.sequence;
+    return predicted_;
+  }
+
   /// Updates the model and ticks the tree; returns this tick's fault (none when the tree's
   /// torque is good). The safe output g(q) is kept from the last good tick (with an output
   /// stage, from every tick whose model update succeeded: its safe mode holds the arm there).
@@ -178,6 +212,7 @@ class Controller {
     telemetry_[output_offset_ + 1] = stage_->status().limiter_active ? 1.0 : 0.0;
     telemetry_[output_offset_ + 2] = stage_->status().stalled ? 1.0 : 0.0;
     telemetry_[output_offset_ + 3] = static_cast<double>(stage_->fault());
+    telemetry_[output_offset_ + 4] = predicting_ ? 1.0 : 0.0;
     return command;
   }
 
@@ -191,6 +226,10 @@ class Controller {
   std::optional<OutputStage> stage_;
   std::vector<const FrameTask*> watched_;
   Eigen::Index output_offset_ = 0;
+  // Lost packets: the last fresh state, the prediction, the ticks since the fresh one.
+  bool predict_ = false, predicting_ = false, has_fresh_ = false;
+  RobotState fresh_, predicted_;
+  long missed_ = 0;
 };
 
 }  // namespace agonist

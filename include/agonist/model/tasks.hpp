@@ -16,6 +16,7 @@
 #include "agonist/validation.hpp"
 #include "agonist/fault.hpp"
 #include "agonist/fic.hpp"
+#include "agonist/governor.hpp"
 #include "agonist/impedance.hpp"
 #include "agonist/model/robot_model.hpp"
 #include "agonist/pose.hpp"
@@ -88,6 +89,12 @@ class Task : public Node {
   virtual void set_axis_target(Eigen::Index /*axis*/, double /*value*/, double /*velocity*/) noexcept {}
   /// K_0 of an axis's law [N/m or N m/rad] (0 when the law has none).
   virtual double axis_stiffness(Eigen::Index /*axis*/) const noexcept { return 0.0; }
+  /// Turns on the reference governor of the task's target (docs/theory.md, "The reference
+  /// governor"): control period T [s] and a release speed v_gov per row [m/s or rad/s], +inf
+  /// for a row it leaves alone. Throws ConfigError for a task without one, a wrong size or value.
+  virtual void set_governor(double /*period*/, const Eigen::VectorXd& /*release_speed*/) {
+    throw ConfigError("Task '" + name() + "': this task has no reference governor");
+  }
 
  protected:
   Task(std::string name, Eigen::Index rows, Eigen::Index joints)
@@ -170,17 +177,35 @@ class LawTask : public Task {
     error_ = error_rate_ = velocity_ = target_velocity_ = Eigen::VectorXd::Zero(rows);
   }
 
-  /// h from the law for the error_, target_velocity_ and velocity_ of this tick; sets the
-  /// error rate and the reference power, and returns h.
-  const Eigen::VectorXd& apply_law() noexcept {
-    error_rate_ = target_velocity_ - velocity_;
+  /// h from the law for the error_ and velocity_ of this tick and the velocity of the target
+  /// the law sees (the governed one when a governor acts); sets the error rate and the reference
+  /// power, and returns h.
+  const Eigen::VectorXd& apply_law(const Eigen::VectorXd& reference_velocity) noexcept {
+    error_rate_ = reference_velocity - velocity_;
     const Eigen::VectorXd& wrench = law_.update(error_, error_rate_, velocity_);
-    reference_power_ = wrench.dot(target_velocity_);
+    reference_power_ = wrench.dot(reference_velocity);
     return wrench;
   }
 
+  /// Checks a governor's settings (see Task::set_governor) for this task's rows; returns whether
+  /// some row is governed.
+  bool check_governor(double period, const Eigen::VectorXd& release_speed) const {
+    const std::string owner = "Task '" + name() + "' governor";
+    detail::require_positive(owner, "period (T) [s]", period);
+    detail::require_size(owner, "release_speed (v_gov) [m/s or rad/s]", rows(), release_speed.size());
+    bool any = false;
+    for (Eigen::Index i = 0; i < release_speed.size(); ++i) {
+      if (std::isnan(release_speed[i]) || release_speed[i] <= 0.0)
+        detail::throw_config_error(owner, "release_speed[" + std::to_string(i) + "] (v_gov) [m/s or rad/s]",
+                                   "> 0 (inf: off)", release_speed[i]);
+      any = any || std::isfinite(release_speed[i]);
+    }
+    return any;
+  }
+
   /// The blocks every law task shows: error, reference_power, energy and, for an FIC, per axis
-  /// the phase (diverging), x_max (peak_error), K_c (convergence_stiffness) and h (force).
+  /// the phase (diverging), x_max (peak_error), K_c (convergence_stiffness), h (force), h + D v
+  /// (spring_force) and the continuous rule's kappa (storage_stiffness).
   void law_fields(std::vector<TelemetryField>& fields) const {
     const Eigen::Index rows = law_.size();
     fields.push_back({"error", rows});
@@ -191,6 +216,8 @@ class LawTask : public Task {
       fields.push_back({"peak_error", rows});
       fields.push_back({"convergence_stiffness", rows});
       fields.push_back({"force", rows});
+      fields.push_back({"spring_force", rows});
+      fields.push_back({"storage_stiffness", rows});
     }
   }
 
@@ -208,6 +235,10 @@ class LawTask : public Task {
       for (Eigen::Index i = 0; i < rows; ++i) out[i] = fic->axis(static_cast<std::size_t>(i)).convergence_stiffness();
       out += rows;
       Eigen::VectorXd::Map(out, rows) = fic->force();
+      out += rows;
+      for (Eigen::Index i = 0; i < rows; ++i) out[i] = fic->axis(static_cast<std::size_t>(i)).spring_force();
+      out += rows;
+      for (Eigen::Index i = 0; i < rows; ++i) out[i] = fic->axis(static_cast<std::size_t>(i)).storage_stiffness();
       out += rows;
     }
     return out;
@@ -268,6 +299,33 @@ class FrameTask : public detail::LawTask {
   }
   const Eigen::Vector3d& target_position() const noexcept { return target_position_; }
   const Eigen::Matrix3d& target_rotation() const noexcept { return target_rotation_; }
+  /// The target the law saw at the last tick: the governed one while a governor is on, else the
+  /// commanded one [m; world].
+  const Eigen::Vector3d& governed_position() const noexcept { return governing_ ? governed_position_ : target_position_; }
+  const Eigen::Matrix3d& governed_rotation() const noexcept { return governing_ ? governed_rotation_ : target_rotation_; }
+  /// Whether the governor held the target back at the last tick.
+  bool governor_active() const noexcept { return governor_active_; }
+
+  /// The governor of the frame's target: translations per axis as ReferenceGovernor, rotations
+  /// on the rotation vector log(R_c R_g^T) of the commanded from the governed rotation, per
+  /// world axis (with euler_xyz errors the FIC's axes are Euler differences, the governor's the
+  /// world axes). `release_speed` has one entry per law axis.
+  void set_governor(double period, const Eigen::VectorXd& release_speed) override {
+    governing_ = check_governor(period, release_speed);
+    Vector6d speeds = Vector6d::Constant(std::numeric_limits<double>::infinity());
+    for (Eigen::Index i = 0; i < rows(); ++i) speeds[rows_[static_cast<std::size_t>(i)]] = release_speed[i];
+    position_governor_ = ReferenceGovernor<3>(period, speeds.head<3>());
+    rotation_speed_ = speeds.tail<3>();
+    governor_period_ = period;
+    governor_seeded_ = false;
+  }
+
+  void reset() noexcept override {
+    LawTask::reset();
+    position_governor_.reset();
+    governor_seeded_ = false;
+    governor_active_ = false;
+  }
   const Vector6d& target_twist() const noexcept { return target_twist_; }
   bool has_target_position() const noexcept { return has_position_; }
   bool has_target_rotation() const noexcept { return has_rotation_; }
@@ -288,17 +346,19 @@ class FrameTask : public detail::LawTask {
     model.frame_jacobian(frame_, offset_, full_jacobian_);
     Eigen::Matrix3d rotation;
     model.frame_pose(frame_, offset_, position_, rotation);
+    if (governing_) govern(rotation);
+    const Vector6d& twist = governing_ ? governed_twist_ : target_twist_;
     Vector6d full_error = Vector6d::Zero();
-    full_error.head<3>() = target_position_ - position_;
-    if (controls_rotation_) full_error.tail<3>() = orientation_error(target_rotation_, rotation, orientation_);
+    full_error.head<3>() = governed_position() - position_;
+    if (controls_rotation_) full_error.tail<3>() = orientation_error(governed_rotation(), rotation, orientation_);
     for (Eigen::Index i = 0; i < rows(); ++i) {
       const int row = rows_[static_cast<std::size_t>(i)];
       jacobian_.row(i) = full_jacobian_.row(row);
       error_[i] = full_error[row];
-      target_velocity_[i] = target_twist_[row];
+      target_velocity_[i] = twist[row];
     }
     velocity_.noalias() = jacobian_ * model.dq();
-    torque_.noalias() = jacobian_.transpose() * apply_law();
+    torque_.noalias() = jacobian_.transpose() * apply_law(target_velocity_);
   }
 
   bool adaptable_axis(Eigen::Index axis) const noexcept override {
@@ -314,17 +374,48 @@ class FrameTask : public detail::LawTask {
   }
 
   std::vector<TelemetryField> telemetry_fields() const override {
-    std::vector<TelemetryField> fields{{"position", 3}, {"target_position", 3}};
+    std::vector<TelemetryField> fields{
+        {"position", 3}, {"target_position", 3}, {"governed_position", 3}, {"governor_active", 1, true, true}};
     law_fields(fields);
     return fields;
   }
   void write_telemetry(double* out) const noexcept override {
     Eigen::Vector3d::Map(out) = position_;
     Eigen::Vector3d::Map(out + 3) = target_position_;
-    write_law(out + 6);
+    Eigen::Vector3d::Map(out + 6) = governed_position();
+    out[9] = governor_active_ ? 1.0 : 0.0;
+    write_law(out + 10);
   }
 
  private:
+  /// One tick of the governor: seeded from the measured pose on its first tick.
+  void govern(const Eigen::Matrix3d& rotation) noexcept {
+    if (!governor_seeded_) {
+      governed_rotation_ = rotation;
+      governor_seeded_ = true;
+    }
+    governed_position_ = position_governor_.update(target_position_, target_twist_.head<3>(), position_);
+    governed_twist_.head<3>() = position_governor_.velocity();
+    governor_active_ = position_governor_.active();
+    if (!controls_rotation_) return;
+    const Eigen::Vector3d gap = rotation_log(target_rotation_ * governed_rotation_.transpose());
+    Eigen::Vector3d step;
+    bool passes = true;
+    for (int r = 0; r < 3; ++r) {
+      step[r] = governor_step(gap[r], target_twist_[3 + r], rotation_speed_[r], governor_period_);
+      passes = passes && step[r] == gap[r];
+    }
+    if (passes) {
+      governed_rotation_ = target_rotation_;
+      governed_twist_.tail<3>() = target_twist_.tail<3>();
+      return;
+    }
+    const double angle = step.norm();
+    if (angle > 0.0) governed_rotation_ = Eigen::AngleAxisd(angle, step / angle).toRotationMatrix() * governed_rotation_;
+    governed_twist_.tail<3>() = step / governor_period_;
+    governor_active_ = true;
+  }
+
   Eigen::Index frame_;
   Eigen::Vector3d offset_;
   OrientationError orientation_;
@@ -338,6 +429,16 @@ class FrameTask : public detail::LawTask {
   Vector6d target_twist_ = Vector6d::Zero();
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   RobotModel::Matrix6X full_jacobian_;
+  // The reference governor (off until set_governor).
+  bool governing_ = false;
+  bool governor_seeded_ = false;
+  bool governor_active_ = false;
+  double governor_period_ = 1.0;
+  ReferenceGovernor<3> position_governor_;
+  Eigen::Vector3d rotation_speed_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d governed_position_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d governed_rotation_ = Eigen::Matrix3d::Identity();
+  Vector6d governed_twist_ = Vector6d::Zero();
 };
 
 /// Drives joints towards a target configuration: paper 002 eq. 14 with a linear impedance
@@ -356,7 +457,7 @@ class JointTask : public detail::LawTask {
                                    "in [0, " + std::to_string(model.nv()) + ")", static_cast<double>(joints[i]));
       jacobian_(static_cast<Eigen::Index>(i), joints[i]) = 1.0;
     }
-    target_ = Eigen::VectorXd::Zero(law_.size());
+    target_ = measured_ = Eigen::VectorXd::Zero(law_.size());
   }
 
   /// q_0 [rad] of the controlled joints (size checked by the caller: wrong sizes are ignored).
@@ -371,6 +472,20 @@ class JointTask : public detail::LawTask {
   const Eigen::VectorXd& target() const noexcept { return target_; }
   const Eigen::VectorXd& target_velocity() const noexcept { return target_velocity_; }
   bool has_target() const noexcept { return has_target_; }
+  /// The target the law saw at the last tick [rad]: the governed one while a governor is on.
+  const Eigen::VectorXd& governed_target() const noexcept { return governing_ ? governor_.governed() : target_; }
+  bool governor_active() const noexcept { return governing_ && governor_.active(); }
+
+  /// The governor of the joint targets, per joint (ReferenceGovernor), seeded from q.
+  void set_governor(double period, const Eigen::VectorXd& release_speed) override {
+    governing_ = check_governor(period, release_speed);
+    governor_ = ReferenceGovernor<Eigen::Dynamic>(period, release_speed);
+  }
+
+  void reset() noexcept override {
+    LawTask::reset();
+    governor_.reset();
+  }
   const std::vector<Eigen::Index>& joint_indices() const noexcept { return joints_; }
 
   void update(const TickContext& context) noexcept override {
@@ -380,10 +495,12 @@ class JointTask : public detail::LawTask {
     const Eigen::VectorXd& q = context.model.q();
     const Eigen::VectorXd& dq = context.model.dq();
     for (std::size_t i = 0; i < joints_.size(); ++i) {
-      error_[static_cast<Eigen::Index>(i)] = target_[static_cast<Eigen::Index>(i)] - q[joints_[i]];
+      measured_[static_cast<Eigen::Index>(i)] = q[joints_[i]];
       velocity_[static_cast<Eigen::Index>(i)] = dq[joints_[i]];
     }
-    const Eigen::VectorXd& wrench = apply_law();
+    if (governing_) governor_.update(target_, target_velocity_, measured_);
+    error_ = governed_target() - measured_;
+    const Eigen::VectorXd& wrench = apply_law(governing_ ? governor_.velocity() : target_velocity_);
     for (std::size_t i = 0; i < joints_.size(); ++i) torque_[joints_[i]] = wrench[static_cast<Eigen::Index>(i)];
   }
 
@@ -397,19 +514,23 @@ class JointTask : public detail::LawTask {
   }
 
   std::vector<TelemetryField> telemetry_fields() const override {
-    std::vector<TelemetryField> fields{{"target", rows()}};
+    std::vector<TelemetryField> fields{{"target", rows()}, {"governed_target", rows()}, {"governor_active", 1, true, true}};
     law_fields(fields);
     return fields;
   }
   void write_telemetry(double* out) const noexcept override {
     Eigen::VectorXd::Map(out, rows()) = target_;
-    write_law(out + rows());
+    Eigen::VectorXd::Map(out + rows(), rows()) = governed_target();
+    out[2 * rows()] = governor_active() ? 1.0 : 0.0;
+    write_law(out + 2 * rows() + 1);
   }
 
  private:
   std::vector<Eigen::Index> joints_;
-  Eigen::VectorXd target_;
+  Eigen::VectorXd target_, measured_;
   bool has_target_ = false;
+  bool governing_ = false;
+  ReferenceGovernor<Eigen::Dynamic> governor_;
 };
 
 }  // namespace agonist

@@ -70,21 +70,34 @@ def reference_work(trace) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(power * steps)[:-1]])
 
 
-def fic_axis_storage(profiles, error: np.ndarray, diverging: np.ndarray, peak_error: np.ndarray,
-                     convergence_stiffness: np.ndarray) -> np.ndarray:
+#: The per-axis FIC state a task's telemetry records (``task.<name>.<column>``, N x axes each).
+FIC_STATE_COLUMNS = ("diverging", "peak_error", "convergence_stiffness", "spring_force", "storage_stiffness")
+
+
+def fic_state(trace, task: str) -> dict:
+    """The FIC state columns of task ``task`` in a trace (``FIC_STATE_COLUMNS``, N x axes each)."""
+    return {name: np.asarray(trace[f"task.{task}.{name}"]) for name in FIC_STATE_COLUMNS}
+
+
+def fic_axis_storage(profiles, error: np.ndarray, state) -> np.ndarray:
     """The storage [J] per tick and axis (N x axes) of an FIC with one profile per axis,
     evaluated at ``error`` (N x axes; e.g. the true error where the controller saw a noisy one)
-    with the controller's phase, x_max and K_c: E(e) while diverging, K_c e (e - x_max) / 2
-    while converging (docs/theory.md)."""
+    with the controller's state (``fic_state``): for the papers' rules E(e) while diverging and
+    K_c e (e - x_max) / 2 while converging; for the continuous rule (storage_stiffness kappa > 0)
+    E(e) + (F(e) - h)^2 / (2 kappa) with its force state h = spring_force (docs/theory.md)."""
     error = np.atleast_2d(np.asarray(error, float))
     storage = np.zeros_like(error)
     for axis, profile in enumerate(profiles):
         e = np.ascontiguousarray(error[:, axis])
-        spring = 0.5 * convergence_stiffness[:, axis] * e * (e - peak_error[:, axis])
-        storage[:, axis] = np.where(diverging[:, axis], profile.energy(e), spring)
+        spring = 0.5 * state["convergence_stiffness"][:, axis] * e * (e - state["peak_error"][:, axis])
+        papers = np.where(np.asarray(state["diverging"][:, axis], bool), profile.energy(e), spring)
+        kappa = state["storage_stiffness"][:, axis]
+        gap = profile.force(e) - state["spring_force"][:, axis]
+        continuous = profile.energy(e) + 0.5 * gap**2 / np.where(kappa > 0, kappa, 1.0)
+        storage[:, axis] = np.where(kappa > 0, continuous, papers)
     return storage
 
 
-def fic_storage(profiles, error, diverging, peak_error, convergence_stiffness) -> np.ndarray:
+def fic_storage(profiles, error, state) -> np.ndarray:
     """The total of ``fic_axis_storage`` per tick [J]."""
-    return fic_axis_storage(profiles, error, diverging, peak_error, convergence_stiffness).sum(axis=1)
+    return fic_axis_storage(profiles, error, state).sum(axis=1)

@@ -10,18 +10,20 @@ import numpy as np
 from agonist.analysis.energy import fic_axis_storage
 
 
-def phase_statistics(profiles, error: np.ndarray, diverging: np.ndarray, peak_error: np.ndarray,
-                     convergence_stiffness: np.ndarray, rate: float, window=None) -> dict:
+def phase_statistics(profiles, error: np.ndarray, state, rate: float, window=None) -> dict:
     """Per axis, over the ticks in ``window`` (default all): ``switches_per_s`` (phase changes
     per second), ``convergence_stiffness_p50`` and ``_max`` [N/m or N m/rad] over the converging
     ticks (0 where there are none), ``exits`` (convergence-to-divergence switches) and
     ``exit_energy_above_x0_j`` [J]: the sum, over the exits from a convergence whose |x_max|
     exceeded x_0, of the storage the switch created (E(e) after minus K_c e (e - x_max) / 2
-    before), at ``error`` (e.g. the true error)."""
-    diverging = np.asarray(diverging, bool)
+    before), at ``error`` (e.g. the true error). ``state``: the FIC's state columns
+    (``agonist.analysis.fic_state``); for the continuous rule a phase is whether the force lies on
+    its profile."""
+    diverging = np.asarray(state["diverging"], bool)
+    peak_error, convergence_stiffness = state["peak_error"], state["convergence_stiffness"]
     ticks = len(diverging)
     window = np.ones(ticks, bool) if window is None else np.asarray(window, bool)[:ticks]
-    storage = fic_axis_storage(profiles, error, diverging, peak_error, convergence_stiffness)
+    storage = fic_axis_storage(profiles, error, state)
     change = np.diff(diverging.astype(int), axis=0)
     inside = window[1:]
     seconds = max(np.count_nonzero(window) / rate, 1.0 / rate)

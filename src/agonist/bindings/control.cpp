@@ -140,7 +140,14 @@ void bind_control(nb::module_& m) {
 
   nb::class_<Task, Node>(m, "Task", "A node with a Jacobian: its torque is J^T h.")
       .def_prop_ro("rows", &Task::rows, "The number of controlled coordinates.")
-      .def("jacobian", [](const Task& task) { return MatrixX(task.jacobian()); }, "J of the last tick (rows x nv).");
+      .def("jacobian", [](const Task& task) { return MatrixX(task.jacobian()); }, "J of the last tick (rows x nv).")
+      .def("set_governor", [](Task& task, double period, const VectorX& release_speed) {
+             task.set_governor(period, release_speed);
+           }, "period"_a, "release_speed"_a,
+           "Turns on the reference governor (docs/theory.md): control period T [s], release speed v_gov\n"
+           "per row [m/s or rad/s] (inf: that row is not governed). The target the law sees is released\n"
+           "towards the commanded one by at most (|v_d| + v_gov) T per tick and row, from the measured\n"
+           "pose on the first tick after a reset.");
 
   nb::class_<PythonTask, Task, PythonTaskTrampoline>(m, "PythonTask",
                                                      "The base of a task written in Python (see agonist.control.Task).")
@@ -173,6 +180,10 @@ void bind_control(nb::module_& m) {
                    "[v_d; w_d] in [m/s; rad/s].")
       .def("measured_position", [](const FrameTask& t) { return Vector3d(t.position()); },
            "The controlled point's position at the last tick [m].")
+      .def_prop_ro("governed_position", [](const FrameTask& t) { return Vector3d(t.governed_position()); },
+                   "The target position the law saw at the last tick [m] (the commanded one without a governor).")
+      .def_prop_ro("governor_active", &FrameTask::governor_active,
+                   "Whether the governor held the target back at the last tick.")
       .def_prop_ro("frame_index", &FrameTask::frame);
 
   nb::class_<JointTask, detail::LawTask>(m, "JointTask", "A law on joint coordinates.")
@@ -187,7 +198,10 @@ void bind_control(nb::module_& m) {
              if (!t.has_target()) return std::nullopt;
              return t.target();
            })
-      .def_prop_ro("target_velocity", [](const JointTask& t) { return VectorX(t.target_velocity()); });
+      .def_prop_ro("target_velocity", [](const JointTask& t) { return VectorX(t.target_velocity()); })
+      .def_prop_ro("governed_target", [](const JointTask& t) { return VectorX(t.governed_target()); },
+                   "The joint target the law saw at the last tick [rad].")
+      .def_prop_ro("governor_active", &JointTask::governor_active);
 
   nb::class_<GravityCompensation, Node>(m, "GravityCompensation", "tau = g(q) of the model.")
       .def(nb::init<const RobotModel&>(), "model"_a);
@@ -265,10 +279,13 @@ void bind_control(nb::module_& m) {
                          "ticks the tree and returns the torque [N m], or the safe output (g(q) of the last\n"
                          "good tick when the tree compensates gravity, else 0) with a latched fault_reason.")
       .def(nb::init<std::shared_ptr<RobotModel>, NodePtr>(), "model"_a, "root"_a)
-      .def("__init__", [](Controller* self, std::shared_ptr<RobotModel> model, NodePtr root, const OutputStage& stage) {
-             new (self) Controller(std::move(model), std::move(root), stage.options());
-           }, "model"_a, "root"_a, "output_stage"_a,
-           "A controller whose output goes through a new output stage with the options of `output_stage`.")
+      .def("__init__", [](Controller* self, std::shared_ptr<RobotModel> model, NodePtr root, const OutputStage& stage,
+                          bool predict_lost_states) {
+             new (self) Controller(std::move(model), std::move(root), stage.options(), predict_lost_states);
+           }, "model"_a, "root"_a, "output_stage"_a, "predict_lost_states"_a = true,
+           "A controller whose output goes through a new output stage with the options of `output_stage`;\n"
+           "with predict_lost_states a repeated state sequence is replaced by the prediction from the last\n"
+           "fresh state (q + dq T per missed tick).")
       .def_static("_borrowing", [](std::shared_ptr<RobotModel> model, Node& root) {
              return Controller(std::move(model), NodePtr(NodePtr(), &root));
            }, "model"_a, "root"_a,

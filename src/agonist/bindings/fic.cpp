@@ -65,14 +65,18 @@ void bind_fic(nb::module_& m) {
       .value("original", ConvergenceRule::original,
              "Paper 000: K_c = 4 E(x_max) / x_max^2, force clamped to F_max (jumps at the turn).")
       .value("antagonist", ConvergenceRule::antagonist,
-             "Paper 001: the virtual antagonist, K_c = 2 F(x_max) / x_max, no force jump.");
+             "Paper 001: the virtual antagonist, K_c = 2 F(x_max) / x_max, no force jump.")
+      .value("continuous", ConvergenceRule::continuous,
+             "Continuous at every switch: the force moves with the error between the profile and a\n"
+             "braking line, slope L F(x_max)/x_max inwards (L = 1 + sqrt 2) and that plus the\n"
+             "profile's steepest slope outwards (docs/theory.md, 'The continuous rule').");
   nb::enum_<RestPhase>(m, "RestPhase", "The phase of an axis at rest (|de/dt| < v_rest).")
       .value("diverging", RestPhase::diverging, "Rest is a plain spring on the profile (the papers).")
       .value("unchanged", RestPhase::unchanged, "Rest keeps the last phase: a hysteresis (the sampled-data law).");
   nb::class_<FicOptions>(m, "FicOptions",
                          "The options of one FIC axis (see FractalImpedance for each field's meaning and units).")
       .def("__init__", [](FicOptions* self, nb::handle rule, double rest_band, nb::handle rest_phase, double damping,
-                          double hold_period, double delay_ticks) {
+                          double hold_period, double delay_ticks, double restart_time, double restart_rate) {
              FicOptions options;
              options.rule = parse_rule(rule);
              options.rest_band = rest_band;
@@ -80,26 +84,36 @@ void bind_fic(nb::module_& m) {
              options.damping = damping;
              options.hold_period = hold_period;
              options.delay_ticks = delay_ticks;
+             options.restart_time = restart_time;
+             options.restart_rate = restart_rate;
              options.validate("FicOptions");
              new (self) FicOptions(options);
            }, "rule"_a = ConvergenceRule::antagonist, "rest_band"_a = 0.0, "rest_phase"_a = RestPhase::diverging,
-           "damping"_a = 0.0, "hold_period"_a = 0.0, "delay_ticks"_a = 0.0)
+           "damping"_a = 0.0, "hold_period"_a = 0.0, "delay_ticks"_a = 0.0, "restart_time"_a = FicOptions{}.restart_time,
+           "restart_rate"_a = 0.0)
       .def_ro("rule", &FicOptions::rule)
       .def_ro("rest_band", &FicOptions::rest_band, "v_rest [m/s or rad/s].")
       .def_ro("rest_phase", &FicOptions::rest_phase)
       .def_ro("damping", &FicOptions::damping, "D [N s/m or N m s/rad].")
       .def_ro("hold_period", &FicOptions::hold_period, "T [s] of the hold average (0: off).")
       .def_ro("delay_ticks", &FicOptions::delay_ticks, "d [ticks] of measurement delay the hold predicts over.")
+      .def_ro("restart_time", &FicOptions::restart_time,
+              "Continuous rule: the time [s] at rest off the profile before a restart (needs hold_period).")
+      .def_ro("restart_rate", &FicOptions::restart_rate,
+              "Continuous rule: the rate [N/s or N m/s] of a restart back onto the profile (0: never).")
       .def("__repr__", [](const FicOptions& o) {
              return std::string("FicOptions(rule=") + enum_name(o.rule) + ", rest_band=" + detail::format_value(o.rest_band) +
                     ", rest_phase=" + enum_name(o.rest_phase) + ", damping=" + detail::format_value(o.damping) +
                     ", hold_period=" + detail::format_value(o.hold_period) +
-                    ", delay_ticks=" + detail::format_value(o.delay_ticks) + ")";
+                    ", delay_ticks=" + detail::format_value(o.delay_ticks) +
+                    ", restart_time=" + detail::format_value(o.restart_time) +
+                    ", restart_rate=" + detail::format_value(o.restart_rate) + ")";
            });
 
   nb::class_<Fic>(m, "FractalImpedance",
                   "N independent fractal impedance axes (paper 000 Alg. 1, paper 001 Alg. 1).\n\n"
-                  "rule: 'antagonist' (paper 001, no force jump) or 'original' (paper 000).\n"
+                  "rule: 'antagonist' (paper 001, no force jump at the entry), 'original' (paper 000), or\n"
+                  "'continuous' (no force step at any switch; docs/theory.md).\n"
                   "rest_band v_rest [m/s or rad/s]: |de/dt| < v_rest is at rest, a scalar or one per axis.\n"
                   "rest_phase: 'diverging' (rest is a plain spring, the papers) or 'unchanged' (rest keeps\n"
                   "the phase: a hysteresis of the phase test, the sampled-data law).\n"
@@ -148,7 +162,8 @@ void bind_fic(nb::module_& m) {
       .def("configure", [](Fic& fic, std::size_t axis, nb::handle rule,
                            std::optional<double> rest_band, nb::handle rest_phase,
                            std::optional<double> damping, std::optional<double> hold_period,
-                           std::optional<double> delay_ticks) {
+                           std::optional<double> delay_ticks, std::optional<double> restart_time,
+                           std::optional<double> restart_rate) {
              FicAxis& target = fic.axis(checked_axis(fic, axis, "FractalImpedance.configure"));
              FicOptions options = target.options();
              if (!rule.is_none()) options.rule = parse_rule(rule);
@@ -157,10 +172,13 @@ void bind_fic(nb::module_& m) {
              if (damping) options.damping = *damping;
              if (hold_period) options.hold_period = *hold_period;
              if (delay_ticks) options.delay_ticks = *delay_ticks;
+             if (restart_time) options.restart_time = *restart_time;
+             if (restart_rate) options.restart_rate = *restart_rate;
              options.validate("FractalImpedance.configure");
              target.configure(options);
            }, "axis"_a, "rule"_a = nb::none(), "rest_band"_a = nb::none(), "rest_phase"_a = nb::none(),
            "damping"_a = nb::none(), "hold_period"_a = nb::none(), "delay_ticks"_a = nb::none(),
+           "restart_time"_a = nb::none(), "restart_rate"_a = nb::none(),
            "Changes one axis's options between ticks (None keeps an option); its phase and x_max\n"
            "are kept. Invalid values raise ConfigError and change nothing.")
       .def("options", [](const Fic& fic, std::size_t axis) {

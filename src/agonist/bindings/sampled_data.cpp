@@ -14,9 +14,16 @@ void bind_sampled_data(nb::module_& m) {
           return max_axis_slope(profile, parse_rule(rule));
         }, "profile"_a, "rule"_a = ConvergenceRule::antagonist,
         "The steepest slope an FIC axis presents: its profile's or its convergence spring's.");
+  m.def("linear_region_slope", [](double stiffness, nb::handle rule) {
+          return linear_region_slope(stiffness, parse_rule(rule));
+        }, "stiffness"_a, "rule"_a = ConvergenceRule::antagonist,
+        "The slope a rule presents in the linear region [N/m or N m/rad] for K_0 = stiffness: 2 K_0\n"
+        "(the papers' convergence spring) or (L + 1) K_0 (the continuous rule's reload). Widening the\n"
+        "band cannot lower it.");
+  m.attr("CONTINUOUS_DESCENT_RATIO") = kContinuousDescentRatio;
   nb::class_<Widening>(m, "Widening", "The outcome of widen_for_sampling.")
       .def_ro("profile", &Widening::profile, "The widened profile (K_0, x_0, F_max, S unchanged).")
-      .def_ro("feasible", &Widening::feasible, "False when 2 K_0 T^2 / m already breaks the bound.")
+      .def_ro("feasible", &Widening::feasible, "False when the linear region's slope already breaks the bound.")
       .def_ro("gain_before", &Widening::gain_before, "a of the steepest slope before [-].")
       .def_ro("gain_after", &Widening::gain_after, "a of the steepest slope after [-].");
   m.def("widen_for_sampling", [](const Profile& profile, nb::handle rule, double period, double mass,
@@ -25,7 +32,8 @@ void bind_sampled_data(nb::module_& m) {
         }, "profile"_a, "rule"_a, "period"_a, "mass"_a, "max_gain"_a,
         "Widens the sigmoid band until every slope the axis presents meets k T^2 / m <= max_gain\n"
         "(period T [s], effective mass m [kg or kg m^2]); K_0, x_0, F_max and S are kept.\n"
-        "Returns a Widening; `feasible` is False when the linear region's 2 K_0 breaks the bound.");
+        "Returns a Widening; `feasible` is False when the linear region's slope (linear_region_slope)\n"
+        "breaks the bound.");
 }
 
 }  // namespace agonist::bindings

@@ -58,7 +58,8 @@ class Controller:
             raise ConfigError("Controller: a borrowing controller takes no output stage")
         self.output_stage = output_stage
         if output_stage is not None:
-            self._tick = _core.Controller(self.robot.model, root, output_stage.build(self.robot))
+            self._tick = _core.Controller(self.robot.model, root, output_stage.build(self.robot),
+                                          output_stage.predict_lost_states)
         elif _borrowed:
             self._tick = _core.Controller._borrowing(self.robot.model, root)
         else:

@@ -20,8 +20,9 @@ Per axis kind (end-effector translation, end-effector rotation, elbow translatio
 - K_0 given (``stiffness``), or from a bandwidth f: K_0 = m_min (2 pi f)^2 with m_min the lightest
   axis of the kind over the postures (the bandwidth is f there and lower on heavier axes and
   postures), or by default the largest the slope bound allows; in every case at most
-  ``STIFFNESS_CAP_MARGIN`` x a_lin m_eff / (2 T^2) on every axis of the kind, so that the linear
-  region's convergence spring 2 K_0 meets the bound of the sampled-data law (a_lin is that law's
+  ``STIFFNESS_CAP_MARGIN`` x a_lin m_eff / (c T^2) on every axis of the kind, so that the linear
+  region's slope c K_0 (2 K_0, the papers' convergence spring; (1 + sqrt 2 + 1) K_0, the continuous
+  rule's reload) meets the bound of the sampled-data law (a_lin is that law's
   a_max of the axis without the motion bound's allowance for K_0 itself);
 - x_0 with K_0 x_0 = ``linear_force_share`` x F_max (below F_max: the profile rises to F_max
   beyond x_0); x_b first F_max / K_0 (where the linear spring would reach F_max), then widened by
@@ -54,7 +55,15 @@ from typing import Optional
 
 import numpy as np
 
-from agonist._core import ConfigError, Sigmoid, loop_gain, max_axis_slope, widen_for_sampling
+from agonist._core import (
+    ConfigError,
+    ConvergenceRule,
+    Sigmoid,
+    linear_region_slope,
+    loop_gain,
+    max_axis_slope,
+    widen_for_sampling,
+)
 from agonist.control.sampled_data import SampledDataLaw
 from agonist.robot import Robot
 from agonist.validation import non_negative, number, positive, whole
@@ -322,7 +331,8 @@ def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndar
     m_min, m_max = masses.min(axis=0), masses.max(axis=0)
     g_max = noise_gains.max(axis=0)
     linear_bounds = [law.axis_max_gain(float(m), float(g), 0.0)[0] for m, g in zip(m_min, g_max)]
-    bound = STIFFNESS_CAP_MARGIN * min(a * m for a, m in zip(linear_bounds, m_min)) / (2.0 * period**2)
+    bound = STIFFNESS_CAP_MARGIN * min(a * m for a, m in zip(linear_bounds, m_min)) / (
+        linear_region_slope(1.0, rule) * period**2)
     design_mass = float(m_min.min())
     if stiffness is not None:
         k0, reason = stiffness, "given"
@@ -332,14 +342,15 @@ def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndar
         k0, reason = bound, "the largest the slope bound allows"
     if k0 > bound:
         notes.append(f"{name}: K_0 = {k0:.4g} ({reason}) capped at {bound:.4g}, the slope bound at {1 / period:g} Hz "
-                     f"(2 K_0 T^2 / m_eff <= {STIFFNESS_CAP_MARGIN:g} a_max)")
+                     f"(c K_0 T^2 / m_eff <= {STIFFNESS_CAP_MARGIN:g} a_max, c = {linear_region_slope(1.0, rule):.4g} "
+                     f"for the {rule} rule)")
         k0, reason = bound, f"{reason}, capped by the slope bound"
     x0 = linear_share * force / k0
     start = Sigmoid(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
-    axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(2.0 * k0, period, float(m)))
+    axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(linear_region_slope(k0, rule), period, float(m)))
                    for m, g in zip(m_min, g_max)]
     widened = [widen_for_sampling(start, rule, period, float(m), a) for m, (a, _) in zip(m_min, axis_bounds)]
-    if not all(w.feasible for w in widened):  # 2 K_0 is below every axis's a_max: cannot happen
+    if not all(w.feasible for w in widened):  # the linear region's slope is below every axis's a_max: cannot happen
         raise RuntimeError(f"design_gains: {name}: no band meets the slope bound although K_0 does")
     profile = Sigmoid(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
                       max_force=force, shape=shape)
@@ -374,7 +385,7 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         weights: w per kind (relative, > 0; default 1 each): F_max = s w F_alone.
         linear_force_share: K_0 x_0 / F_max, in (0, 1).
         shape: S [-].
-        rule: ``"antagonist"`` or ``"original"``: the convergence rule whose slopes count.
+        rule: ``"antagonist"``, ``"original"`` or ``"continuous"``: the convergence rule whose slopes count.
         delay_ticks: d, the whole ticks of transport delay the loop has.
         position_noise: the encoder noise sigma_q [rad] the slope bound is sized for.
         velocity_noise: the velocity noise sigma_dq [rad/s] (for the law's rest bands).
@@ -390,8 +401,8 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
     share = _fraction("torque_share", torque_share, closed=True)
     linear_share = _fraction("linear_force_share", linear_force_share, closed=False)
     shape = positive(owner, "shape (S)", shape)
-    if rule not in ("antagonist", "original"):
-        raise ConfigError(f"{owner}: rule must be 'antagonist' or 'original', got {rule!r}")
+    if rule not in ConvergenceRule.__members__:
+        raise ConfigError(f"{owner}: rule must be one of {', '.join(ConvergenceRule.__members__)}, got {rule!r}")
     translation_f = None if bandwidth_hz is None else positive(owner, "bandwidth_hz", bandwidth_hz, "Hz")
     rotation_f = (translation_f if rotation_bandwidth_hz is None
                   else positive(owner, "rotation_bandwidth_hz", rotation_bandwidth_hz, "Hz"))

@@ -56,12 +56,17 @@ class OutputStage:
             (sustained_rate_limit): the rate limiter's share of the ticks, averaged over about
             sustained_limit_time [s], above sustained_limit_share (1 disables it); the soft
             start's ramp does not count.
+        predict_lost_states: a state whose sequence number did not advance (a lost packet) is
+            replaced by the prediction from the last fresh one, q + dq T per missed tick
+            (docs/theory.md, "Dropped packets"); False gives the tree the repeated state. The
+            watchdog counts the repeats either way.
     """
 
     def __init__(self, rate_hz: float, torque_limits=None, max_torque_rate: float = 1000.0,
                  stale_ticks: Optional[int] = None, safe_damping=None, soft_start: bool = True,
                  stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5,
-                 sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5):
+                 sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5,
+                 predict_lost_states: bool = True):
         owner = "OutputStage"
         self.rate_hz = positive(owner, "rate_hz", rate_hz, "Hz")
         self.stale_ticks = None if stale_ticks is None else whole(owner, "stale_ticks", stale_ticks, 1)
@@ -74,6 +79,9 @@ class OutputStage:
         self.stall_time = number(owner, "stall_time [s]", stall_time)
         self.sustained_limit_time = number(owner, "sustained_limit_time [s]", sustained_limit_time)
         self.sustained_limit_share = number(owner, "sustained_limit_share", sustained_limit_share)
+        if not isinstance(predict_lost_states, bool):
+            raise ConfigError(f"{owner}: predict_lost_states must be True or False, got {predict_lost_states!r}")
+        self.predict_lost_states = predict_lost_states
         # The C++ stage checks every field: build one now, on placeholder limits when the robot's
         # are not known yet, so a bad value is refused here rather than by the Controller.
         placeholder = np.ones(1 if self.safe_damping is None else self.safe_damping.size)

@@ -9,7 +9,8 @@ For every FIC axis of the tree it sets:
   convergence spring's) meets a = k T^2 / m_eff <= a_max, with m_eff = 1 / diag(J M^-1 J^T) of
   that axis (translation rows for translations, rotation rows for rotations, armature
   included), its minimum over the postures the run will visit; K_0, x_0, F_max and S never
-  change, and an axis whose linear region alone breaks the bound (2 K_0 T^2 / m_eff >= a_max)
+  change, and an axis whose linear region alone breaks the bound (c K_0 T^2 / m_eff >= a_max, c = 2
+  for the papers' rules and 1 + sqrt 2 + 1 for the continuous one)
   is reported infeasible and left as it was;
 - a_max per axis, the smallest of a stability bound (``MAX_GAIN_STABLE`` with a tick of delay,
   scaled by 3 / (2 d + 1)), a noise bound: encoder noise sigma_q reaches the axis as an error
@@ -26,7 +27,17 @@ For every FIC axis of the tree it sets:
   switches that chatter are set off by the loop's own micro-motion, not by the noise alone
   (measured on the LWR 4+, docs/results.md);
 - the damping per axis kind (translation [N s/m], rotation [N m s/rad]), capped where its
-  discrete gain D T / m_eff exceeds ``MAX_DAMPING_GAIN``.
+  discrete gain D T / m_eff exceeds ``MAX_DAMPING_GAIN``;
+- with ``max_torque_rate`` (the interface's r_max), first the rate bound
+  (``agonist.design.rate_bound``): every axis's force-rate demand, mapped through the Jacobians
+  and summed over the tasks that share a joint, within ``rate_share`` x r_max at every posture.
+  Where it is not, every axis's demand is scaled by the same factor (the binding joint and
+  posture then meet the budget exactly) and each profile sized to its part: K_0 lowered where
+  the linear region alone demands more, the band widened up to ``max_band_*``, F_max lowered at
+  that band. The same budget sets, per axis with lever L = max_j |J_ij| over the postures, a
+  continuous axis's restart rate ``RESTART_SHARE`` x budget / L and, with ``governor``, the
+  reference governor's release speed v_gov = ``GOVERNOR_SHARE`` x budget / (L k_max), k_max the
+  profile's steepest slope (docs/theory.md, "The reference governor").
 
 The model is used here only, to size the law; the tick itself stays model-free. The report
 gives, per axis, m_eff, a and x_b before and after, v_rest and D with their reasons, and the
@@ -35,12 +46,22 @@ whole tree's loop gain a_loop = lambda_max(M^-1 sum_i J_i^T K_i J_i) T^2 before 
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Optional
 
 import numpy as np
 
-from agonist._core import ConfigError, FractalImpedance, LinearImpedance, loop_gain, max_axis_slope, widen_for_sampling
+from agonist._core import (
+    ConfigError,
+    FractalImpedance,
+    LinearImpedance,
+    linear_region_slope,
+    loop_gain,
+    max_axis_slope,
+    widen_for_sampling,
+)
+from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, size_for_rate
 from agonist.validation import non_negative, positive, whole
 
 #: The torque rate [N m/s] one axis's slope may turn one sigma of encoder noise into (chosen from
@@ -60,6 +81,15 @@ REST_BAND_SIGMAS = 5.0
 REST_BAND_FLOOR = 1e-2
 #: The largest discrete gain D T / m_eff the law lets a damping reach.
 MAX_DAMPING_GAIN = 0.1
+#: The share of the interface's torque-rate limit the axes' demands may take together (the 1-D
+#: probe of docs/theory.md rides through up to about 1.2 x the limit and limit-cycles from 1.4).
+RATE_SHARE = 0.8
+#: A continuous axis's restart rate is the force rate [N/s or N m/s] that would take this share of
+#: the joints' rate budget through its largest lever max_j |J_ij| ...
+RESTART_SHARE = 0.25
+#: ... and its reference governor releases a target at the speed v_gov at which its steepest slope
+#: would take this share.
+GOVERNOR_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -76,6 +106,14 @@ class SampledDataLaw:
         damping_translation: D of translation axes [N s/m].
         damping_rotation: D of rotation axes (and joints) [N m s/rad].
         rest_phase: ``"diverging"`` (rest is a plain spring, the papers) or ``"unchanged"``.
+        max_torque_rate: r_max [N m/s] of the interface (libfranka: 1000): sizes every axis for
+            the rate bound (see the module); None leaves the profiles to the slope bound alone.
+        rate_share: the share of r_max the axes' demands may take together, in (0, 1].
+        max_band_translation: the widest band [m] the rate bound gives a translation axis before
+            it lowers F_max.
+        max_band_rotation: the same for rotation axes and joints [rad].
+        governor: with max_torque_rate, give every FIC task a reference governor sized from the
+            same budget (see the module).
     """
 
     period: float
@@ -87,6 +125,11 @@ class SampledDataLaw:
     damping_translation: float = 0.0
     damping_rotation: float = 0.0
     rest_phase: str = "diverging"
+    max_torque_rate: Optional[float] = None
+    rate_share: float = RATE_SHARE
+    max_band_translation: float = 0.2
+    max_band_rotation: float = 1.0
+    governor: bool = True
 
     def __post_init__(self):
         owner = "SampledDataLaw"
@@ -98,6 +141,12 @@ class SampledDataLaw:
             non_negative(owner, name, getattr(self, name))
         if self.rest_band is not None:
             non_negative(owner, "rest_band (v_rest)", self.rest_band)
+        if self.max_torque_rate is not None:
+            positive(owner, "max_torque_rate (r_max)", self.max_torque_rate, "N m/s")
+        if not (isinstance(self.rate_share, (int, float)) and 0 < self.rate_share <= 1):
+            raise ConfigError(f"{owner}: rate_share must be in (0, 1], got {self.rate_share!r}")
+        positive(owner, "max_band_translation", self.max_band_translation, "m")
+        positive(owner, "max_band_rotation", self.max_band_rotation, "rad")
         if self.rest_phase not in ("diverging", "unchanged"):
             raise ConfigError(f"{owner}: rest_phase must be 'diverging' or 'unchanged', got '{self.rest_phase}'")
 
@@ -141,6 +190,11 @@ class AxisDesign:
     rest_band_reason: str
     damping: float  #: D [N s/m or N m s/rad]
     damping_reason: str
+    demand_before: float = float("nan")  #: the force-rate demand D before the rate bound [N/s or N m/s]
+    demand_after: float = float("nan")  #: ... after it
+    rate_reason: str = "no rate bound"
+    restart_rate: float = 0.0  #: the continuous rule's restart rate [N/s or N m/s] (0: none)
+    governor_speed: float = float("inf")  #: v_gov of the reference governor [m/s or rad/s] (inf: none)
 
 
 @dataclass
@@ -152,6 +206,8 @@ class LawReport:
     loop_gain_before: float  #: a_loop over the postures before [-]
     loop_gain_after: float  #: a_loop after [-]
     postures: int
+    rate_bound: Optional[RateBound] = None  #: what the rate bound found (None without max_torque_rate)
+    binding: str = ""  #: the rate bound's binding joint and axis, in words
 
     @property
     def feasible(self) -> bool:
@@ -165,23 +221,31 @@ class LawReport:
                  f"tick(s), encoder noise {law.position_noise:g} rad, velocity noise {law.velocity_noise:g} rad/s, "
                  f"rest phase {law.rest_phase}; sized over {self.postures} postures",
                  f"a_loop = lambda_max(M^-1 sum J^T K J) T^2: {self.loop_gain_before:.3g} before, "
-                 f"{self.loop_gain_after:.3g} after",
-                 "",
-                 "| task | axis | m_eff | a_max | a_max from | a before | a after | x_b before | x_b after | x_b "
-                 "| v_rest | v_rest from | D | D from |",
-                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                 f"{self.loop_gain_after:.3g} after"]
+        bound = self.rate_bound
+        if bound is not None:
+            lines.append(f"rate bound: the joints' demand {bound.demand_before:.4g} N m/s before, "
+                         f"{bound.demand_after:.4g} after, budget {bound.share:g} x {bound.max_torque_rate:g} = "
+                         f"{bound.budget:.4g} N m/s; {self.binding}")
+        lines += ["",
+                  "| task | axis | m_eff | D before | D after | D from | a_max | a_max from | a before | a after "
+                  "| x_b before | x_b after | x_b | v_rest | v_rest from | D | D from | restart rate | v_gov |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for a in self.axes:
-            lines.append(f"| {a.task} | {a.axis} | {a.effective_mass:.3g} | {a.max_gain:.3g} | {a.max_gain_reason} "
+            lines.append(f"| {a.task} | {a.axis} | {a.effective_mass:.3g} | {a.demand_before:.4g} "
+                         f"| {a.demand_after:.4g} | {a.rate_reason} | {a.max_gain:.3g} | {a.max_gain_reason} "
                          f"| {a.gain_before:.3g} | {a.gain_after:.3g} "
                          f"| {a.saturation_before:.4g} | {a.saturation_after:.4g} | {a.saturation_reason} "
-                         f"| {a.rest_band:.3g} | {a.rest_band_reason} | {a.damping:.3g} | {a.damping_reason} |")
+                         f"| {a.rest_band:.3g} | {a.rest_band_reason} | {a.damping:.3g} | {a.damping_reason} "
+                         f"| {a.restart_rate:.4g} | {a.governor_speed:.4g} |")
         return "\n".join(lines) + "\n"
 
     def as_dict(self) -> dict:
         """The report for a summary (plain numbers and strings)."""
         return {"law": asdict(self.law), "feasible": self.feasible,
                 "loop_gain_before": self.loop_gain_before, "loop_gain_after": self.loop_gain_after,
-                "postures": self.postures, "axes": [asdict(axis) for axis in self.axes]}
+                "postures": self.postures, "axes": [asdict(axis) for axis in self.axes],
+                "rate_bound": None if self.rate_bound is None else asdict(self.rate_bound), "binding": self.binding}
 
 
 def tasks_of(controller) -> list:
@@ -233,30 +297,35 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
     masses = {id(task): np.full(task.rows, np.inf) for task in fic_tasks}
     velocity_noise = {id(task): np.zeros(task.rows) for task in fic_tasks}
     noise_gain = {id(task): np.zeros(task.rows) for task in fic_tasks}
+    jacobians: dict[int, list] = {id(task): [] for task in fic_tasks}
     for q in postures:
         robot.update(q)
         inverse_mass = np.linalg.inv(robot.mass_matrix())
         for task in fic_tasks:
             jacobian = task.jacobian()
+            jacobians[id(task)].append(jacobian)
             masses[id(task)] = np.minimum(masses[id(task)], 1.0 / np.einsum("ij,jk,ik->i", jacobian, inverse_mass,
                                                                             jacobian))
             row_norm = np.linalg.norm(jacobian, axis=1)
             velocity_noise[id(task)] = np.maximum(velocity_noise[id(task)], law.velocity_noise * row_norm)
             noise_gain[id(task)] = np.maximum(noise_gain[id(task)], np.abs(jacobian).max(axis=1) * row_norm)
     loop_before = _loop_gain(robot, tasks, postures, law.period)
+    rated, bound, binding = _rate_bound(robot, fic_tasks, masses, jacobians, law)
     designs: list = []
     slopes: dict[int, list] = {}
     for task in fic_tasks:
         fic = task.law
         slopes[id(task)] = []
+        speeds: list = []
         names = getattr(task, "axes", None) or [f"joint {j}" for j in getattr(task, "joints", range(task.rows))]
-        for i, (profile, kind) in enumerate(zip(fic.profiles, task.axis_kinds)):
+        for i, kind in enumerate(task.axis_kinds):
             mass = float(masses[id(task)][i])
-            linear_gain = loop_gain(2.0 * profile.stiffness, law.period, mass)
+            profile, demand_before, demand_after, rate_reason, given_saturation = rated[id(task)][i]
+            linear_gain = loop_gain(linear_region_slope(profile.stiffness, fic.rule), law.period, mass)
             max_gain, max_gain_reason = law.axis_max_gain(mass, float(noise_gain[id(task)][i]), linear_gain)
             widening = widen_for_sampling(profile, fic.rule, law.period, mass, max_gain)
             if not widening.feasible:
-                reason = f"INFEASIBLE: 2 K0 T^2/m = {linear_gain:.3g} >= a_max; kept"
+                reason = f"INFEASIBLE: the linear region's slope gives {linear_gain:.3g} >= a_max; kept"
             elif widening.profile.saturation > profile.saturation:
                 reason = "widened to a_max"
             else:
@@ -274,15 +343,84 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             if damping > cap:
                 damping, damping_reason = cap, f"capped at D T/m = {MAX_DAMPING_GAIN:g}"
             chosen = widening.profile if widening.feasible else profile
+            lever = float(np.abs(np.array(jacobians[id(task)])[:, i, :]).max())
+            budget = None if bound is None or lever <= 0 else bound.budget
+            restart_rate = 0.0 if budget is None else RESTART_SHARE * budget / lever
+            speed = math.inf if budget is None or not law.governor else GOVERNOR_SHARE * budget / (
+                lever * max(chosen.max_slope, 1e-12))
+            speeds.append(speed)
             fic.retune(i, chosen)
             fic.configure(i, rest_band=rest_band, rest_phase=law.rest_phase, damping=damping,
-                          hold_period=law.period, delay_ticks=law.assumed_delay_ticks)
+                          hold_period=law.period, delay_ticks=law.assumed_delay_ticks, restart_rate=restart_rate)
             slopes[id(task)].append(max_axis_slope(chosen, fic.rule))
             designs.append(AxisDesign(task.name, str(names[i]), kind, mass, max_gain, max_gain_reason,
                                       widening.gain_before,
                                       widening.gain_after if widening.feasible else widening.gain_before,
-                                      profile.saturation, chosen.saturation, reason, widening.feasible, rest_band,
-                                      rest_reason, damping, damping_reason))
+                                      given_saturation, chosen.saturation, reason, widening.feasible, rest_band,
+                                      rest_reason, damping, damping_reason, demand_before, demand_after, rate_reason,
+                                      restart_rate, speed))
+        if any(math.isfinite(speed) for speed in speeds):
+            task.set_governor(law.period, np.array(speeds, dtype=float))
     loop_after = _loop_gain(robot, tasks, postures, law.period, slopes)
     robot.update(q_before, dq_before)
-    return LawReport(law, designs, loop_before, loop_after, len(postures))
+    return LawReport(law, designs, loop_before, loop_after, len(postures), bound, binding)
+
+
+def _rate_bound(robot, fic_tasks: list, masses: dict, jacobians: dict, law: SampledDataLaw) -> tuple:
+    """The rate bound (see the module) over the tasks' Jacobians at the postures: per task and axis
+    (profile to size further, D before, D after, reason, x_b given), the RateBound (None without
+    ``law.max_torque_rate``) and the binding joint and axis in words."""
+    demands = {id(task): [force_rate_demand(profile, float(masses[id(task)][i]))[0]
+                          for i, profile in enumerate(task.law.profiles)] for task in fic_tasks}
+    unchanged = {id(task): [(profile, demands[id(task)][i], demands[id(task)][i], "no rate bound", profile.saturation)
+                            for i, profile in enumerate(task.law.profiles)] for task in fic_tasks}
+    if law.max_torque_rate is None or not fic_tasks:
+        return unchanged, None, ""
+    rows = [(task, i) for task in fic_tasks for i in range(task.rows)]
+    stacked = np.concatenate([np.array(jacobians[id(task)]) for task in fic_tasks], axis=1)  # P x rows x n
+    demand = np.array([demands[id(task)][i] for task, i in rows])
+    finite = np.isfinite(demand)
+    groups = [(id(task), task.axis_kinds[i]) for task, i in rows]
+    kept_groups = [g for g, keep in zip(groups, finite) if keep]
+    joint = joint_rate_demand(stacked[:, finite], demand[finite], kept_groups)
+    posture, binding_joint = np.unravel_index(int(np.argmax(joint)), joint.shape)
+    worst = float(joint.max())
+    budget = law.rate_share * law.max_torque_rate
+    # Water-filling: each axis's largest torque-rate contribution on any joint, c_i = max |J_ij| D_i,
+    # is capped at a common C, the largest for which the joints' demand meets the budget; axes
+    # below the cap keep their profiles.
+    contribution = np.abs(stacked[:, finite]).max(axis=(0, 2)) * demand[finite]
+    factors = np.ones(len(rows))
+    if worst > budget:
+        def capped(cap: float) -> np.ndarray:
+            return np.minimum(1.0, cap / np.maximum(contribution, 1e-300))
+
+        low, high = 0.0, float(contribution.max())
+        for _ in range(60):
+            middle = 0.5 * (low + high)
+            fits = joint_rate_demand(stacked[:, finite], demand[finite] * capped(middle), kept_groups).max() <= budget
+            low, high = (middle, high) if fits else (low, middle)
+        factors[finite] = capped(low)
+    sized = {}
+    for task in fic_tasks:
+        band = {"translation": law.max_band_translation, "rotation": law.max_band_rotation}
+        entries = []
+        for i, profile in enumerate(task.law.profiles):
+            before = demands[id(task)][i]
+            mass = float(masses[id(task)][i])
+            if not math.isfinite(before):
+                entries.append((profile, before, before, "linear profile: not sized", profile.saturation))
+                continue
+            factor = factors[rows.index((task, i))]
+            new, why = size_for_rate(profile, mass, factor * before, band[task.axis_kinds[i]])
+            entries.append((new, before, force_rate_demand(new, mass)[0], why, profile.saturation))
+        sized[id(task)] = entries
+    after = np.array([sized[id(task)][i][2] for task, i in rows])
+    joint_after = joint_rate_demand(stacked[:, finite], after[finite], [g for g, keep in zip(groups, finite) if keep])
+    contributions = np.abs(stacked[posture, :, binding_joint]) * np.where(finite, demand, 0.0)
+    task, axis = rows[int(np.argmax(contributions))]
+    names = getattr(task, "axes", None) or [f"joint {j}" for j in getattr(task, "joints", range(task.rows))]
+    binding = (f"binding at joint '{robot.joint_names[binding_joint]}', posture {posture}, where {task.name} "
+               f"{names[axis]} demands the most; the axes' demands capped to x {factors.min():.3g} at least")
+    return sized, RateBound(law.max_torque_rate, law.rate_share, worst, float(joint_after.max()), int(binding_joint),
+                            int(posture), float(factors.min())), binding

@@ -19,7 +19,7 @@ import numpy as np
 
 from agonist import models
 from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
-from agonist.analysis import energy_balance, fic_storage, phase_statistics, rmse, torque_rate_summary
+from agonist.analysis import energy_balance, fic_state, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.control import FrameTask, Superposition
 from agonist.control.gain_design import design_gains, profile_parameters
 from agonist.control.sampled_data import apply_sampled_data_law
@@ -384,17 +384,15 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     finite = bool(np.all(np.isfinite(trace["q"])))
     stability = config["stability"]
     compensated = config["run"]["gravity_compensation"] or world.robot_gravity_compensation
-    storage = sum(fic_storage(task.law.profiles, errors[name], trace[f"task.{name}.diverging"],
-                              trace[f"task.{name}.peak_error"], trace[f"task.{name}.convergence_stiffness"])
+    storage = sum(fic_storage(task.law.profiles, errors[name], fic_state(trace, name))
                   for name, task in result.tasks.items())
     balance = energy_balance(trace, gravity_compensated=compensated, storage=storage)
     belief = energy_balance(trace, gravity_compensated=compensated)
     rates = torque_rate_summary(trace["torque_command"], trace["time"], rate, config["run"]["ramp_s"],
                                 result.tables["plant"]["refused_torque_rate"])
     after_ramp = trace["time"] >= config["run"]["ramp_s"]
-    phases = {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"],
-                                     trace[f"task.{name}.diverging"], trace[f"task.{name}.peak_error"],
-                                     trace[f"task.{name}.convergence_stiffness"], rate, after_ramp)
+    phases = {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"], fic_state(trace, name), rate,
+                                     after_ramp)
               for name, task in result.tasks.items()}
     return {
         "law": config["law"]["kind"],

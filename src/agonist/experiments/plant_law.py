@@ -44,7 +44,14 @@ def sampled_data_law(table: dict, plant: Plant, period: float) -> Optional[Sampl
                           max_gain=chosen("a_max", None), position_noise=plant.position_noise,
                           velocity_noise=plant.velocity_noise, rest_band=chosen("rest_band", None),
                           damping_translation=table["damping_translation"], damping_rotation=table["damping_rotation"],
-                          rest_phase=table["rest_phase"])
+                          rest_phase=table["rest_phase"], max_torque_rate=chosen_rate(table),
+                          rate_share=table["rate_share"], governor=table["governor"])
+
+
+def chosen_rate(table: dict) -> Optional[float]:
+    """The ``[law]`` table's r_max [N m/s] for the rate bound, None for "none"."""
+    value = table["max_torque_rate_nm_per_s"]
+    return None if value == "none" else float(value)
 
 
 def papers_options(table: dict, kinds) -> dict:
@@ -64,7 +71,8 @@ def tables_as_run(plant: Plant, rate: float, law_table: dict, report=None) -> di
     plant_table = {**plant.as_table(), "physics_timestep_s": timestep, "control_rate_hz": actual_rate}
     law = dict(law_table)
     if report is not None:
+        summary = report.as_dict()
         law.update(assumed_delay_ticks=report.law.assumed_delay_ticks, feasible=report.feasible,
                    loop_gain_before=report.loop_gain_before, loop_gain_after=report.loop_gain_after,
-                   axes=report.as_dict()["axes"])
+                   axes=summary["axes"], rate_bound=summary["rate_bound"], rate_binding=summary["binding"])
     return {"plant": plant_table, "law": law}

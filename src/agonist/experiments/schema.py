@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 from agonist import models
-from agonist._core import ConfigError
+from agonist._core import ConfigError, ConvergenceRule
 
 #: Largest durations and periods the schema accepts [s]: an hour of simulated time.
 LONGEST_S = 3600.0
@@ -176,7 +176,7 @@ def text(**options) -> Field:
     return Field("text", **options)
 
 
-RULES = ("original", "antagonist")
+RULES = tuple(ConvergenceRule.__members__)  # original, antagonist, continuous
 LAWS = ("papers", "sampled-data")
 COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")
 CONDITIONS = ("standard", "fast", "low_stiffness")
@@ -248,6 +248,9 @@ FIELDS: dict = {
     "law.a_max": positive(10.0, words=("auto",)),
     "law.damping_translation": number(0.0, 1e4, "N s/m"),
     "law.damping_rotation": number(0.0, 1e3, "N m s/rad"),
+    "law.max_torque_rate_nm_per_s": positive(1e6, "N m/s", words=("none",)),
+    "law.rate_share": number(0.0, 1.0, low_open=True),
+    "law.governor": flag(),
     "pushes.enabled": flag(),
     "pushes.body": text(),
     "pushes.mean_interval_s": positive(LONGEST_S, "s"),

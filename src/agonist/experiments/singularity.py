@@ -19,7 +19,7 @@ import numpy as np
 
 from agonist import models
 from agonist._core import FractalImpedance, LinearImpedance
-from agonist.analysis import energy_balance, fic_storage, torque_rate_summary
+from agonist.analysis import energy_balance, fic_state, fic_storage, torque_rate_summary
 from agonist.control import (
     CartesianImpedance,
     Controller,
@@ -207,8 +207,7 @@ def storage(composed: Composed, errors: dict, trace) -> np.ndarray:
     for name, task in composed.tasks.items():
         law = task.law
         if isinstance(law, FractalImpedance):
-            total += fic_storage(law.profiles, errors[name], trace[f"task.{name}.diverging"],
-                                 trace[f"task.{name}.peak_error"], trace[f"task.{name}.convergence_stiffness"])
+            total += fic_storage(law.profiles, errors[name], fic_state(trace, name))
         elif isinstance(law, LinearImpedance):
             total += 0.5 * np.einsum("ti,ij,tj->t", errors[name], law.stiffness, errors[name])
     if composed.posture is not None:

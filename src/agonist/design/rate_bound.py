@@ -1,0 +1,128 @@
+"""The rate bound (docs/theory.md, "The rate bound"): the force rate a fractal impedance axis
+demands when it oscillates, mapped through the Jacobians onto the joints' torque rates, kept
+within the share of the interface's torque-rate limit that the design allows.
+
+An axis that oscillates at an amplitude A behaves like a spring of stiffness F(A)/A on its
+effective mass m, at omega(A) = sqrt(F(A) / (A m)), and demands a force rate of about
+F(A) omega(A) = F(A)^(3/2) / sqrt(A m). Its largest value over every amplitude is the axis's
+demand D: in the linear region K_0^(3/2) x_0 / sqrt(m) (at A = x_0), in the band the peak of the
+sigmoid's rise, and near x_b F_max^(3/2) / sqrt(x_b m). Once the demand passes the interface's
+limit, the limiter's lag sustains a limit cycle (the rate-limited oscillation of flight control);
+a 1-D probe (2 kg, 1 kHz, one tick of delay, 2000 N/s) rides through every push up to a demand
+of about 1.2 times the limit and limit-cycles from about 1.4.
+
+On an arm the demands of the axes reach joint j through the Jacobian: for the axes of one task
+and one kind (a frame's translations, its rotations), which oscillate along one direction at a
+time, ||(J_aj D_a)_a||_2; summed over the tasks and kinds that share the joint; the largest over
+the postures of the run. The design keeps that within ``share`` x r_max.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from agonist._core import ConfigError, Profile, Sigmoid
+
+#: Amplitudes scanned across a sigmoid's band [x_0, x_b] (the demand peaks in it or at its ends).
+BAND_SAMPLES = 4000
+#: Bisections of a band width or a force.
+BISECTIONS = 60
+
+
+def _sigmoid(profile: Profile, **changes) -> Sigmoid:
+    values = {name: float(getattr(profile, name))
+              for name in ("stiffness", "linear_limit", "saturation", "max_force", "shape")} | changes
+    return Sigmoid(**values)
+
+
+def force_rate_demand(profile: Profile, mass: float) -> tuple:
+    """(D [N/s or N m/s], A [m or rad]): the largest F(A)^(3/2) / sqrt(A m) over the amplitudes
+    A > 0 of a sigmoid profile on an effective mass ``mass`` [kg or kg m^2], and where it peaks.
+    A linear profile's demand grows without bound with A: (inf, inf)."""
+    if not (math.isfinite(mass) and mass > 0):
+        raise ConfigError(f"force_rate_demand: mass (m_eff) must be finite and > 0 [kg or kg m^2], got {mass}")
+    if profile.kind == "linear":
+        return math.inf, math.inf
+    x0, xb = profile.linear_limit, profile.saturation
+    amplitudes = np.concatenate([[x0], np.linspace(x0, xb, BAND_SAMPLES)[1:], [xb * (1 + 1e-12)]])
+    demand = np.asarray(profile.force(amplitudes)) ** 1.5 / np.sqrt(amplitudes * mass)
+    peak = int(np.argmax(demand))
+    return float(demand[peak]), float(amplitudes[peak])
+
+
+def _boundary(too_fast, low: float, high: float) -> tuple:
+    """(low, high) bracketing where ``too_fast`` (True at low, False at high) turns False."""
+    for _ in range(BISECTIONS):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if too_fast(middle) else (low, middle)
+    return low, high
+
+
+def size_for_rate(profile: Profile, mass: float, target: float, max_band: float) -> tuple:
+    """The sigmoid ``profile`` sized so that its demand on ``mass`` is at most ``target`` [N/s or
+    N m/s], and the reason: K_0 lowered when the linear region alone demands more (x_0 kept), then
+    the band widened up to ``max_band`` [m or rad] (F_max kept), then F_max lowered at that band.
+    K_0, F_max and S never rise and x_b never narrows; a profile that meets the target is returned
+    unchanged. Returns (profile, reason)."""
+    if not (math.isfinite(target) and target > 0):
+        raise ConfigError(f"size_for_rate: target must be finite and > 0 [N/s or N m/s], got {target}")
+    if force_rate_demand(profile, mass)[0] <= target:
+        return profile, "kept"
+
+    def too_fast(candidate: Profile) -> bool:
+        return force_rate_demand(candidate, mass)[0] > target
+
+    reasons = []
+    x0 = float(profile.linear_limit)
+    stiffness = float(profile.stiffness)
+    if stiffness**1.5 * x0 / math.sqrt(mass) > target:  # the linear region alone
+        stiffness = (target * math.sqrt(mass) / x0) ** (2.0 / 3.0) * (1 - 1e-9)
+        reasons.append(f"K0 {profile.stiffness:.4g} -> {stiffness:.4g}")
+    sized = _sigmoid(profile, stiffness=stiffness)
+    band = max(float(profile.saturation), max_band)
+    widest = _sigmoid(sized, saturation=band)
+    if too_fast(sized) and not too_fast(widest):
+        _, saturation = _boundary(lambda x: too_fast(_sigmoid(sized, saturation=x)), float(sized.saturation), band)
+        sized = _sigmoid(sized, saturation=saturation)
+        reasons.append(f"x_b {profile.saturation:.4g} -> {saturation:.4g}")
+    elif too_fast(sized):
+        force, _ = _boundary(lambda f: not too_fast(_sigmoid(widest, max_force=f)), 1e-9 * float(profile.max_force),
+                             float(profile.max_force))
+        sized = _sigmoid(widest, max_force=force)
+        reasons.append(f"x_b {profile.saturation:.4g} -> {band:.4g}, F_max {profile.max_force:.4g} -> {force:.4g}")
+    return sized, "; ".join(reasons)
+
+
+def joint_rate_demand(jacobians: np.ndarray, demands: np.ndarray, groups) -> np.ndarray:
+    """The torque rate [N m/s] the axes demand of each joint (P x n): ``jacobians`` (P x rows x n)
+    of the stacked axes, ``demands`` (rows) their D, ``groups`` (rows) a label per row: within a
+    group (a task's translations, its rotations) ||(J_aj D_a)_a||_2, summed over the groups."""
+    jacobians = np.asarray(jacobians, float)
+    demands = np.asarray(demands, float)
+    labels = list(groups)
+    total = np.zeros((jacobians.shape[0], jacobians.shape[2]))
+    for label in dict.fromkeys(labels):
+        rows = [i for i, name in enumerate(labels) if name == label]
+        total += np.linalg.norm(jacobians[:, rows, :] * demands[rows, None], axis=1)
+    return total
+
+
+@dataclass
+class RateBound:
+    """What the rate bound found and set (rates in N m/s)."""
+
+    max_torque_rate: float  #: r_max of the interface
+    share: float  #: the share of r_max the axes may demand together
+    demand_before: float  #: the largest joint demand over the postures, before
+    demand_after: float  #: ... and after the sizing
+    binding_joint: int  #: the joint (index) where the demand before peaks
+    binding_posture: int
+    scale: float  #: the smallest factor an axis's demand target got against its demand before (1: none changed)
+
+    @property
+    def budget(self) -> float:
+        """share x r_max [N m/s]."""
+        return self.share * self.max_torque_rate
