@@ -55,7 +55,9 @@ struct FicOptions {
   ConvergenceRule rule = ConvergenceRule::antagonist;
   /// v_rest [m/s or rad/s]: an axis whose error rate satisfies |de/dt| < v_rest (strictly) is at
   /// rest, and `rest_phase` decides its phase. The public implementation of paper 000 uses 1e-2;
-  /// a rest band leaves a small undamped residual oscillation inside it.
+  /// a rest band leaves a small undamped residual oscillation inside it. Under the continuous
+  /// rule a force on its profile stays on it at rest (the noise meets K_0, not the descent's
+  /// slopes), and an axis at rest off its profile counts towards a restart.
   double rest_band = 0.0;
   /// The phase of an axis at rest.
   RestPhase rest_phase = RestPhase::diverging;
@@ -314,11 +316,13 @@ class FicAxis {
   }
 
   /// The continuous rule (see ConvergenceRule::continuous) at the evaluation point `point` (the
-  /// hold path's midpoint); `error_rate` only counts the rest time of a restart.
+  /// hold path's midpoint); `error_rate` tells rest (|de/dt| < v_rest): a force on its profile
+  /// stays on it, one off its profile counts towards a restart.
   double continuous_force(double point, double error_rate) noexcept {
     const double on_profile = profile_.force(point);
     double held = on_profile;
-    if (!fresh_) {
+    const bool at_rest = std::abs(error_rate) < options_.rest_band;
+    if (!fresh_ && !(at_rest && diverging_)) {
       // A path across the target passes e = 0, where the two bounds meet at h = 0.
       const bool crossed = point * play_point_ < 0.0;
       const double from = crossed ? 0.0 : play_point_, start = crossed ? 0.0 : play_force_;
@@ -334,7 +338,7 @@ class FicAxis {
       held = std::clamp(candidate, std::min(on_profile, brake), std::max(on_profile, brake));
     }
     const bool restarts = options_.restart_rate > 0.0 && options_.hold_period > 0.0;
-    if (restarts && held != on_profile && std::abs(error_rate) < options_.rest_band) {
+    if (restarts && held != on_profile && at_rest) {
       rest_time_ += options_.hold_period;
       if (rest_time_ >= options_.restart_time) {
         const double most = options_.restart_rate * options_.hold_period;

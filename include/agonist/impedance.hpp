@@ -52,6 +52,17 @@ class LinearImpedance {
     return force_;
   }
 
+  /// Replaces K and B between ticks (online retuning), checked as at construction (a wrong size or
+  /// a matrix that is not symmetric positive semidefinite throws ConfigError and changes nothing).
+  void retune(const Matrix& stiffness, const Matrix& damping) {
+    detail::require_size("LinearImpedance.retune", "stiffness (K) rows", stiffness_.rows(), stiffness.rows());
+    detail::require_size("LinearImpedance.retune", "damping (B) rows", stiffness_.rows(), damping.rows());
+    check_matrix("stiffness (K)", stiffness);
+    check_matrix("damping (B)", damping);
+    stiffness_ = stiffness;
+    damping_ = damping;
+  }
+
   /// The spring's potential e^T K e / 2 [J] at the last update.
   double stored_energy() const noexcept { return energy_; }
 

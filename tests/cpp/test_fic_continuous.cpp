@@ -207,6 +207,25 @@ TEST(ContinuousRule, TurningBackReArmsTheProfileBeforeXmax) {
   }
 }
 
+TEST(ContinuousRule, AtRestAForceOnItsProfileStaysOnIt) {
+  // Jitter inside the rest band (noise on a still axis) meets the profile's own slope K_0, as the
+  // papers' rest band does, not the descent's and reload's steeper ones; moving inwards faster
+  // than v_rest starts the descent.
+  const Sigmoid profile(5000, 0.005, 0.2, 60);
+  FicAxis axis(profile, continuous(0.0, 0.0, 1e-2));
+  for (int i = 0; i <= 100; ++i) axis.update(0.002 * i / 100, 1.0, 0.0);
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> jitter(-2e-5, 2e-5);
+  for (int k = 0; k < 1000; ++k) {
+    const double e = 0.002 + jitter(random);
+    EXPECT_DOUBLE_EQ(axis.update(e, 5e-3 * (k % 2 ? 1.0 : -1.0), 0.0), profile.force(e));
+    EXPECT_TRUE(axis.diverging());
+  }
+  const double moving = axis.update(0.0019, -0.1, 0.0);
+  EXPECT_FALSE(axis.diverging());
+  EXPECT_LT(moving, profile.force(0.0019));
+}
+
 TEST(ContinuousRule, RestartOnStallMovesTheForceBackAtItsRate) {
   const Sigmoid profile(5000, 0.005, 0.2, 60);
   const double period = 1e-3, rate = 500.0;

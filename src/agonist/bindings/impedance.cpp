@@ -26,6 +26,10 @@ void bind_impedance(nb::module_& m) {
       .def("update", [](Impedance& impedance, nb::handle error, nb::handle velocity) {
              return impedance_update(impedance, to_vector(error), to_vector(velocity));
            }, "error"_a, "velocity"_a, "The same for sequences or scalars.")
+      .def("retune", [](Impedance& impedance, nb::handle stiffness, nb::handle damping) {
+             impedance.retune(to_matrix(stiffness, "stiffness (K)"), to_matrix(damping, "damping (B)"));
+           }, "stiffness"_a, "damping"_a,
+           "Replaces K and B between ticks (1-D diagonals or matrices, checked as at construction).")
       .def("reset", &Impedance::reset)
       .def("clear_fault", &Impedance::clear_fault)
       .def_prop_ro("fault", &Impedance::fault)

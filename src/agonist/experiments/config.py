@@ -34,7 +34,7 @@ def read_toml(path) -> dict:
 #: Defaults that stand for a value chosen later (the plant's preset, the law's sizing, the full
 #: run's duration): a field with one of these accepts any value here, and the schema
 #: (:mod:`agonist.experiments.schema`) checks it.
-DEFERRED = ("auto", "preset", "full")
+DEFERRED = ("auto", "preset", "full", "none")
 
 
 def _coerce(value: Any, default: Any, field: str, source: str) -> Any:

@@ -1,17 +1,21 @@
 """The fault suite: paper 000's figure-of-8 on the hardware plant with the output stage on, each
-fault of ``faults.toml`` run with both convergence rules and both laws, and judged against the
-outcome the configuration states before it runs (docs/theory.md, "The output stage"):
+fault of ``faults.toml`` run with each controller of its ``[[controllers]]`` (the FIC under the
+new law and under earlier laws, and linear baselines behind the same output stage), and judged
+against the outcome the configuration states before it runs (docs/theory.md, "The output stage";
+docs/results/faults.md derives the expectations):
 
 - every run: finite torques, |tau| within the torque limits, the command's rate within the rate
   limit;
-- ``ride_through``: no fault latched, the true end-effector RMSE within tracking_factor x the
-  fault-free run of the same law and rule + tracking_margin_mm, stable, the output stage acting
-  on under ``suite.limiter_budget`` of the ticks, and, unless an external input (a push, an
-  obstacle, a moved target) acts, the energy balance's excess at most ``suite.energy_budget_j``;
+- ``ride_through``: no fault latched, the true end-effector RMSE outside the fault's own recovery
+  windows within tracking_factor x the fault-free run of the same controller + tracking_margin_mm,
+  stable there, the output stage acting on under ``suite.limiter_budget`` of the ticks, and,
+  unless an external input (a push, an obstacle, a moved target) acts, the energy balance's
+  excess at most ``suite.energy_budget_j``;
 - ``safe_stop``: the output stage latched the named reason within ``within_s`` of the fault.
 
-Each run writes ``<fault>/<law>/<rule>/summary.json``; the report is one table of fault x law x
-rule, pass or fail, with the measured reason of every fail.
+Each run writes ``<fault>/<controller>/summary.json``; the report opens with the fault x
+controller matrix (a figure too), then a row per run with the measured reason of every fail and
+what first made the output stage act.
 """
 
 from __future__ import annotations
@@ -27,9 +31,11 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from agonist._core import ConfigError, Sigmoid
+from agonist._core import ConfigError, LinearImpedance, Sigmoid
+from agonist.analysis import first_limiter_event
 from agonist.control import Controller, OutputStage
-from agonist.experiments import paper000
+from agonist.control.sampled_data import apply_sampled_data_law
+from agonist.experiments import baselines, figures, paper000
 from agonist.experiments.experiment import RunResult, merge_overrides, register
 from agonist.outputs import write_text
 from agonist.progress import RUNS, ProgressBar
@@ -69,7 +75,7 @@ def faults(config: dict, quick: bool = False) -> list:
 def _check_fault(fault: dict) -> None:
     name = fault.get("name")
     owner = f"faults[{name!r}]"
-    known = {"name", "set", "expect", "tracking_factor", "tracking_margin_mm", "reason", "within_s"}
+    known = {"name", "set", "expect", "tracking_factor", "tracking_margin_mm", "reason", "within_s", "derivation"}
     unknown = sorted(set(fault) - known)
     if unknown:
         raise ConfigError(f"{owner}: unknown fields {unknown}; fields: {', '.join(sorted(known))}")
@@ -91,23 +97,57 @@ def _check_fault(fault: dict) -> None:
         raise ConfigError(f"{owner}: expect must be \"ride_through\" or \"safe_stop\", got {expect!r}")
 
 
+#: The fields of a ``[[controllers]]`` table, by composition (the FIC's come from its ``set``).
+CONTROLLER_FIELDS = {"fic": (),
+                     "franka": ("translation_stiffness", "rotation_stiffness", "damping_ratio", "nullspace_stiffness",
+                                "pseudo_inverse_damping"),
+                     "joint_impedance": ("joint_stiffness", "damping_ratio")}
+
+
+def controllers(config: dict, quick: bool = False) -> list:
+    """The ``[[controllers]]`` tables ``suite.controllers`` names, in that order, checked (--quick:
+    the first only)."""
+    tables = {table.get("name"): table for table in config["controllers"]}
+    chosen = []
+    for name in config["suite"]["controllers"][:1] if quick else config["suite"]["controllers"]:
+        if name not in tables:
+            raise ConfigError(f"suite.controllers: unknown controller {name!r}; controllers: "
+                              f"{', '.join(map(str, tables))}")
+        table = tables[name]
+        composition = table.get("composition")
+        if composition not in CONTROLLER_FIELDS:
+            raise ConfigError(f"controllers[{name!r}]: composition must be one of {tuple(CONTROLLER_FIELDS)}, got "
+                              f"{composition!r}")
+        known = {"name", "composition", "set", "label", "match", *CONTROLLER_FIELDS[composition]}
+        missing = sorted(set(CONTROLLER_FIELDS[composition]) - set(table))
+        unknown = sorted(set(table) - known)
+        if missing or unknown:
+            raise ConfigError(f"controllers[{name!r}]: " + "; ".join(
+                part for part in (f"missing fields {missing}" if missing else "",
+                                  f"unknown fields {unknown}" if unknown else "") if part))
+        chosen.append(table)
+    return chosen
+
+
 def cases(config: dict, quick: bool = False) -> list:
-    """(fault, law, rule) of every run: --quick runs the quick faults with the first rule only."""
-    rules = config["run"]["rules"][:1] if quick else config["run"]["rules"]
-    return [(fault, law, rule) for fault in faults(config, quick) for law in config["suite"]["laws"] for rule in rules]
+    """(fault, controller table) of every run: --quick runs the quick faults with the first controller."""
+    return [(fault, controller) for fault in faults(config, quick) for controller in controllers(config, quick)]
 
 
-def case_config(config: dict, fault: dict, law: str, rule: str) -> dict:
-    """The configuration of one run: the fault's `set`, the law and the rule, checked."""
-    base = {key: value for key, value in config.items() if key not in ("faults", "suite")}
-    overrides = {**fault.get("set", {}), "law.kind": law, "run.rules": [rule]}
-    return merge_overrides(base, overrides, f"faults[{fault['name']!r}].set")
+def case_config(config: dict, fault: dict, controller: dict) -> dict:
+    """The configuration of one run: the controller's `set`, then the fault's, checked."""
+    base = {key: value for key, value in config.items() if key not in ("faults", "suite", "controllers")}
+    variant = merge_overrides(base, controller.get("set", {}), f"controllers[{controller['name']!r}].set")
+    return merge_overrides(variant, fault.get("set", {}), f"faults[{fault['name']!r}].set")
 
 
-def folder(fault: dict, law: str, rule: str) -> str:
-    """``<fault>/<law>/<rule>``, the fault's name made a folder name."""
-    slug = re.sub(r"[^a-z0-9.]+", "-", fault["name"].lower()).strip("-")
-    return f"{slug}/{law}/{rule}"
+def _slug(name: str) -> str:
+    return re.sub(r"[^a-z0-9.]+", "-", name.lower()).strip("-")
+
+
+def folder(fault: dict, controller: dict) -> str:
+    """``<fault>/<controller>``, the names made folder names."""
+    return f"{_slug(fault['name'])}/{_slug(controller['name'])}"
 
 
 def output_stage(config: dict, rate: float) -> OutputStage:
@@ -130,7 +170,15 @@ def apply_faults(config: dict, setup: paper000.RuleSetup, plan_: paper000.Plan) 
         setup.targets[0] = replace(ee, position=stepped)
     if fault["retune_factor"] != 1.0:
         laws = [task.law for task in setup.tasks.values()]
-        setup.events.append((fault["retune_s"], lambda: _retune(laws, fault["retune_factor"])))
+        tree, report = setup.controller.root, setup.law_report
+        postures = plan_.track.q[::paper000.LAW_POSTURE_STRIDE]
+
+        def retune() -> None:
+            _retune(laws, fault["retune_factor"])
+            if report is not None:  # the sampled-data law sizes a retune as it sizes a configuration
+                apply_sampled_data_law(tree, report.law, postures)
+
+        setup.events.append((fault["retune_s"], retune))
     frozen = int(round(fault["frozen_s"] * rate)) if fault["frozen_s"] > 0 else None
     burst = (int(round(fault["nan_burst_s"] * rate)), fault["nan_burst_ticks"]) if fault["nan_burst_s"] > 0 else None
     setup.sensors = replace(setup.sensors, frozen_from=frozen, nan_ticks=burst)
@@ -140,11 +188,66 @@ def apply_faults(config: dict, setup: paper000.RuleSetup, plan_: paper000.Plan) 
 
 
 def _retune(laws: list, factor: float) -> None:
-    """Every axis of every FIC: K_0 and F_max times ``factor`` (the band unchanged)."""
+    """Every axis of every FIC: K_0 and F_max times ``factor`` (the band unchanged); every linear
+    impedance: K times ``factor`` and D times its square root (the same damping ratio)."""
     for law in laws:
+        if isinstance(law, LinearImpedance):
+            law.retune(law.stiffness * factor, law.damping * np.sqrt(factor))
+            continue
         for axis, profile in enumerate(law.profiles):
             law.retune(axis, Sigmoid(profile.stiffness * factor, profile.linear_limit, profile.saturation,
                                      profile.max_force * factor, profile.shape))
+
+
+#: A fault that takes the arm off its path on purpose must have it back within this long [s] after
+#: the disturbance ends: a push within 1 s of its end, a target step and the stretched start within
+#: their release time plus this (docs/results/faults.md).
+RECOVERY_S = 1.0
+
+
+def release_speeds(law_report) -> Optional[np.ndarray]:
+    """The end-effector translations' governor speeds v_gov [m/s] (x, y, z), None without a governor."""
+    if law_report is None:
+        return None
+    speeds = [row.governor_speed for row in law_report.axes if row.task == "end_effector" and row.kind == "translation"]
+    return np.array(speeds) if speeds and np.all(np.isfinite(speeds)) else None
+
+
+def recovery_windows(config: dict, pushes: list, law_report, start_offset) -> list:
+    """The intervals [(start, end, what)] [s] a fault's own disturbance may keep the arm off its
+    path: each push from its start to RECOVERY_S after its end; a target step from the step for the
+    step over the governor's release speed (the y axis's; 0 without a governor) plus RECOVERY_S; a
+    start away from the path from 0 for its offset (``start_offset``, per axis [m]) over the
+    release speeds plus RECOVERY_S."""
+    fault = config["fault"]
+    speeds = release_speeds(law_report)
+    windows = [(push.start, push.start + push.duration + RECOVERY_S, "push") for push in pushes]
+    if fault["target_step_m"]:
+        release = 0.0 if speeds is None else abs(fault["target_step_m"]) / speeds[1]
+        windows.append((fault["target_step_s"], fault["target_step_s"] + release + RECOVERY_S, "target step"))
+    if fault["start"] != "planned":
+        release = 0.0 if speeds is None else float(np.max(np.abs(start_offset) / speeds))
+        windows.append((0.0, release + RECOVERY_S, "start"))
+    return windows
+
+
+def recovered_metrics(config: dict, plan_: paper000.Plan, trace, windows: list) -> dict:
+    """The end-effector's tracking outside the fault's windows, on the true state: the 3-D RMSE
+    [mm] over the measured ticks and the largest error [mm] after the ramp, and the windows."""
+    times = np.asarray(trace["time"])
+    ticks = len(times)
+    reference = plan_.references[config["end_effector"]["frame"]].positions[:ticks]
+    error = np.linalg.norm(reference - np.asarray(trace["truth.end_effector.position"]), axis=1)
+    inside = np.zeros(ticks, bool)
+    for start, end, _ in windows:
+        inside |= (times >= start) & (times < end)
+    measured = plan_.measured[:ticks] & ~inside
+    after_ramp = (times >= config["run"]["ramp_s"]) & ~inside
+    nan = float("nan")
+    return {"recovery_windows": [{"from_s": round(start, 4), "to_s": round(end, 4), "what": what}
+                                 for start, end, what in windows],
+            "recovered_rmse_mm": float(np.sqrt(np.mean(error[measured] ** 2)) * 1e3) if measured.any() else nan,
+            "recovered_max_error_mm": float(error[after_ramp].max() * 1e3) if after_ramp.any() else nan}
 
 
 def onset_s(config: dict) -> Optional[float]:
@@ -157,27 +260,106 @@ def onset_s(config: dict) -> Optional[float]:
     return None
 
 
-def run_case(name: str, config: dict, fault: dict, law: str, rule: str, out_dir: str, free: Optional[dict] = None,
-             build: Optional[Callable] = None) -> tuple:
-    """One run (a worker's job): plan, prepare, apply the fault, simulate, measure, judge against
-    the fault-free run of the same law and rule (``free``; None: this is it), write the summary.
-    ``build(config, setup)`` may replace the controller's tree (a test's broken law). Returns
-    (fault name, law, rule, metrics)."""
-    variant = case_config(config, fault, law, rule)
+#: The stiffness fields a matched baseline scales together, by composition.
+STIFFNESS_FIELDS = {"franka": ("translation_stiffness", "rotation_stiffness"), "joint_impedance": ("joint_stiffness",)}
+
+
+def matched_controllers(config: dict, chosen: list) -> list:
+    """``chosen`` with each baseline that has ``match`` (the name of another controller) given the
+    stiffness at which its fault-free RMSE meets that controller's: its stiffness fields, scaled
+    together by ``baselines.matched_scale``; the table records ``matched`` (the target, the scale
+    and the RMSE reached)."""
+    none = next(fault for fault in config["faults"] if fault["name"] == "none")
+    tables = {table["name"]: table for table in config["controllers"]}
+    resolved = []
+    for table in chosen:
+        if "match" not in table:
+            resolved.append(table)
+            continue
+        if table["match"] not in tables:
+            raise ConfigError(f"controllers[{table['name']!r}].match: unknown controller {table['match']!r}")
+        target = _norm(simulate_case(config, none, tables[table["match"]])[2]["ee_rmse_mm"])
+        fields = STIFFNESS_FIELDS[table["composition"]]
+
+        def scaled(scale: float, table=table, fields=fields) -> dict:
+            return {**table, **{name: (np.asarray(table[name], float) * scale).tolist() for name in fields}}
+
+        def evaluate(scale: float, scaled=scaled) -> tuple:
+            metrics = simulate_case(config, none, scaled(scale))[2]
+            counts = metrics["output_stage_counts"] or {}
+            acted = max(counts.get("saturated", 0), counts.get("rate_limited", 0)) - _soft_start_ticks(config, metrics)
+            clean = not metrics["safe_stop"] and acted <= config["suite"]["limiter_budget"] * counts.get("ticks", 1)
+            return _norm(metrics["ee_rmse_mm"]), clean
+
+        scale, rmse = baselines.matched_scale(target, evaluate)
+        resolved.append({**scaled(scale), "matched": {"to": table["match"], "target_rmse_mm": round(target, 3),
+                                                      "scale": round(scale, 4), "rmse_mm": round(rmse, 3)}})
+    return resolved
+
+
+#: The unsensed obstacle on any arm: a box under the forearm where the end-effector's path is lowest,
+#: at this share of the way from the elbow to the flange ...
+FOREARM_SHARE = 0.375
+#: ... its top this far below the line from the elbow to the flange [m] ...
+FOREARM_CLEARANCE = 0.084
+#: ... and its half-sizes [m]: along x (the path's depth), across (y), and in height. On the LWR 4+
+#: this is figure8-obstacle's box within 1 cm (centre (0.39, 0, 0.31), half-sizes (0.06, 0.2, 0.1)).
+FOREARM_BOX = (0.06, 0.2, 0.1)
+
+
+def forearm_box(config: dict, plan_: paper000.Plan) -> dict:
+    """An ``[[obstacles]]`` table for the planned arm (see FOREARM_SHARE): the box the forearm
+    slides over where the end-effector's path is lowest, as figure8-obstacle's on the LWR 4+."""
+    elbow = paper000.elbow_frame(config)
+    if elbow is None:
+        raise ConfigError("fault.obstacle = \"forearm\" needs an elbow task (the forearm runs from the elbow)")
+    flange = plan_.references[config["end_effector"]["frame"]].positions
+    lowest = int(np.argmin(flange[:, 2]))
+    start = plan_.references[elbow].positions[lowest]
+    point = start + FOREARM_SHARE * (flange[lowest] - start)
+    centre = point - np.array([0.0, 0.0, FOREARM_CLEARANCE + FOREARM_BOX[2]])
+    return {"shape": "box", "size": list(FOREARM_BOX), "position": np.round(centre, 4).tolist(), "name": "box"}
+
+
+def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[Callable] = None) -> tuple:
+    """Plans, prepares, applies the fault, simulates and measures one case; returns (the
+    configuration as run, the trace, the metrics) (the judge's facts included, not its verdict)."""
+    variant = case_config(config, fault, controller)
     variant, plan_ = paper000.plan_arm(variant)
+    if variant["fault"]["obstacle"] == "forearm":
+        variant["obstacles"] = [forearm_box(variant, plan_)]
+    rule = variant["run"]["rules"][0]
     setup = paper000.prepare_rule(variant, plan_, rule)
+    if controller["composition"] != "fic":
+        setup = baselines.baseline_setup(variant, plan_, setup, controller)
     if build is not None:
         setup.controller = build(variant, setup)
     setup = apply_faults(variant, setup, plan_)
     result = paper000.run_setup(setup, plan_)
     metrics = paper000.measure(variant, plan_, result)
     metrics.update(output_metrics(variant, result, setup.controller, plan_.rate))
-    metrics.update(fault=fault["name"], expected=_expected(fault))
+    start_offset = (plan_.references[variant["end_effector"]["frame"]].positions[0]
+                    - result.trace["truth.end_effector.position"][0])
+    metrics.update(recovered_metrics(variant, plan_, result.trace,
+                                     recovery_windows(variant, setup.pushes, setup.law_report, start_offset)))
+    metrics.update(fault=fault["name"], controller=controller["name"], composition=controller["composition"],
+                   rule=rule if controller["composition"] == "fic" else None, expected=_expected(fault))
+    return variant, result.trace, metrics
+
+
+def run_case(name: str, config: dict, fault: dict, controller: dict, out_dir: str, free: Optional[dict] = None,
+             build: Optional[Callable] = None) -> tuple:
+    """One run (a worker's job): ``simulate_case``, then the judge against the fault-free run of the
+    same controller (``free``; None: this is it), and the summary. ``build(config, setup)`` may
+    replace the controller's tree (a test's broken law). Returns (fault name, controller name,
+    metrics)."""
+    variant, trace, metrics = simulate_case(config, fault, controller, build)
     passed, verdict = judge(config, fault, metrics, metrics if free is None else free)
     metrics.update(passed=passed, verdict=verdict)
-    directory = Path(out_dir) / folder(fault, law, rule)
-    write_run(directory, _summary_trace(result.trace), {"experiment": name, **variant, "fault": fault}, metrics)
-    return fault["name"], law, rule, metrics
+    directory = Path(out_dir) / folder(fault, controller)
+    summary = {"experiment": name, **variant, "fault": fault, "controller": controller}
+    write_run(directory, _summary_trace(trace), summary, metrics)
+    return fault["name"], controller["name"], metrics
 
 
 def _summary_trace(trace):
@@ -203,7 +385,11 @@ def output_metrics(config: dict, result, controller, rate: float) -> dict:
     rates = np.abs(np.diff(command, axis=0)) * rate
     safe = trace["output.safe_mode"].astype(bool) if "output.safe_mode" in trace else np.zeros(len(trace), bool)
     first_safe = float(trace["time"][np.argmax(safe)]) if safe.any() else None
-    return {"fault_reason": controller.fault_reason.name,
+    soft_start_s = (float(np.max(limits)) / config["output_stage"]["max_torque_rate_nm_per_s"]
+                    if config["output_stage"]["soft_start"] else 0.0)
+    rest_band = 1e-2 if config["law"]["rest_band"] == "auto" else float(config["law"]["rest_band"])
+    return {"first_limiter_event": first_limiter_event(trace, limits, rate, soft_start_s, rest_band),
+            "fault_reason": controller.fault_reason.name,
             "safe_stop": bool(safe.any()),
             "safe_mode_from_s": first_safe,
             "fault_onset_s": onset_s(config),
@@ -248,11 +434,18 @@ def _judge_safe_stop(fault: dict, metrics: dict, failures: list) -> None:
 
 
 def _judge_ride_through(config: dict, fault: dict, metrics: dict, free: Optional[dict], failures: list) -> None:
+    """Tracking is judged outside the fault's own recovery windows (``recovery_windows``): the
+    largest error after the ramp against stability.max_error_m, the RMSE against the fault-free run."""
     if metrics["safe_stop"]:
         failures.append(f"safe stop ({metrics['fault_reason']} at {metrics['safe_mode_from_s']:.3f} s)")
-    if not metrics["stable"]:
-        failures.append(f"unstable (max error {metrics['ee_max_error_mm']:.0f} mm, growth {metrics['error_growth']:g})")
-    rmse = _norm(metrics["ee_rmse_mm"])
+    largest = metrics["recovered_max_error_mm"]
+    if not metrics["recovery_windows"]:
+        if not metrics["stable"]:
+            failures.append(f"unstable (max error {metrics['ee_max_error_mm']:.0f} mm, "
+                            f"growth {metrics['error_growth']:g})")
+    elif not (metrics["all_torques_finite"] and largest <= config["stability"]["max_error_m"] * 1e3):
+        failures.append(f"unstable (max error {largest:.0f} mm outside the fault's windows)")
+    rmse = metrics["recovered_rmse_mm"]
     if free is not None and fault["name"] != "none":
         bound = fault.get("tracking_factor", 1.0) * _norm(free["ee_rmse_mm"]) + fault.get("tracking_margin_mm", 0.0)
         if not rmse <= bound:
@@ -260,14 +453,19 @@ def _judge_ride_through(config: dict, fault: dict, metrics: dict, free: Optional
     counts = metrics["output_stage_counts"] or {}
     acted = max(counts.get("saturated", 0), counts.get("rate_limited", 0))
     budget = config["suite"]["limiter_budget"]
-    stage = config["output_stage"]
-    soft_start = math.ceil(float(np.max(metrics["torque_limits_nm"])) / stage["max_torque_rate_nm_per_s"]
-                           * metrics["control_rate_hz"]) if stage["soft_start"] else 0
+    soft_start = _soft_start_ticks(config, metrics)
     if counts.get("ticks") and acted - min(acted, soft_start) > budget * counts["ticks"]:
         failures.append(f"the limiter acted on {100 * acted / counts['ticks']:.1f} % of the ticks")
     budget_j = config["suite"]["energy_budget_j"]
     if not metrics["external_input"] and not metrics["energy_excess_j"] <= budget_j:
         failures.append(f"energy excess {metrics['energy_excess_j']:.2g} J above {budget_j:g} J")
+
+
+def _soft_start_ticks(config: dict, metrics: dict) -> int:
+    """The ticks the soft start's ramp may take (the limiter's acts in them do not count)."""
+    stage = config["output_stage"]
+    return math.ceil(float(np.max(metrics["torque_limits_nm"])) / stage["max_torque_rate_nm_per_s"]
+                     * metrics["control_rate_hz"]) if stage["soft_start"] else 0
 
 
 def _norm(rmse: dict) -> float:
@@ -281,65 +479,109 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     suite keeps (and reports) the runs that finished."""
     if workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}")
-    grid = cases(config, quick)
+    chosen = matched_controllers(config, controllers(config, quick))
+    grid = [(fault, controller) for fault in faults(config, quick) for controller in chosen]
     results: dict = {}
     interrupted = False
     try:
         with ProgressBar(desc=name, **RUNS) if progress else nullcontext() as bar:
             if workers == 1 or build is not None:
-                for fault, law, rule in grid:  # the fault-free runs come first
-                    free = None if fault["name"] == "none" else results[("none", law, rule)]
-                    _collect(results, run_case(name, config, fault, law, rule, str(out_dir), free, build), bar,
+                for fault, controller in grid:  # the fault-free runs come first
+                    free = None if fault["name"] == "none" else results[("none", controller["name"])]
+                    _collect(results, run_case(name, config, fault, controller, str(out_dir), free, build), bar,
                              len(grid))
             else:
                 with ProcessPoolExecutor(max_workers=min(workers, len(grid)), mp_context=get_context("spawn")) as pool:
                     for phase in (True, False):  # the fault-free runs, then every fault judged against them
-                        jobs = [pool.submit(run_case, name, config, fault, law, rule, str(out_dir),
-                                            None if phase else results[("none", law, rule)])
-                                for fault, law, rule in grid if (fault["name"] == "none") == phase]
+                        jobs = [pool.submit(run_case, name, config, fault, controller, str(out_dir),
+                                            None if phase else results[("none", controller["name"])])
+                                for fault, controller in grid if (fault["name"] == "none") == phase]
                         for future in as_completed(jobs):
                             _collect(results, future.result(), bar, len(grid))
     except KeyboardInterrupt:
         interrupted = True
     judged = {}
-    for (fault_name, law, rule), metrics in results.items():
+    for (fault_name, controller_name), metrics in results.items():
         if interrupted:
             metrics["interrupted"] = True
-        judged[f"{fault_name}/{law}/{rule}"] = metrics
+        judged[f"{fault_name}/{controller_name}"] = metrics
+    files = [out_dir / "report.md"]
+    if results:
+        files.append(figures.fault_matrix(out_dir / "fault_matrix.png", _matrix(grid, results)))
     text = report(name, config, grid, results, interrupted)
     write_text(out_dir / "report.md", text)
-    return RunResult(judged or {"interrupted": {"interrupted": True}}, text, [out_dir / "report.md"])
+    return RunResult(judged or {"interrupted": {"interrupted": True}}, text, files)
 
 
 def _collect(results: dict, outcome: tuple, bar, total: int) -> None:
     """Keeps a run's metrics and moves the progress bar (None: no bar) to its count of ``total``."""
-    fault_name, law, rule, metrics = outcome
-    results[(fault_name, law, rule)] = metrics
+    fault_name, controller_name, metrics = outcome
+    results[(fault_name, controller_name)] = metrics
     if bar is not None:
         bar(len(results), total)
 
 
+def _matrix(grid: list, results: dict) -> dict:
+    """{"faults": [...], "controllers": [...], "cells": {(fault, controller): (passed, short reason)}}."""
+    fault_names = list(dict.fromkeys(fault["name"] for fault, _ in grid))
+    controller_names = list(dict.fromkeys(controller.get("label", controller["name"]) for _, controller in grid))
+    cells = {}
+    for fault, controller in grid:
+        metrics = results.get((fault["name"], controller["name"]))
+        if metrics is not None:
+            cells[(fault["name"], controller.get("label", controller["name"]))] = (
+                bool(metrics.get("passed")), "pass" if metrics.get("passed") else short_reason(metrics["verdict"]))
+    return {"faults": fault_names, "controllers": controller_names, "cells": cells}
+
+
+def short_reason(verdict: str) -> str:
+    """The first failure of a verdict in a word or two (for the matrix)."""
+    first = verdict.split(";")[0].strip()
+    for prefix, word in (("safe stop (", "stop: "), ("unstable", "unstable"), ("RMSE", "RMSE"),
+                         ("the limiter", "limiter"), ("energy", "energy"), ("rate", "rate"), ("|tau|", "torque")):
+        if first.startswith(prefix):
+            return word + (first[len(prefix):].split(" ")[0] if word.startswith("stop") else "")
+    return first[:20]
+
+
 def report(name: str, config: dict, grid: list, results: dict, interrupted: bool) -> str:
-    """One table: fault x law x rule, the expectation, pass or fail with the measured reason."""
+    """The fault x controller matrix (pass, or the first failure), the pass counts per controller,
+    then a row per run with the expectation, the measured reason and what first made the output
+    stage act."""
+    matrix = _matrix(grid, results)
+    columns = matrix["controllers"]
     lines = [f"## {name}", "", *(paper000.arm_lines(config, next(iter(results.values()))) if results else []),
              "The figure-of-8 on the hardware plant with the output stage on; each fault is judged against the "
-             "expectation its configuration states. RMSE: the end-effector's on the true state, 3-D. Acted: the "
-             "ticks the saturation / rate limiter acted on.", "",
-             "| fault | law | rule | expected | RMSE [mm] | max rate [N m/s] | reason | acted (sat. / rate) "
-             "| verdict |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "expectation its configuration states. RMSE: the end-effector's on the true state, 3-D, outside the "
+             f"fault's own recovery windows (a push until {RECOVERY_S:g} s after it ends, a target step or a start "
+             f"away from the path for their release time plus {RECOVERY_S:g} s). Acted: the ticks the saturation / "
+             "rate limiter acted on; first event: what first made it act (docs/results/faults.md).", "",
+             "![fault x controller](fault_matrix.png)", "",
+             "| fault | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
+    for fault_name in matrix["faults"]:
+        cells = [matrix["cells"].get((fault_name, column)) for column in columns]
+        lines.append(f"| {fault_name} | " + " | ".join(
+            "" if cell is None else ("pass" if cell[0] else f"**{cell[1]}**") for cell in cells) + " |")
+    passes = {column: [cell[0] for (_, c), cell in matrix["cells"].items() if c == column] for column in columns}
+    lines.append("| **passed** | " + " | ".join(f"**{sum(passes[c])} of {len(passes[c])}**" for c in columns) + " |")
+    lines += ["", "| fault | controller | expected | RMSE [mm] | max rate [N m/s] | reason | acted (sat. / rate) "
+              "| first event | verdict |", "|---|---|---|---|---|---|---|---|---|"]
     passed = total = 0
-    for fault, law, rule in grid:
-        metrics = results.get((fault["name"], law, rule))
+    for fault, controller in grid:
+        metrics = results.get((fault["name"], controller["name"]))
         if metrics is None:
             continue
-        counts = metrics["output_stage_counts"] or {}
+        counts_ = metrics["output_stage_counts"] or {}
         total += 1
         passed += bool(metrics.get("passed"))
         verdict = "pass" if metrics.get("passed") else f"**fail**: {metrics.get('verdict')}"
-        lines.append(f"| {fault['name']} | {law} | {rule} | {metrics['expected']} | {_norm(metrics['ee_rmse_mm']):.2f} "
-                     f"| {metrics['max_command_rate_nm_per_s']:.0f} | {metrics['fault_reason']} "
-                     f"| {counts.get('saturated', 0)} / {counts.get('rate_limited', 0)} | {verdict} |")
+        event = metrics.get("first_limiter_event")
+        first = "none" if event is None else f"{event['kind']} at {event['time_s']:.3f} s" + (
+            f" ({event['task']} {event['axis']})" if event.get("task") else "")
+        lines.append(f"| {fault['name']} | {controller.get('label', controller['name'])} | {metrics['expected']} "
+                     f"| {metrics['recovered_rmse_mm']:.2f} | {metrics['max_command_rate_nm_per_s']:.0f} "
+                     f"| {metrics['fault_reason']} | {counts_.get('saturated', 0)} / {counts_.get('rate_limited', 0)} "
+                     f"| {first} | {verdict} |")
     lines += ["", f"**{passed} of {total} runs pass.**"]
     if interrupted:
         lines += ["", "**Interrupted** (Ctrl-C): the table covers only the runs that finished; no check of the "
@@ -347,7 +589,7 @@ def report(name: str, config: dict, grid: list, results: dict, interrupted: bool
     return "\n".join(lines) + "\n"
 
 
-register("faults", "the fault suite: every fault on the hardware plant, both rules and laws, judged against its "
-         "stated expectation", "faults")(
+register("faults", "the fault suite: every fault on the hardware plant, with the FIC's laws and linear baselines "
+         "side by side, judged against its stated expectation", "faults")(
     lambda config, out_dir, progress=False, workers=2, quick=False, **_options: run(
         "faults", config, out_dir, progress, workers, quick))

@@ -318,7 +318,8 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     pushes = []
     if config["pushes"]["enabled"]:
         p = config["pushes"]
-        pushes = random_pushes(p["body"], plan_.times[-1], seed=run["seed"], mean_interval=p["mean_interval_s"],
+        body = (elbow_frame(config) or config["end_effector"]["frame"]) if p["body"] == "auto" else p["body"]
+        pushes = random_pushes(body, plan_.times[-1], seed=run["seed"], mean_interval=p["mean_interval_s"],
                                magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
                                start=run["ramp_s"])
     tables = tables_as_run(plant, run["rate_hz"], config["law"], law_report)
@@ -341,22 +342,38 @@ def simulate_rule(config: dict, plan_: Plan, rule: str, progress: bool = False) 
 
 
 def true_errors(config: dict, plan_: Plan, result: RuleRun) -> dict:
-    """Each task's error e = x_d - x per axis on the simulator's true state (positions [m],
-    then orientation [rad] for the end-effector), N x axes. The true positions are added to the
-    trace as ``truth.<task>.position``."""
+    """Each frame task's error e = x_d - x per axis on the simulator's true state (positions [m],
+    then orientation [rad] for the end-effector), N x axes; a joint task's q_ref - q [rad]; and
+    the end-effector's even when no task drives it (a joint-space controller). The true positions
+    are added to the trace as ``truth.<task>.position``."""
     trace, world = result.trace, result.world
     ticks = len(trace)
-    errors = {}
-    for task_name, task in result.tasks.items():
-        positions, rotations = world.frame_poses(task.frame, trace["q"], task.offset)
-        trace.columns[f"truth.{task_name}.position"] = positions
-        error = plan_.references[task.frame].positions[:ticks] - positions
-        if task.rows == 6:
-            rotation_error = np.array([orientation_error(plan_.track.rotation, rotation, task.orientation)
+    ee = config["end_effector"]
+    frames = {"end_effector": (ee["frame"], None, 6, ee["orientation"])}
+    for name, task in result.tasks.items():
+        if hasattr(task, "frame"):
+            frames[name] = (task.frame, task.offset, task.rows, task.orientation)
+    errors = {name: plan_.track.q[:ticks] - trace["q"] for name, task in result.tasks.items()
+              if not hasattr(task, "frame")}
+    for name, (frame, offset, rows, orientation) in frames.items():
+        positions, rotations = world.frame_poses(frame, trace["q"], offset)
+        trace.columns[f"truth.{name}.position"] = positions
+        error = plan_.references[frame].positions[:ticks] - positions
+        if rows == 6:
+            rotation_error = np.array([orientation_error(plan_.track.rotation, rotation, orientation)
                                        for rotation in rotations])
             error = np.hstack([error, rotation_error])
-        errors[task_name] = error
+        errors[name] = error
     return errors
+
+
+def task_storage(task, error: np.ndarray, trace, name: str) -> np.ndarray:
+    """A task's storage [J per tick] at ``error`` (its true error): an FIC's storage function with
+    the controller's state, a linear impedance's 0.5 e^T K e."""
+    if isinstance(task.law, FractalImpedance):
+        return fic_storage(task.law.profiles, error, fic_state(trace, name))
+    stiffness = np.asarray(task.law.stiffness)
+    return 0.5 * np.einsum("ti,ij,tj->t", error, stiffness, error)
 
 
 def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
@@ -370,7 +387,9 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     ee_rmse = np.sqrt(np.mean(ee_error[window] ** 2, axis=0)) * 1e3
     elbow_rmse = np.sqrt(np.mean(errors["elbow"][window] ** 2, axis=0)) * 1e3 if "elbow" in errors else None
     ee_reference = plan_.references[config["end_effector"]["frame"]].positions[:ticks]
-    belief_rmse = rmse(ee_reference, trace["task.end_effector.position"], window) * 1e3
+    believed = "task.end_effector.position"  # the controller's own view, where a task drives the end-effector
+    belief_rmse = (rmse(ee_reference, trace[believed], window) * 1e3 if believed in trace
+                   else np.full(3, np.nan))
     torque = trace["torque_joint"]
     limits = world.torque_limits
     rate = plan_.rate
@@ -384,8 +403,8 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     finite = bool(np.all(np.isfinite(trace["q"])))
     stability = config["stability"]
     compensated = config["run"]["gravity_compensation"] or world.robot_gravity_compensation
-    storage = sum(fic_storage(task.law.profiles, errors[name], fic_state(trace, name))
-                  for name, task in result.tasks.items())
+    storage = sum((task_storage(task, errors[name], trace, name) for name, task in result.tasks.items()),
+                  np.zeros(ticks))
     balance = energy_balance(trace, gravity_compensated=compensated, storage=storage)
     belief = energy_balance(trace, gravity_compensated=compensated)
     rates = torque_rate_summary(trace["torque_command"], trace["time"], rate, config["run"]["ramp_s"],
@@ -393,10 +412,10 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     after_ramp = trace["time"] >= config["run"]["ramp_s"]
     phases = {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"], fic_state(trace, name), rate,
                                      after_ramp)
-              for name, task in result.tasks.items()}
+              for name, task in result.tasks.items() if isinstance(task.law, FractalImpedance)}
     return {
         "law": config["law"]["kind"],
-        "rule": result.tasks["end_effector"].law.rule,
+        "rule": getattr(result.tasks["end_effector"].law, "rule", None) if "end_effector" in result.tasks else None,
         "robot_gravity_compensation": world.robot_gravity_compensation,
         "obstacle": bool(config["obstacles"]),
         "control_rate_hz": round(rate, 4),
