@@ -121,6 +121,7 @@ nav:
           - "damped_projection.hpp": api/cpp/damped_projection.md
           - "haptic.hpp": api/cpp/haptic.md
           - "sampled_data.hpp": api/cpp/sampled_data.md
+          - "governor.hpp": api/cpp/governor.md
           - "output_stage.hpp": api/cpp/output_stage.md
           - "fault.hpp": api/cpp/fault.md
           - "errors.hpp": api/cpp/errors.md
