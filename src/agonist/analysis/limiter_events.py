@@ -4,8 +4,8 @@ kind of event behind it, read from the trace on that tick and the tick before:
 
 - ``saturation``: some joint's command sits at its torque limit;
 - ``dropped packet``: the measured state repeated the last one (or the controller predicted it);
-- ``contact impulse``: an obstacle's contact force appeared or grew;
-- ``push``: a push began or ended;
+- ``contact``: an obstacle touches the arm;
+- ``push``: a push acts (or ended on the tick before);
 - ``target step``: a task's commanded target jumped by more than its path allows;
 - ``exit at e = 0``, ``entry to convergence``, ``turn back``, ``rest switch``: an FIC axis's phase
   changed (an exit whose error crossed zero or came within 5 % of x_max is the exit at the
@@ -24,16 +24,15 @@ from typing import Optional
 import numpy as np
 
 #: The kinds, in the order they are tested.
-EVENT_KINDS = ("saturation", "dropped packet", "contact impulse", "push", "target step", "exit at e = 0",
+EVENT_KINDS = ("saturation", "dropped packet", "contact", "push", "target step", "exit at e = 0",
                "entry to convergence", "rest switch", "turn back", "demand")
 #: An exit whose |e| is under this share of |x_max| counts as the exit at the target.
 EXIT_SHARE = 0.05
-#: A commanded target that moves more than this many times its largest step of the run's first
-#: second has jumped.
+#: A commanded target that moves more than this many times its median step in a tick has jumped.
 STEP_FACTOR = 20.0
 
 
-def first_limiter_event(trace, torque_limits, rate: float, start_s: float, rest_band: float = 1e-2) -> Optional[dict]:
+def first_limiter_event(trace, torque_limits, start_s: float, rest_band: float = 1e-2) -> Optional[dict]:
     """The first tick at or after ``start_s`` [s] with ``output.limiter_active`` and what caused it
     (see the module): ``{"time_s", "kind", "task", "axis"}`` (task and axis name the FIC axis
     for a phase switch, else None), or None when the limiter never acted. ``rest_band`` [m/s or
@@ -56,18 +55,14 @@ def first_limiter_event(trace, torque_limits, rate: float, start_s: float, rest_
     repeated = np.array_equal(measured[k], measured[previous])
     if k > 0 and (repeated or (predicted is not None and predicted[previous:k + 1].any())):
         return {**event, "kind": "dropped packet"}
-    if "contact_force" in trace:
-        contact = np.asarray(trace["contact_force"])
-        if contact[k] > contact[previous] + 1e-9 and contact[previous] <= 1e-9:
-            return {**event, "kind": "contact impulse"}
-    if "push_force" in trace:
-        push = np.linalg.norm(np.asarray(trace["push_force"]), axis=1)
-        if abs(push[k] - push[previous]) > 1e-9:
-            return {**event, "kind": "push"}
+    if "contact_force" in trace and np.asarray(trace["contact_force"])[k] > 0.0:
+        return {**event, "kind": "contact"}
+    if "push_force" in trace and np.any(np.linalg.norm(np.asarray(trace["push_force"])[previous:k + 1], axis=1) > 0.0):
+        return {**event, "kind": "push"}
     for name in (column for column in trace.columns if column.endswith(".target_position")):
         target = np.asarray(trace[name])
         steps = np.linalg.norm(np.diff(target, axis=0), axis=1)
-        usual = steps[: max(1, int(rate))].max() if len(steps) else 0.0
+        usual = float(np.median(steps)) if len(steps) else 0.0
         if k > 0 and steps[k - 1] > STEP_FACTOR * max(usual, 1e-9):
             return {**event, "kind": "target step", "task": name.split(".")[1]}
     switch = _phase_switch(trace, k, rest_band)

@@ -388,7 +388,7 @@ def output_metrics(config: dict, result, controller, rate: float) -> dict:
     soft_start_s = (float(np.max(limits)) / config["output_stage"]["max_torque_rate_nm_per_s"]
                     if config["output_stage"]["soft_start"] else 0.0)
     rest_band = 1e-2 if config["law"]["rest_band"] == "auto" else float(config["law"]["rest_band"])
-    return {"first_limiter_event": first_limiter_event(trace, limits, rate, soft_start_s, rest_band),
+    return {"first_limiter_event": first_limiter_event(trace, limits, soft_start_s, rest_band),
             "fault_reason": controller.fault_reason.name,
             "safe_stop": bool(safe.any()),
             "safe_mode_from_s": first_safe,
