@@ -40,7 +40,7 @@ def test_quick_suite_writes_every_case_and_stops_safely_for_the_right_reason(tmp
     window = next(w for w in step["recovery_windows"] if w["what"] == "target step")
     assert window["from_s"] == 3.0 and window["to_s"] > 3.0 + faults.RECOVERY_S, "the governor's release, then 1 s"
     report = (tmp_path / "report.md").read_text()
-    assert f"of {len(grid)} runs pass" in report and "![fault x controller](fault_matrix.png)" in report
+    assert f"of {len(grid)} runs pass" in report and "| fault | new law |" in report
     assert (tmp_path / "fault_matrix.png").stat().st_size > 1000
 
 

@@ -555,8 +555,8 @@ def report(name: str, config: dict, grid: list, results: dict, interrupted: bool
              "expectation its configuration states. RMSE: the end-effector's on the true state, 3-D, outside the "
              f"fault's own recovery windows (a push until {RECOVERY_S:g} s after it ends, a target step or a start "
              f"away from the path for their release time plus {RECOVERY_S:g} s). Acted: the ticks the saturation / "
-             "rate limiter acted on; first event: what first made it act (docs/results/faults.md).", "",
-             "![fault x controller](fault_matrix.png)", "",
+             "rate limiter acted on; first event: what first made it act (docs/results/faults.md). The matrix "
+             "is also a figure (fault_matrix.png).", "",
              "| fault | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
     for fault_name in matrix["faults"]:
         cells = [matrix["cells"].get((fault_name, column)) for column in columns]
