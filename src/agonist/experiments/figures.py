@@ -355,15 +355,16 @@ def fault_matrix(path: Path, matrix: dict) -> Path:
         colours[row, column] = (0.75, 0.9, 0.75) if passed else (0.97, 0.72, 0.72)
         ax.text(column, row, reason, ha="center", va="center", fontsize=7)
     ax.imshow(colours, aspect="auto")
-    ax.set_xticks(range(len(controllers)), controllers, rotation=25, ha="right", fontsize=8)
+    passed = {c: sum(1 for (_, name), (ok, _) in matrix["cells"].items() if name == c and ok) for c in controllers}
+    totals = {c: sum(1 for (_, name) in matrix["cells"] if name == c) for c in controllers}
+    ax.set_xticks(range(len(controllers)), [f"{c} ({passed[c]}/{totals[c]})" for c in controllers], rotation=25,
+                  ha="right", fontsize=8)
     ax.set_yticks(range(len(faults)), faults, fontsize=8)
     ax.set_xticks(np.arange(-0.5, len(controllers)), minor=True)
     ax.set_yticks(np.arange(-0.5, len(faults)), minor=True)
     ax.grid(which="minor", color="white", lw=1.5)
     ax.tick_params(which="minor", length=0)
-    passed = {c: sum(1 for (_, name), (ok, _) in matrix["cells"].items() if name == c and ok) for c in controllers}
-    totals = {c: sum(1 for (_, name) in matrix["cells"] if name == c) for c in controllers}
-    ax.set_title("fault x controller: " + ", ".join(f"{c} {passed[c]}/{totals[c]}" for c in controllers), fontsize=8)
+    ax.set_title("fault x controller: pass, or the first failure (runs passed per controller)", fontsize=9)
     figure.tight_layout()
     _save(figure, path, dpi=110)
     plt.close(figure)
