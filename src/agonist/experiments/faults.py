@@ -534,6 +534,25 @@ def _matrix(grid: list, results: dict) -> dict:
     return {"faults": fault_names, "controllers": controller_names, "cells": cells}
 
 
+def describe(controller: dict) -> str:
+    """A controller of the suite in one line: its composition, its settings and, for a matched
+    baseline, the stiffness it was given and the RMSE it reached."""
+    text = f"**{controller.get('label', controller['name'])}** ({controller['composition']})"
+    if controller.get("set"):
+        text += ": " + ", ".join(f"{key} = {value}" for key, value in controller["set"].items())
+    fields = [f"{name} = {controller[name]}" for name in CONTROLLER_FIELDS[controller["composition"]]
+              if name in controller]
+    if fields:
+        text += ": " + ", ".join(fields)
+    matched = controller.get("matched")
+    if matched:
+        short = matched["rmse_mm"] > matched["target_rmse_mm"]
+        text += (f"; stiffness x {matched['scale']:g} of its table's, where its fault-free RMSE is "
+                 f"{matched['rmse_mm']:g} mm against {matched['to']}'s {matched['target_rmse_mm']:g} mm"
+                 + (" (the closest a run the interface holds comes)" if short else ""))
+    return text
+
+
 def short_reason(verdict: str) -> str:
     """The first failure of a verdict in a word or two (for the matrix)."""
     first = verdict.split(";")[0].strip()
@@ -564,6 +583,8 @@ def report(name: str, config: dict, grid: list, results: dict, interrupted: bool
             "" if cell is None else ("pass" if cell[0] else f"**{cell[1]}**") for cell in cells) + " |")
     passes = {column: [cell[0] for (_, c), cell in matrix["cells"].items() if c == column] for column in columns}
     lines.append("| **passed** | " + " | ".join(f"**{sum(passes[c])} of {len(passes[c])}**" for c in columns) + " |")
+    lines += ["", "Controllers:", ""] + [f"- {describe(controller)}" for controller in
+                                         dict((c["name"], c) for _, c in grid).values()]
     lines += ["", "| fault | controller | expected | RMSE [mm] | max rate [N m/s] | reason | acted (sat. / rate) "
               "| first event | verdict |", "|---|---|---|---|---|---|---|---|---|"]
     passed = total = 0
