@@ -540,7 +540,12 @@ def describe(controller: dict) -> str:
     text = f"**{controller.get('label', controller['name'])}** ({controller['composition']})"
     if controller.get("set"):
         text += ": " + ", ".join(f"{key} = {value}" for key, value in controller["set"].items())
-    fields = [f"{name} = {controller[name]}" for name in CONTROLLER_FIELDS[controller["composition"]]
+    def shown(value) -> str:
+        if isinstance(value, list):
+            return "[" + ", ".join(shown(item) for item in value) + "]"
+        return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+    fields = [f"{name} = {shown(controller[name])}" for name in CONTROLLER_FIELDS[controller["composition"]]
               if name in controller]
     if fields:
         text += ": " + ", ".join(fields)
