@@ -96,6 +96,7 @@ nav:
           - planar: results/planar.md
       - "Beyond the papers":
           - faults: results/faults.md
+          - faults on the Panda: results/faults-panda.md
           - singularity: results/singularity.md
           - model-error: results/model-error.md
       - "Any arm, designed gains":
