@@ -11,10 +11,8 @@ import pytest
 import agonist as ag
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.design import force_rate_demand, joint_rate_demand, size_for_rate
+from lwr_tree import POSTURES, table1_tree
 
-LWR = ag.models.path("kuka_lwr4")
-POSTURES = np.array([[0.0, 0.7, 0.0, -1.4, 0.0, 0.9, 0.0], [0.3, 0.8, 0.1, -1.2, 0.2, 0.5, -0.3],
-                     [-0.2, 0.5, -0.1, -1.6, 0.1, 1.0, 0.4]])
 #: (K_0, x_0, x_b, F_max): Table 1's end-effector, widened, sized; its rotation; the rotary bench's (falling band).
 PROFILES = [(5000, 0.005, 0.006, 150), (5000, 0.005, 0.0675, 150), (5000, 0.005, 0.2, 60), (100, 0.057, 0.63, 100),
             (1000, 0.1, 0.11, 15)]
@@ -81,13 +79,9 @@ def test_joint_demand_is_the_worst_direction_of_each_group_summed_over_groups():
             assert found[p, j] == pytest.approx(total, rel=1e-12)
 
 
-def table1_tree(rule="continuous"):
-    robot = ag.Robot.from_mjcf(LWR)
-    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(
-        ag.Sigmoid(5000, 0.005, 0.006, 150), ag.Sigmoid(100, 0.057, 0.63, 100), rule=rule), name="ee")
-    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(ag.Sigmoid(300, 0.01, 0.2, 5), rule=rule),
-                         name="elbow")
-    return robot, ee, elbow, ag.Superposition([ee, elbow])
+def soft_elbow_tree():
+    """Table 1's end-effector under the continuous rule with a soft elbow that fits the budget."""
+    return table1_tree("continuous", elbow=(300, 0.01, 0.2, 5))
 
 
 def recomputed_joint_demand(robot, tasks):
@@ -108,7 +102,7 @@ def recomputed_joint_demand(robot, tasks):
 
 
 def test_the_law_brings_the_joints_demand_within_its_share_and_keeps_the_axes_that_fit():
-    robot, ee, elbow, tree = table1_tree()
+    robot, ee, elbow, tree = soft_elbow_tree()
     elbow_before = list(elbow.law.profiles)
     before = recomputed_joint_demand(robot, (ee, elbow)).max()
     law = SampledDataLaw(period=1e-3, assumed_delay_ticks=1, max_torque_rate=1000.0, rate_share=0.8)
@@ -129,7 +123,7 @@ def test_the_law_brings_the_joints_demand_within_its_share_and_keeps_the_axes_th
 
 
 def test_without_an_interface_limit_the_law_has_no_rate_bound():
-    _, ee, _, tree = table1_tree()
+    _, ee, _, tree = soft_elbow_tree()
     report = apply_sampled_data_law(tree, SampledDataLaw(period=1e-3, assumed_delay_ticks=1), POSTURES)
     assert report.rate_bound is None and all(row.rate_reason == "no rate bound" for row in report.axes)
     assert ee.law.profiles[0].max_force == 150 and ee.law.options(0).restart_rate == 0.0

@@ -13,19 +13,7 @@ from agonist.control.sampled_data import (
     SampledDataLaw,
     apply_sampled_data_law,
 )
-
-LWR = ag.models.path("kuka_lwr4")
-POSTURES = np.array([[0.0, 0.7, 0.0, -1.4, 0.0, 0.9, 0.0], [0.3, 0.8, 0.1, -1.2, 0.2, 0.5, -0.3],
-                     [-0.2, 0.5, -0.1, -1.6, 0.1, 1.0, 0.4]])
-
-
-def table1_tree(rule="antagonist"):
-    robot = ag.Robot.from_mjcf(LWR)
-    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(
-        ag.Sigmoid(5000, 0.005, 0.006, 150), ag.Sigmoid(100, 0.057, 0.63, 100), rule=rule), name="ee")
-    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(ag.Sigmoid(5000, 0.01, 0.011, 50), rule=rule),
-                         name="elbow")
-    return robot, ee, elbow, ag.Superposition([ee, elbow])
+from lwr_tree import LWR, POSTURES, table1_tree
 
 
 def effective_masses(robot, task):
