@@ -18,8 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
-from agonist._core import FractalImpedance, LinearImpedance
-from agonist.analysis import energy_balance, fic_state, fic_storage, torque_rate_summary
+from agonist.analysis import energy_balance, torque_rate_summary
 from agonist.control import (
     CartesianImpedance,
     Controller,
@@ -203,13 +202,8 @@ def conditioning(robot: Robot, frame: str, q: np.ndarray, stride: int) -> np.nda
 def storage(composed: Composed, errors: dict, trace) -> np.ndarray:
     """The laws' storage [J per tick] from the true errors: each FIC's storage function, or a
     linear impedance's 0.5 e^T K e (and the Franka posture's 0.5 (q_d - q)^T K_ns (q_d - q))."""
-    total = np.zeros(len(trace))
-    for name, task in composed.tasks.items():
-        law = task.law
-        if isinstance(law, FractalImpedance):
-            total += fic_storage(law.profiles, errors[name], fic_state(trace, name))
-        elif isinstance(law, LinearImpedance):
-            total += 0.5 * np.einsum("ti,ij,tj->t", errors[name], law.stiffness, errors[name])
+    total = sum((paper000.task_storage(task, errors[name], trace, name) for name, task in composed.tasks.items()),
+                np.zeros(len(trace)))
     if composed.posture is not None:
         offset = composed.posture.target - trace["q"]
         total += 0.5 * np.einsum("ti,ij,tj->t", offset, composed.posture.law.stiffness, offset)
