@@ -51,7 +51,7 @@ def main():
     plan = paper000.plan(config, robot)
     period = int(round(plan.period * plan.rate))
     last = slice(len(plan.times) - period, len(plan.times))
-    ee, elbow, controller, _ = paper000.build_controller(config, robot, "antagonist", plan, plant)
+    ee, elbow, controller, _, _ = paper000.build_controller(config, robot, "antagonist", plan, plant)
     ee_reference = plan.references[config["end_effector"]["frame"]]
     elbow_reference = plan.references[config["elbow"]["frame"]]
     targets = [TargetSchedule(ee, ee_reference.positions[last], plan.track.rotation, ee_reference.velocities[last, :3],

@@ -4,6 +4,7 @@ fails where the packaged laws pass."""
 
 import json
 
+import numpy as np
 import pytest
 
 import agonist as ag
@@ -121,9 +122,8 @@ class AntiDampedSpring(ag.Task):
 
 
 def broken(config, setup):
-    """The suite's tree with the broken law added at the end-effector."""
-    ee, elbow = setup.tasks["end_effector"], setup.tasks["elbow"]
-    return ag.Superposition([ee, elbow, AntiDampedSpring(ee)])
+    """The suite's tree (its every task) with the broken law added at the end-effector."""
+    return ag.Superposition([*setup.tasks.values(), AntiDampedSpring(setup.tasks["end_effector"])])
 
 
 def test_a_broken_law_fails_the_suite(tmp_path):
@@ -135,3 +135,31 @@ def test_a_broken_law_fails_the_suite(tmp_path):
     for metrics in (free, step):
         assert not metrics["passed"], metrics["verdict"]
         assert metrics["all_torques_finite"] and metrics["command_within_limits"], "the output stage holds"
+
+
+def test_the_forearm_box_on_the_lwr_is_figure8_obstacles_and_reaches_as_deep_on_the_panda():
+    from agonist.experiments import paper000
+
+    config, plan = paper000.plan_arm(registry.resolve("faults", {}))
+    box = faults.forearm_box(config, plan)
+    given = registry.resolve("figure8-obstacle", {})["obstacles"][0]
+    assert np.allclose(box["position"], given["position"], atol=0.005) and box["size"] == given["size"]
+    lowest = int(np.argmin(plan.references[config["end_effector"]["frame"]].positions[:, 2]))
+    assert faults._penetration(plan.arm.path, plan.track.q[lowest], box) == pytest.approx(faults.FOREARM_PENETRATION,
+                                                                                        abs=1e-3)
+
+
+def test_a_target_step_is_replanned_for_the_whole_arm_and_shrunk_into_reach():
+    from agonist.experiments import paper000
+
+    config, plan = paper000.plan_arm(registry.resolve("faults", {"fault.target_step_m": 0.3}))
+    stepped, speed, step = faults.stepped_plan(config, plan)
+    assert 0.05 < step < 0.3 and step == pytest.approx(0.3 * faults.STEP_SHRINK ** round(np.log(step / 0.3) /
+                                                                                         np.log(faults.STEP_SHRINK)))
+    frame = config["end_effector"]["frame"]
+    at = plan.times >= config["fault"]["target_step_s"]
+    offset = stepped.references[frame].positions - plan.references[frame].positions
+    assert np.allclose(offset[~at], 0.0) and np.allclose(offset[at], [0.0, step, 0.0]), "the command steps at once"
+    elbow = stepped.references["link4"].positions - plan.references["link4"].positions
+    assert np.abs(elbow[at][-1]).max() > 0.01, "the elbow's reference is planned again for the stepped path"
+    assert speed == pytest.approx(np.max(np.linalg.norm(plan.references[frame].velocities[:, :3], axis=1)))

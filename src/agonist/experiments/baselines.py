@@ -59,8 +59,7 @@ def baseline_setup(config: dict, plan_: paper000.Plan, setup: paper000.RuleSetup
     """``setup`` (an FIC run's world, sensors and pushes) with the baseline of ``table`` (a
     ``[[controllers]]`` entry) as its tree, its tasks and its targets along the plan."""
     robot = setup.tasks["end_effector"].robot  # the controller's (believed) model
-    ticks = len(plan_.times)
-    joint_velocity = np.gradient(plan_.track.q, plan_.times, axis=0) if ticks > 1 else np.zeros_like(plan_.track.q)
+    joint_velocity = plan_.track.dq
     if table["composition"] == "franka":
         root = franka(robot, plan_, config["end_effector"]["frame"], table["translation_stiffness"],
                       table["rotation_stiffness"], table["damping_ratio"], table["nullspace_stiffness"],

@@ -24,24 +24,26 @@ import math
 import re
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import nullcontext
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Callable, Optional
 
+import mujoco
 import numpy as np
 
 from agonist._core import ConfigError, LinearImpedance, Sigmoid
 from agonist.analysis import first_limiter_event
 from agonist.control import Controller, OutputStage
 from agonist.control.sampled_data import apply_sampled_data_law
+from agonist.errors import UnreachableTargetError
 from agonist.experiments import baselines, figures, paper000
 from agonist.experiments.experiment import RunResult, merge_overrides, register
 from agonist.outputs import write_text
 from agonist.progress import RUNS, ProgressBar
 from agonist.robot import Robot
 from agonist.runs import write_run
-from agonist.sim import Trace
+from agonist.sim import Obstacle, Trace, World
 
 #: How far from the stretched posture (every joint at zero: a KUKA straight up, singular) the
 #: stretched start is, on every joint [rad].
@@ -163,11 +165,6 @@ def apply_faults(config: dict, setup: paper000.RuleSetup, plan_: paper000.Plan) 
     fault = config["fault"]
     rate = plan_.rate
     setup.controller = Controller(setup.controller, output_stage=output_stage(config, rate))
-    if fault["target_step_m"]:
-        ee = setup.targets[0]
-        stepped = ee.position.copy()
-        stepped[int(round(fault["target_step_s"] * rate)):, 1] += fault["target_step_m"]
-        setup.targets[0] = replace(ee, position=stepped)
     if fault["retune_factor"] != 1.0:
         laws = [task.law for task in setup.tasks.values()]
         tree, report = setup.controller.root, setup.law_report
@@ -213,17 +210,19 @@ def release_speeds(law_report) -> Optional[np.ndarray]:
     return np.array(speeds) if speeds and np.all(np.isfinite(speeds)) else None
 
 
-def recovery_windows(config: dict, pushes: list, law_report, start_offset) -> list:
+def recovery_windows(config: dict, pushes: list, law_report, start_offset, replan_speed=None) -> list:
     """The intervals [(start, end, what)] [s] a fault's own disturbance may keep the arm off its
     path: each push from its start to RECOVERY_S after its end; a target step from the step for the
-    step over the governor's release speed (the y axis's; 0 without a governor) plus RECOVERY_S; a
-    start away from the path from 0 for its offset (``start_offset``, per axis [m]) over the
-    release speeds plus RECOVERY_S."""
+    step's release time plus RECOVERY_S (the slower of the governor's release, the y axis's, and
+    the re-planned references' ``replan_speed`` [m/s]; each 0 when absent); a start away from the
+    path from 0 for its offset (``start_offset``, per axis [m]) over the release speeds plus
+    RECOVERY_S."""
     fault = config["fault"]
     speeds = release_speeds(law_report)
     windows = [(push.start, push.start + push.duration + RECOVERY_S, "push") for push in pushes]
     if fault["target_step_m"]:
-        release = 0.0 if speeds is None else abs(fault["target_step_m"]) / speeds[1]
+        step = abs(fault["target_step_m"])
+        release = max(0.0 if speeds is None else step / speeds[1], 0.0 if not replan_speed else step / replan_speed)
         windows.append((fault["target_step_s"], fault["target_step_s"] + release + RECOVERY_S, "target step"))
     if fault["start"] != "planned":
         release = 0.0 if speeds is None else float(np.max(np.abs(start_offset) / speeds))
@@ -297,19 +296,101 @@ def matched_controllers(config: dict, chosen: list) -> list:
     return resolved
 
 
+@dataclass(frozen=True)
+class ReleasedStep:
+    """A path whose positions move by ``offset`` [m] from ``at`` [s] on, released at ``speed``
+    [m/s]: what the posture optimizer plans the whole arm for when the end-effector's target
+    steps (every task's reference comes from the optimizer's q_ref of the end-effector target)."""
+
+    path: object
+    at: float
+    offset: np.ndarray
+    speed: float
+
+    @property
+    def rotation(self):
+        return self.path.rotation
+
+    @property
+    def period(self) -> float:
+        return self.path.period
+
+    def sample(self, times) -> tuple:
+        positions, velocities = self.path.sample(times)
+        distance = float(np.linalg.norm(self.offset))
+        share = np.clip((np.asarray(times, float) - self.at) * self.speed / distance, 0.0, 1.0)
+        moving = (share > 0.0) & (share < 1.0)
+        return (positions + share[:, None] * self.offset,
+                velocities + moving[:, None] * (self.speed / distance) * self.offset)
+
+
+#: A target step the arm cannot reach is shrunk by this factor until the stepped path is reachable ...
+STEP_SHRINK = 0.8
+#: ... at most this many times.
+STEP_TRIES = 10
+
+
+def stepped_plan(config: dict, plan_: paper000.Plan) -> tuple:
+    """The plan of a target step (``fault.target_step_m`` along +y at ``fault.target_step_s``): the
+    end-effector's commanded target steps at once (the controller's governor, if any, releases it),
+    and the arm's other references are planned again for the stepped path released at the path's
+    own peak speed, as a posture optimizer in the loop would (the elbow does not hold the posture
+    of the old target). Tracking is measured against the commanded step. A step that takes the path
+    out of the arm's reach (the posture optimizer cannot reach a sample) is shrunk by STEP_SHRINK
+    until it fits: on the LWR 4+ a 0.3 m step puts the figure-of-8's upper end 0.82 m from the
+    shoulder, beyond the arm's 0.79 m. Returns (the plan, the release speed of the re-planned
+    references [m/s], the step [m] the arm can follow)."""
+    fault, frame = config["fault"], config["end_effector"]["frame"]
+    robot = Robot.load(plan_.arm.path)
+    reference = plan_.references[frame]
+    speed = float(np.max(np.linalg.norm(reference.velocities[:, :3], axis=1)))
+    path, _ = paper000.placed_path(config, robot)
+    step = float(fault["target_step_m"])
+    for _ in range(STEP_TRIES):
+        offset = np.array([0.0, step, 0.0])
+        try:
+            replanned = paper000.plan(config, robot, ReleasedStep(path, fault["target_step_s"], offset, speed))
+            break
+        except UnreachableTargetError:
+            step *= STEP_SHRINK
+    else:
+        raise ConfigError(f"fault.target_step_m = {fault['target_step_m']:g}: no step down to {step:.3g} m keeps the "
+                          f"path within the arm's reach")
+    replanned.placement, replanned.design = plan_.placement, plan_.design
+    stepped = reference.positions + (plan_.times >= fault["target_step_s"])[:, None] * offset
+    replanned.references[frame] = reference._replace(positions=stepped)
+    return replanned, speed, step
+
+
 #: The unsensed obstacle on any arm: a box under the forearm where the end-effector's path is lowest,
 #: at this share of the way from the elbow to the flange ...
 FOREARM_SHARE = 0.375
-#: ... its top this far below the line from the elbow to the flange [m] ...
-FOREARM_CLEARANCE = 0.084
-#: ... and its half-sizes [m]: along x (the path's depth), across (y), and in height. On the LWR 4+
-#: this is figure8-obstacle's box within 1 cm (centre (0.39, 0, 0.31), half-sizes (0.06, 0.2, 0.1)).
+#: ... with these half-sizes [m]: along x (the path's depth), across (y), and in height ...
 FOREARM_BOX = (0.06, 0.2, 0.1)
+#: ... and reaching this deep into the arm there [m] (its smallest signed distance to the arm's
+#: geometry is minus this): on the LWR 4+, figure8-obstacle's box (centre (0.39, 0, 0.31)) reaches
+#: 19 mm into link 5, and the rule puts it within 4 mm of that box.
+FOREARM_PENETRATION = 0.019
+#: Bisections of the box's height.
+FOREARM_BISECTIONS = 30
+
+
+def _penetration(arm, q: np.ndarray, box: dict) -> float:
+    """How deep ``box`` (an [[obstacles]] table) reaches into the arm's geometry at ``q`` [m] (the
+    negative of their smallest signed distance; negative when they do not touch)."""
+    world = World(arm, obstacles=[Obstacle(**box)])
+    world.reset(q)
+    model, data = world.model, world.data
+    obstacle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, box["name"])
+    distances = [mujoco.mj_geomDistance(model, data, obstacle, geom, 1.0, np.zeros(6)) for geom in range(model.ngeom)
+                 if geom != obstacle and model.geom_bodyid[geom] != 0]
+    return -float(min(distances))
 
 
 def forearm_box(config: dict, plan_: paper000.Plan) -> dict:
     """An ``[[obstacles]]`` table for the planned arm (see FOREARM_SHARE): the box the forearm
-    slides over where the end-effector's path is lowest, as figure8-obstacle's on the LWR 4+."""
+    slides over where the end-effector's path is lowest, under the line from the elbow to the
+    flange there and as deep into the arm as figure8-obstacle's box reaches into the LWR 4+'s."""
     elbow = paper000.elbow_frame(config)
     if elbow is None:
         raise ConfigError("fault.obstacle = \"forearm\" needs an elbow task (the forearm runs from the elbow)")
@@ -317,8 +398,17 @@ def forearm_box(config: dict, plan_: paper000.Plan) -> dict:
     lowest = int(np.argmin(flange[:, 2]))
     start = plan_.references[elbow].positions[lowest]
     point = start + FOREARM_SHARE * (flange[lowest] - start)
-    centre = point - np.array([0.0, 0.0, FOREARM_CLEARANCE + FOREARM_BOX[2]])
-    return {"shape": "box", "size": list(FOREARM_BOX), "position": np.round(centre, 4).tolist(), "name": "box"}
+
+    def box(top: float) -> dict:
+        centre = [point[0], point[1], top - FOREARM_BOX[2]]
+        return {"shape": "box", "size": list(FOREARM_BOX), "position": np.round(centre, 4).tolist(), "name": "box"}
+
+    low, high = point[2] - 0.5, point[2]  # the top: clear of the arm, then through the forearm's axis
+    for _ in range(FOREARM_BISECTIONS):
+        middle = 0.5 * (low + high)
+        deeper = _penetration(plan_.arm.path, plan_.track.q[lowest], box(middle)) > FOREARM_PENETRATION
+        low, high = (low, middle) if deeper else (middle, high)
+    return box(low)
 
 
 def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[Callable] = None) -> tuple:
@@ -326,6 +416,9 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
     configuration as run, the trace, the metrics) (the judge's facts included, not its verdict)."""
     variant = case_config(config, fault, controller)
     variant, plan_ = paper000.plan_arm(variant)
+    replan_speed = None
+    if variant["fault"]["target_step_m"]:
+        plan_, replan_speed, variant["fault"]["target_step_m"] = stepped_plan(variant, plan_)
     if variant["fault"]["obstacle"] == "forearm":
         variant["obstacles"] = [forearm_box(variant, plan_)]
     rule = variant["run"]["rules"][0]
@@ -341,9 +434,15 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
     start_offset = (plan_.references[variant["end_effector"]["frame"]].positions[0]
                     - result.trace["truth.end_effector.position"][0])
     metrics.update(recovered_metrics(variant, plan_, result.trace,
-                                     recovery_windows(variant, setup.pushes, setup.law_report, start_offset)))
+                                     recovery_windows(variant, setup.pushes, setup.law_report, start_offset,
+                                                      replan_speed)))
+    expected = _expected(fault)
+    if replan_speed is not None:
+        step = variant["fault"]["target_step_m"]
+        expected += f"; the step, {step:.3g} m, the largest within the arm's reach"
+        metrics["target_step_m"] = step
     metrics.update(fault=fault["name"], controller=controller["name"], composition=controller["composition"],
-                   rule=rule if controller["composition"] == "fic" else None, expected=_expected(fault))
+                   rule=rule if controller["composition"] == "fic" else None, expected=expected)
     return variant, result.trace, metrics
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from agonist import models
 from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
 from agonist.analysis import energy_balance, fic_state, fic_storage, phase_statistics, rmse, torque_rate_summary
-from agonist.control import FrameTask, Superposition
+from agonist.control import FrameTask, JointTask, Superposition
 from agonist.control.gain_design import design_gains, profile_parameters
 from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.description import ArmDescription, describe_arm
@@ -136,6 +136,12 @@ def _trajectory(config: dict, robot: Robot, nominal: np.ndarray):
     return path, placed.as_dict()
 
 
+def placed_path(config: dict, robot: Robot):
+    """The configured path as :func:`plan` puts it on the arm (its nominal posture given), and
+    where it was put: (trajectory, placement)."""
+    return _trajectory(config, robot, _nominal(config, robot))
+
+
 def elbow_frame(config: dict):
     """The elbow task's frame, or None when there is none."""
     frame = config["elbow"]["frame"]
@@ -241,10 +247,27 @@ def _designed_tables(config: dict, design) -> dict:
 LAW_POSTURE_STRIDE = 50
 
 
+#: The posture keeper's profile (``[posture] enabled``): per joint, almost no force within 0.8 rad of
+#: the planned posture, then up to 10 N m by 1.5 rad. A push that would flip the arm onto another
+#: branch of its inverse kinematics (joints 3 and 5 turned by about pi, the end-effector and the
+#: elbow on their targets) meets it; the compliance of the two tasks within that range does not.
+POSTURE_KEEPER = {"stiffness": 0.5, "linear_limit": 0.8, "saturation": 1.5, "max_force": 10.0, "shape": 20.0}
+
+
+def posture_keeper(config: dict, robot: Robot, rule: str) -> Optional[JointTask]:
+    """The joint FIC that keeps the arm on its planned posture branch (see POSTURE_KEEPER), when
+    the configuration's ``[posture]`` table enables it (paper 000 has none)."""
+    if not config.get("posture", {}).get("enabled", False):
+        return None
+    law = FractalImpedance([Sigmoid(**POSTURE_KEEPER)] * robot.nv, rule=rule,
+                           **papers_options(config["law"], ["rotation"] * robot.nv))
+    return JointTask(robot, law, name="posture")
+
+
 def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
-    """The end-effector and elbow FICs superimposed, with the papers' law or sized by the
-    sampled-data law over the planned postures; returns (ee, elbow or None, controller, law
-    report)."""
+    """The end-effector and elbow FICs superimposed (and the posture keeper where enabled), with
+    the papers' law or sized by the sampled-data law over the planned postures; returns (ee, elbow
+    or None, controller, law report, posture keeper or None)."""
     law_table = config["law"]
     ee_config, elbow_config = config["end_effector"], config["elbow"]
     ee = FrameTask(robot, ee_config["frame"], FractalImpedance.pose(
@@ -257,11 +280,12 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
         elbow = FrameTask(robot, elbow_config["frame"], FractalImpedance.position(
             _sigmoid(elbow_config["translation"], "elbow.translation"), rule=rule,
             **papers_options(law_table, ["translation"] * 3)), name="elbow")
-    controller = Superposition([task for task in (ee, elbow) if task is not None],
+    posture = posture_keeper(config, robot, rule)
+    controller = Superposition([task for task in (ee, elbow, posture) if task is not None],
                                gravity_compensation=config["run"]["gravity_compensation"])
     law = sampled_data_law(law_table, plant, 1.0 / plan_.rate)
     report = None if law is None else apply_sampled_data_law(controller, law, plan_.track.q[::LAW_POSTURE_STRIDE])
-    return ee, elbow, controller, report
+    return ee, elbow, controller, report, posture
 
 
 def size_law(config: dict, plan_: Plan):
@@ -305,7 +329,7 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     plant = plant_from(config["plant"])
     path = plan_.arm.path
     believed = Robot.load(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
-    ee, elbow, controller, law_report = build_controller(config, believed, rule, plan_, plant)
+    ee, elbow, controller, law_report, posture = build_controller(config, believed, rule, plan_, plant)
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     ee_reference = plan_.references[config["end_effector"]["frame"]]
     targets = [TargetSchedule(ee, ee_reference.positions, plan_.track.rotation, ee_reference.velocities[:, :3],
@@ -315,6 +339,9 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
         elbow_reference = plan_.references[config["elbow"]["frame"]]
         targets.append(TargetSchedule(elbow, elbow_reference.positions, velocity=elbow_reference.velocities[:, :3]))
         tasks["elbow"] = elbow
+    if posture is not None:
+        targets.append(TargetSchedule(posture, plan_.track.q, velocity=plan_.track.dq))
+        tasks["posture"] = posture
     pushes = []
     if config["pushes"]["enabled"]:
         p = config["pushes"]

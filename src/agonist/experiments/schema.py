@@ -251,6 +251,7 @@ FIELDS: dict = {
     "law.max_torque_rate_nm_per_s": positive(1e6, "N m/s", words=("none",)),
     "law.rate_share": number(0.0, 1.0, low_open=True),
     "law.governor": flag(),
+    "posture.enabled": flag(),
     "pushes.enabled": flag(),
     "pushes.body": text(),
     "pushes.mean_interval_s": positive(LONGEST_S, "s"),

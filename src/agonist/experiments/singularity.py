@@ -137,7 +137,7 @@ def compose(config: dict, name: str, rule: str, robot: Robot, plan_: paper000.Pl
     if name.startswith("franka"):
         root = franka(config, name, robot, plan_)
         return Composed(Controller(root, output_stage=stage), {"end_effector": root.task}, root.posture)
-    ee, elbow, _, _ = paper000.build_controller(config, robot, rule, plan_, plant)
+    ee, elbow, _, _, _ = paper000.build_controller(config, robot, rule, plan_, plant)
     gravity = config["run"]["gravity_compensation"]
     roots = {"superposition": lambda: Superposition([ee, elbow], gravity),
              "end_effector": lambda: Superposition([ee], gravity),
