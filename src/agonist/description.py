@@ -45,6 +45,9 @@ MESH_FORMATS = (".stl", ".obj", ".msh")
 MOVABLE = ("revolute", "continuous", "prismatic")
 NO_ARMATURE = ("the model has no armature (URDFs carry none): M(q) is the links' inertia alone, so a real arm's "
                "motors make it heavier than the design assumes")
+#: A continuous (unbounded) joint of the arm becomes a revolute one within +-this [rad]: both models
+#: then give q and dq the same size (Pinocchio would give a continuous joint cos and sin in q).
+CONTINUOUS_RANGE = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -363,7 +366,17 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
         raise ConfigError(f"describe_arm: torque_limits name joints that are not the arm's: {unknown}; arm joints: "
                           f"{', '.join(j.name for j in ordered)}")
     limits = np.array([_torque_limit(joint, given, source) for joint in ordered])
-    notes = _meshes(root, source.parent, _package_roots(package_paths)) + [NO_ARMATURE]
+    unbounded = [joint for joint in ordered if joint.kind == "continuous"]
+    for joint in unbounded:
+        joint.element.set("type", "revolute")
+        limit = joint.element.find("limit")
+        limit.set("lower", f"{-CONTINUOUS_RANGE:.17g}")
+        limit.set("upper", f"{CONTINUOUS_RANGE:.17g}")
+    notes = _meshes(root, source.parent, _package_roots(package_paths))
+    if unbounded:
+        notes.append(f"continuous joints made revolute within +-{CONTINUOUS_RANGE:.4g} rad (q and dq of one size in "
+                     f"both models): {', '.join(joint.name for joint in unbounded)}")
+    notes.append(NO_ARMATURE)
     _compiler(root)
     text = ElementTree.tostring(root, encoding="unicode")
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -1,6 +1,7 @@
 """Imports every experiment module, so that each registers itself."""
 
 from agonist.experiments import (  # noqa: F401
+    any_arm,
     faults,
     hardware,
     model_error,

@@ -133,7 +133,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     return RunResult(ordered or {"interrupted": {"interrupted": True}}, text, files)
 
 
-def _goal_cells(metrics: dict) -> str:
+def goal_cells(metrics: dict) -> str:
     """Which of the real arm's goals a run meets (with the robot's compensation: tracking at the
     paper's RMSE, max rate <= 1000, p99 <= 300, energy bounded, stable; without: RMSE and max)."""
     paper = paper000.PAPER_RMSE_MM["free"]
@@ -175,7 +175,7 @@ def report(name: str, config: dict, results: dict, law_tables: dict) -> str:
                      f"| {metrics['p99_torque_rate_nm_per_s']:.0f} "
                      f"| {metrics['refused_ticks_after_ramp']} | {paper000.verdict(metrics, 'torque_within_limits')} "
                      f"| {paper000.verdict(metrics, 'energy_bounded')} ({metrics['energy_excess_j']:.2g} J) "
-                     f"| {paper000.verdict(metrics, 'stable')} | {_goal_cells(metrics)} |")
+                     f"| {paper000.verdict(metrics, 'stable')} | {goal_cells(metrics)} |")
     lines += ["", "Goals: with the arm's compensation, RMSE at or below the paper's, max rate <= 1000 and p99 <= 300 "
               "N m/s, energy bounded, stable (the obstacle: max rate and stable); without it, RMSE and max rate.", "",
               "Phase switches after the ramp, per axis (end-effector x y z rx ry rz; elbow x y z): switches per "

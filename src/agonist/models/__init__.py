@@ -30,6 +30,8 @@ ARMS = {
     "ur5": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"),
     "ur10": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur10_robot.urdf"),
     "xarm7": ("example-robot-data", "example-robot-data/robots/xarm_description/urdf/xarm7.urdf"),
+    "z1": ("example-robot-data", "example-robot-data/robots/z1_description/urdf/z1.urdf"),
+    "kinova": ("example-robot-data", "example-robot-data/robots/kinova_description/robots/kinova.urdf"),
 }
 
 
