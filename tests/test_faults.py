@@ -154,7 +154,8 @@ def test_a_target_step_is_replanned_for_the_whole_arm_and_shrunk_into_reach():
 
     config, plan = paper000.plan_arm(registry.resolve("faults", {"fault.target_step_m": 0.3}))
     stepped, speed, step = faults.stepped_plan(config, plan)
-    assert 0.05 < step < 0.3 and step == pytest.approx(0.3 * faults.STEP_SHRINK ** round(np.log(step / 0.3) /
+    size = abs(step)
+    assert 0.05 < size < 0.3 and size == pytest.approx(0.3 * faults.STEP_SHRINK ** round(np.log(size / 0.3) /
                                                                                          np.log(faults.STEP_SHRINK)))
     frame = config["end_effector"]["frame"]
     at = plan.times >= config["fault"]["target_step_s"]

@@ -326,8 +326,8 @@ class ReleasedStep:
 
 #: A target step the arm cannot reach is shrunk by this factor until the stepped path is reachable ...
 STEP_SHRINK = 0.8
-#: ... at most this many times.
-STEP_TRIES = 10
+#: ... at most this many times (down to about 1 cm from 0.3 m).
+STEP_TRIES = 16
 
 
 def stepped_plan(config: dict, plan_: paper000.Plan) -> tuple:
@@ -336,8 +336,8 @@ def stepped_plan(config: dict, plan_: paper000.Plan) -> tuple:
     and the arm's other references are planned again for the stepped path released at the path's
     own peak speed, as a posture optimizer in the loop would (the elbow does not hold the posture
     of the old target). Tracking is measured against the commanded step. A step that takes the path
-    out of the arm's reach (the posture optimizer cannot reach a sample) is shrunk by STEP_SHRINK
-    until it fits: on the LWR 4+ a 0.3 m step puts the figure-of-8's upper end 0.82 m from the
+    out of the arm's reach (the posture optimizer cannot reach a sample) is tried along -y too, and
+    shrunk by STEP_SHRINK until it fits: on the LWR 4+ a 0.3 m step puts the figure-of-8's upper end 0.82 m from the
     shoulder, beyond the arm's 0.79 m. Returns (the plan, the release speed of the re-planned
     references [m/s], the step [m] the arm can follow)."""
     fault, frame = config["fault"], config["end_effector"]["frame"]
@@ -345,17 +345,22 @@ def stepped_plan(config: dict, plan_: paper000.Plan) -> tuple:
     reference = plan_.references[frame]
     speed = float(np.max(np.linalg.norm(reference.velocities[:, :3], axis=1)))
     path, _ = paper000.placed_path(config, robot)
-    step = float(fault["target_step_m"])
+    size = float(fault["target_step_m"])
+    replanned = None
     for _ in range(STEP_TRIES):
-        offset = np.array([0.0, step, 0.0])
-        try:
-            replanned = paper000.plan(config, robot, ReleasedStep(path, fault["target_step_s"], offset, speed))
+        for step in (size, -size):  # along +y, else along -y
+            offset = np.array([0.0, step, 0.0])
+            try:
+                replanned = paper000.plan(config, robot, ReleasedStep(path, fault["target_step_s"], offset, speed))
+                break
+            except UnreachableTargetError:
+                continue
+        if replanned is not None:
             break
-        except UnreachableTargetError:
-            step *= STEP_SHRINK
+        size *= STEP_SHRINK
     else:
-        raise ConfigError(f"fault.target_step_m = {fault['target_step_m']:g}: no step down to {step:.3g} m keeps the "
-                          f"path within the arm's reach")
+        raise ConfigError(f"fault.target_step_m = {fault['target_step_m']:g}: no step along +-y down to "
+                          f"{size / STEP_SHRINK:.3g} m keeps the path within the arm's reach")
     replanned.placement, replanned.design = plan_.placement, plan_.design
     stepped = reference.positions + (plan_.times >= fault["target_step_s"])[:, None] * offset
     replanned.references[frame] = reference._replace(positions=stepped)
