@@ -255,9 +255,11 @@ POSTURE_KEEPER = {"stiffness": 0.5, "linear_limit": 0.8, "saturation": 1.5, "max
 
 
 def posture_keeper(config: dict, robot: Robot, rule: str) -> Optional[JointTask]:
-    """The joint FIC that keeps the arm on its planned posture branch (see POSTURE_KEEPER), when
-    the configuration's ``[posture]`` table enables it (paper 000 has none)."""
-    if not config.get("posture", {}).get("enabled", False):
+    """The joint FIC that keeps a redundant arm on its planned posture branch (see POSTURE_KEEPER),
+    when the configuration's ``[posture]`` table enables it (paper 000 has none). An arm of six
+    joints or fewer gets none: its posture is its end-effector's, and a keeper would only fight a
+    soft orientation task (on the UR5 it pulled joint 3 back from 0.87 rad and tripled the RMSE)."""
+    if not config.get("posture", {}).get("enabled", False) or robot.nv <= 6:
         return None
     law = FractalImpedance([Sigmoid(**POSTURE_KEEPER)] * robot.nv, rule=rule,
                            **papers_options(config["law"], ["rotation"] * robot.nv))
