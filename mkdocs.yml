@@ -97,6 +97,7 @@ nav:
       - "Beyond the papers":
           - faults: results/faults.md
           - faults on the Panda: results/faults-panda.md
+          - any arm: results/any-arm.md
           - singularity: results/singularity.md
           - model-error: results/model-error.md
       - "Any arm, designed gains":
