@@ -6,13 +6,10 @@ import pytest
 
 from agonist.experiments import any_arm, registry
 
-SHORT = {"run.duration_s": 4.0}
-
 
 def test_an_arm_runs_both_experiments_and_a_bad_one_is_refused_with_its_reason(tmp_path):
-    config = registry.resolve("any-arm", {})
+    config = registry.resolve("any-arm", {"new_law.duration_s": 4.0})
     config["arms"] = [{"name": "kuka_lwr4", "scale": "auto"}, {"name": "kuka_iiwa7", "scale": 9.0}]
-    config["new_law"]["set"] = {**config["new_law"]["set"], **SHORT}
     result = any_arm.run("any-arm", config, tmp_path, workers=1)
     good, bad = result.metrics["kuka_lwr4"], result.metrics["kuka_iiwa7"]
     assert good["figure8"]["law"] == "sampled-data" and good["figure8"]["rule"] == "continuous"

@@ -20,8 +20,11 @@ FIGURE8 = {"grid.laws": ["sampled-data"], "grid.robot_gravity_compensation": [Tr
 
 def overrides(config: dict, arm: dict) -> dict:
     """The dotted overrides of one arm: the arm, its frames found, its scale, the new law."""
+    law = config["new_law"]
     changes = {"run.robot": arm["name"], "end_effector.frame": "auto", "elbow.frame": "auto",
-               **config["new_law"]["set"]}
+               "run.rules": [law["rule"]], "law.kind": "sampled-data",
+               "law.max_torque_rate_nm_per_s": law["max_torque_rate_nm_per_s"], "gains.design": law["gains"],
+               "run.duration_s": law["duration_s"]}
     if arm["scale"] != "auto":
         changes["trajectory.scale"] = arm["scale"]
     return changes
