@@ -150,6 +150,47 @@ def test_every_slope_meets_the_sampled_data_bound_and_the_law_keeps_the_profiles
     assert report.loop_gain_after == pytest.approx(design.loop_gain, rel=1e-6)
 
 
+def scanned_demand(profile, mass):
+    """max over amplitudes A of F(A)^(3/2) / sqrt(A m), on a fine grid up to twice the band."""
+    amplitudes = np.geomspace(1e-6, 2.0 * profile.saturation, 20000)
+    return float(np.max(np.asarray(profile.force(amplitudes)) ** 1.5 / np.sqrt(amplitudes * mass)))
+
+
+def joint_demands(robot, design: GainDesign, postures):
+    """Per posture and joint: sum over the kinds of ||(J_aj D_a)_a|| with D_a on the axis's m_eff."""
+    masses = effective_masses(robot, design, postures)
+    demands = {kind.name: np.array([scanned_demand(kind.profile, m) for m in masses[kind.name]])
+               for kind in design.kinds}
+    return np.array([sum(np.linalg.norm(jacobian * demands[name][:, None], axis=0)
+                         for name, jacobian in task_jacobians(robot, design, q).items()) for q in postures])
+
+
+@pytest.mark.parametrize("rule", ["continuous", "antagonist"])
+def test_the_rate_bound_keeps_the_joints_demand_within_the_budget_and_the_law_keeps_the_profiles(rule):
+    robot, postures = kuka()
+    free = design_gains(robot, "flange", "link4", postures, 1000.0, rule=rule)
+    rated = design_gains(robot, "flange", "link4", postures, 1000.0, rule=rule, max_torque_rate=1000.0,
+                         rate_share=0.8)
+    assert free.rate_bound is None
+    assert joint_demands(robot, free, postures).max() > 800.0  # the bound has something to do on the LWR 4+
+    assert joint_demands(robot, rated, postures).max() <= 800.0 * 1.01
+    assert rated.rate_bound.demand_after <= rated.rate_bound.budget
+    for before, after in zip(free.kinds, rated.kinds):
+        assert after.profile.stiffness <= before.profile.stiffness
+        assert after.profile.max_force <= before.profile.max_force
+        assert after.profile.saturation >= before.profile.saturation
+    assert worst_shares(robot, rated, postures).max() <= rated.worst_share * (1 + 1e-9)
+    robot.update(postures[0])
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(rated.end_effector_translation,
+                                                                rated.end_effector_rotation, rule=rule), name="ee")
+    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(rated.elbow_translation, rule=rule),
+                         name="elbow")
+    report = apply_sampled_data_law(ag.Superposition([ee, elbow]), rated.law, postures)
+    assert report.feasible
+    assert [axis.rate_reason for axis in report.axes] == ["kept"] * 9
+    assert json.loads(json.dumps(rated.as_dict()))["rate_bound"]["max_torque_rate"] == 1000.0
+
+
 def test_a_lower_rate_gives_a_lower_or_equal_stiffness_where_the_bound_binds():
     """Without encoder noise the bound is the stability and motion bound, K_0 <= a m_eff / (2 T^2).
     (The noise bound alone, 60 N m/s per sigma_q, allows a K_0 that grows with T.)"""
@@ -231,6 +272,8 @@ def test_the_panda_urdf_skips_the_fingers_and_says_it_has_no_armature():
     ({"linear_force_share": 1.0}, ["linear_force_share", "1"]),
     ({"delay_ticks": 0.5}, ["delay_ticks", "0.5"]),
     ({"rule": "fractal"}, ["rule", "'fractal'"]),
+    ({"max_torque_rate": -1.0}, ["max_torque_rate", "-1"]),
+    ({"max_torque_rate": 1000.0, "rate_share": 1.5}, ["rate_share", "1.5"]),
 ])
 def test_bad_input_is_refused_naming_the_field_and_the_value(arguments, words):
     robot, postures = kuka()

@@ -31,7 +31,12 @@ Per axis kind (end-effector translation, end-effector rotation, elbow translatio
   S is ``shape`` and never reduced. A rotation error never exceeds pi: where the rotation band
   would end beyond it (a low rate, a soft K_0), its F_max is lowered until the band ends at
   ``ROTATION_BAND_MARGIN`` x pi (with K_0 kept, F_max, x_0 and x_b scale together and the slopes
-  do not change), and the other kinds' common scale is raised to use what it leaves.
+  do not change), and the other kinds' common scale is raised to use what it leaves;
+- with ``max_torque_rate`` (the interface's r_max), last the rate bound of the sampled-data law
+  (``agonist.design.rate_bound``): the kinds' force-rate demands, through the Jacobians onto the
+  joints, within ``rate_share`` x r_max at every posture; a kind's profile is sized on its lightest
+  axis (K_0 and F_max only lower, x_b only widens), so that the law applied with the same budget
+  keeps it.
 
 The design is made for a stated delay, encoder and velocity noise: ``GainDesign.law`` is the
 ``SampledDataLaw`` that states them, so that ``apply_sampled_data_law(tree, design.law, postures)``
@@ -49,7 +54,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Optional
 
@@ -64,7 +69,8 @@ from agonist._core import (
     max_axis_slope,
     widen_for_sampling,
 )
-from agonist.control.sampled_data import SampledDataLaw
+from agonist.control.sampled_data import RATE_SHARE, SampledDataLaw
+from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
 from agonist.robot import Robot
 from agonist.validation import non_negative, number, positive, whole
 
@@ -129,6 +135,7 @@ class GainDesign:
     law: SampledDataLaw  #: the loop the design was sized for
     kinds: list  #: KindDesign per axis kind, in KINDS' order
     notes: list = field(default_factory=list)
+    rate_bound: Optional[RateBound] = None  #: what the rate bound found (None without max_torque_rate)
 
     @property
     def period(self) -> float:
@@ -158,7 +165,8 @@ class GainDesign:
         values = {name: getattr(self, name) for name in (
             "robot", "end_effector", "elbow", "rate_hz", "rule", "torque_share", "weights", "scale", "worst_share",
             "gravity_share", "binding_joint", "binding_posture", "joint_share", "postures", "loop_gain", "notes")}
-        values.update(period_s=self.period, law=asdict(self.law), kinds=[kind.as_dict() for kind in self.kinds])
+        values.update(period_s=self.period, law=asdict(self.law), kinds=[kind.as_dict() for kind in self.kinds],
+                      rate_bound=None if self.rate_bound is None else asdict(self.rate_bound))
         return values
 
     def as_toml(self) -> str:
@@ -291,8 +299,7 @@ def _budget(jacobians: np.ndarray, limits: np.ndarray, share: float, weights: li
     (n_chain) [N m]; ``fixed`` maps a kind's index to an F_max it keeps. Returns F_alone per kind,
     the common scale s of the others, F_max per kind and the share of every joint's limit the
     saturated axes take at every posture (P x n_chain)."""
-    postures, rows, joints = jacobians.shape
-    lever = np.abs(jacobians).reshape(postures, rows // 3, 3, joints).sum(axis=2).transpose(0, 2, 1)  # P x j x kind
+    lever = _levers(jacobians)
     budget = np.broadcast_to(share * limits, lever.shape[:2])
     alone = np.array([np.min(budget[lever[:, :, i] > 0] / lever[:, :, i][lever[:, :, i] > 0])
                       for i in range(lever.shape[2])])
@@ -303,7 +310,18 @@ def _budget(jacobians: np.ndarray, limits: np.ndarray, share: float, weights: li
     load, remaining = lever @ weighted, budget - lever @ kept
     scale = float(np.min(remaining[load > 0] / load[load > 0]))
     forces = kept + scale * weighted
-    return alone, scale, forces, (lever @ forces) / limits
+    return alone, scale, forces, _shares(jacobians, limits, forces)
+
+
+def _levers(jacobians: np.ndarray) -> np.ndarray:
+    """sum over a kind's three rows of |J_kj| (P x n_chain x n_kinds)."""
+    postures, rows, joints = jacobians.shape
+    return np.abs(jacobians).reshape(postures, rows // 3, 3, joints).sum(axis=2).transpose(0, 2, 1)
+
+
+def _shares(jacobians: np.ndarray, limits: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """The share of every joint's limit the kinds saturated at ``forces`` take (P x n_chain)."""
+    return (_levers(jacobians) @ forces) / limits
 
 
 def _gravity_notes(gravity_shares: np.ndarray, share: float, joint_names: list) -> list:
@@ -360,12 +378,50 @@ def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndar
                       [loop_gain(max_axis_slope(profile, rule), period, float(m)) for m in m_min])
 
 
+def _rate_sized(kinds: list, jacobians: np.ndarray, law: SampledDataLaw, rule: str, joint_names: list,
+                notes: list) -> tuple:
+    """The kinds with their profiles sized for the rate bound of ``law`` over the stacked task
+    Jacobians (P x 3 n_kinds x n_chain), and the RateBound; appends the notes. A kind's three axes
+    share one profile, and a profile's demand scales as 1 / sqrt(m_eff): it is sized on its
+    lightest axis for the smallest factor the water-filling gave its three."""
+    masses = np.concatenate([kind.effective_mass_min for kind in kinds])
+    demand = np.array([force_rate_demand(kind.profile, float(m))[0]
+                       for kind in kinds for m in kind.effective_mass_min])
+    groups = [kind.name for kind in kinds for _ in kind.axes]
+    budget = law.rate_share * law.max_torque_rate
+    joint = joint_rate_demand(jacobians, demand, groups)
+    posture, binding_joint = np.unravel_index(int(np.argmax(joint)), joint.shape)
+    factors = rate_caps(jacobians, demand, groups, budget)
+    sized = []
+    for i, kind in enumerate(kinds):
+        rows = slice(3 * i, 3 * i + 3)
+        mass = float(masses[rows].min())
+        band = law.max_band_rotation if kind.name.endswith("rotation") else law.max_band_translation
+        target = float(factors[rows].min()) * force_rate_demand(kind.profile, mass)[0]
+        profile, why = size_for_rate(kind.profile, mass, target, band)
+        if why != "kept":
+            notes.append(f"{kind.name}: sized for the rate bound ({why})")
+        sized.append(replace(kind, profile=profile,
+                             bandwidth_hz=math.sqrt(profile.stiffness / kind.design_mass) / (2.0 * math.pi),
+                             gain=[loop_gain(max_axis_slope(profile, rule), law.period, float(m))
+                                   for m in kind.effective_mass_min]))
+    after = np.array([force_rate_demand(kind.profile, float(m))[0] for kind in sized for m in kind.effective_mass_min])
+    bound = RateBound(law.max_torque_rate, law.rate_share, float(joint.max()),
+                      float(joint_rate_demand(jacobians, after, groups).max()), int(binding_joint), int(posture),
+                      float(factors.min()))
+    notes.append(f"rate bound: the joints' demand {bound.demand_before:.4g} N m/s before, {bound.demand_after:.4g} "
+                 f"after, budget {bound.share:g} x {bound.max_torque_rate:g} = {bound.budget:.4g}; binding at joint "
+                 f"'{joint_names[binding_joint]}', posture {posture}")
+    return sized, bound
+
+
 def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures, rate_hz: float, *,
                  torque_share: float = 0.5, bandwidth_hz: Optional[float] = None,
                  rotation_bandwidth_hz: Optional[float] = None, stiffness: Optional[Mapping] = None,
                  weights: Optional[Mapping] = None, linear_force_share: float = 0.5, shape: float = 20.0,
                  rule: str = "antagonist", delay_ticks: int = 1, position_noise: float = 1e-5,
-                 velocity_noise: float = 1e-3, max_gain: Optional[float] = None) -> GainDesign:
+                 velocity_noise: float = 1e-3, max_gain: Optional[float] = None,
+                 max_torque_rate: Optional[float] = None, rate_share: float = RATE_SHARE) -> GainDesign:
     """Designs the FIC profiles of paper 000's superimposed tasks for ``robot`` at ``rate_hz``
     (see the module for the method and docs/guide/gains.md for the equations).
 
@@ -390,6 +446,10 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         position_noise: the encoder noise sigma_q [rad] the slope bound is sized for.
         velocity_noise: the velocity noise sigma_dq [rad/s] (for the law's rest bands).
         max_gain: a_max [-] for every axis instead of the law's per-axis bound.
+        max_torque_rate: r_max [N m/s] of the interface (libfranka: 1000): the profiles are then
+            sized for the rate bound too (``agonist.design.rate_bound``), after the torque budget
+            and the slope bound; None leaves them to those two.
+        rate_share: the share of r_max the axes' force-rate demands may take together, in (0, 1].
 
     Returns:
         GainDesign; the robot's state is left as it was.
@@ -415,7 +475,8 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
     law = SampledDataLaw(period=1.0 / rate, assumed_delay_ticks=whole(owner, "delay_ticks", delay_ticks),
                          max_gain=None if max_gain is None else positive(owner, "max_gain (a_max)", max_gain),
                          position_noise=non_negative(owner, "position_noise", position_noise, "rad"),
-                         velocity_noise=non_negative(owner, "velocity_noise", velocity_noise, "rad/s"))
+                         velocity_noise=non_negative(owner, "velocity_noise", velocity_noise, "rad/s"),
+                         max_torque_rate=max_torque_rate, rate_share=rate_share)
     postures = _postures(robot, postures)
     period = law.period
 
@@ -464,6 +525,10 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
     notes += kind_notes
     notes.append(f"F_max = s w F_alone, s = {scale:.4g}: binding at joint '{robot.joint_names[chain[binding]]}', "
                  f"posture {binding_posture}")
+    rate_bound = None
+    if law.max_torque_rate is not None:
+        kinds, rate_bound = _rate_sized(kinds, jacobians, law, rule, [robot.joint_names[j] for j in chain], notes)
+        shares = _shares(jacobians, limits, np.array([kind.profile.max_force for kind in kinds]))
     slopes = np.concatenate([[max_axis_slope(kind.profile, rule)] * 3 for kind in kinds])
     loop = max(float(np.max(np.linalg.eigvals(m_inverse @ (jacobian.T * slopes) @ jacobian).real)) * period**2
                for m_inverse, jacobian in zip(inverse, jacobians))
@@ -474,4 +539,4 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
                       float(gravity_shares.max()),
                       robot.joint_names[chain[binding]], int(binding_posture),
                       {robot.joint_names[j]: float(s) for j, s in zip(chain, shares.max(axis=0))},
-                      len(postures), loop, law, kinds, notes)
+                      len(postures), loop, law, kinds, notes, rate_bound)

@@ -61,7 +61,7 @@ from agonist._core import (
     max_axis_slope,
     widen_for_sampling,
 )
-from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, size_for_rate
+from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
 from agonist.validation import non_negative, positive, whole
 
 #: The torque rate [N m/s] one axis's slope may turn one sigma of encoder noise into (chosen from
@@ -385,22 +385,7 @@ def _rate_bound(robot, fic_tasks: list, masses: dict, jacobians: dict, law: Samp
     joint = joint_rate_demand(stacked[:, finite], demand[finite], kept_groups)
     posture, binding_joint = np.unravel_index(int(np.argmax(joint)), joint.shape)
     worst = float(joint.max())
-    budget = law.rate_share * law.max_torque_rate
-    # Water-filling: each axis's largest torque-rate contribution on any joint, c_i = max |J_ij| D_i,
-    # is capped at a common C, the largest for which the joints' demand meets the budget; axes
-    # below the cap keep their profiles.
-    contribution = np.abs(stacked[:, finite]).max(axis=(0, 2)) * demand[finite]
-    factors = np.ones(len(rows))
-    if worst > budget:
-        def capped(cap: float) -> np.ndarray:
-            return np.minimum(1.0, cap / np.maximum(contribution, 1e-300))
-
-        low, high = 0.0, float(contribution.max())
-        for _ in range(60):
-            middle = 0.5 * (low + high)
-            fits = joint_rate_demand(stacked[:, finite], demand[finite] * capped(middle), kept_groups).max() <= budget
-            low, high = (middle, high) if fits else (low, middle)
-        factors[finite] = capped(low)
+    factors = rate_caps(stacked, demand, groups, law.rate_share * law.max_torque_rate)
     sized = {}
     for task in fic_tasks:
         band = {"translation": law.max_band_translation, "rotation": law.max_band_rotation}
@@ -416,7 +401,7 @@ def _rate_bound(robot, fic_tasks: list, masses: dict, jacobians: dict, law: Samp
             entries.append((new, before, force_rate_demand(new, mass)[0], why, profile.saturation))
         sized[id(task)] = entries
     after = np.array([sized[id(task)][i][2] for task, i in rows])
-    joint_after = joint_rate_demand(stacked[:, finite], after[finite], [g for g, keep in zip(groups, finite) if keep])
+    joint_after = joint_rate_demand(stacked[:, finite], after[finite], kept_groups)
     contributions = np.abs(stacked[posture, :, binding_joint]) * np.where(finite, demand, 0.0)
     task, axis = rows[int(np.argmax(contributions))]
     names = getattr(task, "axes", None) or [f"joint {j}" for j in getattr(task, "joints", range(task.rows))]

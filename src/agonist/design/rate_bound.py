@@ -110,6 +110,34 @@ def joint_rate_demand(jacobians: np.ndarray, demands: np.ndarray, groups) -> np.
     return total
 
 
+def rate_caps(jacobians: np.ndarray, demands: np.ndarray, groups, budget: float) -> np.ndarray:
+    """The factor (<= 1, per row) each axis's demand target gets so that the joints' demand
+    (:func:`joint_rate_demand`) meets ``budget`` [N m/s] at every posture, by water-filling: each
+    axis's largest torque-rate contribution on any joint, c_i = max |J_ij| D_i, is capped at a
+    common C, the largest for which the budget holds; axes below the cap keep factor 1, as do rows
+    of infinite demand (linear profiles, which the bound cannot size)."""
+    jacobians = np.asarray(jacobians, float)
+    demands = np.asarray(demands, float)
+    labels = list(groups)
+    finite = np.isfinite(demands)
+    kept = [label for label, keep in zip(labels, finite) if keep]
+    factors = np.ones(len(demands))
+    if not finite.any() or joint_rate_demand(jacobians[:, finite], demands[finite], kept).max() <= budget:
+        return factors
+    contribution = np.abs(jacobians[:, finite]).max(axis=(0, 2)) * demands[finite]
+
+    def capped(cap: float) -> np.ndarray:
+        return np.minimum(1.0, cap / np.maximum(contribution, 1e-300))
+
+    low, high = 0.0, float(contribution.max())
+    for _ in range(BISECTIONS):
+        middle = 0.5 * (low + high)
+        fits = joint_rate_demand(jacobians[:, finite], demands[finite] * capped(middle), kept).max() <= budget
+        low, high = (middle, high) if fits else (low, middle)
+    factors[finite] = capped(low)
+    return factors
+
+
 @dataclass
 class RateBound:
     """What the rate bound found and set (rates in N m/s)."""

@@ -26,7 +26,7 @@ from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.description import ArmDescription, describe_arm
 from agonist.errors import UnreachableTargetError
 from agonist.experiments.experiment import RunResult, register
-from agonist.experiments.plant_law import papers_options, plant_from, sampled_data_law, tables_as_run
+from agonist.experiments.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
 from agonist.outputs import write_text
 from agonist.planning import (
     LWR4_FIGURE_EIGHT_POSTURE,
@@ -224,13 +224,14 @@ DESIGNED_GRAVITY_NOTE = ("the plant's arm does not compensate its own gravity, a
 
 def design_gains_for(config: dict, robot: Robot, plan_: Plan):
     """The gains designed for the configured arm, its planned postures and the plant's rate,
-    delay and noise (``[gains]``; docs/guide/gains.md)."""
+    delay and noise, and the ``[law]`` table's rate bound (``[gains]``; docs/guide/gains.md)."""
     table, plant = config["gains"], plant_from(config["plant"])
     bandwidth = None if table["bandwidth_hz"] == "auto" else table["bandwidth_hz"]
     return design_gains(robot, config["end_effector"]["frame"], elbow_frame(config),
                         plan_.track.q[::LAW_POSTURE_STRIDE], plan_.rate, torque_share=table["torque_share"],
                         bandwidth_hz=bandwidth, rule=config["run"]["rules"][0], delay_ticks=plant.delay_ticks,
-                        position_noise=plant.position_noise, velocity_noise=plant.velocity_noise)
+                        position_noise=plant.position_noise, velocity_noise=plant.velocity_noise,
+                        max_torque_rate=chosen_rate(config["law"]), rate_share=config["law"]["rate_share"])
 
 
 def _designed_tables(config: dict, design) -> dict:
