@@ -80,6 +80,8 @@ KINDS = ("end_effector.translation", "end_effector.rotation", "elbow.translation
 STIFFNESS_CAP_MARGIN = 0.99
 #: A rotation band that would end beyond pi is shrunk (with F_max) to end at this share of pi.
 ROTATION_BAND_MARGIN = 0.999
+#: Bisections of the common multiple of the kinds' rate factors (see _rate_sized).
+RATE_MULTIPLE_BISECTIONS = 30
 #: A posture may exceed a joint limit by this much [rad] (rounding of planned references).
 LIMIT_TOLERANCE = 1e-9
 
@@ -383,36 +385,54 @@ def _rate_sized(kinds: list, jacobians: np.ndarray, law: SampledDataLaw, rule: s
     """The kinds with their profiles sized for the rate bound of ``law`` over the stacked task
     Jacobians (P x 3 n_kinds x n_chain), and the RateBound; appends the notes. A kind's three axes
     share one profile, and a profile's demand scales as 1 / sqrt(m_eff): it is sized on its
-    lightest axis for the smallest factor the water-filling gave its three."""
-    masses = np.concatenate([kind.effective_mass_min for kind in kinds])
-    demand = np.array([force_rate_demand(kind.profile, float(m))[0]
-                       for kind in kinds for m in kind.effective_mass_min])
-    groups = [kind.name for kind in kinds for _ in kind.axes]
+    lightest axis for the smallest factor the water-filling gave its three, and that factor is then
+    raised by one common multiple (at most back to its demand before) while the joints' demand
+    meets the budget, since the smallest factor leaves the kind's other two axes below theirs."""
     budget = law.rate_share * law.max_torque_rate
-    joint = joint_rate_demand(jacobians, demand, groups)
+    groups = [kind.name for kind in kinds for _ in kind.axes]
+    lightest = [min(kind.effective_mass_min) for kind in kinds]
+    bands = [law.max_band_rotation if kind.name.endswith("rotation") else law.max_band_translation for kind in kinds]
+    before = [force_rate_demand(kind.profile, mass)[0] for kind, mass in zip(kinds, lightest)]
+
+    def demands(profiles: list) -> np.ndarray:
+        return np.array([force_rate_demand(profile, float(m))[0]
+                         for kind, profile in zip(kinds, profiles) for m in kind.effective_mass_min])
+
+    joint = joint_rate_demand(jacobians, demands([kind.profile for kind in kinds]), groups)
     posture, binding_joint = np.unravel_index(int(np.argmax(joint)), joint.shape)
-    factors = rate_caps(jacobians, demand, groups, budget)
-    sized = []
-    for i, kind in enumerate(kinds):
-        rows = slice(3 * i, 3 * i + 3)
-        mass = float(masses[rows].min())
-        band = law.max_band_rotation if kind.name.endswith("rotation") else law.max_band_translation
-        target = float(factors[rows].min()) * force_rate_demand(kind.profile, mass)[0]
-        profile, why = size_for_rate(kind.profile, mass, target, band)
+    factors = rate_caps(jacobians, demands([kind.profile for kind in kinds]), groups, budget)
+    smallest = np.array([factors[3 * i:3 * i + 3].min() for i in range(len(kinds))])
+
+    def sized(multiple: float) -> list:
+        return [size_for_rate(kind.profile, mass, min(1.0, multiple * factor) * demand, band)
+                for kind, mass, factor, demand, band in zip(kinds, lightest, smallest, before, bands)]
+
+    def fits(multiple: float) -> bool:
+        return joint_rate_demand(jacobians, demands([p for p, _ in sized(multiple)]), groups).max() <= budget
+
+    low, high = 1.0, 1.0 / float(smallest.min())
+    if high > low and fits(high):
+        low = high
+    elif high > low:
+        for _ in range(RATE_MULTIPLE_BISECTIONS):
+            middle = 0.5 * (low + high)
+            low, high = (middle, high) if fits(middle) else (low, middle)
+    chosen = sized(low)
+    result = []
+    for kind, (profile, why) in zip(kinds, chosen):
         if why != "kept":
             notes.append(f"{kind.name}: sized for the rate bound ({why})")
-        sized.append(replace(kind, profile=profile,
-                             bandwidth_hz=math.sqrt(profile.stiffness / kind.design_mass) / (2.0 * math.pi),
-                             gain=[loop_gain(max_axis_slope(profile, rule), law.period, float(m))
-                                   for m in kind.effective_mass_min]))
-    after = np.array([force_rate_demand(kind.profile, float(m))[0] for kind in sized for m in kind.effective_mass_min])
-    bound = RateBound(law.max_torque_rate, law.rate_share, float(joint.max()),
-                      float(joint_rate_demand(jacobians, after, groups).max()), int(binding_joint), int(posture),
-                      float(factors.min()))
+        result.append(replace(kind, profile=profile,
+                              bandwidth_hz=math.sqrt(profile.stiffness / kind.design_mass) / (2.0 * math.pi),
+                              gain=[loop_gain(max_axis_slope(profile, rule), law.period, float(m))
+                                    for m in kind.effective_mass_min]))
+    after = joint_rate_demand(jacobians, demands([p for p, _ in chosen]), groups).max()
+    bound = RateBound(law.max_torque_rate, law.rate_share, float(joint.max()), float(after), int(binding_joint),
+                      int(posture), float(min(1.0, low * smallest.min())))
     notes.append(f"rate bound: the joints' demand {bound.demand_before:.4g} N m/s before, {bound.demand_after:.4g} "
                  f"after, budget {bound.share:g} x {bound.max_torque_rate:g} = {bound.budget:.4g}; binding at joint "
                  f"'{joint_names[binding_joint]}', posture {posture}")
-    return sized, bound
+    return result, bound
 
 
 def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures, rate_hz: float, *,
