@@ -114,10 +114,9 @@ class SampledDataLaw:
         max_band_rotation: the same for rotation axes and joints [rad].
         governor: with max_torque_rate, give every FIC task a reference governor sized from the
             same budget (see the module).
-        hold_damping: c [-]: every FIC axis gets at least D = c K_0 T / 2, with K_0 its profile's
-            after sizing: a spring held over a period generates K T / 2 times the square of its
-            error's rate (docs/theory.md, "The hold's energy"), which D >= K T / 2 dissipates;
-            0 leaves D to the damping given.
+        passivity_damping: c [-]: every FIC axis gets at least D = c K_0 T / 2, with K_0 its
+            profile's after sizing (docs/theory.md, "Damping for passivity": c = 1 is the damping
+            a sampled spring needs to be passive); 0 leaves D to the damping given.
     """
 
     period: float
@@ -134,7 +133,7 @@ class SampledDataLaw:
     max_band_translation: float = 0.2
     max_band_rotation: float = 1.0
     governor: bool = True
-    hold_damping: float = 0.0
+    passivity_damping: float = 0.0
 
     def __post_init__(self):
         owner = "SampledDataLaw"
@@ -142,7 +141,8 @@ class SampledDataLaw:
         whole(owner, "assumed_delay_ticks (d)", self.assumed_delay_ticks, 0)
         if self.max_gain is not None:
             positive(owner, "max_gain (a_max)", self.max_gain)
-        for name in ("position_noise", "velocity_noise", "damping_translation", "damping_rotation", "hold_damping"):
+        for name in ("position_noise", "velocity_noise", "damping_translation", "damping_rotation",
+                     "passivity_damping"):
             non_negative(owner, name, getattr(self, name))
         if self.rest_band is not None:
             non_negative(owner, "rest_band (v_rest)", self.rest_band)
@@ -345,9 +345,9 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             chosen = widening.profile if widening.feasible else profile
             damping = law.damping_translation if kind == "translation" else law.damping_rotation
             damping_reason = "given" if damping > 0 else "none given (the phase switches dissipate)"
-            hold = law.hold_damping * chosen.stiffness * law.period / 2.0
-            if hold > damping:
-                damping, damping_reason = hold, f"the hold: {law.hold_damping:g} x K_0 T / 2"
+            floor = law.passivity_damping * chosen.stiffness * law.period / 2.0
+            if floor > damping:
+                damping, damping_reason = floor, f"passivity: {law.passivity_damping:g} x K_0 T / 2"
             cap = MAX_DAMPING_GAIN * mass / law.period
             if damping > cap:
                 damping, damping_reason = cap, f"capped at D T/m = {MAX_DAMPING_GAIN:g}"

@@ -23,7 +23,8 @@ def overrides(config: dict, arm: dict) -> dict:
     law = config["new_law"]
     changes = {"run.robot": arm["name"], "end_effector.frame": "auto", "elbow.frame": "auto",
                "run.rules": [law["rule"]], "law.kind": "sampled-data",
-               "law.max_torque_rate_nm_per_s": law["max_torque_rate_nm_per_s"], "law.hold_damping": law["hold_damping"],
+               "law.max_torque_rate_nm_per_s": law["max_torque_rate_nm_per_s"],
+               "law.passivity_damping": law["passivity_damping"],
                "gains.design": law["gains"],
                "run.duration_s": law["duration_s"]}
     if arm["scale"] != "auto":

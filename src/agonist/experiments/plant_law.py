@@ -46,7 +46,7 @@ def sampled_data_law(table: dict, plant: Plant, period: float) -> Optional[Sampl
                           damping_translation=table["damping_translation"], damping_rotation=table["damping_rotation"],
                           rest_phase=table["rest_phase"], max_torque_rate=chosen_rate(table),
                           rate_share=table["rate_share"], governor=table["governor"],
-                          hold_damping=table["hold_damping"])
+                          passivity_damping=table["passivity_damping"])
 
 
 def chosen_rate(table: dict) -> Optional[float]:
