@@ -70,6 +70,25 @@ def test_options_set_by_the_law():
     assert all("capped" in row.damping_reason for row in report.axes if row.task == "ee" and row.kind == "rotation")
 
 
+def test_the_passivity_damping_is_a_floor_of_c_k0_t_over_two_under_the_given_damping_and_the_cap():
+    robot, ee, elbow, tree = table1_tree("continuous")
+    law = SampledDataLaw(period=1e-3, assumed_delay_ticks=1, damping_translation=2.0, passivity_damping=1.0,
+                         max_torque_rate=1000.0)
+    report = apply_sampled_data_law(tree, law, POSTURES)
+    for task in (ee, elbow):
+        rows = [row for row in report.axes if row.task == task.name]
+        for i, (row, profile) in enumerate(zip(rows, task.law.profiles)):
+            given = 2.0 if row.kind == "translation" else 0.0
+            expected = min(max(given, profile.stiffness * 1e-3 / 2.0), MAX_DAMPING_GAIN * row.effective_mass / 1e-3)
+            assert task.law.damping[i] == pytest.approx(expected, rel=1e-12), (task.name, i)
+            assert ("passivity" in row.damping_reason) == (profile.stiffness * 1e-3 / 2.0 > given
+                                                           and "capped" not in row.damping_reason)
+    assert any("passivity" in row.damping_reason for row in report.axes)
+    assert any(row.damping_reason == "given" for row in report.axes)
+    with pytest.raises(ag.ConfigError, match="passivity_damping.*-1"):
+        SampledDataLaw(period=1e-3, passivity_damping=-1.0)
+
+
 def test_given_bound_and_infeasible_axes():
     robot = ag.Robot.from_mjcf(LWR)
     stiff = ag.FrameTask(robot, "flange", ag.FractalImpedance([ag.Sigmoid(1e5, 0.01, 0.5, 500)] * 3),
