@@ -77,6 +77,16 @@ def worst_shares(robot, design: GainDesign, postures):
     return np.array(shares)
 
 
+def law_on_design(robot, design: GainDesign, rule, postures):
+    """The report of the design's own law applied to paper 000's two tasks with its profiles."""
+    robot.update(postures[0])
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(design.end_effector_translation,
+                                                                design.end_effector_rotation, rule=rule), name="ee")
+    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(design.elbow_translation, rule=rule),
+                         name="elbow")
+    return apply_sampled_data_law(ag.Superposition([ee, elbow]), design.law, postures)
+
+
 @pytest.mark.parametrize("name", list(KUKAS))
 def test_saturated_axes_stay_within_the_share_and_the_largest_binds(name):
     robot, postures = kuka(name)
@@ -138,12 +148,7 @@ def test_every_slope_meets_the_sampled_data_bound_and_the_law_keeps_the_profiles
             noise_gain = max(np.abs(row).max() * np.linalg.norm(row) for row in rows)
             bound, _ = law.axis_max_gain(mass, noise_gain, ag.loop_gain(2 * kind.profile.stiffness, 1e-3, mass))
             assert ag.loop_gain(slope, 1e-3, mass) <= bound * (1 + 1e-9)
-    robot.update(postures[0])
-    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(design.end_effector_translation,
-                                                                design.end_effector_rotation, rule=rule), name="ee")
-    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(design.elbow_translation, rule=rule),
-                         name="elbow")
-    report = apply_sampled_data_law(ag.Superposition([ee, elbow]), design.law, postures)
+    report = law_on_design(robot, design, rule, postures)
     assert report.feasible
     for axis in report.axes:
         assert axis.saturation_after == axis.saturation_before, axis
@@ -180,12 +185,7 @@ def test_the_rate_bound_keeps_the_joints_demand_within_the_budget_and_the_law_ke
         assert after.profile.max_force <= before.profile.max_force
         assert after.profile.saturation >= before.profile.saturation
     assert worst_shares(robot, rated, postures).max() <= rated.worst_share * (1 + 1e-9)
-    robot.update(postures[0])
-    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(rated.end_effector_translation,
-                                                                rated.end_effector_rotation, rule=rule), name="ee")
-    elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(rated.elbow_translation, rule=rule),
-                         name="elbow")
-    report = apply_sampled_data_law(ag.Superposition([ee, elbow]), rated.law, postures)
+    report = law_on_design(robot, rated, rule, postures)
     assert report.feasible
     assert [axis.rate_reason for axis in report.axes] == ["kept"] * 9
     assert json.loads(json.dumps(rated.as_dict()))["rate_bound"]["max_torque_rate"] == 1000.0
