@@ -191,6 +191,27 @@ def test_frames_and_joint_types_are_checked(tmp_path, cache):
         _quiet(_edited(_arm_file("ur5"), tmp_path, floating), cache_dir=tmp_path)
 
 
+def test_a_revolute_jaw_named_for_a_gripper_is_locked_not_the_end_effector(tmp_path):
+    """A UR5 with a revolute jaw on its tool link (as the Unitree Z1 has): the jaw's joint would make
+    the longest revolute chain, but a joint named for a gripper moves no arm, so the tool link stays
+    the end-effector and the jaw is locked at its nearest limit to 0."""
+    def add_jaw(root):
+        link = ElementTree.SubElement(root, "link", name="gripper_jaw")
+        inertial = ElementTree.SubElement(link, "inertial")
+        ElementTree.SubElement(inertial, "mass", value="0.1")
+        ElementTree.SubElement(inertial, "inertia", ixx="1e-4", iyy="1e-4", izz="1e-4", ixy="0", ixz="0", iyz="0")
+        joint = ElementTree.SubElement(root, "joint", name="gripper_joint", type="revolute")
+        ElementTree.SubElement(joint, "parent", link="ee_link")
+        ElementTree.SubElement(joint, "child", link="gripper_jaw")
+        ElementTree.SubElement(joint, "origin", xyz="0.05 0 0", rpy="0 0 0")
+        ElementTree.SubElement(joint, "axis", xyz="0 1 0")
+        ElementTree.SubElement(joint, "limit", effort="10", lower="-1.0", upper="0.5", velocity="1")
+
+    arm = _quiet(_edited(_arm_file("ur5"), tmp_path, add_jaw), cache_dir=tmp_path)
+    assert arm.end_effector == "ee_link" and len(arm.arm_joints) == 6
+    assert arm.locked == {"gripper_joint": 0.0}
+
+
 def test_a_six_joint_arm_has_no_elbow_and_packaged_models_pass_through(cache):
     assert _quiet(_arm_file("ur5"), cache_dir=cache).elbow is None
     lwr = describe_arm(models.path("kuka_lwr4"), elbow="link4")

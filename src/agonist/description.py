@@ -119,15 +119,26 @@ def _chain(by_child: dict, link: str) -> list:
     return chain[::-1]
 
 
+#: Words that make a movable joint a gripper's, by its name or its child link's (a revolute jaw, as
+#: the Z1's ``jointGripper``, moves no arm): lower case.
+GRIPPER_WORDS = ("gripper", "finger", "jaw")
+
+
+def _is_gripper(joint: _Joint) -> bool:
+    """A finger or a jaw: prismatic, or named for one (:data:`GRIPPER_WORDS`)."""
+    names = f"{joint.name} {joint.child}".lower()
+    return joint.kind == "prismatic" or (joint.kind in MOVABLE and any(word in names for word in GRIPPER_WORDS))
+
+
 def _revolute_count(by_child: dict, link: str) -> int:
-    """Movable joints on the way to ``link``, or -1 when a prismatic one is among them (a finger)."""
-    kinds = [joint.kind for joint in _chain(by_child, link)]
-    return -1 if "prismatic" in kinds else sum(kind in MOVABLE for kind in kinds)
+    """Movable joints on the way to ``link``, or -1 when a gripper's is among them."""
+    chain = _chain(by_child, link)
+    return -1 if any(_is_gripper(joint) for joint in chain) else sum(joint.kind in MOVABLE for joint in chain)
 
 
 def default_end_effector(by_child: dict, links: Sequence[str]) -> str:
     """The tip of the longest chain of revolute joints: of the links that end the most such joints
-    (and no prismatic one, so not a finger), the deepest through fixed joints."""
+    (and no gripper's, :func:`_is_gripper`), the deepest through fixed joints."""
     def depth(link):
         return (_revolute_count(by_child, link), len(_chain(by_child, link)))
     return max(links, key=depth)
