@@ -388,7 +388,10 @@ def _rate_sized(kinds: list, jacobians: np.ndarray, law: SampledDataLaw, rule: s
     lightest axis for the smallest factor the water-filling gave its three, and that factor is then
     raised by one common multiple (at most back to its demand before) while the joints' demand
     meets the budget, since the smallest factor leaves the kind's other two axes below theirs."""
-    budget = law.rate_share * law.max_torque_rate
+    if law.max_torque_rate is None:
+        raise ConfigError("design_gains: the rate bound needs the law's max_torque_rate, got None")
+    max_rate = float(law.max_torque_rate)
+    budget = law.rate_share * max_rate
     groups = [kind.name for kind in kinds for _ in kind.axes]
     lightest = [min(kind.effective_mass_min) for kind in kinds]
     bands = [law.max_band_rotation if kind.name.endswith("rotation") else law.max_band_translation for kind in kinds]
@@ -427,7 +430,7 @@ def _rate_sized(kinds: list, jacobians: np.ndarray, law: SampledDataLaw, rule: s
                               gain=[loop_gain(max_axis_slope(profile, rule), law.period, float(m))
                                     for m in kind.effective_mass_min]))
     after = joint_rate_demand(jacobians, demands([p for p, _ in chosen]), groups).max()
-    bound = RateBound(law.max_torque_rate, law.rate_share, float(joint.max()), float(after), int(binding_joint),
+    bound = RateBound(max_rate, law.rate_share, float(joint.max()), float(after), int(binding_joint),
                       int(posture), float(min(1.0, low * smallest.min())))
     notes.append(f"rate bound: the joints' demand {bound.demand_before:.4g} N m/s before, {bound.demand_after:.4g} "
                  f"after, budget {bound.share:g} x {bound.max_torque_rate:g} = {bound.budget:.4g}; binding at joint "
