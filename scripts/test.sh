@@ -17,6 +17,11 @@ LIBRARY_VENV=build/venv-library-only
 # the library's dependencies as wheels, kept between runs (pip's own cache keeps no downloads here)
 WHEELHOUSE=${AGONIST_WHEELHOUSE:-${XDG_CACHE_HOME:-$HOME/.cache}/agonist/wheelhouse}
 PIP=("$PYTHON" -m pip --disable-pip-version-check)
+# compiles are cached between runs where ccache is installed (CMake reads the launcher from the
+# environment): paths relative to the clone, so that a clone in another folder hits the same entries
+if command -v ccache >/dev/null; then
+  export CMAKE_CXX_COMPILER_LAUNCHER=ccache CMAKE_C_COMPILER_LAUNCHER=ccache CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true
+fi
 WHEEL=""
 
 build_requirements() {
