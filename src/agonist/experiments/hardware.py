@@ -11,6 +11,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import nullcontext
 from multiprocessing import get_context
 from pathlib import Path
+from typing import Optional
 
 from agonist._core import ConfigError
 from agonist.experiments import paper000
@@ -98,6 +99,9 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
         raise ConfigError(f"--workers must be >= 1, got {workers}")
     grid = cases(config)
     config, plan_ = paper000.plan_arm(config)
+    refusal = predicted_miss(config, plan_, grid)
+    if refusal:
+        raise ConfigError(refusal)
     if progress and "sampled-data" in config["grid"]["laws"]:
         first = (config["run"]["rules"][0], "sampled-data", True, False, config["grid"]["a_max"][0])
         sized = case_config(config, first)
@@ -131,6 +135,25 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     write_text(out_dir / "report.md", text)
     files.append(out_dir / "report.md")
     return RunResult(ordered or {"interrupted": {"interrupted": True}}, text, files)
+
+
+def predicted_miss(config: dict, plan_: paper000.Plan, grid: list) -> Optional[str]:
+    """Why designed gains cannot track at the paper's RMSE on this arm, from the design's
+    quasi-static prediction (docs/theory.md, "What an arm can track"); None where they can, the
+    gains are the table's, ``gains.refuse_infeasible`` is false, or no run of the grid is judged
+    on its RMSE (every run has the obstacle)."""
+    tracking = (plan_.design or {}).get("tracking")
+    if not tracking or not config["gains"]["refuse_infeasible"] or all(case[3] for case in grid):
+        return None
+    paper = paper000.PAPER_RMSE_MM["free"]
+    missed = [f"{axis} {tracking['rmse_mm'][i]:.3g} mm (paper {paper[i]:g})" for i, axis in enumerate("xyz")
+              if tracking["rmse_mm"][i] > paper[i]]
+    if not missed:
+        return None
+    stiffness = config["end_effector"]["translation"]["stiffness"]
+    return (f"gains.design = \"auto\" on {config['run']['robot']}: the designed end-effector (K_0 = {stiffness:.4g} "
+            f"N/m) carries the path's inertial load with a predicted RMSE (quasi-static) above the paper's: "
+            f"{', '.join(missed)}; the run cannot meet its goal (gains.refuse_infeasible = false runs it anyway)")
 
 
 def goal_cells(metrics: dict) -> str:

@@ -24,6 +24,7 @@ from agonist.control import FrameTask, JointTask, Superposition
 from agonist.control.gain_design import design_gains, profile_parameters
 from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.description import ArmDescription, describe_arm
+from agonist.design.tracking import TaskAxes, TrackingPrediction, joint_friction, predict_tracking
 from agonist.errors import UnreachableTargetError
 from agonist.experiments.experiment import RunResult, register
 from agonist.experiments.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
@@ -209,7 +210,12 @@ def plan_arm(config: dict) -> tuple:
     if config["gains"]["design"] == "auto":
         design = design_gains_for(config, robot, plan_)
         config.update(_designed_tables(config, design))
-        plan_.design = {**design.as_dict(), "toml": design.as_toml()}
+        tracking = predicted_tracking(config, robot, plan_, design)
+        if config["gains"]["refuse_infeasible"] and not tracking.can_follow:
+            raise ConfigError(f"gains.design = \"auto\" on {config['run']['robot']}: {tracking.reason()} "
+                              f"(gains.refuse_infeasible = false runs it anyway)")
+        plan_.design = {**design.as_dict(), "toml": design.as_toml(), "tracking": tracking.as_dict()}
+        plan_.design["notes"] = [*plan_.design["notes"], tracking.note()]
         if not (config["run"]["gravity_compensation"] or plant_from(config["plant"]).robot_gravity_compensation):
             config["run"]["gravity_compensation"] = True
             plan_.design["notes"] = [*plan_.design["notes"], DESIGNED_GRAVITY_NOTE]
@@ -232,6 +238,23 @@ def design_gains_for(config: dict, robot: Robot, plan_: Plan):
                         bandwidth_hz=bandwidth, rule=config["run"]["rules"][0], delay_ticks=plant.delay_ticks,
                         position_noise=plant.position_noise, velocity_noise=plant.velocity_noise,
                         max_torque_rate=chosen_rate(config["law"]), rate_share=config["law"]["rate_share"])
+
+
+#: The path's samples the tracking prediction balances the load at: every this many.
+TRACKING_STRIDE = 50
+
+
+def predicted_tracking(config: dict, robot: Robot, plan_: Plan, design) -> TrackingPrediction:
+    """The quasi-static tracking of the designed tasks along the measured part of the plan, with
+    the joints' friction of the arm's file and the plant's (agonist.design.tracking)."""
+    frame = config["end_effector"]["frame"]
+    axes = [TaskAxes("end_effector.translation", frame, slice(0, 3), design.end_effector_translation),
+            TaskAxes("end_effector.rotation", frame, slice(3, 6), design.end_effector_rotation)]
+    if design.elbow_translation is not None:
+        axes.append(TaskAxes("elbow.translation", elbow_frame(config), slice(0, 3), design.elbow_translation))
+    friction = joint_friction(plan_.arm.path, robot.joint_names, plant_from(config["plant"]).friction)
+    return predict_tracking(robot.copy(), axes, plan_.track.q[plan_.measured], plan_.track.dq[plan_.measured],
+                            1.0 / plan_.rate, friction, stride=TRACKING_STRIDE)
 
 
 def _designed_tables(config: dict, design) -> dict:

@@ -231,6 +231,7 @@ FIELDS: dict = {
     **_sigmoid("elbow.translation.", 1.0),
     "gains.design": choice("table", "auto"),
     "gains.torque_share": number(0.0, 1.0, low_open=True),
+    "gains.refuse_infeasible": flag(),
     "gains.bandwidth_hz": positive(1e3, "Hz", words=("auto",)),
     "plant.preset": choice("papers", "hardware"),
     "plant.physics_timestep_s": number(0.0, 0.01, "s", words=("preset",)),
