@@ -37,7 +37,7 @@ from agonist.planning import (
     PosturalOptimizer,
     task_references,
 )
-from agonist.planning.placement import find_nominal_postures, place
+from agonist.planning.placement import find_nominal_postures, path_conditioning, place
 from agonist.progress import TICKS, ProgressBar
 from agonist.robot import Robot
 from agonist.runs import write_run
@@ -82,7 +82,7 @@ def _sigmoid(table: dict, field: str) -> Sigmoid:
 
 #: The arm of paper 000, on which "auto" placements and postures are the paper's own.
 PAPER_ARM = "kuka_lwr4"
-#: How many found nominal postures planning tries, best first, before it gives up.
+#: How many found nominal postures planning tries (it keeps the best-conditioned path that reaches).
 NOMINAL_TRIES = 5
 
 
@@ -183,8 +183,9 @@ def plan(config: dict, robot: Robot, trajectory=None) -> Plan:
 
 def plan_arm(config: dict) -> tuple:
     """The configuration as it runs on its arm, and its plan: frames found where "auto", the
-    nominal posture found where "auto" (the best of the found postures whose plan reaches the
-    whole path), the path's placement recorded, and the gains designed where
+    nominal posture found where "auto" (of the found postures whose plan reaches the whole path,
+    the one whose path stays farthest from a singular posture: ``path_conditioning``), the path's
+    placement recorded, and the gains designed where
     ``gains.design = "auto"`` (with the model's gravity compensation in the controller on a plant
     whose arm has none: :data:`DESIGNED_GRAVITY_NOTE`). Returns (config as run, Plan)."""
     description = arm(config)
@@ -193,18 +194,22 @@ def plan_arm(config: dict) -> tuple:
     config["end_effector"]["frame"] = description.end_effector
     config["elbow"]["frame"] = description.elbow or "none"
     if config["run"]["nominal_posture"] == "auto" and config["run"]["robot"] != PAPER_ARM:
-        failures = []
+        failures, plans = [], []
         for candidate in find_nominal_postures(robot, description.end_effector, count=NOMINAL_TRIES):
-            config["run"]["nominal_posture"] = np.round(candidate.q, 6).tolist()
+            posture = np.round(candidate.q, 6).tolist()
             try:
-                plan_ = plan(config, robot)
-                break
+                found = plan({**config, "run": {**config["run"], "nominal_posture": posture}}, robot)
             except UnreachableTargetError as error:
                 failures.append(str(error))
-        else:
+                continue
+            conditioning = path_conditioning(robot.copy(), description.end_effector,
+                                             found.track.q[::LAW_POSTURE_STRIDE])
+            plans.append((conditioning, posture, found))
+        if not plans:
             raise ConfigError(f"run.nominal_posture = \"auto\": none of the {NOMINAL_TRIES} best postures found on "
                               f"{config['run']['robot']} reaches the whole path (last: {failures[-1]}); give "
                               f"run.nominal_posture or a smaller trajectory.scale")
+        _, config["run"]["nominal_posture"], plan_ = max(plans, key=lambda entry: entry[0])
     else:
         plan_ = plan(config, robot)
     if config["gains"]["design"] == "auto":
@@ -246,13 +251,14 @@ TRACKING_STRIDE = 50
 
 def predicted_tracking(config: dict, robot: Robot, plan_: Plan, design) -> TrackingPrediction:
     """The quasi-static tracking of the designed tasks along the measured part of the plan, with
-    the joints' friction of the arm's file and the plant's (agonist.design.tracking)."""
+    the joints' friction of the arm's file (agonist.design.tracking). The plant's ``friction`` is
+    left out: the design knows the arm's model, and the fault suite adds friction as a fault."""
     frame = config["end_effector"]["frame"]
     axes = [TaskAxes("end_effector.translation", frame, slice(0, 3), design.end_effector_translation),
             TaskAxes("end_effector.rotation", frame, slice(3, 6), design.end_effector_rotation)]
     if design.elbow_translation is not None:
         axes.append(TaskAxes("elbow.translation", elbow_frame(config), slice(0, 3), design.elbow_translation))
-    friction = joint_friction(plan_.arm.path, robot.joint_names, plant_from(config["plant"]).friction)
+    friction = joint_friction(plan_.arm.path, robot.joint_names)
     return predict_tracking(robot.copy(), axes, plan_.track.q[plan_.measured], plan_.track.dq[plan_.measured],
                             1.0 / plan_.rate, friction, stride=TRACKING_STRIDE)
 
