@@ -5,7 +5,7 @@ path, before anything runs.
 The fractal impedance tasks have no dynamics model. With the arm's gravity compensated, they carry
 the rest of its inverse dynamics, the inertial load tau_in = M(q) qdd + C(q, qd) qd, and its
 joints' viscous friction, the dissipative load tau_f = D qd (D [N m s/rad] as the arm's file
-states it, plus any the plant adds to every joint; Coulomb friction: :class:`JointFriction`). At a
+states it, or any the caller adds; Coulomb friction: :class:`JointFriction`). At a
 sample of the path, the tasks' errors e_i = J_i dq settle where the superimposed forces balance
 the load,
 

@@ -76,18 +76,22 @@ def report(name: str, rows: list, interrupted: bool) -> str:
              "for each arm) on each arm: figure8-hardware with the arm's own gravity compensation, and the quick "
              "fault suite behind the output stage (the fault-free run, the frozen state, the NaN burst, the target "
              "step, 3 ticks of delay). Goals: RMSE at or below paper 000's 5.6 / 4.6 / 6.1 mm, max rate <= 1000 and "
-             "p99 <= 300 N m/s after the ramp, energy bounded, stable.", "",
-             "| arm | EE RMSE x / y / z [mm] | max rate [N m/s] | p99 rate [N m/s] | energy excess [J] | stable "
-             "| goals | quick faults passed | fails |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "p99 <= 300 N m/s after the ramp, energy bounded, stable. Predicted: the design's quasi-static RMSE "
+             "(docs/theory.md, \"What an arm can track\"); an arm it says cannot meet the goals is refused before "
+             "the run, with the reason.", "",
+             "| arm | EE RMSE x / y / z [mm] | predicted [mm] | max rate [N m/s] | p99 rate [N m/s] "
+             "| energy excess [J] | stable | goals | quick faults passed | fails |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for row in rows:
         if "refused" in row:
-            lines.append(f"| {row['arm']} | refused: {row['refused']} | | | | | | | |")
+            lines.append(f"| {row['arm']} | refused: {row['refused']} | | | | | | | | |")
             continue
         m, suite = row["figure8"], row["faults"]
         rmse = " / ".join(f"{m['ee_rmse_mm'][axis]:.2f}" for axis in "xyz")
+        tracking = (m.get("gain_design") or {}).get("tracking")
+        predicted = " / ".join(f"{value:.2f}" for value in tracking["rmse_mm"]) if tracking else "-"
         fails = "; ".join(f"{fault}: {faults.short_reason(verdict)}" for fault, verdict in suite["fails"].items())
-        lines.append(f"| {row['arm']} | {rmse} | {m['max_torque_rate_after_ramp_nm_per_s']:.0f} "
+        lines.append(f"| {row['arm']} | {rmse} | {predicted} | {m['max_torque_rate_after_ramp_nm_per_s']:.0f} "
                      f"| {m['p99_torque_rate_nm_per_s']:.0f} | {m['energy_excess_j']:.2g} "
                      f"| {'yes' if m['stable'] else 'NO'} | {hardware.goal_cells(m)} "
                      f"| {suite['passed']} of {suite['total']} | {fails or '-'} |")
