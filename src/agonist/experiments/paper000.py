@@ -82,8 +82,14 @@ def _sigmoid(table: dict, field: str) -> Sigmoid:
 
 #: The arm of paper 000, on which "auto" placements and postures are the paper's own.
 PAPER_ARM = "kuka_lwr4"
-#: How many found nominal postures planning tries (it keeps the best-conditioned path that reaches).
+#: How many found nominal postures planning tries, best first, before it gives up.
 NOMINAL_TRIES = 5
+#: An arm of at most this many joints has no redundancy: nothing but its end-effector's tasks holds
+#: its posture branch, and near a singular posture it can slip to another (the UR5's elbow through
+#: stretched). Of its found postures whose plan reaches the whole path, planning keeps the one
+#: whose path stays farthest from a singular posture; a redundant arm, whose elbow task and
+#: posture keeper hold the branch, keeps the first that reaches.
+NONREDUNDANT_JOINTS = 6
 
 
 def arm(config: dict) -> ArmDescription:
@@ -183,8 +189,9 @@ def plan(config: dict, robot: Robot, trajectory=None) -> Plan:
 
 def plan_arm(config: dict) -> tuple:
     """The configuration as it runs on its arm, and its plan: frames found where "auto", the
-    nominal posture found where "auto" (of the found postures whose plan reaches the whole path,
-    the one whose path stays farthest from a singular posture: ``path_conditioning``), the path's
+    nominal posture found where "auto" (the first of the found postures whose plan reaches the
+    whole path, or on an arm without redundancy the one whose path stays farthest from a
+    singular posture: :data:`NONREDUNDANT_JOINTS`), the path's
     placement recorded, and the gains designed where
     ``gains.design = "auto"`` (with the model's gravity compensation in the controller on a plant
     whose arm has none: :data:`DESIGNED_GRAVITY_NOTE`). Returns (config as run, Plan)."""
@@ -202,9 +209,10 @@ def plan_arm(config: dict) -> tuple:
             except UnreachableTargetError as error:
                 failures.append(str(error))
                 continue
-            conditioning = path_conditioning(robot.copy(), description.end_effector,
-                                             found.track.q[::LAW_POSTURE_STRIDE])
-            plans.append((conditioning, posture, found))
+            plans.append((path_conditioning(robot.copy(), description.end_effector,
+                                            found.track.q[::LAW_POSTURE_STRIDE]), posture, found))
+            if robot.nv > NONREDUNDANT_JOINTS:
+                break
         if not plans:
             raise ConfigError(f"run.nominal_posture = \"auto\": none of the {NOMINAL_TRIES} best postures found on "
                               f"{config['run']['robot']} reaches the whole path (last: {failures[-1]}); give "
