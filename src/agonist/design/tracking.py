@@ -14,8 +14,10 @@ the load,
 the minimiser of the convex potential Phi(dq) = sum_i E_i(J_i dq) - tau . dq (each axis's force
 F is monotone, so its potential E is convex). It exists while tau lies inside what the saturated
 profiles can exert together, and Newton's method on the tangent stiffness sum_i J_i^T F_i'(e) J_i,
-with a backtracking line search on Phi, finds it. Where it does not exist, an error grows past its
-band: the tasks cannot carry that load at any error.
+with a backtracking line search on Phi, finds it. Where it does not exist, some error grows past
+its band: if it is the end-effector's translation's, the tasks cannot carry that load at any error;
+if it is another axis's (a soft rotation), that axis slips at its F_max while the end-effector
+holds.
 
 Two loads are told apart. The inertial one changes sign along a periodic path, and an arm swings
 through a sample where it cannot be carried and comes back; the dissipative one is there whenever
@@ -135,6 +137,8 @@ class TrackingPrediction:
 
     def note(self) -> str:
         """One line for a design's notes."""
+        if self.unreached == self.samples:
+            return "predicted tracking (quasi-static): on no sample of the path do the tasks carry the load"
         rmse = " / ".join(f"{1e3 * value:.3g}" for value in self.rmse_m)
         line = (f"predicted tracking (quasi-static, docs/theory.md \"What an arm can track\"): RMSE {rmse} mm, "
                 f"max {1e3 * self.max_error_m:.3g} mm")
