@@ -132,6 +132,11 @@ endif()
 
 set(AGONIST_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror)
 
+# The clone's folders reach the C++ tests and the benchmark through tests/cpp/source_paths.cpp
+# alone: a compiler cache then shares every other object between clones in different folders.
+set_source_files_properties(tests/cpp/source_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "AGONIST_VECTORS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors\";AGONIST_MODELS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models\"")
+
 if(AGONIST_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -152,16 +157,13 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_tree.cpp
     tests/cpp/test_output_stage.cpp
     tests/cpp/test_joint_limit_barrier.cpp
-    tests/cpp/test_validation.cpp)
+    tests/cpp/test_validation.cpp
+    tests/cpp/source_paths.cpp)
   target_link_libraries(agonist_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
   target_compile_options(agonist_tests PRIVATE ${AGONIST_WARNINGS})
-  target_compile_definitions(agonist_tests PRIVATE
-    AGONIST_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors"
-    AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
-  add_executable(agonist_allocation_tests tests/cpp/test_allocation.cpp tests/cpp/test_random_states.cpp)
+  add_executable(agonist_allocation_tests tests/cpp/test_allocation.cpp tests/cpp/test_random_states.cpp
+    tests/cpp/source_paths.cpp)
   target_link_libraries(agonist_allocation_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
-  target_compile_definitions(agonist_allocation_tests PRIVATE
-    AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
   # The counting operator new of this test pairs malloc with free on purpose.
   target_compile_options(agonist_allocation_tests PRIVATE ${AGONIST_WARNINGS} -Wno-mismatched-new-delete)
   include(GoogleTest)
@@ -174,11 +176,11 @@ if(AGONIST_BUILD_BENCH)
   target_link_libraries(bench_core PRIVATE agonist::agonist)
   target_compile_options(bench_core PRIVATE -O3)
   # The whole C++ tick against the Pinocchio work it needs (the bench calls Pinocchio directly).
-  add_executable(bench_tick bench/bench_tick.cpp)
+  add_executable(bench_tick bench/bench_tick.cpp tests/cpp/source_paths.cpp)
+  target_include_directories(bench_tick PRIVATE tests/cpp)
   target_link_libraries(bench_tick PRIVATE agonist::agonist agonist::model pinocchio::pinocchio_default
                         pinocchio::pinocchio_parsers)
   target_compile_options(bench_tick PRIVATE -O3)
-  target_compile_definitions(bench_tick PRIVATE AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
 endif()
 
 # The examples ladder (examples/README.md): examples/NN_name.cpp builds <build>/examples/NN_name.

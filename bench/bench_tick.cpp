@@ -23,6 +23,7 @@
 
 #include "agonist/agonist.hpp"
 #include "agonist/model/controller.hpp"
+#include "source_paths.hpp"
 #include "timing.hpp"
 
 namespace {
@@ -37,7 +38,7 @@ constexpr int kRounds = 15;
 }  // namespace
 
 int main() {
-  const std::string path = std::string(AGONIST_MODELS_DIR) + "/kuka_lwr4.xml";
+  const std::string path = agonist_test::models_dir() + "/kuka_lwr4.xml";
   pinocchio::Model pin_model;
   pinocchio::mjcf::buildModel(path, pin_model);
   pinocchio::Data pin_data(pin_model);

@@ -22,7 +22,7 @@ using Eigen::VectorXd;
 class Barrier : public ::testing::Test {
  protected:
   std::shared_ptr<RobotModel> model =
-      std::make_shared<RobotModel>(RobotModel::load(std::string(AGONIST_MODELS_DIR) + "/kuka_lwr4.xml"));
+      std::make_shared<RobotModel>(RobotModel::load(agonist_test::models_dir() + "/kuka_lwr4.xml"));
   VectorXd torque_limits = (VectorXd(7) << 176, 176, 100, 100, 100, 38, 38).finished();
   double margin = 0.1;
   JointLimitBarrier barrier{*model, margin, JointLimitBarrier::default_stiffness(torque_limits, margin)};

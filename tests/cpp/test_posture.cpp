@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "agonist/model/posture.hpp"
+#include "source_paths.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -29,7 +30,7 @@ Matrix3d exp_so3(const Vector3d& w) {
   return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
 }
 
-RobotModel lwr4() { return RobotModel::load(std::string(AGONIST_MODELS_DIR) + "/kuka_lwr4.xml"); }
+RobotModel lwr4() { return RobotModel::load(agonist_test::models_dir() + "/kuka_lwr4.xml"); }
 
 PostureSettings settings_for(const RobotModel& model, bool orientation = true,
                              const Vector3d& offset = Vector3d::Zero()) {

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "agonist/fic.hpp"
+#include "source_paths.hpp"
 
 namespace {
 
@@ -37,8 +38,8 @@ bool close(double a, double b) {
 }
 
 TEST(SharedVectors, CoreMatchesReference) {
-  std::ifstream file(std::string(AGONIST_VECTORS_DIR) + "/fic_sequences.txt");
-  ASSERT_TRUE(file.good()) << "missing " << AGONIST_VECTORS_DIR << "/fic_sequences.txt";
+  std::ifstream file(agonist_test::vectors_dir() + "/fic_sequences.txt");
+  ASSERT_TRUE(file.good()) << "missing " << agonist_test::vectors_dir() << "/fic_sequences.txt";
   std::string text, keyword, name;
   FicOptions options;
   FicAxis axis;

@@ -8,12 +8,13 @@
 
 #include "agonist/agonist.hpp"
 #include "agonist/model/controller.hpp"
+#include "source_paths.hpp"
 
 namespace agonist::testing {
 
 struct TreeFixture {
   std::shared_ptr<RobotModel> model =
-      std::make_shared<RobotModel>(RobotModel::load(std::string(AGONIST_MODELS_DIR) + "/kuka_lwr4.xml"));
+      std::make_shared<RobotModel>(RobotModel::load(agonist_test::models_dir() + "/kuka_lwr4.xml"));
   Eigen::VectorXd q0 = (Eigen::VectorXd(7) << 0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0).finished();
   std::shared_ptr<FractalImpedance<>> ee_law = std::make_shared<FractalImpedance<>>(std::vector<Profile>{
       Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(5000, 0.005, 0.006, 150),
