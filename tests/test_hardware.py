@@ -21,10 +21,10 @@ FIELDS = ("law", "rule", "robot_gravity_compensation", "obstacle", "ee_rmse_mm",
 
 @pytest.fixture(scope="module")
 def short_grid(tmp_path_factory):
-    """Both rules x both laws with the arm's gravity compensation, 2.5 s each."""
+    """The papers' two rules x both laws with the arm's gravity compensation, 2.5 s each."""
     out = tmp_path_factory.mktemp("hardware")
     config = registry.resolve("figure8-hardware", {"run.duration_s": 2.5, "grid.robot_gravity_compensation": [True],
-                                                   "grid.obstacle": False})
+                                                   "grid.obstacle": False, "run.rules": ["original", "antagonist"]})
     return config, out, registry.get("figure8-hardware").run(config, out, False, workers=2)
 
 
