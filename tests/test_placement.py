@@ -1,7 +1,6 @@
 """Placing paper 000's paths on any arm: the reach, the found nominal postures and the placed
 figure-of-8 and line, checked against MuJoCo's own kinematics of the same file."""
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -12,7 +11,6 @@ from agonist.planning.placement import (
     WORKING_DISTANCE,
     find_nominal_postures,
     paper_reach,
-    path_conditioning,
     place,
     reach,
 )
@@ -79,18 +77,3 @@ def test_the_best_posture_tracks_the_placed_eight():
     truth = World(path).frame_poses("flange", track.q)[0]
     assert np.linalg.norm(truth - eight.sample(times)[0], axis=1).max() < 1e-3
 
-
-def test_path_conditioning_is_the_smallest_singular_value_and_zero_at_the_stretched_lwr():
-    """Straight up (q = 0) the LWR 4+'s joints 1, 3, 5 and 7 share one axis: singular. Bent, it is
-    not; over a path the conditioning is the worst posture's, and it matches MuJoCo's Jacobian."""
-    robot = Robot.from_mjcf(models.path("kuka_lwr4"))
-    bent = np.array([0.3, -0.5, 0.2, 1.3, -0.1, -1.0, 0.4])
-    assert path_conditioning(robot, "flange", np.zeros((1, 7))) < 1e-9
-    world = World(models.path("kuka_lwr4"))
-    world.reset(bent)
-    jacobian = np.zeros((6, world.model.nv))
-    site = world.model.site("flange").id
-    mujoco.mj_jacSite(world.model, world.data, jacobian[:3], jacobian[3:], site)
-    truth = np.linalg.svd(jacobian, compute_uv=False)[-1]
-    assert path_conditioning(robot, "flange", bent[None]) == pytest.approx(truth, rel=1e-9) and truth > 0.05
-    assert path_conditioning(robot, "flange", np.stack([bent, np.zeros(7), bent])) < 1e-9

@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from agonist import Robot, Sigmoid, models
-from agonist.design.tracking import JointFriction, TaskAxes, balance, joint_friction, predict_tracking
+from agonist.design.tracking import (
+    JointFriction,
+    TaskAxes,
+    TrackingPrediction,
+    balance,
+    joint_friction,
+    predict_tracking,
+)
 from agonist.errors import ConfigError
 from agonist.experiments import hardware, paper000, registry
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE
@@ -119,3 +126,15 @@ def test_figure8_hardware_refuses_a_predicted_miss_of_the_papers_rmse():
     assert hardware.predicted_miss({**config, "gains": {"refuse_infeasible": False}}, plan_, free) is None
     plan_.design["tracking"]["rmse_mm"][1] = paper[1]
     assert hardware.predicted_miss(config, plan_, free) is None
+
+
+def test_postures_rank_by_what_can_follow_then_the_fewest_unreached_samples_then_the_rmse():
+    def prediction(rmse, unreached=0, dissipative=0):
+        return TrackingPrediction(tuple(rmse), 0.0, 240, unreached, dissipative, 0, "joint1", 0.0)
+
+    ranked = sorted([prediction([1e-3, 1e-3, 1e-3]), prediction([1e-4] * 3, dissipative=1),
+                     prediction([1e-4] * 3, unreached=2), prediction([2e-4] * 3), prediction([np.nan] * 3, 240)],
+                    key=paper000._tracking_rank)
+    assert [p.rmse_m[0] for p in ranked[:2]] == [2e-4, 1e-3]
+    assert ranked[2].unreached == 2 and np.isnan(ranked[3].rmse_m[0]) and not ranked[4].can_follow
+    assert paper000._tracking_rank(None) < paper000._tracking_rank(prediction([1e-4] * 3))

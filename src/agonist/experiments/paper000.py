@@ -10,6 +10,7 @@ Tracking metrics read the simulator's true state."""
 from __future__ import annotations
 
 import copy
+import math
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +38,7 @@ from agonist.planning import (
     PosturalOptimizer,
     task_references,
 )
-from agonist.planning.placement import find_nominal_postures, path_conditioning, place
+from agonist.planning.placement import find_nominal_postures, place
 from agonist.progress import TICKS, ProgressBar
 from agonist.robot import Robot
 from agonist.runs import write_run
@@ -85,10 +86,11 @@ PAPER_ARM = "kuka_lwr4"
 #: How many found nominal postures planning tries, best first, before it gives up.
 NOMINAL_TRIES = 5
 #: An arm of at most this many joints has no redundancy: nothing but its end-effector's tasks holds
-#: its posture branch, and near a singular posture it can slip to another (the UR5's elbow through
-#: stretched). Of its found postures whose plan reaches the whole path, planning keeps the one
-#: whose path stays farthest from a singular posture; a redundant arm, whose elbow task and
-#: posture keeper hold the branch, keeps the first that reaches.
+#: its posture branch, and where its path nears a singular posture the tasks are soft along the lost
+#: direction and the arm can slip to another branch (the UR5's elbow through stretched). Of its
+#: found postures whose plan reaches the whole path, planning keeps the one whose tasks are
+#: predicted to track best (agonist.design.tracking); a redundant arm, whose elbow task and posture
+#: keeper hold the branch, keeps the first that reaches.
 NONREDUNDANT_JOINTS = 6
 
 
@@ -190,49 +192,79 @@ def plan(config: dict, robot: Robot, trajectory=None) -> Plan:
 def plan_arm(config: dict) -> tuple:
     """The configuration as it runs on its arm, and its plan: frames found where "auto", the
     nominal posture found where "auto" (the first of the found postures whose plan reaches the
-    whole path, or on an arm without redundancy the one whose path stays farthest from a
-    singular posture: :data:`NONREDUNDANT_JOINTS`), the path's
-    placement recorded, and the gains designed where
+    whole path; on an arm without redundancy, of those, the one whose tasks are predicted to track
+    best: :data:`NONREDUNDANT_JOINTS`), the path's placement recorded, and the gains designed where
     ``gains.design = "auto"`` (with the model's gravity compensation in the controller on a plant
-    whose arm has none: :data:`DESIGNED_GRAVITY_NOTE`). Returns (config as run, Plan)."""
+    whose arm has none: :data:`DESIGNED_GRAVITY_NOTE`). Designed gains that the tracking
+    prediction says cannot follow the path are refused (``gains.refuse_infeasible``). Returns
+    (config as run, Plan)."""
     description = arm(config)
     robot = Robot.load(description.path)
     config = copy.deepcopy(config)
     config["end_effector"]["frame"] = description.end_effector
     config["elbow"]["frame"] = description.elbow or "none"
     if config["run"]["nominal_posture"] == "auto" and config["run"]["robot"] != PAPER_ARM:
-        failures, plans = [], []
-        for candidate in find_nominal_postures(robot, description.end_effector, count=NOMINAL_TRIES):
-            posture = np.round(candidate.q, 6).tolist()
-            try:
-                found = plan({**config, "run": {**config["run"], "nominal_posture": posture}}, robot)
-            except UnreachableTargetError as error:
-                failures.append(str(error))
-                continue
-            plans.append((path_conditioning(robot.copy(), description.end_effector,
-                                            found.track.q[::LAW_POSTURE_STRIDE]), posture, found))
-            if robot.nv > NONREDUNDANT_JOINTS:
-                break
-        if not plans:
-            raise ConfigError(f"run.nominal_posture = \"auto\": none of the {NOMINAL_TRIES} best postures found on "
-                              f"{config['run']['robot']} reaches the whole path (last: {failures[-1]}); give "
-                              f"run.nominal_posture or a smaller trajectory.scale")
-        _, config["run"]["nominal_posture"], plan_ = max(plans, key=lambda entry: entry[0])
+        plans = _reaching_plans(config, robot, description.end_effector)
+        options = [_with_gains({**config, "run": {**config["run"], "nominal_posture": posture}}, robot, found,
+                               predict=len(plans) > 1) for posture, found in plans]
+        config, plan_, tracking = min(options, key=lambda option: _tracking_rank(option[2]))
     else:
-        plan_ = plan(config, robot)
+        config, plan_, tracking = _with_gains(config, robot, plan(config, robot), predict=False)
+    if config["gains"]["design"] != "auto":
+        return config, plan_
+    if config["gains"]["refuse_infeasible"] and not tracking.can_follow:
+        raise ConfigError(f"gains.design = \"auto\" on {config['run']['robot']}: {tracking.reason()} "
+                          f"(gains.refuse_infeasible = false runs it anyway)")
+    plan_.design["notes"] = [*plan_.design["notes"], tracking.note()]
+    if not (config["run"]["gravity_compensation"] or plant_from(config["plant"]).robot_gravity_compensation):
+        config["run"]["gravity_compensation"] = True
+        plan_.design["notes"] = [*plan_.design["notes"], DESIGNED_GRAVITY_NOTE]
+    return config, plan_
+
+
+def _reaching_plans(config: dict, robot: Robot, frame: str) -> list:
+    """[(nominal posture, plan)] of the found postures whose plan reaches the whole path: the first
+    only on a redundant arm, every one on an arm without redundancy."""
+    failures, plans = [], []
+    for candidate in find_nominal_postures(robot, frame, count=NOMINAL_TRIES):
+        posture = np.round(candidate.q, 6).tolist()
+        try:
+            plans.append((posture, plan({**config, "run": {**config["run"], "nominal_posture": posture}}, robot)))
+        except UnreachableTargetError as error:
+            failures.append(str(error))
+            continue
+        if robot.nv > NONREDUNDANT_JOINTS:
+            break
+    if not plans:
+        raise ConfigError(f"run.nominal_posture = \"auto\": none of the {NOMINAL_TRIES} best postures found on "
+                          f"{config['run']['robot']} reaches the whole path (last: {failures[-1]}); give "
+                          f"run.nominal_posture or a smaller trajectory.scale")
+    return plans
+
+
+def _with_gains(config: dict, robot: Robot, plan_: Plan, predict: bool) -> tuple:
+    """(config, plan, tracking prediction or None) with the gains the run will have: designed for
+    this plan where ``gains.design = "auto"`` (recorded in ``plan.design``, with the prediction),
+    else the tables' (predicted only where ``predict``, to choose among postures)."""
+    config = copy.deepcopy(config)
+    tracking = None
     if config["gains"]["design"] == "auto":
         design = design_gains_for(config, robot, plan_)
         config.update(_designed_tables(config, design))
-        tracking = predicted_tracking(config, robot, plan_, design)
-        if config["gains"]["refuse_infeasible"] and not tracking.can_follow:
-            raise ConfigError(f"gains.design = \"auto\" on {config['run']['robot']}: {tracking.reason()} "
-                              f"(gains.refuse_infeasible = false runs it anyway)")
+        tracking = predicted_tracking(config, robot, plan_)
         plan_.design = {**design.as_dict(), "toml": design.as_toml(), "tracking": tracking.as_dict()}
-        plan_.design["notes"] = [*plan_.design["notes"], tracking.note()]
-        if not (config["run"]["gravity_compensation"] or plant_from(config["plant"]).robot_gravity_compensation):
-            config["run"]["gravity_compensation"] = True
-            plan_.design["notes"] = [*plan_.design["notes"], DESIGNED_GRAVITY_NOTE]
-    return config, plan_
+    elif predict:
+        tracking = predicted_tracking(config, robot, plan_)
+    return config, plan_, tracking
+
+
+def _tracking_rank(tracking: Optional[TrackingPrediction]) -> tuple:
+    """Which prediction tracks best: one that can follow the path, then the fewest samples its
+    load moves beyond the band, then the smallest RMSE (None: a single option)."""
+    if tracking is None:
+        return (False, 0, 0.0)
+    rmse = float(np.linalg.norm(tracking.rmse_m))
+    return (not tracking.can_follow, tracking.unreached, rmse if math.isfinite(rmse) else math.inf)
 
 
 #: What designed gains do on a plant whose arm does not compensate its own gravity.
@@ -257,15 +289,18 @@ def design_gains_for(config: dict, robot: Robot, plan_: Plan):
 TRACKING_STRIDE = 50
 
 
-def predicted_tracking(config: dict, robot: Robot, plan_: Plan, design) -> TrackingPrediction:
-    """The quasi-static tracking of the designed tasks along the measured part of the plan, with
-    the joints' friction of the arm's file (agonist.design.tracking). The plant's ``friction`` is
-    left out: the design knows the arm's model, and the fault suite adds friction as a fault."""
-    frame = config["end_effector"]["frame"]
-    axes = [TaskAxes("end_effector.translation", frame, slice(0, 3), design.end_effector_translation),
-            TaskAxes("end_effector.rotation", frame, slice(3, 6), design.end_effector_rotation)]
-    if design.elbow_translation is not None:
-        axes.append(TaskAxes("elbow.translation", elbow_frame(config), slice(0, 3), design.elbow_translation))
+def predicted_tracking(config: dict, robot: Robot, plan_: Plan) -> TrackingPrediction:
+    """The quasi-static tracking of the configuration's end-effector and elbow profiles along the
+    measured part of the plan, with the joints' friction of the arm's file
+    (agonist.design.tracking). The plant's ``friction`` is left out: the design knows the arm's
+    model, and the fault suite adds friction as a fault."""
+    frame, elbow = config["end_effector"]["frame"], elbow_frame(config)
+    axes = [TaskAxes(f"end_effector.{kind}", frame, rows,
+                     _sigmoid(config["end_effector"][kind], f"end_effector.{kind}"))
+            for kind, rows in (("translation", slice(0, 3)), ("rotation", slice(3, 6)))]
+    if elbow is not None:
+        axes.append(TaskAxes("elbow.translation", elbow, slice(0, 3),
+                             _sigmoid(config["elbow"]["translation"], "elbow.translation")))
     friction = joint_friction(plan_.arm.path, robot.joint_names)
     return predict_tracking(robot.copy(), axes, plan_.track.q[plan_.measured], plan_.track.dq[plan_.measured],
                             1.0 / plan_.rate, friction, stride=TRACKING_STRIDE)

@@ -128,19 +128,6 @@ def find_nominal_postures(robot: Robot, frame: FrameRef, count: int = 5, candida
     return found
 
 
-def path_conditioning(robot: Robot, frame: FrameRef, postures: np.ndarray) -> float:
-    """The smallest singular value of ``frame``'s 6-row Jacobian over ``postures`` (N x nq): how
-    close a planned path comes to a singular posture, where the tasks lose a direction and the arm
-    can slip through to another branch (the UR5 crossing its stretched elbow). The robot's state is
-    left at the last posture."""
-    postures = np.atleast_2d(np.asarray(postures, dtype=float))
-    smallest = np.inf
-    for q in postures:
-        robot.update(q)
-        smallest = min(smallest, float(np.linalg.svd(robot.frame_jacobian(frame), compute_uv=False)[-1]))
-    return smallest
-
-
 @dataclass(frozen=True)
 class Placement:
     """A path placed on an arm: its centre [m], its scale (x paper 000's sizes) and the held
