@@ -76,4 +76,3 @@ def test_the_best_posture_tracks_the_placed_eight():
     track = PosturalOptimizer(robot, "flange", nominal=nominal.q).track(eight, times, q_start=nominal.q)
     truth = World(path).frame_poses("flange", track.q)[0]
     assert np.linalg.norm(truth - eight.sample(times)[0], axis=1).max() < 1e-3
-
