@@ -7,6 +7,7 @@ import pytest
 
 import agonist as ag
 from agonist.control.sampled_data import (
+    INFEASIBLE_BAND_MARGIN,
     MAX_DAMPING_GAIN,
     REST_BAND_FLOOR,
     REST_BAND_SIGMAS,
@@ -43,11 +44,12 @@ def test_sizing_keeps_the_gains_and_meets_each_bound(rule):
                 assert getattr(new, field) == getattr(old, field), (task.name, i, field)
             assert new.saturation >= old.saturation
             gain = ag.loop_gain(ag.max_axis_slope(new, rule), law.period, masses[i])
+            assert gain == pytest.approx(row.gain_after)
             if row.feasible:
-                assert gain <= row.max_gain * (1 + 1e-9) and gain == pytest.approx(row.gain_after)
-            else:
-                assert new.saturation == old.saturation
-                assert ag.loop_gain(ag.linear_region_slope(old.stiffness, rule), law.period, masses[i]) >= row.max_gain
+                assert gain <= row.max_gain * (1 + 1e-9)
+            else:  # no band meets a_max: the band is made no steeper than the linear region
+                linear = ag.loop_gain(ag.linear_region_slope(old.stiffness, rule), law.period, masses[i])
+                assert linear >= row.max_gain and gain <= INFEASIBLE_BAND_MARGIN * linear * (1 + 1e-9)
     assert report.loop_gain_after < report.loop_gain_before
     assert "a_loop" in report.table() and "| ee | x |" in report.table()
 
@@ -96,7 +98,7 @@ def test_given_bound_and_infeasible_axes():
     report = apply_sampled_data_law(stiff, SampledDataLaw(period=1e-3, max_gain=0.03), POSTURES)
     assert not report.feasible
     assert all(not row.feasible and "INFEASIBLE" in row.saturation_reason for row in report.axes)
-    assert [p.saturation for p in stiff.law.profiles] == [0.5] * 3, "an infeasible axis keeps its profile"
+    assert [p.saturation for p in stiff.law.profiles] == [0.5] * 3, "a band no steeper than the linear region is kept"
     assert all(row.max_gain == 0.03 and row.max_gain_reason == "given" for row in report.axes)
 
 

@@ -11,7 +11,8 @@ For every FIC axis of the tree it sets:
   included), its minimum over the postures the run will visit; K_0, x_0, F_max and S never
   change, and an axis whose linear region alone breaks the bound (c K_0 T^2 / m_eff >= a_max, c = 2
   for the papers' rules and 1 + sqrt 2 + 1 for the continuous one)
-  is reported infeasible and left as it was;
+  is reported infeasible, and its band is widened only until its other slopes are no steeper
+  than that linear region (``INFEASIBLE_BAND_MARGIN``);
 - a_max per axis, the smallest of a stability bound (``MAX_GAIN_STABLE`` with a tick of delay,
   scaled by 3 / (2 d + 1)), a noise bound: encoder noise sigma_q reaches the axis as an error
   noise sigma_q |J_row| and leaves it, through the slope k, as a torque on joint j of
@@ -90,6 +91,11 @@ RESTART_SHARE = 0.25
 #: ... and its reference governor releases a target at the speed v_gov at which its steepest slope
 #: would take this share.
 GOVERNOR_SHARE = 0.5
+#: An axis whose linear region alone breaks its a_max gets its band widened until its other slopes
+#: are at most this multiple of that linear region's a (no band meets a_max, but a band steeper than
+#: the linear region is worse still: Table 1's 1 mm band rises at 25 K_0, and a load that holds the
+#: axis at the knee, gravity without compensation, made the continuous rule chatter there).
+INFEASIBLE_BAND_MARGIN = 1.01
 
 
 @dataclass(frozen=True)
@@ -288,7 +294,7 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
     """Sizes every FIC axis of ``controller`` (a composition or a task) for ``law`` and retunes
     it in place (phases and x_max are kept). ``postures`` (N x nq [rad]) are the configurations
     the run will visit, e.g. the planned q_ref(t); default the robot's last configuration. Returns
-    the report; the profile of an infeasible axis is left as it was."""
+    the report; an infeasible axis's band is widened to its linear region's slope only."""
     if not isinstance(law, SampledDataLaw):
         raise ConfigError(f"apply_sampled_data_law: law must be a SampledDataLaw, got {type(law).__name__}")
     tasks = tasks_of(controller)
@@ -329,8 +335,12 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             linear_gain = loop_gain(linear_region_slope(profile.stiffness, fic.rule), law.period, mass)
             max_gain, max_gain_reason = law.axis_max_gain(mass, float(noise_gain[id(task)][i]), linear_gain)
             widening = widen_for_sampling(profile, fic.rule, law.period, mass, max_gain)
+            chosen = widening.profile
             if not widening.feasible:
-                reason = f"INFEASIBLE: the linear region's slope gives {linear_gain:.3g} >= a_max; kept"
+                chosen = widen_for_sampling(profile, fic.rule, law.period, mass,
+                                            INFEASIBLE_BAND_MARGIN * linear_gain).profile
+                reason = (f"INFEASIBLE: the linear region's slope gives {linear_gain:.3g} >= a_max; "
+                          + ("band widened to that slope" if chosen.saturation > profile.saturation else "kept"))
             elif widening.profile.saturation > profile.saturation:
                 reason = "widened to a_max"
             else:
@@ -342,7 +352,6 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
                     rest_band, rest_reason = REST_BAND_FLOOR, f"floor (5 sigma = {rest_band:.2g})"
             else:
                 rest_band, rest_reason = law.rest_band, "given"
-            chosen = widening.profile if widening.feasible else profile
             damping = law.damping_translation if kind == "translation" else law.damping_rotation
             damping_reason = "given" if damping > 0 else "none given (the phase switches dissipate)"
             floor = law.passivity_damping * chosen.stiffness * law.period / 2.0
@@ -363,7 +372,7 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
             slopes[id(task)].append(max_axis_slope(chosen, fic.rule))
             designs.append(AxisDesign(task.name, str(names[i]), kind, mass, max_gain, max_gain_reason,
                                       widening.gain_before,
-                                      widening.gain_after if widening.feasible else widening.gain_before,
+                                      loop_gain(max_axis_slope(chosen, fic.rule), law.period, mass),
                                       given_saturation, chosen.saturation, reason, widening.feasible, rest_band,
                                       rest_reason, damping, damping_reason, demand_before, demand_after, rate_reason,
                                       restart_rate, speed))
