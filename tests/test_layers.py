@@ -18,7 +18,7 @@ import agonist
 #: The library's modules and packages (a package stands for every module under it).
 LIBRARY = ("agonist", "agonist._core", "agonist._sim", "agonist._build_info", "agonist.errors", "agonist.validation",
            "agonist.robot", "agonist.models", "agonist.description", "agonist.telemetry", "agonist.control",
-           "agonist.planning", "agonist.sim", "agonist.design")
+           "agonist.planning", "agonist.sim", "agonist.design", "agonist.robots")
 #: The reproduction app's.
 APP = ("agonist.experiments", "agonist.analysis", "agonist.sweep", "agonist.cli", "agonist.outputs",
        "agonist.runs", "agonist.progress", "agonist.demo", "agonist.video")

@@ -1,0 +1,171 @@
+"""Any agonist :class:`~agonist.Controller` on a Franka (FR3 or Panda) through pylibfranka,
+Franka Robotics' own Python binding of libfranka (``pip install "agonist[franka]"``).
+
+What the loop does each tick of libfranka's torque control:
+
+- it reads the RobotState: q and dq go to the controller, with a sequence number from the
+  robot's time (ms), so that the controller's watchdog sees a stale or repeated state;
+- it sends the controller's torque. The arm compensates its own gravity, so the tree must add
+  none (``Superposition(..., gravity_compensation=False)``, the default). The controller must
+  have an output stage with Franka's rules (:func:`franka_output_stage`: zero torque first and a
+  soft start, 1000 N m/s, the arm's torque limits): the loop refuses one without, because libfranka
+  aborts on a command that jumps (``controller_torque_discontinuity``).
+
+A libfranka exception (a reflex, a communication violation, the network) ends the run: the
+record so far is kept, and :attr:`FrankaRun.error` names libfranka's message. Ctrl-C ramps the
+command to zero at the rate limit, then finishes the motion. This software stop is not a
+safety-rated stop: the user stop is.
+
+``realtime="enforce"`` (libfranka's ``RealtimeConfig.kEnforce``) is for a real arm on a PREEMPT_RT
+kernel with a real-time priority for the process; ``"ignore"`` is for a simulator such as
+franky-sim. Tested against franky-sim only (docs/guide/real-robot.md): it enforces no torque-rate
+limit, no reflex and no timing rule, so the loop's own record is the judge.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from agonist._core import ConfigError
+from agonist.control import Controller, OutputStage
+from agonist.robot import Robot
+
+#: libfranka's torque-rate limit (kMaxTorqueRate) [N m/s].
+FRANKA_TORQUE_RATE = 1000.0
+#: libfranka's control rate [Hz].
+FRANKA_RATE_HZ = 1000.0
+#: The ways :class:`FrankaLoop` connects: libfranka's RealtimeConfig names.
+REALTIME = {"enforce": "kEnforce", "ignore": "kIgnore"}
+
+
+def franka_output_stage(robot: Robot, **options) -> OutputStage:
+    """The output stage with Franka's rules: 1 kHz, 1000 N m/s, the arm's torque limits
+    (``robot.torque_limits``, 87 / 12 N m on an FR3), a soft start from zero torque. ``options``
+    override the other :class:`~agonist.OutputStage` settings."""
+    return OutputStage(FRANKA_RATE_HZ, torque_limits=robot.torque_limits, max_torque_rate=FRANKA_TORQUE_RATE,
+                       soft_start=True, **options)
+
+
+@dataclass
+class FrankaRun:
+    """What a run recorded, one row per tick: ``time`` [s] (the robot's), ``q`` [rad], ``dq``
+    [rad/s], ``torque`` [N m] (what was sent), ``compute_s`` (readOnce returned to writeOnce
+    called [s]), ``success_rate`` (libfranka's control_command_success_rate); ``error``: libfranka's
+    message if an exception ended the run, else None; ``interrupted``: Ctrl-C ended it."""
+
+    time: list = field(default_factory=list)
+    q: list = field(default_factory=list)
+    dq: list = field(default_factory=list)
+    torque: list = field(default_factory=list)
+    compute_s: list = field(default_factory=list)
+    success_rate: list = field(default_factory=list)
+    error: Optional[str] = None
+    interrupted: bool = False
+
+    def arrays(self) -> dict:
+        """The record as numpy arrays."""
+        return {name: np.asarray(getattr(self, name), dtype=float)
+                for name in ("time", "q", "dq", "torque", "compute_s", "success_rate")}
+
+
+def _pylibfranka():
+    try:
+        import pylibfranka
+    except ImportError as error:
+        raise ConfigError('FrankaLoop needs pylibfranka: pip install "agonist[franka]"') from error
+    return pylibfranka
+
+
+class FrankaLoop:
+    """Runs ``controller`` on the Franka at ``ip`` through libfranka's torque control.
+
+    Args:
+        controller: an :class:`~agonist.Controller` with an output stage (:func:`franka_output_stage`).
+        ip: the robot's (or the simulator's) address.
+        realtime: "enforce" on a real arm, "ignore" against a simulator.
+        collision_torque_nm, collision_force_n: libfranka's collision thresholds (lower = upper),
+            per joint [N m] (7) and per Cartesian axis [N, N m] (6); None leaves the robot's.
+            Set them above the largest torque and force the controller may command.
+    """
+
+    def __init__(self, controller: Controller, ip: str, realtime: str = "enforce",
+                 collision_torque_nm=None, collision_force_n=None):
+        if not isinstance(controller, Controller):
+            raise ConfigError(f"FrankaLoop: controller must be an agonist Controller, got {type(controller).__name__}")
+        if controller.output_stage is None:
+            raise ConfigError("FrankaLoop: the controller needs an output stage with Franka's rules "
+                              "(Controller(root, output_stage=franka_output_stage(robot)))")
+        if controller.robot.nv != 7:
+            raise ConfigError(f"FrankaLoop: a Franka has 7 joints, the controller's robot has {controller.robot.nv}")
+        if realtime not in REALTIME:
+            raise ConfigError(f"FrankaLoop: realtime must be one of {sorted(REALTIME)}, got {realtime!r}")
+        self.controller = controller
+        self._franka = _pylibfranka()
+        self.robot = self._franka.Robot(str(ip), getattr(self._franka.RealtimeConfig, REALTIME[realtime]))
+        if collision_torque_nm is not None or collision_force_n is not None:
+            torque = list(np.broadcast_to(np.asarray(collision_torque_nm if collision_torque_nm is not None
+                                                     else 100.0, dtype=float), 7))
+            force = list(np.broadcast_to(np.asarray(collision_force_n if collision_force_n is not None
+                                                    else 100.0, dtype=float), 6))
+            self.robot.set_collision_behavior(torque, torque, force, force)
+
+    def state(self):
+        """The robot's current RobotState (outside a run)."""
+        return self.robot.read_once()
+
+    def run(self, duration_s: float, before_tick: Optional[Callable[[float], None]] = None) -> FrankaRun:
+        """Torque control for ``duration_s`` [s] of the robot's time; ``before_tick(t)`` is called
+        before each command with the time since the start [s] (to move targets). Returns the
+        record; an exception of libfranka ends the run early with ``error`` set."""
+        if not duration_s > 0:
+            raise ConfigError(f"FrankaLoop.run: duration_s must be > 0 s, got {duration_s}")
+        record = FrankaRun()
+        control = self.robot.start_torque_control()
+        start, last, stopping = None, np.zeros(7), False
+        try:
+            while True:
+                state, _ = control.readOnce()
+                returned = time.perf_counter()
+                now = state.time.to_sec()
+                start = now if start is None else start
+                elapsed = now - start
+                try:
+                    if not stopping and before_tick is not None:
+                        before_tick(elapsed)
+                    command = self._command(state, last, stopping)
+                except KeyboardInterrupt:
+                    stopping, record.interrupted = True, True
+                    command = self._command(state, last, stopping)
+                finished = (elapsed >= duration_s and not stopping) or (stopping and not np.any(command))
+                torques = self._franka.Torques(command.tolist())
+                torques.motion_finished = bool(finished)
+                record.compute_s.append(time.perf_counter() - returned)
+                control.writeOnce(torques)
+                record.time.append(elapsed)
+                record.q.append(list(state.q))
+                record.dq.append(list(state.dq))
+                record.torque.append(command.tolist())
+                record.success_rate.append(float(state.control_command_success_rate))
+                last = command
+                if finished:
+                    return record
+        except KeyboardInterrupt:
+            record.interrupted = True
+            self.robot.stop()
+        except (self._franka.FrankaException, RuntimeError) as error:
+            record.error = f"{type(error).__name__}: {error}"
+        return record
+
+    def _command(self, state, last: np.ndarray, stopping: bool) -> np.ndarray:
+        """The controller's torque for ``state``, or, while stopping, the last command ramped
+        towards zero at the rate limit."""
+        if stopping:
+            step = FRANKA_TORQUE_RATE / FRANKA_RATE_HZ
+            return np.sign(last) * np.maximum(np.abs(last) - step, 0.0)
+        sequence = int(round(state.time.to_sec() * FRANKA_RATE_HZ))
+        return np.asarray(self.controller.torque(np.array(state.q), np.array(state.dq), sequence=sequence),
+                          dtype=float)

@@ -1,0 +1,142 @@
+"""agonist.robots.franka against franky-sim, a MuJoCo FR3 that serves libfranka's network protocol
+on a loopback address, driven through pylibfranka (Franka Robotics' own binding): the FIC holds
+the arm within Franka's rules as libfranka received the commands, the robot's O_T_EE is agonist's
+forward kinematics of the same frame, and a server that goes away mid-run ends the run with
+libfranka's error and the record kept."""
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Superposition, describe_arm
+from agonist.errors import ConfigError
+from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, franka_output_stage
+
+
+def _needed(module: str):
+    try:
+        return __import__(module)
+    except ImportError:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip(f'{module} is not installed (pip install "agonist[franka]")')
+
+
+#: How long franky-sim may take to say it is ready [s].
+SERVER_START_S = 60.0
+
+
+def _start_server():
+    """franky-sim on a loopback address of its own, in its own process group: (address, process)."""
+    _needed("franky_sim")
+    address = f"127.{random.randint(1, 250)}.{random.randint(1, 250)}.{random.randint(2, 250)}"
+    process = subprocess.Popen([sys.executable, "-m", "franky_sim.run_server", "--hostname", address,
+                                "--simulator", "mujoco"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, start_new_session=True)
+    deadline, seen = time.monotonic() + SERVER_START_S, []
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        seen.append(line)
+        if "Connect to the server" in line:
+            return address, process
+        if not line and process.poll() is not None:
+            break
+    _stop_server(process)
+    raise RuntimeError(f"franky-sim did not start on {address}: {''.join(seen)[-2000:]}")
+
+
+def _stop_server(process):
+    if process.poll() is None:
+        os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+
+
+@pytest.fixture
+def server():
+    _needed("pylibfranka")
+    address, process = _start_server()
+    yield address, process
+    _stop_server(process)
+
+
+def _fr3():
+    """The FR3 of franky-sim's own URDF, described for both models (its fingers locked)."""
+    franky_sim = _needed("franky_sim")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = describe_arm(Path(franky_sim.__file__).parent / "assets" / "fr3.urdf")
+    return arm, Robot.load(arm.path)
+
+
+def _holding_controller(robot, frame):
+    task = FrameTask(robot, frame, FractalImpedance.pose(
+        translation=Sigmoid(stiffness=1000.0, linear_limit=0.01, saturation=0.05, max_force=20.0),
+        rotation=Sigmoid(stiffness=20.0, linear_limit=0.1, saturation=0.5, max_force=5.0)))
+    return task, Controller(Superposition([task]), output_stage=franka_output_stage(robot))
+
+
+def test_the_fic_holds_the_simulated_fr3_within_frankas_rules(server):
+    arm, robot = _fr3()
+    task, controller = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(controller, server[0], realtime="ignore")
+    q0 = np.array(loop.state().q)
+    robot.update(q0)
+    task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
+    record = loop.run(1.5).arrays()
+    assert record["time"][-1] >= 1.5
+    assert len(record["time"]) >= 0.9 * 1.5 * FRANKA_RATE_HZ
+    torque = record["torque"]
+    assert np.all(np.isfinite(torque)) and np.all(np.abs(torque) <= robot.torque_limits + 1e-9)
+    step = FRANKA_TORQUE_RATE / FRANKA_RATE_HZ
+    assert np.all(np.abs(torque[0]) <= step + 1e-9), "the first command starts from zero"
+    assert np.all(np.abs(np.diff(torque, axis=0)) <= step + 1e-9), "1000 N m/s as libfranka received it"
+    assert np.abs(record["q"] - q0).max() < 2e-3  # [rad]: held under the arm's own gravity compensation
+    assert str(loop.state().robot_mode).endswith("Idle")
+
+
+def test_the_robots_end_effector_pose_is_agonists_kinematics(server):
+    arm, robot = _fr3()
+    state = FrankaLoop(_holding_controller(robot, arm.end_effector)[1], server[0], realtime="ignore").state()
+    pose = np.array(state.O_T_EE).reshape(4, 4).T  # libfranka's matrices are column-major
+    robot.update(np.array(state.q))
+    np.testing.assert_allclose(pose[:3, 3], robot.frame_position(arm.end_effector), atol=1e-6)
+    rotation = pose[:3, :3].T @ robot.frame_rotation(arm.end_effector)
+    assert np.arccos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)) < 1e-6
+
+
+def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_record_kept(server):
+    arm, robot = _fr3()
+    task, controller = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(controller, server[0], realtime="ignore")
+    robot.update(np.array(loop.state().q))
+    task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
+
+    def stop_the_server(elapsed):
+        if elapsed > 0.3:
+            _stop_server(server[1])
+
+    record = loop.run(5.0, before_tick=stop_the_server)
+    assert record.error is not None and not record.interrupted
+    assert 0.3 <= record.time[-1] < 5.0 and len(record.q) == len(record.torque) > 200
+
+
+def test_a_controller_without_franka_rules_is_refused_before_connecting():
+    _needed("pylibfranka")
+    arm, robot = _fr3()
+    task = _holding_controller(robot, arm.end_effector)[0]
+    with pytest.raises(ConfigError, match="output stage"):
+        FrankaLoop(Controller(Superposition([task])), "127.0.0.1", realtime="ignore")
+    with pytest.raises(ConfigError, match="realtime must be one of.*'sometimes'"):
+        FrankaLoop(_holding_controller(robot, arm.end_effector)[1], "127.0.0.1", realtime="sometimes")
