@@ -5,20 +5,14 @@ forward kinematics of the same frame, and a server that goes away mid-run ends t
 libfranka's error and the record kept."""
 
 import os
-import random
-import signal
-import subprocess
-import sys
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Superposition, describe_arm
 from agonist.errors import ConfigError
-from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, franka_output_stage
+from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, FrankySim, fr3_urdf, franka_output_stage
 
 
 def _needed(module: str):
@@ -30,53 +24,20 @@ def _needed(module: str):
         pytest.skip(f'{module} is not installed (pip install "agonist[franka]")')
 
 
-#: How long franky-sim may take to say it is ready [s].
-SERVER_START_S = 60.0
-
-
-def _start_server():
-    """franky-sim on a loopback address of its own, in its own process group: (address, process)."""
-    _needed("franky_sim")
-    address = f"127.{random.randint(1, 250)}.{random.randint(1, 250)}.{random.randint(2, 250)}"
-    process = subprocess.Popen([sys.executable, "-m", "franky_sim.run_server", "--hostname", address,
-                                "--simulator", "mujoco"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True, start_new_session=True)
-    deadline, seen = time.monotonic() + SERVER_START_S, []
-    while time.monotonic() < deadline:
-        line = process.stdout.readline()
-        seen.append(line)
-        if "Connect to the server" in line:
-            return address, process
-        if not line and process.poll() is not None:
-            break
-    _stop_server(process)
-    raise RuntimeError(f"franky-sim did not start on {address}: {''.join(seen)[-2000:]}")
-
-
-def _stop_server(process):
-    if process.poll() is None:
-        os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-
-
 @pytest.fixture
 def server():
     _needed("pylibfranka")
-    address, process = _start_server()
-    yield address, process
-    _stop_server(process)
+    _needed("franky_sim")
+    with FrankySim() as robot:
+        yield robot
 
 
 def _fr3():
     """The FR3 of franky-sim's own URDF, described for both models (its fingers locked)."""
-    franky_sim = _needed("franky_sim")
+    _needed("franky_sim")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        arm = describe_arm(Path(franky_sim.__file__).parent / "assets" / "fr3.urdf")
+        arm = describe_arm(fr3_urdf())
     return arm, Robot.load(arm.path)
 
 
@@ -90,7 +51,7 @@ def _holding_controller(robot, frame):
 def test_the_fic_holds_the_simulated_fr3_within_frankas_rules(server):
     arm, robot = _fr3()
     task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server[0], realtime="ignore")
+    loop = FrankaLoop(controller, server.address, realtime="ignore")
     q0 = np.array(loop.state().q)
     robot.update(q0)
     task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
@@ -108,7 +69,7 @@ def test_the_fic_holds_the_simulated_fr3_within_frankas_rules(server):
 
 def test_the_robots_end_effector_pose_is_agonists_kinematics(server):
     arm, robot = _fr3()
-    state = FrankaLoop(_holding_controller(robot, arm.end_effector)[1], server[0], realtime="ignore").state()
+    state = FrankaLoop(_holding_controller(robot, arm.end_effector)[1], server.address, realtime="ignore").state()
     pose = np.array(state.O_T_EE).reshape(4, 4).T  # libfranka's matrices are column-major
     robot.update(np.array(state.q))
     np.testing.assert_allclose(pose[:3, 3], robot.frame_position(arm.end_effector), atol=1e-6)
@@ -119,13 +80,13 @@ def test_the_robots_end_effector_pose_is_agonists_kinematics(server):
 def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_record_kept(server):
     arm, robot = _fr3()
     task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server[0], realtime="ignore")
+    loop = FrankaLoop(controller, server.address, realtime="ignore")
     robot.update(np.array(loop.state().q))
     task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
 
     def stop_the_server(elapsed):
         if elapsed > 0.3:
-            _stop_server(server[1])
+            server.stop()
 
     record = loop.run(5.0, before_tick=stop_the_server)
     assert record.error is not None and not record.interrupted

@@ -130,26 +130,26 @@ class FrankaLoop:
             while True:
                 state, _ = control.readOnce()
                 returned = time.perf_counter()
-                now = state.time.to_sec()
+                q, dq, now = np.array(state.q), np.array(state.dq), state.time.to_sec()
                 start = now if start is None else start
                 elapsed = now - start
                 try:
                     if not stopping and before_tick is not None:
                         before_tick(elapsed)
-                    command = self._command(state, last, stopping)
+                    command = self._command(q, dq, now, last, stopping)
                 except KeyboardInterrupt:
                     stopping, record.interrupted = True, True
-                    command = self._command(state, last, stopping)
-                finished = (elapsed >= duration_s and not stopping) or (stopping and not np.any(command))
+                    command = self._command(q, dq, now, last, stopping)
+                finished = (elapsed >= duration_s and not stopping) or (stopping and not command.any())
                 torques = self._franka.Torques(command.tolist())
-                torques.motion_finished = bool(finished)
+                torques.motion_finished = finished
                 record.compute_s.append(time.perf_counter() - returned)
                 control.writeOnce(torques)
                 record.time.append(elapsed)
-                record.q.append(list(state.q))
-                record.dq.append(list(state.dq))
-                record.torque.append(command.tolist())
-                record.success_rate.append(float(state.control_command_success_rate))
+                record.q.append(q)
+                record.dq.append(dq)
+                record.torque.append(command)
+                record.success_rate.append(state.control_command_success_rate)
                 last = command
                 if finished:
                     return record
@@ -160,12 +160,10 @@ class FrankaLoop:
             record.error = f"{type(error).__name__}: {error}"
         return record
 
-    def _command(self, state, last: np.ndarray, stopping: bool) -> np.ndarray:
-        """The controller's torque for ``state``, or, while stopping, the last command ramped
-        towards zero at the rate limit."""
+    def _command(self, q: np.ndarray, dq: np.ndarray, now: float, last: np.ndarray, stopping: bool) -> np.ndarray:
+        """The controller's torque for the state (q, dq) at the robot's time ``now`` [s], or,
+        while stopping, the last command ramped towards zero at the rate limit."""
         if stopping:
             step = FRANKA_TORQUE_RATE / FRANKA_RATE_HZ
             return np.sign(last) * np.maximum(np.abs(last) - step, 0.0)
-        sequence = int(round(state.time.to_sec() * FRANKA_RATE_HZ))
-        return np.asarray(self.controller.torque(np.array(state.q), np.array(state.dq), sequence=sequence),
-                          dtype=float)
+        return self.controller.torque(q, dq, sequence=int(round(now * FRANKA_RATE_HZ)))
