@@ -101,3 +101,23 @@ def test_a_controller_without_franka_rules_is_refused_before_connecting():
         FrankaLoop(Controller(Superposition([task])), "127.0.0.1", realtime="ignore")
     with pytest.raises(ConfigError, match="realtime must be one of.*'sometimes'"):
         FrankaLoop(_holding_controller(robot, arm.end_effector)[1], "127.0.0.1", realtime="sometimes")
+
+
+def test_ctrl_c_ramps_the_command_to_zero_at_the_rate_limit_and_finishes_the_motion(server):
+    arm, robot = _fr3()
+    task, controller = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(controller, server.address, realtime="ignore")
+    robot.update(np.array(loop.state().q))
+    target = robot.frame_position(arm.end_effector) + np.array([0.0, 0.0, 0.05])  # 50 mm away: a force to ramp
+    task.set_target(target, robot.frame_rotation(arm.end_effector).copy())
+
+    def interrupt(elapsed):
+        if elapsed > 0.1:
+            raise KeyboardInterrupt
+
+    record = loop.run(5.0, before_tick=interrupt)
+    torque = np.asarray(record.torque)
+    assert record.interrupted and record.error is None and record.time[-1] < 1.0
+    assert np.abs(torque[-1]).max() == 0.0 and np.abs(torque).max() > 2.0, "ramped down from a real force"
+    assert np.all(np.abs(np.diff(torque, axis=0)) <= FRANKA_TORQUE_RATE / FRANKA_RATE_HZ + 1e-9)
+    assert str(loop.state().robot_mode).endswith("Idle")
