@@ -93,14 +93,27 @@ def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_reco
     assert 0.3 <= record.time[-1] < 5.0 and len(record.q) == len(record.torque) > 200
 
 
+def test_collision_thresholds_are_set_before_the_run(server):
+    arm, robot = _fr3()
+    task, controller = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(controller, server.address, realtime="ignore", collision_torque_nm=[80.0] * 4 + [11.0] * 3,
+                      collision_force_n=150.0)
+    robot.update(np.array(loop.state().q))
+    task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
+    assert loop.run(0.2).error is None
+
+
 def test_a_controller_without_franka_rules_is_refused_before_connecting():
     _needed("pylibfranka")
     arm, robot = _fr3()
     task = _holding_controller(robot, arm.end_effector)[0]
     with pytest.raises(ConfigError, match="output stage"):
         FrankaLoop(Controller(Superposition([task])), "127.0.0.1", realtime="ignore")
+    held = _holding_controller(robot, arm.end_effector)[1]
     with pytest.raises(ConfigError, match="realtime must be one of.*'sometimes'"):
-        FrankaLoop(_holding_controller(robot, arm.end_effector)[1], "127.0.0.1", realtime="sometimes")
+        FrankaLoop(held, "127.0.0.1", realtime="sometimes")
+    with pytest.raises(ConfigError, match="together, or neither"):
+        FrankaLoop(held, "127.0.0.1", realtime="ignore", collision_torque_nm=80.0)
 
 
 def test_ctrl_c_ramps_the_command_to_zero_at_the_rate_limit_and_finishes_the_motion(server):

@@ -33,6 +33,7 @@ import numpy as np
 from agonist._core import ConfigError
 from agonist.control import Controller, OutputStage
 from agonist.robot import Robot
+from agonist.validation import vector
 
 #: libfranka's torque-rate limit (kMaxTorqueRate) [N m/s].
 FRANKA_TORQUE_RATE = 1000.0
@@ -72,6 +73,11 @@ class FrankaRun:
                 for name in ("time", "q", "dq", "torque", "compute_s", "success_rate")}
 
 
+def _per_axis(value, size: int):
+    """One value for every axis, or the value as given (its size is checked by ``vector``)."""
+    return np.full(size, float(value)) if np.ndim(value) == 0 else value
+
+
 def _pylibfranka():
     try:
         import pylibfranka
@@ -88,8 +94,9 @@ class FrankaLoop:
         ip: the robot's (or the simulator's) address.
         realtime: "enforce" on a real arm, "ignore" against a simulator.
         collision_torque_nm, collision_force_n: libfranka's collision thresholds (lower = upper),
-            per joint [N m] (7) and per Cartesian axis [N, N m] (6); None leaves the robot's.
-            Set them above the largest torque and force the controller may command.
+            per joint [N m] (7, or one for all) and per Cartesian axis [N, N m] (6, or one for
+            all), given together; None leaves the robot's. Set them above the largest torque and
+            force the controller may command.
     """
 
     def __init__(self, controller: Controller, ip: str, realtime: str = "enforce",
@@ -103,15 +110,19 @@ class FrankaLoop:
             raise ConfigError(f"FrankaLoop: a Franka has 7 joints, the controller's robot has {controller.robot.nv}")
         if realtime not in REALTIME:
             raise ConfigError(f"FrankaLoop: realtime must be one of {sorted(REALTIME)}, got {realtime!r}")
+        if (collision_torque_nm is None) != (collision_force_n is None):
+            raise ConfigError("FrankaLoop: give collision_torque_nm and collision_force_n together, or neither")
+        if collision_torque_nm is not None:
+            torque = vector("FrankaLoop", "collision_torque_nm", _per_axis(collision_torque_nm, 7), 7, "N m")
+            force = vector("FrankaLoop", "collision_force_n", _per_axis(collision_force_n, 6), 6, "N, N m")
+            if np.any(torque <= 0) or np.any(force <= 0):
+                raise ConfigError(f"FrankaLoop: collision thresholds must be > 0, got {torque.tolist()} N m and "
+                                  f"{force.tolist()} N")
         self.controller = controller
         self._franka = _pylibfranka()
         self.robot = self._franka.Robot(str(ip), getattr(self._franka.RealtimeConfig, REALTIME[realtime]))
-        if collision_torque_nm is not None or collision_force_n is not None:
-            torque = list(np.broadcast_to(np.asarray(collision_torque_nm if collision_torque_nm is not None
-                                                     else 100.0, dtype=float), 7))
-            force = list(np.broadcast_to(np.asarray(collision_force_n if collision_force_n is not None
-                                                    else 100.0, dtype=float), 6))
-            self.robot.set_collision_behavior(torque, torque, force, force)
+        if collision_torque_nm is not None:
+            self.robot.set_collision_behavior(torque.tolist(), torque.tolist(), force.tolist(), force.tolist())
 
     def state(self):
         """The robot's current RobotState (outside a run)."""
