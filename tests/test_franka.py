@@ -93,6 +93,48 @@ def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_reco
     assert 0.3 <= record.time[-1] < 5.0 and len(record.q) == len(record.torque) > 200
 
 
+def test_write_once_passes_a_step_as_it_is(server):
+    """pylibfranka's writeOnce neither limits the rate nor filters: a 3 N m step sent arrives in
+    the robot's tau_J_d as a 3 N m step, so the output stage is what keeps Franka's rate."""
+    pylibfranka = _needed("pylibfranka")
+    control, echoed = pylibfranka.Robot(server.address, pylibfranka.RealtimeConfig.kIgnore).start_torque_control(), []
+    for tick in range(60):
+        state, _ = control.readOnce()
+        echoed.append(state.tau_J_d[6])
+        command = pylibfranka.Torques([0.0] * 6 + [3.0 if tick >= 30 else 0.0])
+        command.motion_finished = tick == 59
+        control.writeOnce(command)
+    assert np.max(np.abs(np.diff(echoed))) == pytest.approx(3.0)
+
+
+#: How many ticks old a command franky-sim's tau_J_d may echo, at most.
+ECHO_LAG_TICKS = 5
+
+
+def test_a_target_that_jumps_reaches_the_robot_within_1000_n_m_per_s(server):
+    arm, robot = _fr3()
+    task, controller = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(controller, server.address, realtime="ignore")
+    robot.update(np.array(loop.state().q))
+    start = robot.frame_position(arm.end_effector).copy()
+    rotation = robot.frame_rotation(arm.end_effector).copy()
+    task.set_target(start, rotation)
+
+    def jump(elapsed):
+        if elapsed >= 0.3:
+            task.set_target(start + np.array([0.0, 0.1, 0.0]), rotation)  # 100 mm at once
+
+    record = loop.run(1.0, before_tick=jump).arrays()
+    sent, echoed = record["torque"], record["echoed"]
+    assert np.abs(sent).max() > 2.0, "the jump asked for a force"
+    assert np.abs(np.diff(sent, axis=0)).max() <= FRANKA_TORQUE_RATE / FRANKA_RATE_HZ + 1e-9
+    # what the robot received is what was sent: each echo is one of the last few commands
+    # (franky-sim's state echoes a command 0-2 ticks old; its numbers are float32)
+    for tick in range(ECHO_LAG_TICKS, len(echoed)):
+        window = sent[tick - ECHO_LAG_TICKS:tick]
+        assert np.abs(window - echoed[tick]).max(axis=1).min() < 1e-4, tick
+
+
 def test_collision_thresholds_are_set_before_the_run(server):
     arm, robot = _fr3()
     task, controller = _holding_controller(robot, arm.end_effector)

@@ -9,7 +9,10 @@ What the loop does each tick of libfranka's torque control:
   none (``Superposition(..., gravity_compensation=False)``, the default). The controller must
   have an output stage with Franka's rules (:func:`franka_output_stage`: zero torque first and a
   soft start, 1000 N m/s, the arm's torque limits): the loop refuses one without, because libfranka
-  aborts on a command that jumps (``controller_torque_discontinuity``).
+  aborts on a command that jumps (``controller_torque_discontinuity``), and pylibfranka's
+  ``writeOnce`` neither limits the rate nor filters: a 3 N m step sent arrives as a 3 N m step in
+  the robot's tau_J_d (measured against franky-sim, pylibfranka 0.21.3; libfranka's callback
+  interface does both by default, this one does not).
 
 A libfranka exception (a reflex, a communication violation, the network) ends the run: the
 record so far is kept, and :attr:`FrankaRun.error` names libfranka's message. Ctrl-C ramps the
@@ -54,7 +57,8 @@ def franka_output_stage(robot: Robot, **options) -> OutputStage:
 @dataclass
 class FrankaRun:
     """What a run recorded, one row per tick: ``time`` [s] (the robot's), ``q`` [rad], ``dq``
-    [rad/s], ``torque`` [N m] (what was sent), ``compute_s`` (readOnce returned to writeOnce
+    [rad/s], ``torque`` [N m] (what was sent), ``echoed`` [N m] (the robot's tau_J_d in that
+    tick's state: the last command it received), ``compute_s`` (readOnce returned to writeOnce
     called [s]), ``success_rate`` (libfranka's control_command_success_rate); ``error``: libfranka's
     message if an exception ended the run, else None; ``interrupted``: Ctrl-C ended it."""
 
@@ -62,6 +66,7 @@ class FrankaRun:
     q: list = field(default_factory=list)
     dq: list = field(default_factory=list)
     torque: list = field(default_factory=list)
+    echoed: list = field(default_factory=list)
     compute_s: list = field(default_factory=list)
     success_rate: list = field(default_factory=list)
     error: Optional[str] = None
@@ -70,7 +75,7 @@ class FrankaRun:
     def arrays(self) -> dict:
         """The record as numpy arrays."""
         return {name: np.asarray(getattr(self, name), dtype=float)
-                for name in ("time", "q", "dq", "torque", "compute_s", "success_rate")}
+                for name in ("time", "q", "dq", "torque", "echoed", "compute_s", "success_rate")}
 
 
 def _per_axis(value, size: int):
@@ -160,6 +165,7 @@ class FrankaLoop:
                 record.q.append(q)
                 record.dq.append(dq)
                 record.torque.append(command)
+                record.echoed.append(np.array(state.tau_J_d))
                 record.success_rate.append(state.control_command_success_rate)
                 last = command
                 if finished:
