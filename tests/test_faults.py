@@ -9,6 +9,7 @@ import pytest
 
 import agonist as ag
 from agonist.experiments import faults, registry
+from agonist.sim import Obstacle, World
 
 SHORT = {"run.duration_s": 4.0}  # the faults begin at 2-3 s
 
@@ -145,8 +146,9 @@ def test_the_forearm_box_on_the_lwr_is_figure8_obstacles_and_reaches_as_deep_on_
     given = registry.resolve("figure8-obstacle", {})["obstacles"][0]
     assert np.allclose(box["position"], given["position"], atol=0.005) and box["size"] == given["size"]
     lowest = int(np.argmin(plan.references[config["end_effector"]["frame"]].positions[:, 2]))
-    assert faults._penetration(plan.arm.path, plan.track.q[lowest], box) == pytest.approx(faults.FOREARM_PENETRATION,
-                                                                                        abs=1e-3)
+    world = World(plan.arm.path, obstacles=[Obstacle(**box)])
+    world.reset(plan.track.q[lowest])
+    assert faults._penetration(world, "box", box["position"]) == pytest.approx(faults.FOREARM_PENETRATION, abs=1e-3)
 
 
 def test_a_target_step_is_replanned_for_the_whole_arm_and_shrunk_into_reach():

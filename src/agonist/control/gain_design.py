@@ -401,9 +401,10 @@ def _rate_sized(kinds: list, jacobians: np.ndarray, law: SampledDataLaw, rule: s
         return np.array([force_rate_demand(profile, float(m))[0]
                          for kind, profile in zip(kinds, profiles) for m in kind.effective_mass_min])
 
-    joint = joint_rate_demand(jacobians, demands([kind.profile for kind in kinds]), groups)
+    initial = demands([kind.profile for kind in kinds])
+    joint = joint_rate_demand(jacobians, initial, groups)
     posture, binding_joint = np.unravel_index(int(np.argmax(joint)), joint.shape)
-    factors = rate_caps(jacobians, demands([kind.profile for kind in kinds]), groups, budget)
+    factors = rate_caps(jacobians, initial, groups, budget)
     smallest = np.array([factors[3 * i:3 * i + 3].min() for i in range(len(kinds))])
 
     def sized(multiple: float) -> list:

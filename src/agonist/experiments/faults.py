@@ -380,13 +380,14 @@ FOREARM_PENETRATION = 0.019
 FOREARM_BISECTIONS = 30
 
 
-def _penetration(arm, q: np.ndarray, box: dict) -> float:
-    """How deep ``box`` (an [[obstacles]] table) reaches into the arm's geometry at ``q`` [m] (the
-    negative of their smallest signed distance; negative when they do not touch)."""
-    world = World(arm, obstacles=[Obstacle(**box)])
-    world.reset(q)
+def _penetration(world: World, name: str, centre) -> float:
+    """How deep the obstacle geom ``name`` of ``world``, moved to ``centre`` [m], reaches into the
+    arm's geometry at the world's posture [m] (the negative of their smallest signed distance;
+    negative when they do not touch)."""
     model, data = world.model, world.data
-    obstacle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, box["name"])
+    obstacle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+    model.geom_pos[obstacle] = centre
+    mujoco.mj_kinematics(model, data)
     distances = [mujoco.mj_geomDistance(model, data, obstacle, geom, 1.0, np.zeros(6)) for geom in range(model.ngeom)
                  if geom != obstacle and model.geom_bodyid[geom] != 0]
     return -float(min(distances))
@@ -409,9 +410,11 @@ def forearm_box(config: dict, plan_: paper000.Plan) -> dict:
         return {"shape": "box", "size": list(FOREARM_BOX), "position": np.round(centre, 4).tolist(), "name": "box"}
 
     low, high = point[2] - 0.5, point[2]  # the top: clear of the arm, then through the forearm's axis
+    world = World(plan_.arm.path, obstacles=[Obstacle(**box(low))])  # compiled once; the box moves in it
+    world.reset(plan_.track.q[lowest])
     for _ in range(FOREARM_BISECTIONS):
         middle = 0.5 * (low + high)
-        deeper = _penetration(plan_.arm.path, plan_.track.q[lowest], box(middle)) > FOREARM_PENETRATION
+        deeper = _penetration(world, "box", box(middle)["position"]) > FOREARM_PENETRATION
         low, high = (low, middle) if deeper else (middle, high)
     return box(low)
 
