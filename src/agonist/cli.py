@@ -25,6 +25,8 @@ EPILOG = """examples:
   agonist run my_experiment.toml                 a TOML file with experiment = "NAME" and overrides
   agonist check figure8 --set run.rate_hz=500    validate a configuration without running it
   agonist reproduce figure8 --out runs/a --force  write into a folder that holds another configuration
+  agonist reproduce figure8-franka               the figure-of-8 on franky-sim's FR3 through libfranka
+  agonist reproduce figure8-franka --robot-ip 172.16.0.2 --dry-run   a real arm: the checks, no motion
   agonist demo                                   the force profile and a 1-DoF FIC trajectory
 
 Results go to --out (default runs/NAME): report.md, report.html (the report, figures, videos,
@@ -34,7 +36,8 @@ holding another configuration's results is refused unless --force is given (a re
 same configuration overwrites its own). A bad experiment name, option, config field or output
 folder exits with code 2 and a one-line reason (`agonist check` reports the same without
 running); Ctrl-C keeps what has finished, says so in the report, the summaries and
-report.html, and exits with 130."""
+report.html, and exits with 130. A robot that ends a run (a libfranka error) keeps what was
+recorded, marked interrupted, and exits with code 2 and libfranka's message."""
 
 
 class UsageError(ValueError):
@@ -105,6 +108,11 @@ def _shortcuts(parser) -> None:
     arm.add_argument("--elbow", metavar="FRAME", help='the elbow frame; "none" for no elbow task, "auto" to find it')
     arm.add_argument("--gains", choices=["table", "auto"],
                      help="table: the configuration's profiles (Table 1's); auto: designed for the arm and the rate")
+    franka = parser.add_argument_group("a Franka through libfranka (figure8-franka)")
+    franka.add_argument("--robot-ip", metavar="IP", help="the robot's address (default: franky-sim, started on a free "
+                                                         "loopback address)")
+    franka.add_argument("--dry-run", action="store_true", default=None,
+                        help="connect, check and time the loop on the robot's state, commanding zero torque")
 
 
 def _run_options(parser) -> None:
@@ -140,7 +148,8 @@ def _overrides(args) -> dict:
         overrides[key.strip()] = parse_value(value.strip())
     for option, key in (("rule", "run.rules"), ("rate", "run.rate_hz"), ("duration", "run.duration_s"),
                         ("seed", "run.seed"), ("trials", "sweep.trials"), ("robot", "run.robot"),
-                        ("end_effector", "end_effector.frame"), ("elbow", "elbow.frame"), ("gains", "gains.design")):
+                        ("end_effector", "end_effector.frame"), ("elbow", "elbow.frame"), ("gains", "gains.design"),
+                        ("robot_ip", "franka.robot_ip"), ("dry_run", "franka.dry_run")):
         value = getattr(args, option, None)
         if value is not None:
             overrides[key] = [value] if option == "rule" else value
@@ -247,6 +256,8 @@ def main(argv=None) -> int:
     page = _write_html(argv, experiment.name, result.report, result.files, config, options, out, started,
                        result.interrupted)
     print(f"written to {out}/ (the page: {page})")
+    if result.error is not None:
+        return _fail(f"{experiment.name} ended early: {result.error}; what was recorded is in {out}/")
     if args.docs is not None and not result.interrupted:
         from agonist.experiments.docs_pages import command_line, write_page
 

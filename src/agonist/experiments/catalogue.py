@@ -3,6 +3,7 @@
 from agonist.experiments import (  # noqa: F401
     any_arm,
     faults,
+    figure8_franka,
     hardware,
     model_error,
     paper000,

@@ -15,11 +15,13 @@ from agonist.experiments.schema import validate
 
 @dataclass
 class RunResult:
-    """What a run leaves: its metrics, a report in Markdown and the files it wrote."""
+    """What a run leaves: its metrics, a report in Markdown and the files it wrote; ``error``
+    names what ended it early (a robot's error), None when nothing did."""
 
     metrics: dict
     report: str
     files: list = field(default_factory=list)
+    error: Optional[str] = None
 
     @property
     def interrupted(self) -> bool:

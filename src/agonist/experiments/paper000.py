@@ -397,15 +397,9 @@ class RuleSetup:
     events: list = field(default_factory=list)  # (time [s], callable)
 
 
-def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
-    """The world, the controller, the targets along the plan, the pushes and the sensors of one
-    run of the configured experiment with one convergence rule."""
-    run = config["run"]
-    plant = plant_from(config["plant"])
-    path = plan_.arm.path
-    believed = Robot.load(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
-    ee, elbow, controller, law_report, posture = build_controller(config, believed, rule, plan_, plant)
-    world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
+def rule_targets(config: dict, plan_: Plan, ee, elbow, posture) -> tuple:
+    """The tasks of :func:`build_controller` by name and their targets along the plan (a
+    TargetSchedule each): (targets, tasks)."""
     ee_reference = plan_.references[config["end_effector"]["frame"]]
     targets = [TargetSchedule(ee, ee_reference.positions, plan_.track.rotation, ee_reference.velocities[:, :3],
                               ee_reference.velocities[:, 3:])]
@@ -417,6 +411,19 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     if posture is not None:
         targets.append(TargetSchedule(posture, plan_.track.q, velocity=plan_.track.dq))
         tasks["posture"] = posture
+    return targets, tasks
+
+
+def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
+    """The world, the controller, the targets along the plan, the pushes and the sensors of one
+    run of the configured experiment with one convergence rule."""
+    run = config["run"]
+    plant = plant_from(config["plant"])
+    path = plan_.arm.path
+    believed = Robot.load(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
+    ee, elbow, controller, law_report, posture = build_controller(config, believed, rule, plan_, plant)
+    world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
+    targets, tasks = rule_targets(config, plan_, ee, elbow, posture)
     pushes = []
     if config["pushes"]["enabled"]:
         p = config["pushes"]

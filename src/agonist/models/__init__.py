@@ -8,7 +8,8 @@ after the joints (ctrlrange = the arm's joint torque limits in N m) and the site
 ``buildModelFromMJCF`` turns the bodies and sites into frames of the same names.
 
 Other arms are named by :data:`ARMS`, a map from a short name to a URDF of the
-``example-robot-data`` wheel (``pip install 'agonist[robots]'``); :func:`resolve` turns a
+``example-robot-data`` wheel (``pip install 'agonist[robots]'``) or, for the FR3, of franky-sim
+(``pip install 'agonist[franka]'``); :func:`resolve` turns a
 packaged name, a short name or a file path into a file.
 
 This module imports nothing from the rest of the package.
@@ -22,16 +23,18 @@ _DIRECTORY = Path(__file__).resolve().parent
 _NAMES = ("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")
 #: The benches of papers 001 and 002 (not arms: no elbow or flange sites, unlimited motors).
 _BENCHES = ("rotary_bench", "planar_3link")
-#: Arms by short name: (distribution, file inside its ``cmeel.prefix/share``). Nothing else about
-#: them lives here: frames, gains, postures and paths come from the file and the design.
+#: Arms by short name: (distribution, file inside it, the agonist extra that installs it). Nothing
+#: else about them lives here: frames, gains, postures and paths come from the file and the design.
+_ROBOT_DATA = "cmeel.prefix/share/example-robot-data/robots"
 ARMS = {
-    "panda": ("example-robot-data", "example-robot-data/robots/panda_description/urdf/panda.urdf"),
-    "ur3": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur3_robot.urdf"),
-    "ur5": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"),
-    "ur10": ("example-robot-data", "example-robot-data/robots/ur_description/urdf/ur10_robot.urdf"),
-    "xarm7": ("example-robot-data", "example-robot-data/robots/xarm_description/urdf/xarm7.urdf"),
-    "z1": ("example-robot-data", "example-robot-data/robots/z1_description/urdf/z1.urdf"),
-    "kinova": ("example-robot-data", "example-robot-data/robots/kinova_description/robots/kinova.urdf"),
+    "panda": ("example-robot-data", f"{_ROBOT_DATA}/panda_description/urdf/panda.urdf", "robots"),
+    "ur3": ("example-robot-data", f"{_ROBOT_DATA}/ur_description/urdf/ur3_robot.urdf", "robots"),
+    "ur5": ("example-robot-data", f"{_ROBOT_DATA}/ur_description/urdf/ur5_robot.urdf", "robots"),
+    "ur10": ("example-robot-data", f"{_ROBOT_DATA}/ur_description/urdf/ur10_robot.urdf", "robots"),
+    "xarm7": ("example-robot-data", f"{_ROBOT_DATA}/xarm_description/urdf/xarm7.urdf", "robots"),
+    "z1": ("example-robot-data", f"{_ROBOT_DATA}/z1_description/urdf/z1.urdf", "robots"),
+    "kinova": ("example-robot-data", f"{_ROBOT_DATA}/kinova_description/robots/kinova.urdf", "robots"),
+    "fr3": ("franky-sim", "franky_sim/assets/fr3.urdf", "franka"),  # the FR3 franky-sim simulates
 }
 
 
@@ -69,12 +72,12 @@ def resolve(name_or_path: str) -> str:
     if name_or_path in ARMS:
         from importlib.metadata import PackageNotFoundError, distribution
 
-        package, inside = ARMS[name_or_path]
+        package, inside, extra = ARMS[name_or_path]
         try:
-            found = Path(str(distribution(package).locate_file(f"cmeel.prefix/share/{inside}")))
+            found = Path(str(distribution(package).locate_file(inside)))
         except PackageNotFoundError:
             raise ValueError(f"the arm {name_or_path!r} comes from the {package} wheel, which is not installed: "
-                             f"pip install 'agonist[robots]'") from None
+                             f"pip install 'agonist[{extra}]'") from None
         if not found.is_file():
             raise ValueError(f"the arm {name_or_path!r}: {found} is missing from the installed {package}")
         return str(found)

@@ -33,10 +33,11 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from agonist._core import ConfigError
-from agonist.control import Controller, OutputStage
+from agonist._core import ConfigError, LinearImpedance
+from agonist.control import Controller, JointTask, OutputStage
 from agonist.robot import Robot
-from agonist.validation import vector
+from agonist.robots.franka_checks import model_differences
+from agonist.validation import positive, vector
 
 #: libfranka's torque-rate limit (kMaxTorqueRate) [N m/s].
 FRANKA_TORQUE_RATE = 1000.0
@@ -44,6 +45,11 @@ FRANKA_TORQUE_RATE = 1000.0
 FRANKA_RATE_HZ = 1000.0
 #: The ways :class:`FrankaLoop` connects: libfranka's RealtimeConfig names.
 REALTIME = {"enforce": "kEnforce", "ignore": "kIgnore"}
+#: The joint stiffness of :meth:`FrankaLoop.move_to` [N m/rad]: libfranka's joint impedance example's,
+#: stiff enough against the joints' static friction (about 1 N m on joints 1-4, 0.25-0.8 N m on 5-7).
+MOVE_STIFFNESS = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
+#: A quintic's peak speed over its mean (the move's duration from its peak speed).
+QUINTIC_PEAK = 1.875
 
 
 def franka_output_stage(robot: Robot, **options) -> OutputStage:
@@ -57,7 +63,8 @@ def franka_output_stage(robot: Robot, **options) -> OutputStage:
 @dataclass
 class FrankaRun:
     """What a run recorded, one row per tick: ``time`` [s] (the robot's), ``q`` [rad], ``dq``
-    [rad/s], ``torque`` [N m] (what was sent), ``echoed`` [N m] (the robot's tau_J_d in that
+    [rad/s], ``torque`` [N m] (what was sent), ``computed`` [N m] (the controller's: what was sent
+    but in a dry run and while stopping), ``echoed`` [N m] (the robot's tau_J_d in that
     tick's state: the last command it received), ``compute_s`` (readOnce returned to writeOnce
     called [s]), ``success_rate`` (libfranka's control_command_success_rate); ``error``: libfranka's
     message if an exception ended the run, else None; ``interrupted``: Ctrl-C ended it."""
@@ -66,6 +73,7 @@ class FrankaRun:
     q: list = field(default_factory=list)
     dq: list = field(default_factory=list)
     torque: list = field(default_factory=list)
+    computed: list = field(default_factory=list)
     echoed: list = field(default_factory=list)
     compute_s: list = field(default_factory=list)
     success_rate: list = field(default_factory=list)
@@ -75,7 +83,7 @@ class FrankaRun:
     def arrays(self) -> dict:
         """The record as numpy arrays."""
         return {name: np.asarray(getattr(self, name), dtype=float)
-                for name in ("time", "q", "dq", "torque", "echoed", "compute_s", "success_rate")}
+                for name in ("time", "q", "dq", "torque", "computed", "echoed", "compute_s", "success_rate")}
 
 
 def _per_axis(value, size: int):
@@ -133,12 +141,54 @@ class FrankaLoop:
         """The robot's current RobotState (outside a run)."""
         return self.robot.read_once()
 
-    def run(self, duration_s: float, before_tick: Optional[Callable[[float], None]] = None) -> FrankaRun:
+    def model_differences(self, frame: str) -> dict:
+        """The robot's own model (``load_model()``) against the controller's at the current state,
+        by :func:`agonist.robots.franka_checks.model_differences` (``frame``: the controller's frame
+        of libfranka's end-effector)."""
+        return model_differences(self.robot.load_model(), self.state(), self.controller.robot, frame)
+
+    def move_to(self, goal, peak_speed_rad_s: float = 0.3, settle_s: float = 0.5) -> FrankaRun:
+        """Moves the arm from where it is to the posture ``goal`` [rad] along a quintic in joint
+        space at ``peak_speed_rad_s`` at most (at least 1 s), then holds it ``settle_s`` [s]: a joint
+        impedance K = :data:`MOVE_STIFFNESS`, D = 2 sqrt(K M_jj) per joint (M_jj the model's, the
+        smaller at the two postures) through Franka's output stage. Returns the move's record."""
+        goal = vector("FrankaLoop.move_to", "goal", goal, 7, "rad")
+        positive("FrankaLoop.move_to", "peak_speed_rad_s", peak_speed_rad_s, "rad/s")
+        start = np.array(self.state().q)
+        robot = self.controller.robot
+        q_before, dq_before = robot.q.copy(), robot.dq.copy()
+        inertia = np.full(7, np.inf)
+        for q in (start, goal):
+            robot.update(q)
+            inertia = np.minimum(inertia, np.diag(robot.mass_matrix()))
+        robot.update(q_before, dq_before)
+        stiffness = np.array(MOVE_STIFFNESS)
+        task = JointTask(robot, LinearImpedance(stiffness, 2.0 * np.sqrt(stiffness * inertia)), target=start,
+                         name="move")
+        span = goal - start
+        duration = max(1.0, QUINTIC_PEAK * np.abs(span).max() / peak_speed_rad_s)
+
+        def along(elapsed: float) -> None:
+            s = min(elapsed / duration, 1.0)
+            shape = s**3 * (10 - 15 * s + 6 * s**2)
+            rate = 30 * s**2 * (1 - s) ** 2 / duration
+            task.set_target(start + shape * span, velocity=rate * span)
+
+        mover = Controller(task, output_stage=franka_output_stage(robot))
+        return self.run(duration + settle_s, along, controller=mover)
+
+    def run(self, duration_s: float, before_tick: Optional[Callable[[float], None]] = None,
+            controller: Optional[Controller] = None, dry_run: bool = False) -> FrankaRun:
         """Torque control for ``duration_s`` [s] of the robot's time; ``before_tick(t)`` is called
-        before each command with the time since the start [s] (to move targets). Returns the
-        record; an exception of libfranka ends the run early with ``error`` set."""
+        before each command with the time since the start [s] (to move targets). ``controller``
+        replaces the loop's own for this run (it needs an output stage too); ``dry_run`` computes
+        and records every command but sends zero torque. Returns the record; an exception of
+        libfranka ends the run early with ``error`` set."""
         if not duration_s > 0:
             raise ConfigError(f"FrankaLoop.run: duration_s must be > 0 s, got {duration_s}")
+        controller = self.controller if controller is None else controller
+        if controller.output_stage is None:
+            raise ConfigError("FrankaLoop.run: the controller needs an output stage with Franka's rules")
         record = FrankaRun()
         control = self.robot.start_torque_control()
         start, last, stopping = None, np.zeros(7), False
@@ -152,10 +202,11 @@ class FrankaLoop:
                 try:
                     if not stopping and before_tick is not None:
                         before_tick(elapsed)
-                    command = self._command(q, dq, now, last, stopping)
+                    computed = _ramped(last) if stopping else controller.torque(q, dq, sequence=_sequence(now))
                 except KeyboardInterrupt:
                     stopping, record.interrupted = True, True
-                    command = self._command(q, dq, now, last, stopping)
+                    computed = _ramped(last)
+                command = computed if stopping or not dry_run else np.zeros(7)
                 finished = (elapsed >= duration_s and not stopping) or (stopping and not command.any())
                 torques = self._franka.Torques(command.tolist())
                 torques.motion_finished = finished
@@ -165,6 +216,7 @@ class FrankaLoop:
                 record.q.append(q)
                 record.dq.append(dq)
                 record.torque.append(command)
+                record.computed.append(computed)
                 record.echoed.append(np.array(state.tau_J_d))
                 record.success_rate.append(state.control_command_success_rate)
                 last = command
@@ -177,10 +229,13 @@ class FrankaLoop:
             record.error = f"{type(error).__name__}: {error}"
         return record
 
-    def _command(self, q: np.ndarray, dq: np.ndarray, now: float, last: np.ndarray, stopping: bool) -> np.ndarray:
-        """The controller's torque for the state (q, dq) at the robot's time ``now`` [s], or,
-        while stopping, the last command ramped towards zero at the rate limit."""
-        if stopping:
-            step = FRANKA_TORQUE_RATE / FRANKA_RATE_HZ
-            return np.sign(last) * np.maximum(np.abs(last) - step, 0.0)
-        return self.controller.torque(q, dq, sequence=int(round(now * FRANKA_RATE_HZ)))
+
+def _sequence(now: float) -> int:
+    """The watchdog's sequence number of a state at the robot's time ``now`` [s]: its tick."""
+    return int(round(now * FRANKA_RATE_HZ))
+
+
+def _ramped(last: np.ndarray) -> np.ndarray:
+    """The last command one tick further towards zero at libfranka's rate limit."""
+    step = FRANKA_TORQUE_RATE / FRANKA_RATE_HZ
+    return np.sign(last) * np.maximum(np.abs(last) - step, 0.0)

@@ -9,7 +9,6 @@ no timing rule. Its default simulator, Genesis, is not installed, so it is start
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import random
 import signal
@@ -19,6 +18,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from agonist import models
 from agonist._core import ConfigError
 
 #: What franky-sim prints when it accepts connections.
@@ -26,11 +26,12 @@ READY_LINE = "Connect to the server"
 
 
 def fr3_urdf() -> Path:
-    """The FR3 description franky-sim ships (the robot it simulates)."""
-    spec = importlib.util.find_spec("franky_sim")
-    if spec is None or spec.origin is None:
-        raise ConfigError('franky-sim is not installed: pip install "agonist[franka]"')
-    return Path(spec.origin).parent / "assets" / "fr3.urdf"
+    """The FR3 description franky-sim ships (the robot it simulates; the arm ``"fr3"`` of
+    :data:`agonist.models.ARMS`)."""
+    try:
+        return Path(models.resolve("fr3"))
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
 
 
 class FrankySim:
