@@ -13,6 +13,7 @@ import pytest
 from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Superposition, describe_arm
 from agonist.errors import ConfigError
 from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, FrankySim, fr3_urdf, franka_output_stage
+from agonist.robots.franka_checks import MODEL_TOLERANCE, model_differences, model_mismatch
 
 
 def _needed(module: str):
@@ -67,14 +68,60 @@ def test_the_fic_holds_the_simulated_fr3_within_frankas_rules(server):
     assert str(loop.state().robot_mode).endswith("Idle")
 
 
-def test_the_robots_end_effector_pose_is_agonists_kinematics(server):
+def _angle(first: np.ndarray, second: np.ndarray) -> float:
+    """The angle between two rotations [rad], from ||R1 - R2||_2 = 2 sin(angle / 2) (well
+    conditioned near zero, where arccos of the trace is not)."""
+    return float(2.0 * np.arcsin(min(np.linalg.norm(first - second, ord=2) / 2.0, 1.0)))
+
+
+def test_the_robots_end_effector_pose_is_agonists_kinematics_over_random_postures(server):
+    """O_T_EE in every RobotState of moves to random postures is agonist's forward kinematics of
+    the same frame at that state's q (to 1e-6 m and rad): frames and conventions agree. (Both
+    sides read the same URDF here, so this checks frames, not the model.) Each move ends at its
+    posture, within Franka's rate."""
     arm, robot = _fr3()
-    state = FrankaLoop(_holding_controller(robot, arm.end_effector)[1], server.address, realtime="ignore").state()
-    pose = np.array(state.O_T_EE).reshape(4, 4).T  # libfranka's matrices are column-major
-    robot.update(np.array(state.q))
-    np.testing.assert_allclose(pose[:3, 3], robot.frame_position(arm.end_effector), atol=1e-6)
-    rotation = pose[:3, :3].T @ robot.frame_rotation(arm.end_effector)
-    assert np.arccos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)) < 1e-6
+    loop = FrankaLoop(_holding_controller(robot, arm.end_effector)[1], server.address, realtime="ignore")
+    rng = np.random.default_rng(7)
+    low, high = robot.lower_limits, robot.upper_limits
+    for _ in range(3):
+        goal = low + (high - low) * rng.uniform(0.25, 0.75, 7)
+        record = loop.move_to(goal, peak_speed_rad_s=1.0, settle_s=0.3).arrays()
+        assert np.abs(record["q"][-1] - goal).max() < 0.01  # [rad]
+        assert np.abs(np.diff(record["torque"], axis=0)).max() <= FRANKA_TORQUE_RATE / FRANKA_RATE_HZ + 1e-9
+        for q, pose in zip(record["q"][::100], record["end_effector_pose"][::100]):
+            pose = pose.reshape(4, 4).T  # libfranka's matrices are column-major
+            robot.update(q)
+            np.testing.assert_allclose(pose[:3, 3], robot.frame_position(arm.end_effector), atol=1e-6)
+            assert _angle(pose[:3, :3], robot.frame_rotation(arm.end_effector)) < 1e-6
+
+
+def test_the_robots_model_is_compared_with_the_controllers(server):
+    """load_model() against the controller's model: the FR3's own passes (franky-sim serves no
+    gravity, which is said rather than compared); one whose masses are 30 % off is refused."""
+    arm, robot = _fr3()
+    loop = FrankaLoop(_holding_controller(robot, arm.end_effector)[1], server.address, realtime="ignore")
+    differences = loop.model_differences(arm.end_effector)
+    assert differences["gravity"] is None and model_mismatch(differences) == []
+    heavier = robot.scaled(1.0, 1.3)
+    model = loop.robot.load_model()
+    wrong = model_differences(model, loop.state(), heavier, arm.end_effector)
+    assert wrong["mass_matrix"] > MODEL_TOLERANCE["mass_matrix"]
+    assert any(problem.startswith("mass_matrix") for problem in model_mismatch(wrong))
+    longer = model_differences(model, loop.state(), robot.scaled(1.05, 1.0), arm.end_effector)
+    assert longer["jacobian"] > MODEL_TOLERANCE["jacobian"]
+
+
+def test_a_dry_run_computes_every_command_and_sends_zero_torque(server):
+    arm, robot = _fr3()
+    task, controller = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(controller, server.address, realtime="ignore")
+    q0 = np.array(loop.state().q)
+    robot.update(q0)
+    task.set_target(robot.frame_position(arm.end_effector) + np.array([0.0, 0.0, 0.05]),
+                    robot.frame_rotation(arm.end_effector).copy())
+    record = loop.run(0.5, dry_run=True).arrays()
+    assert not record["torque"].any() and np.abs(record["computed"]).max() > 2.0
+    assert np.abs(record["echoed"]).max() < 1e-6 and np.abs(record["q"] - q0).max() < 2e-3
 
 
 def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_record_kept(server):
@@ -90,7 +137,8 @@ def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_reco
 
     record = loop.run(5.0, before_tick=stop_the_server)
     assert record.error is not None and not record.interrupted
-    assert 0.3 <= record.time[-1] < 5.0 and len(record.q) == len(record.torque) > 200
+    assert 0.3 <= record.time[-1] < 5.0 and len(record.q) > 200
+    assert len({len(column) for column in record.arrays().values()}) == 1, "every column ends at the same tick"
 
 
 def test_write_once_passes_a_step_as_it_is(server):

@@ -65,7 +65,8 @@ class FrankaRun:
     """What a run recorded, one row per tick: ``time`` [s] (the robot's), ``q`` [rad], ``dq``
     [rad/s], ``torque`` [N m] (what was sent), ``computed`` [N m] (the controller's: what was sent
     but in a dry run and while stopping), ``echoed`` [N m] (the robot's tau_J_d in that
-    tick's state: the last command it received), ``compute_s`` (readOnce returned to writeOnce
+    tick's state: the last command it received), ``end_effector_pose`` (the robot's O_T_EE, 16
+    values column-major as libfranka gives it: ``.reshape(4, 4).T`` is the 4 x 4), ``compute_s`` (readOnce returned to writeOnce
     called [s]), ``success_rate`` (libfranka's control_command_success_rate); ``error``: libfranka's
     message if an exception ended the run, else None; ``interrupted``: Ctrl-C ended it."""
 
@@ -75,6 +76,7 @@ class FrankaRun:
     torque: list = field(default_factory=list)
     computed: list = field(default_factory=list)
     echoed: list = field(default_factory=list)
+    end_effector_pose: list = field(default_factory=list)
     compute_s: list = field(default_factory=list)
     success_rate: list = field(default_factory=list)
     error: Optional[str] = None
@@ -83,7 +85,8 @@ class FrankaRun:
     def arrays(self) -> dict:
         """The record as numpy arrays."""
         return {name: np.asarray(getattr(self, name), dtype=float)
-                for name in ("time", "q", "dq", "torque", "computed", "echoed", "compute_s", "success_rate")}
+                for name in ("time", "q", "dq", "torque", "computed", "echoed", "end_effector_pose", "compute_s",
+                             "success_rate")}
 
 
 def _per_axis(value, size: int):
@@ -210,14 +213,16 @@ class FrankaLoop:
                 finished = (elapsed >= duration_s and not stopping) or (stopping and not command.any())
                 torques = self._franka.Torques(command.tolist())
                 torques.motion_finished = finished
-                record.compute_s.append(time.perf_counter() - returned)
+                compute_s = time.perf_counter() - returned
                 control.writeOnce(torques)
+                record.compute_s.append(compute_s)
                 record.time.append(elapsed)
                 record.q.append(q)
                 record.dq.append(dq)
                 record.torque.append(command)
                 record.computed.append(computed)
                 record.echoed.append(np.array(state.tau_J_d))
+                record.end_effector_pose.append(np.array(state.O_T_EE))
                 record.success_rate.append(state.control_command_success_rate)
                 last = command
                 if finished:

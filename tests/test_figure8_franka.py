@@ -1,0 +1,133 @@
+"""figure8-franka: paper 000's figure-of-8 on franky-sim's FR3 through libfranka, in short runs. The
+tracking, the torque rates as sent and as the robot echoed them, the limiter after the ramp and
+the loop's record are judged on the run; a server that stops mid-run ends the CLI with code 2, the
+record kept and marked interrupted; the checks before the first command refuse what they should."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Superposition, describe_arm, models
+from agonist.cli import main
+from agonist.errors import ConfigError
+from agonist.experiments import figure8_franka, paper000, registry
+from agonist.robots import FrankySim, franka_output_stage
+from agonist.robots.franka_checks import VelocityLimits, collision_thresholds
+
+#: A short run: the 1 s ramp and one period of the path (4 s), measured after the ramp.
+SHORT = {"run.duration_s": 5.0, "franka.move_speed_rad_s": 1.0}
+
+
+def _needed(module: str):
+    try:
+        return __import__(module)
+    except ImportError:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip(f'{module} is not installed (pip install "agonist[franka]")')
+
+
+@pytest.fixture
+def franka_installed():
+    _needed("pylibfranka")
+    _needed("franky_sim")
+
+
+def test_the_figure8_on_the_simulated_fr3_tracks_within_frankas_rules(franka_installed, tmp_path):
+    config = registry.resolve("figure8-franka", SHORT)
+    result = registry.get("figure8-franka").run(config, tmp_path, False)
+    metrics = result.metrics["run"]
+    assert result.error is None and not result.interrupted and metrics["fault_reason"] == "none"
+    paper = paper000.PAPER_RMSE_MM["free"]
+    assert all(metrics["ee_rmse_mm"][axis] <= paper[i] for i, axis in enumerate("xyz")), metrics["ee_rmse_mm"]
+    assert metrics["max_torque_rate_nm_per_s"] <= 1000.0 + 1e-6  # the whole run, as sent
+    assert metrics["echoed_max_torque_rate_after_ramp_nm_per_s"] <= 1000.0 + 0.5  # as received (float32)
+    assert metrics["limited_ticks_after_ramp"] == 0, "the law's own rate stays within the limit"
+    assert metrics["torque_within_limits"] and metrics["stable"]
+    assert metrics["ticks"] >= 0.9 * 5000 and metrics["compute_us"]["p50"] > 0
+    assert metrics["checks"]["model_differences"]["mass_matrix"] < 0.05
+    assert metrics["checks"]["move_error_rad"] < 0.02
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["interrupted"] is False and summary["metrics"]["ticks"] == metrics["ticks"]
+    band = summary["config"]["end_effector"]["translation"]["saturation"]  # x_b [m] of the designed profile
+    assert metrics["ee_max_error_mm"] <= band * 1e3, "the error never leaves the designed profile's band"
+    assert "figure8-franka" in result.report and "Collision thresholds" in result.report
+
+
+def test_a_server_that_stops_mid_run_ends_the_cli_with_code_2_and_the_record_kept(franka_installed, tmp_path,
+                                                                                  monkeypatch, capsys):
+    follow = figure8_franka.follow
+    with FrankySim() as server:
+        def follow_then_stop(*args):
+            before_tick = follow(*args)
+
+            def tick(elapsed):
+                if elapsed > 1.0:
+                    server.stop()
+                before_tick(elapsed)
+
+            return tick
+
+        monkeypatch.setattr(figure8_franka, "follow", follow_then_stop)
+        code = main(["reproduce", "figure8-franka", "--robot-ip", server.address, "--set", "franka.realtime=ignore",
+                     "--set", "run.duration_s=4", "--set", "franka.move_speed_rad_s=1.0", "--out", str(tmp_path),
+                     "--no-progress"])
+    captured = capsys.readouterr()
+    assert code == 2 and "Traceback" not in captured.err
+    assert "ended early" in captured.err and "Exception" in captured.err  # libfranka's error, named
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["metrics"]["error"]
+    assert 900 <= summary["metrics"]["ticks"] < 4000  # the second it ran, kept
+    assert "**Interrupted**" in (tmp_path / "report.md").read_text()
+
+
+def test_a_plan_faster_than_the_fr3s_velocity_limits_is_refused_before_connecting(franka_installed):
+    config, plan_ = paper000.plan_arm(registry.resolve("figure8-franka", {**SHORT, "trajectory.speed": 3.0}))
+    with pytest.raises(ConfigError, match=r"franka.velocity_margin: the plan moves joint \d"):
+        figure8_franka.prepare(config, plan_)
+
+
+def test_position_based_velocity_limits_stop_each_joint_at_its_limits(franka_installed):
+    path = models.resolve("fr3")
+    joints = [f"fr3_joint{j}" for j in range(1, 8)]
+    limits = VelocityLimits.from_urdf(path, joints)
+    middle = (limits.lower + limits.upper) / 2
+    low, high = limits.at(middle)
+    np.testing.assert_allclose(high, limits.max_velocity)  # far from the limits: the joint's maximum
+    np.testing.assert_allclose(low, -limits.max_velocity)
+    assert not limits.at(limits.upper)[1].any() and not limits.at(limits.lower)[0].any()
+    # the allowed speed shrinks towards each limit, and a joint may still stop before it at the deceleration
+    sweep = limits.lower + np.linspace(0.0, 1.0, 200)[:, None] * (limits.upper - limits.lower)
+    up, down = limits.at(sweep)[1], limits.at(sweep)[0]
+    assert np.all(np.diff(up, axis=0) <= 1e-12) and np.all(np.diff(down, axis=0) <= 1e-12)
+    assert np.all(up ** 2 <= 2 * limits.deceleration * (limits.upper - sweep) + 1e-9)
+    usage = limits.usage(middle[None], (limits.max_velocity / 2)[None])
+    np.testing.assert_allclose(usage, 0.5)
+
+
+def test_velocity_limits_need_the_urdfs_element(tmp_path):
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text('<robot name="arm"><joint name="j1" type="revolute"><limit velocity="2" lower="-1" upper="1"/>'
+                    '</joint></robot>')
+    with pytest.raises(ConfigError, match="'j1' has no <limit> and <position_based_velocity_limits>"):
+        VelocityLimits.from_urdf(urdf, ["j1"])
+
+
+def test_collision_thresholds_are_the_margin_above_the_tasks_peak_loads():
+    robot = Robot.load(models.path("kuka_iiwa7"))
+    arm = describe_arm(models.path("kuka_iiwa7"))
+    translation = Sigmoid(stiffness=1000.0, linear_limit=0.01, saturation=0.05, max_force=40.0)
+    rotation = Sigmoid(stiffness=20.0, linear_limit=0.1, saturation=0.5, max_force=3.0)
+    task = FrameTask(robot, arm.end_effector, FractalImpedance.pose(translation, rotation))
+    controller = Controller(Superposition([task]), output_stage=franka_output_stage(robot))
+    posture = np.array([0.1, 0.5, -0.2, -1.4, 0.3, 0.8, 0.0])
+    torque, force = collision_thresholds(controller, posture[None], margin=1.5)
+    robot.update(posture)
+    peaks = np.array([translation.peak_force] * 3 + [rotation.peak_force] * 3)
+    expected = np.minimum(1.5 * np.abs(task.jacobian()).T @ peaks, robot.torque_limits)
+    np.testing.assert_allclose(torque, expected)
+    np.testing.assert_allclose(force, 1.5 * peaks)
+    with pytest.raises(ConfigError, match="margin must be >= 1"):
+        collision_thresholds(controller, posture[None], margin=0.9)
