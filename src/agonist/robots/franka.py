@@ -66,9 +66,10 @@ class FrankaRun:
     [rad/s], ``torque`` [N m] (what was sent), ``computed`` [N m] (the controller's: what was sent
     but in a dry run and while stopping), ``echoed`` [N m] (the robot's tau_J_d in that
     tick's state: the last command it received), ``end_effector_pose`` (the robot's O_T_EE, 16
-    values column-major as libfranka gives it: ``.reshape(4, 4).T`` is the 4 x 4), ``compute_s`` (readOnce returned to writeOnce
-    called [s]), ``success_rate`` (libfranka's control_command_success_rate); ``error``: libfranka's
-    message if an exception ended the run, else None; ``interrupted``: Ctrl-C ended it."""
+    values column-major as libfranka gives it: ``.reshape(4, 4).T`` is the 4 x 4), ``compute_s``
+    (readOnce returned to writeOnce called [s]), ``success_rate`` (libfranka's
+    control_command_success_rate); ``error``: libfranka's message if an exception ended the run,
+    else None; ``interrupted``: Ctrl-C ended it."""
 
     time: list = field(default_factory=list)
     q: list = field(default_factory=list)
