@@ -129,11 +129,12 @@ def _run_options(parser) -> None:
 
 def _page_name(experiment, config: dict) -> str:
     """A docs page's name: the experiment's, then the arm's when it is not the packaged one and
-    ``designed`` for designed gains (``figure8-hardware-panda-designed``), so that another arm's
-    page sits beside the paper's."""
+    ``designed`` for designed gains where the packaged configuration has the table's
+    (``figure8-hardware-panda-designed``), so that another arm's page sits beside the paper's."""
     run, defaults = config.get("run", {}), experiment.defaults().get("run", {})
     robot = [Path(run["robot"]).stem] if run.get("robot", defaults.get("robot")) != defaults.get("robot") else []
-    designed = ["designed"] if config.get("gains", {}).get("design") == "auto" else []
+    design, packaged_design = config.get("gains", {}).get("design"), experiment.defaults().get("gains", {}).get("design")
+    designed = ["designed"] if design == "auto" and packaged_design != "auto" else []
     return "-".join([experiment.name, *robot, *designed])
 
 

@@ -16,8 +16,8 @@ What the loop does each tick of libfranka's torque control:
 
 A libfranka exception (a reflex, a communication violation, the network) ends the run: the
 record so far is kept, and :attr:`FrankaRun.error` names libfranka's message. Ctrl-C ramps the
-command to zero at the rate limit, then finishes the motion. This software stop is not a
-safety-rated stop: the user stop is.
+command to zero at the rate limit, then finishes the motion; a second Ctrl-C calls libfranka's
+``stop()``. This software stop is not a safety-rated stop: the user stop is.
 
 ``realtime="enforce"`` (libfranka's ``RealtimeConfig.kEnforce``) is for a real arm on a PREEMPT_RT
 kernel with a real-time priority for the process; ``"ignore"`` is for a simulator such as
@@ -208,6 +208,8 @@ class FrankaLoop:
                         before_tick(elapsed)
                     computed = _ramped(last) if stopping else controller.torque(q, dq, sequence=_sequence(now))
                 except KeyboardInterrupt:
+                    if stopping:  # a second Ctrl-C: libfranka's stop()
+                        raise
                     stopping, record.interrupted = True, True
                     computed = _ramped(last)
                 command = computed if stopping or not dry_run else np.zeros(7)
