@@ -133,8 +133,8 @@ def _page_name(experiment, config: dict) -> str:
     (``figure8-hardware-panda-designed``), so that another arm's page sits beside the paper's."""
     run, defaults = config.get("run", {}), experiment.defaults().get("run", {})
     robot = [Path(run["robot"]).stem] if run.get("robot", defaults.get("robot")) != defaults.get("robot") else []
-    design, packaged_design = config.get("gains", {}).get("design"), experiment.defaults().get("gains", {}).get("design")
-    designed = ["designed"] if design == "auto" and packaged_design != "auto" else []
+    design, packaged = config.get("gains", {}).get("design"), experiment.defaults().get("gains", {}).get("design")
+    designed = ["designed"] if design == "auto" and packaged != "auto" else []
     return "-".join([experiment.name, *robot, *designed])
 
 
