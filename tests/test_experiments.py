@@ -73,7 +73,7 @@ def test_cli_refuses_bad_input_with_one_line(tmp_path, capsys):
     assert cli.main(["reproduce", "figure9"]) == 2
     error = capsys.readouterr().err
     assert "unknown experiment 'figure9'; experiments: " in error
-    assert "figure8, figure8-hardware, figure8-obstacle" in error
+    assert "figure8, figure8-franka, figure8-hardware, figure8-obstacle" in error
     assert cli.main(["reproduce", "figure8", "--set", "elbow.stifness=10", "--out", str(tmp_path)]) == 2
     assert "unknown field 'elbow.stifness'" in capsys.readouterr().err
     assert cli.main(["reproduce", "figure8", "--set", "run.rate_hz=fast", "--out", str(tmp_path)]) == 2

@@ -62,12 +62,24 @@ class TargetSchedule:
         return min(lengths) if lengths and not self.periodic else np.iinfo(np.int64).max
 
     def __call__(self, k: int, _time: float = 0.0) -> None:
-        """Sets the targets of tick ``k``."""
-        row = {name: part[k % len(part) if self.periodic else 0 if len(part) == 1 else k]
-               for name, part in self._parts().items()}
-        if "rotation" in row:
-            row["rotation"] = row["rotation"].reshape(3, 3)
-        self.task.set_target(**row)
+        """Sets the targets of tick ``k``, straight through the task's compiled setters: the rows
+        were checked when the schedule was made (a 1 kHz loop in Python sets them every tick)."""
+        def row(part: np.ndarray) -> np.ndarray:
+            return part[k % len(part) if self.periodic else 0 if len(part) == 1 else k]
+
+        task = self.task
+        if self.position is not None:
+            task.set_target_position(row(self.position))
+        if not isinstance(task, FrameTask):
+            if self.velocity is not None:
+                task.set_target_velocity(row(self.velocity))
+            return
+        if self.rotation is not None:
+            task.set_target_rotation(row(self.rotation).reshape(3, 3))
+        if self.velocity is not None or self.angular_velocity is not None:
+            twist = task.target_velocity
+            task.set_target_velocity(twist[:3] if self.velocity is None else row(self.velocity),
+                                     twist[3:] if self.angular_velocity is None else row(self.angular_velocity))
 
     def bind(self, loop) -> None:
         """Hands the arrays to a compiled loop (agonist._sim.Loop)."""
