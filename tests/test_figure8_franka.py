@@ -15,6 +15,7 @@ from agonist.errors import ConfigError
 from agonist.experiments import figure8_franka, paper000, registry
 from agonist.robots import FrankySim, franka_output_stage
 from agonist.robots.franka_checks import VelocityLimits, collision_thresholds
+from agonist.runs import read_trace
 
 #: A short run: the 1 s ramp and one period of the path (4 s), measured after the ramp.
 SHORT = {"run.duration_s": 5.0, "franka.move_speed_rad_s": 1.0}
@@ -81,6 +82,26 @@ def test_a_server_that_stops_mid_run_ends_the_cli_with_code_2_and_the_record_kep
     assert summary["interrupted"] is True and summary["metrics"]["error"]
     assert 900 <= summary["metrics"]["ticks"] < 4000  # the second it ran, kept
     assert "**Interrupted**" in (tmp_path / "report.md").read_text()
+
+
+def test_no_robot_at_the_address_is_one_line_and_code_2(franka_installed, tmp_path, capsys):
+    code = main(["reproduce", "figure8-franka", "--robot-ip", "127.0.0.1", "--set", "franka.realtime=ignore",
+                 "--out", str(tmp_path), "--no-progress"])
+    error = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in error
+    assert error.startswith("agonist: error: connecting to 127.0.0.1") and "NetworkException" in error
+
+
+def test_a_dry_run_checks_and_times_the_loop_and_moves_nothing(franka_installed, tmp_path):
+    config = registry.resolve("figure8-franka", {**SHORT, "run.duration_s": 2.0, "franka.dry_run": True})
+    result = registry.get("figure8-franka").run(config, tmp_path, False)
+    metrics, checks = result.metrics["run"], result.metrics["run"]["checks"]
+    assert result.error is None and "move_error_rad" not in checks and checks["start_distance_rad"] > 0.1
+    assert metrics["max_abs_torque_nm"] == [0.0] * 7 and metrics["max_torque_rate_nm_per_s"] == 0.0
+    assert metrics["compute_us"]["p50"] > 0 and "dry run: nothing commanded" in result.report
+    trace = read_trace(tmp_path / "run" / "trace.parquet")
+    assert np.abs(trace["computed"]).max() > 0.1, "every command computed"
+    assert np.abs(trace["q"] - trace["q"][0]).max() < 2e-3  # [rad]: held by the arm's own gravity compensation
 
 
 def test_a_plan_faster_than_the_fr3s_velocity_limits_is_refused_before_connecting(franka_installed):

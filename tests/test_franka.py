@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Superposition, describe_arm
-from agonist.errors import ConfigError
+from agonist.errors import ConfigError, RobotError
 from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, FrankySim, fr3_urdf, franka_output_stage
 from agonist.robots.franka_checks import MODEL_TOLERANCE, model_differences, model_mismatch
 
@@ -137,6 +137,8 @@ def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_reco
 
     record = loop.run(5.0, before_tick=stop_the_server)
     assert record.error is not None and not record.interrupted
+    with pytest.raises(RobotError, match="recovering from an error: NetworkException"):  # the server is gone
+        loop.recover()
     assert 0.3 <= record.time[-1] < 5.0 and len(record.q) > 200
     assert len({len(column) for column in record.arrays().values()}) == 1, "every column ends at the same tick"
 

@@ -76,7 +76,7 @@ from agonist.control import (
     design_gains,
 )
 from agonist.description import ArmDescription, describe_arm
-from agonist.errors import AgonistError, ConfigError, SweepPointError, UnreachableTargetError
+from agonist.errors import AgonistError, ConfigError, RobotError, SweepPointError, UnreachableTargetError
 from agonist.robot import Robot
 
 __all__ = [
@@ -111,6 +111,7 @@ __all__ = [
     "OutputStage",
     "Profile",
     "Robot",
+    "RobotError",
     "Sigmoid",
     "SuccessiveProjector",
     "SweepPointError",

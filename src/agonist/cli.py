@@ -215,6 +215,7 @@ def main(argv=None) -> int:
 
         print(demo.run())
         return 0
+    from agonist.errors import RobotError
     from agonist.experiments import registry
     from agonist.experiments.folders import claim_folder
 
@@ -240,7 +241,7 @@ def main(argv=None) -> int:
             options["video"] = args.video
         started = time.monotonic()
         result = experiment.run(config, out, not args.no_progress, **options)
-    except ValueError as error:  # ConfigError is a ValueError
+    except (ValueError, RobotError) as error:  # ConfigError is a ValueError; RobotError: libfranka outside a run
         return _fail(error)
     except KeyboardInterrupt:  # an experiment that does not keep its partial results itself
         from agonist.outputs import write_text

@@ -11,6 +11,11 @@
   (a point with an invalid configuration raises ConfigError, naming the point). It is also a
   ``RuntimeError``; the point's own error is its ``__cause__``.
 
+- :class:`RobotError`: a real robot's interface (libfranka) refused or failed an operation outside
+  a control run: connecting, reading the state, loading its model, setting its thresholds. It is
+  also a ``RuntimeError``; the interface's own exception is its ``__cause__``. (An error inside a
+  run ends the run and is kept in its record instead.)
+
 ``except agonist.AgonistError`` catches all of them. Every message names the owner, the field
 (or the point) and the value.
 """
@@ -21,12 +26,17 @@ from typing import Optional
 
 from agonist._core import AgonistError, ConfigError
 
-__all__ = ["AgonistError", "ConfigError", "SweepPointError", "UnreachableTargetError"]
+__all__ = ["AgonistError", "ConfigError", "RobotError", "SweepPointError", "UnreachableTargetError"]
 
 
 class UnreachableTargetError(AgonistError, ValueError):
     """A target that inverse kinematics cannot reach within its tolerances; the message names
     the target [m] (and, along a trajectory, its time [s]) and the residual left."""
+
+
+class RobotError(AgonistError, RuntimeError):
+    """A robot interface's error outside a run; the message names what was asked and the
+    interface's error (e.g. ``connecting to 172.16.0.2: NetworkException: ...``)."""
 
 
 class SweepPointError(AgonistError, RuntimeError):

@@ -7,7 +7,8 @@ loopback address and stops it afterwards, also on an error.
 Before the first command it checks what a lab checks: the plan's joint speeds against the FR3's
 position-based velocity limits, the collision thresholds from the design (printed), the payload
 the robot reports and its own model against the controller's. Then it moves the arm to the plan's
-first posture and runs the path. Tracking is measured on the state libfranka reports, the torque
+first posture and runs the path (a dry run moves nothing: it computes every command on the
+robot's state and sends zero torque). Tracking is measured on the state libfranka reports, the torque
 rate on the commands sent and on those the robot echoes (tau_J_d), and the loop's compute time."""
 
 from __future__ import annotations
@@ -209,7 +210,9 @@ def measure(config: dict, plan_: paper000.Plan, setup: Setup, trace: Trace, coun
 
 def goal_cells(metrics: dict) -> str:
     """Which goals the run meets: the paper's RMSE, max rate <= 1000 N m/s, no limiter after the
-    ramp, torques within limits, no libfranka error."""
+    ramp, torques within limits, no libfranka error (none in a dry run, which commands nothing)."""
+    if metrics["dry_run"]:
+        return "dry run: nothing commanded"
     paper = paper000.PAPER_RMSE_MM["free"]
     checks = {"RMSE": all(metrics["ee_rmse_mm"][axis] <= paper[i] for i, axis in enumerate("xyz")),
               "max rate": (metrics["max_torque_rate_after_ramp_nm_per_s"]
@@ -255,8 +258,10 @@ def report(name: str, config: dict, metrics: dict, setup: Setup, address: str) -
              f"allowed {franka['velocity_margin']:g}); the robot's payload {checks.get('payload_kg')} kg; its model "
              f"against the controller's: mass matrix {differences.get('mass_matrix')}, Jacobian "
              f"{differences.get('jacobian')}, gravity "
-             f"{'not served (all zero)' if gravity is None else gravity}; the move to the first posture ended "
-             f"{checks.get('move_error_rad')} rad from it.", "",
+             f"{'not served (all zero)' if gravity is None else gravity}; the arm started "
+             f"{checks['start_distance_rad']} rad from the path's first posture, "
+             f"{'and a dry run does not move it' if franka['dry_run'] else 'and the move there ended '}"
+             f"{'' if franka['dry_run'] else str(checks['move_error_rad']) + ' rad from it'}.", "",
              *threshold_lines(setup, franka["collision_margin"])]
     if metrics["interrupted"]:
         lines += ["", f"**Interrupted**: {metrics['error'] or 'Ctrl-C'}. The record up to there is kept."]
@@ -281,11 +286,13 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, **_optio
         loop = FrankaLoop(setup.controller, address, realtime(franka), setup.collision_torque_nm,
                           setup.collision_force_n)
         checks = connected_checks(loop, config["end_effector"]["frame"])
-        move = loop.move_to(plan_.track.q[0], franka["move_speed_rad_s"])
-        checks["move_error_rad"] = round(float(np.abs(move.q[-1] - plan_.track.q[0]).max()), 4) if move.q else None
-        if move.error or move.interrupted:
-            raise ConfigError(f"figure8-franka: the move to the path's first posture ended early: "
-                              f"{move.error or 'Ctrl-C'}")
+        checks["start_distance_rad"] = round(float(np.abs(np.array(loop.state().q) - plan_.track.q[0]).max()), 4)
+        if not franka["dry_run"]:
+            move = loop.move_to(plan_.track.q[0], franka["move_speed_rad_s"])
+            if move.error or move.interrupted or not move.q:
+                raise ConfigError(f"figure8-franka: the move to the path's first posture ended early: "
+                                  f"{move.error or 'Ctrl-C'}")
+            checks["move_error_rad"] = round(float(np.abs(move.q[-1] - plan_.track.q[0]).max()), 4)
         record = loop.run(len(plan_.times) / plan_.rate, follow(setup, plan_, config["run"]["ramp_s"], counts),
                           dry_run=franka["dry_run"])
     robot = setup.controller.robot

@@ -15,7 +15,8 @@ What the loop does each tick of libfranka's torque control:
   interface does both by default, this one does not).
 
 A libfranka exception (a reflex, a communication violation, the network) ends the run: the
-record so far is kept, and :attr:`FrankaRun.error` names libfranka's message. Ctrl-C ramps the
+record so far is kept, and :attr:`FrankaRun.error` names libfranka's message. Outside a run
+(connecting, reading the state, loading the model) it raises :class:`agonist.RobotError`. Ctrl-C ramps the
 command to zero at the rate limit, then finishes the motion; a second Ctrl-C calls libfranka's
 ``stop()``. This software stop is not a safety-rated stop: the user stop is.
 
@@ -27,6 +28,7 @@ limit, no reflex and no timing rule, so the loop's own record is the judge.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
@@ -35,6 +37,7 @@ import numpy as np
 
 from agonist._core import ConfigError, LinearImpedance
 from agonist.control import Controller, JointTask, OutputStage
+from agonist.errors import RobotError
 from agonist.robot import Robot
 from agonist.robots.franka_checks import model_differences
 from agonist.validation import positive, vector
@@ -137,19 +140,30 @@ class FrankaLoop:
                                   f"{force.tolist()} N")
         self.controller = controller
         self._franka = _pylibfranka()
-        self.robot = self._franka.Robot(str(ip), getattr(self._franka.RealtimeConfig, REALTIME[realtime]))
+        with _libfranka(f"connecting to {ip} (RealtimeConfig {REALTIME[realtime]})"):
+            self.robot = self._franka.Robot(str(ip), getattr(self._franka.RealtimeConfig, REALTIME[realtime]))
         if collision_torque_nm is not None:
-            self.robot.set_collision_behavior(torque.tolist(), torque.tolist(), force.tolist(), force.tolist())
+            with _libfranka("setting the collision thresholds"):
+                self.robot.set_collision_behavior(torque.tolist(), torque.tolist(), force.tolist(), force.tolist())
 
     def state(self):
         """The robot's current RobotState (outside a run)."""
-        return self.robot.read_once()
+        with _libfranka("reading the state"):
+            return self.robot.read_once()
+
+    def recover(self) -> None:
+        """libfranka's ``automatic_error_recovery()``: clears a reflex or an error so that the next
+        run can start. The loop never calls it on its own: after a reflex, find the cause first."""
+        with _libfranka("recovering from an error"):
+            self.robot.automatic_error_recovery()
 
     def model_differences(self, frame: str) -> dict:
         """The robot's own model (``load_model()``) against the controller's at the current state,
         by :func:`agonist.robots.franka_checks.model_differences` (``frame``: the controller's frame
         of libfranka's end-effector)."""
-        return model_differences(self.robot.load_model(), self.state(), self.controller.robot, frame)
+        with _libfranka("loading the robot's model"):
+            model = self.robot.load_model()
+        return model_differences(model, self.state(), self.controller.robot, frame)
 
     def move_to(self, goal, peak_speed_rad_s: float = 0.3, settle_s: float = 0.5) -> FrankaRun:
         """Moves the arm from where it is to the posture ``goal`` [rad] along a quintic in joint
@@ -194,7 +208,8 @@ class FrankaLoop:
         if controller.output_stage is None:
             raise ConfigError("FrankaLoop.run: the controller needs an output stage with Franka's rules")
         record = FrankaRun()
-        control = self.robot.start_torque_control()
+        with _libfranka("starting torque control"):
+            control = self.robot.start_torque_control()
         start, last, stopping = None, np.zeros(7), False
         try:
             while True:
@@ -233,9 +248,18 @@ class FrankaLoop:
         except KeyboardInterrupt:
             record.interrupted = True
             self.robot.stop()
-        except (self._franka.FrankaException, RuntimeError) as error:
+        except RuntimeError as error:  # pylibfranka's exceptions are RuntimeErrors (not FrankaExceptions)
             record.error = f"{type(error).__name__}: {error}"
         return record
+
+
+@contextlib.contextmanager
+def _libfranka(action: str):
+    """libfranka's exceptions (pylibfranka raises them as RuntimeErrors) as a RobotError naming ``action``."""
+    try:
+        yield
+    except RuntimeError as error:
+        raise RobotError(f"{action}: {type(error).__name__}: {error}") from error
 
 
 def _sequence(now: float) -> int:
