@@ -55,6 +55,10 @@ def test_the_figure8_on_the_simulated_fr3_tracks_within_frankas_rules(franka_ins
     band = summary["config"]["end_effector"]["translation"]["saturation"]  # x_b [m] of the designed profile
     assert metrics["ee_max_error_mm"] <= band * 1e3, "the error never leaves the designed profile's band"
     assert "figure8-franka" in result.report and "Collision thresholds" in result.report
+    trace = read_trace(tmp_path / "run" / "trace.parquet")  # the simulation's columns, and libfranka's
+    for column in ("task.end_effector.error", "task.elbow.diverging", "output.safe_mode", "echoed", "compute_s"):
+        assert len(trace[column]) == metrics["ticks"], column
+    assert not trace["output.safe_mode"].any() and set(metrics["phases"]) == {"end_effector", "elbow", "posture"}
 
 
 def test_a_server_that_stops_mid_run_ends_the_cli_with_code_2_and_the_record_kept(franka_installed, tmp_path,

@@ -138,10 +138,12 @@ def follow(setup: Setup, plan_: paper000.Plan, ramp_s: float, counts: dict):
 
 
 def as_trace(record: FrankaRun, robot: Robot, frames: dict, meta: dict) -> Trace:
-    """The record as a trace: its columns, and each task frame's position by the controller's
-    forward kinematics of the q libfranka reported (``truth.<task>.position``)."""
-    columns = record.arrays()
-    columns["torque_applied"] = columns["torque"]
+    """The record as a trace: its columns and the controller's telemetry (the simulation's
+    columns), the torque sent as ``torque_command`` and ``torque_applied``, and each task frame's
+    position by the controller's forward kinematics of the q libfranka reported
+    (``truth.<task>.position``)."""
+    columns = record.columns()
+    columns["torque_command"] = columns["torque_applied"] = columns["torque"]
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
     positions = {name: [] for name in frames}
     for q in columns["q"]:
@@ -200,6 +202,7 @@ def measure(config: dict, plan_: paper000.Plan, setup: Setup, trace: Trace, coun
                        and not trace.meta["interrupted"]),
         "interrupted": trace.meta["interrupted"],
         "error": trace.meta["error"],
+        "phases": paper000.fic_phases(setup.tasks, trace, plan_.rate, time >= ramp),
         "velocity_usage": round(setup.velocity_usage, 3),
         "velocity_usage_at": setup.velocity_where,
         "collision_torque_nm": setup.collision_torque_nm.round(2).tolist(),

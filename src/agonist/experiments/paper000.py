@@ -485,6 +485,14 @@ def task_storage(task, error: np.ndarray, trace, name: str) -> np.ndarray:
     return 0.5 * np.einsum("ti,ij,tj->t", error, stiffness, error)
 
 
+def fic_phases(tasks: dict, trace, rate: float, window) -> dict:
+    """Each FIC task's phase statistics over the ticks in ``window`` (its telemetry in ``trace``),
+    by task name (agonist.analysis.phase_statistics)."""
+    return {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"], fic_state(trace, name), rate,
+                                   window)
+            for name, task in tasks.items() if isinstance(task.law, FractalImpedance)}
+
+
 def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     """The metrics of one run: tracking on the true state (the controller's belief beside it),
     torque rates of the command, torques, energy from the true error, stability."""
@@ -518,10 +526,7 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     belief = energy_balance(trace, gravity_compensated=compensated)
     rates = torque_rate_summary(trace["torque_command"], trace["time"], rate, config["run"]["ramp_s"],
                                 result.tables["plant"]["refused_torque_rate"])
-    after_ramp = trace["time"] >= config["run"]["ramp_s"]
-    phases = {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"], fic_state(trace, name), rate,
-                                     after_ramp)
-              for name, task in result.tasks.items() if isinstance(task.law, FractalImpedance)}
+    phases = fic_phases(result.tasks, trace, rate, trace["time"] >= config["run"]["ramp_s"])
     return {
         "law": config["law"]["kind"],
         "rule": getattr(result.tasks["end_effector"].law, "rule", None) if "end_effector" in result.tasks else None,

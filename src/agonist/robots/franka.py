@@ -40,6 +40,7 @@ from agonist.control import Controller, JointTask, OutputStage
 from agonist.errors import RobotError
 from agonist.robot import Robot
 from agonist.robots.franka_checks import model_differences
+from agonist.telemetry import split_telemetry
 from agonist.validation import positive, vector
 
 #: libfranka's torque-rate limit (kMaxTorqueRate) [N m/s].
@@ -71,8 +72,9 @@ class FrankaRun:
     tick's state: the last command it received), ``end_effector_pose`` (the robot's O_T_EE, 16
     values column-major as libfranka gives it: ``.reshape(4, 4).T`` is the 4 x 4), ``compute_s``
     (readOnce returned to writeOnce called [s]), ``success_rate`` (libfranka's
-    control_command_success_rate); ``error``: libfranka's message if an exception ended the run,
-    else None; ``interrupted``: Ctrl-C ended it."""
+    control_command_success_rate), ``telemetry`` (the controller's telemetry vector, split by
+    :meth:`columns`); ``error``: libfranka's message if an exception ended the run, else None;
+    ``interrupted``: Ctrl-C ended it; ``telemetry_layout``: the controller's."""
 
     time: list = field(default_factory=list)
     q: list = field(default_factory=list)
@@ -83,14 +85,25 @@ class FrankaRun:
     end_effector_pose: list = field(default_factory=list)
     compute_s: list = field(default_factory=list)
     success_rate: list = field(default_factory=list)
+    telemetry: list = field(default_factory=list)
     error: Optional[str] = None
     interrupted: bool = False
+    telemetry_layout: list = field(default_factory=list)
 
     def arrays(self) -> dict:
-        """The record as numpy arrays."""
+        """The record as numpy arrays (the telemetry as one ticks x size array)."""
         return {name: np.asarray(getattr(self, name), dtype=float)
                 for name in ("time", "q", "dq", "torque", "computed", "echoed", "end_effector_pose", "compute_s",
-                             "success_rate")}
+                             "success_rate", "telemetry")}
+
+    def columns(self) -> dict:
+        """The record as a trace's columns: :meth:`arrays` with the telemetry split into the
+        simulation's columns (``task.<name>.error``, ``output.safe_mode``, ...)."""
+        columns = self.arrays()
+        packed = columns.pop("telemetry")
+        if len(packed):
+            columns.update(split_telemetry(packed, self.telemetry_layout))
+        return columns
 
 
 def _per_axis(value, size: int):
@@ -207,7 +220,7 @@ class FrankaLoop:
         controller = self.controller if controller is None else controller
         if controller.output_stage is None:
             raise ConfigError("FrankaLoop.run: the controller needs an output stage with Franka's rules")
-        record = FrankaRun()
+        record = FrankaRun(telemetry_layout=controller.telemetry_layout)
         with _libfranka("starting torque control"):
             control = self.robot.start_torque_control()
         start, last, stopping = None, np.zeros(7), False
@@ -241,6 +254,7 @@ class FrankaLoop:
                 record.computed.append(computed)
                 record.echoed.append(np.array(state.tau_J_d))
                 record.end_effector_pose.append(np.array(state.O_T_EE))
+                record.telemetry.append(controller.telemetry_vector.copy())
                 record.success_rate.append(state.control_command_success_rate)
                 last = command
                 if finished:
