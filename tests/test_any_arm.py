@@ -3,7 +3,6 @@ hardware plant: example-robot-data's Panda and UR5 next to the project's three K
 Panda whose URDF this test perturbs, given only its frame names."""
 
 import json
-import os
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -16,10 +15,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from agonist import models
 from agonist.cli import main
 from agonist.experiments import paper000, registry
 from agonist.sim import World
+from extras import arm_file
 
 #: The stated tracking bound of a designed arm on the hardware plant: every axis's RMSE of the
 #: true end-effector position after the ramp at or below paper 000's own on the LWR [mm] (the
@@ -28,15 +27,6 @@ TRACKING_BOUND_MM = dict(zip("xyz", paper000.PAPER_RMSE_MM["free"]))
 #: The run: the ramp (1 s) and 2 s of the 8, one rule, the sampled-data law, designed gains.
 SHORT = ["--duration", "3", "--rule", "antagonist", "--gains", "auto", "--set", "plant.preset=hardware",
          "--set", "law.kind=sampled-data", "--no-progress"]
-
-
-def _arm(name: str) -> str:
-    try:
-        return models.resolve(name)
-    except ValueError:
-        if os.environ.get("CI"):
-            raise
-        pytest.skip("example-robot-data is not installed (pip install 'agonist[robots]')")
 
 
 def _run(capsys, out: Path, *arguments) -> tuple:
@@ -48,7 +38,7 @@ def _run(capsys, out: Path, *arguments) -> tuple:
 
 @pytest.mark.parametrize("name", ["panda", "ur5", "kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14"])
 def test_each_arm_tracks_the_eight_with_designed_gains(name, capsys, tmp_path):
-    _arm(name)
+    arm_file(name)  # installed (or, outside CI, skipped)
     output, summary = _run(capsys, tmp_path, "--robot", name)
     metrics = summary["metrics"]
     assert all(metrics["ee_rmse_mm"][axis] <= TRACKING_BOUND_MM[axis] for axis in "xyz"), metrics["ee_rmse_mm"]
@@ -64,7 +54,7 @@ def test_each_arm_tracks_the_eight_with_designed_gains(name, capsys, tmp_path):
 def _perturbed_panda(folder: Path, lengths: float, masses: float) -> Path:
     """The Panda with every joint origin's offset x ``lengths`` and every link's mass x ``masses``
     (its inertia x masses x lengths^2, its centre of mass x lengths)."""
-    tree = ElementTree.parse(_arm("panda"))
+    tree = ElementTree.parse(str(arm_file("panda")))
     for origin in tree.getroot().iter("origin"):
         xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
         origin.set("xyz", " ".join(f"{v:.17g}" for v in xyz * lengths))

@@ -2,7 +2,6 @@
 the kept frames, the meshes and the torque limits, on arms no one here wrote (example-robot-data's
 Panda, UR5 and xArm 7) and on URDFs the tests write from them."""
 
-import os
 import shutil
 import warnings
 import xml.etree.ElementTree as ElementTree
@@ -16,16 +15,7 @@ from agonist import Robot, models
 from agonist.description import describe_arm
 from agonist.errors import ConfigError
 from agonist.sim import World
-
-
-def _arm_file(name: str) -> Path:
-    """An example-robot-data arm; skipped only outside CI when the wheel is missing."""
-    try:
-        return Path(models.resolve(name))
-    except ValueError:
-        if os.environ.get("CI"):
-            raise
-        pytest.skip("example-robot-data is not installed (pip install 'agonist[robots]')")
+from extras import arm_file
 
 
 def _quiet(*args, **kwargs):
@@ -43,7 +33,7 @@ def cache(tmp_path_factory):
 def test_world_and_controller_read_the_same_arm(name, cache):
     """M(q), g(q) and the end-effector's placement agree between MuJoCo and Pinocchio at random
     postures: the two models come from one file."""
-    arm = _quiet(_arm_file(name), cache_dir=cache)
+    arm = _quiet(arm_file(name), cache_dir=cache)
     robot, world = Robot.load(arm.path), World(arm.path)
     assert robot.joint_names == list(arm.arm_joints) == world.joint_names
     assert world.model.nu == robot.nv == len(arm.arm_joints)
@@ -63,7 +53,7 @@ def test_world_and_controller_read_the_same_arm(name, cache):
 
 @pytest.mark.parametrize("name", ["panda", "ur5", "xarm7"])
 def test_motors_take_the_effort_limits(name, cache):
-    arm = _quiet(_arm_file(name), cache_dir=cache)
+    arm = _quiet(arm_file(name), cache_dir=cache)
     world = World(arm.path)
     np.testing.assert_array_equal(world.torque_limits, arm.torque_limits)
     np.testing.assert_array_equal(Robot.load(arm.path).torque_limits, arm.torque_limits)
@@ -71,7 +61,7 @@ def test_motors_take_the_effort_limits(name, cache):
 
 
 def test_panda_fingers_are_locked_and_fixed_links_kept(cache):
-    arm = _quiet(_arm_file("panda"), cache_dir=cache)
+    arm = _quiet(arm_file("panda"), cache_dir=cache)
     assert arm.end_effector == "panda_hand_tcp" and arm.elbow == "panda_link4"
     assert set(arm.locked) == {"panda_finger_joint1", "panda_finger_joint2"}
     world = World(arm.path)
@@ -83,7 +73,7 @@ def test_panda_fingers_are_locked_and_fixed_links_kept(cache):
 def test_a_locked_joint_holds_its_given_value(cache):
     """A finger locked at 0.03 m sits 0.03 m from where it sits locked at 0, along its axis, in
     both models."""
-    source = _arm_file("panda")
+    source = arm_file("panda")
     closed, opened = (_quiet(source, lock={"panda_finger_joint1": value}, cache_dir=cache) for value in (0.0, 0.03))
     assert opened.locked["panda_finger_joint1"] == 0.03 and opened.locked["panda_finger_joint2"] == 0.0
     q = np.zeros(7)
@@ -101,10 +91,10 @@ def test_a_locked_joint_holds_its_given_value(cache):
 
 def test_collada_visuals_are_dropped_with_a_warning_and_collisions_kept(tmp_path):
     with pytest.warns(UserWarning, match=r"visual meshes MuJoCo cannot read were dropped \(panda_link0 \(\.dae\)"):
-        arm = describe_arm(_arm_file("panda"), cache_dir=tmp_path)
+        arm = describe_arm(arm_file("panda"), cache_dir=tmp_path)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the same description again: no second warning, the notes keep it
-        again = describe_arm(_arm_file("panda"), cache_dir=tmp_path)
+        again = describe_arm(arm_file("panda"), cache_dir=tmp_path)
     assert again.notes == arm.notes and any("visual meshes" in note for note in arm.notes)
     assert any("no armature" in note for note in arm.notes)
     world = World(arm.path)
@@ -114,7 +104,7 @@ def test_collada_visuals_are_dropped_with_a_warning_and_collisions_kept(tmp_path
 def test_the_arm_does_not_collide_with_itself(cache):
     """Its collision meshes overlap at the joints: the world excludes self-contacts (and keeps
     contacts with obstacles)."""
-    arm = _quiet(_arm_file("panda"), cache_dir=cache)
+    arm = _quiet(arm_file("panda"), cache_dir=cache)
     world = World(arm.path)
     rng = np.random.default_rng(0)
     for _ in range(10):
@@ -144,7 +134,7 @@ def test_a_missing_torque_limit_names_the_joint(tmp_path):
             if joint.get("name") == "panda_joint6":
                 del joint.find("limit").attrib["effort"]
 
-    path = _edited(_arm_file("panda"), tmp_path, drop_effort)
+    path = _edited(arm_file("panda"), tmp_path, drop_effort)
     with pytest.raises(ConfigError, match="joint 'panda_joint6'.*no torque limit.*torque_limits="):
         _quiet(path, cache_dir=tmp_path)
     arm = _quiet(path, torque_limits={"panda_joint6": 11.0}, cache_dir=tmp_path)
@@ -159,7 +149,7 @@ def test_a_missing_torque_limit_names_the_joint(tmp_path):
 def test_package_uris_resolve_against_given_paths(tmp_path):
     """A copy of the UR5 whose meshes live in a package of its own, found only through
     package_paths."""
-    source = _arm_file("ur5")
+    source = arm_file("ur5")
     robots = Path(models.resolve("ur5")).parents[2]  # example-robot-data/robots
 
     def to_own_package(root):
@@ -180,7 +170,7 @@ def test_package_uris_resolve_against_given_paths(tmp_path):
 
 def test_frames_and_joint_types_are_checked(tmp_path, cache):
     with pytest.raises(ConfigError, match="end_effector = 'gripper' is not a link of.*panda_link0"):
-        _quiet(_arm_file("panda"), end_effector="gripper", cache_dir=cache)
+        _quiet(arm_file("panda"), end_effector="gripper", cache_dir=cache)
     with pytest.raises(ConfigError, match="does not exist"):
         describe_arm(tmp_path / "missing.urdf")
 
@@ -188,7 +178,7 @@ def test_frames_and_joint_types_are_checked(tmp_path, cache):
         next(root.iter("joint")).set("type", "floating")
 
     with pytest.raises(ConfigError, match="joint 'shoulder_pan_joint'.*'floating'"):
-        _quiet(_edited(_arm_file("ur5"), tmp_path, floating), cache_dir=tmp_path)
+        _quiet(_edited(arm_file("ur5"), tmp_path, floating), cache_dir=tmp_path)
 
 
 def test_a_revolute_jaw_named_for_a_gripper_is_locked_not_the_end_effector(tmp_path):
@@ -207,13 +197,13 @@ def test_a_revolute_jaw_named_for_a_gripper_is_locked_not_the_end_effector(tmp_p
         ElementTree.SubElement(joint, "axis", xyz="0 1 0")
         ElementTree.SubElement(joint, "limit", effort="10", lower="-1.0", upper="0.5", velocity="1")
 
-    arm = _quiet(_edited(_arm_file("ur5"), tmp_path, add_jaw), cache_dir=tmp_path)
+    arm = _quiet(_edited(arm_file("ur5"), tmp_path, add_jaw), cache_dir=tmp_path)
     assert arm.end_effector == "ee_link" and len(arm.arm_joints) == 6
     assert arm.locked == {"gripper_joint": 0.0}
 
 
 def test_a_six_joint_arm_has_no_elbow_and_packaged_models_pass_through(cache):
-    assert _quiet(_arm_file("ur5"), cache_dir=cache).elbow is None
+    assert _quiet(arm_file("ur5"), cache_dir=cache).elbow is None
     lwr = describe_arm(models.path("kuka_lwr4"), elbow="link4")
     assert lwr.path == lwr.source and lwr.end_effector == "flange" and lwr.elbow == "link4"
     np.testing.assert_array_equal(lwr.torque_limits, World(lwr.path).torque_limits)

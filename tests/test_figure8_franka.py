@@ -4,7 +4,6 @@ the loop's record are judged on the run; a server that stops mid-run ends the CL
 record kept and marked interrupted; the checks before the first command refuse what they should."""
 
 import json
-import os
 
 import numpy as np
 import pytest
@@ -16,24 +15,16 @@ from agonist.experiments import figure8_franka, paper000, registry
 from agonist.robots import FrankySim, franka_output_stage
 from agonist.robots.franka_checks import VelocityLimits, collision_thresholds
 from agonist.runs import read_trace
+from extras import needed
 
 #: A short run: the 1 s ramp and one period of the path (4 s), measured after the ramp.
 SHORT = {"run.duration_s": 5.0, "franka.move_speed_rad_s": 1.0}
 
 
-def _needed(module: str):
-    try:
-        return __import__(module)
-    except ImportError:
-        if os.environ.get("CI"):
-            raise
-        pytest.skip(f'{module} is not installed (pip install "agonist[franka]")')
-
-
 @pytest.fixture
 def franka_installed():
-    _needed("pylibfranka")
-    _needed("franky_sim")
+    needed("pylibfranka")
+    needed("franky_sim")
 
 
 def test_the_figure8_on_the_simulated_fr3_tracks_within_frankas_rules(franka_installed, tmp_path):

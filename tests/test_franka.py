@@ -4,7 +4,6 @@ the arm within Franka's rules as libfranka received the commands, the robot's O_
 forward kinematics of the same frame, and a server that goes away mid-run ends the run with
 libfranka's error and the record kept."""
 
-import os
 import warnings
 
 import numpy as np
@@ -14,28 +13,20 @@ from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Sup
 from agonist.errors import ConfigError, RobotError
 from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, FrankySim, fr3_urdf, franka_output_stage
 from agonist.robots.franka_checks import MODEL_TOLERANCE, model_differences, model_mismatch
-
-
-def _needed(module: str):
-    try:
-        return __import__(module)
-    except ImportError:
-        if os.environ.get("CI"):
-            raise
-        pytest.skip(f'{module} is not installed (pip install "agonist[franka]")')
+from extras import needed
 
 
 @pytest.fixture
 def server():
-    _needed("pylibfranka")
-    _needed("franky_sim")
+    needed("pylibfranka")
+    needed("franky_sim")
     with FrankySim() as robot:
         yield robot
 
 
 def _fr3():
     """The FR3 of franky-sim's own URDF, described for both models (its fingers locked)."""
-    _needed("franky_sim")
+    needed("franky_sim")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         arm = describe_arm(fr3_urdf())
@@ -146,7 +137,7 @@ def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_reco
 def test_write_once_passes_a_step_as_it_is(server):
     """pylibfranka's writeOnce neither limits the rate nor filters: a 3 N m step sent arrives in
     the robot's tau_J_d as a 3 N m step, so the output stage is what keeps Franka's rate."""
-    pylibfranka = _needed("pylibfranka")
+    pylibfranka = needed("pylibfranka")
     control, echoed = pylibfranka.Robot(server.address, pylibfranka.RealtimeConfig.kIgnore).start_torque_control(), []
     for tick in range(60):
         state, _ = control.readOnce()
@@ -196,7 +187,7 @@ def test_collision_thresholds_are_set_before_the_run(server):
 
 
 def test_a_controller_without_franka_rules_is_refused_before_connecting():
-    _needed("pylibfranka")
+    needed("pylibfranka")
     arm, robot = _fr3()
     task = _holding_controller(robot, arm.end_effector)[0]
     with pytest.raises(ConfigError, match="output stage"):

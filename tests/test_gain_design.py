@@ -15,6 +15,7 @@ import agonist as ag
 from agonist.control import GainDesign, design_gains
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE
+from extras import arm_file
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -27,12 +28,7 @@ ROWS = {"end_effector.translation": ("end_effector", slice(0, 3)),
 
 
 def panda_urdf() -> pathlib.Path:
-    cmeel = pytest.importorskip("cmeel")
-    path = (pathlib.Path(cmeel.__file__).parents[1] / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-            / "panda_description" / "urdf" / "panda.urdf")
-    if not path.is_file():
-        pytest.skip("the example-robot-data wheel's Panda URDF is not installed")
-    return path
+    return arm_file("panda")
 
 
 def inner_postures(robot, count, seed=0):

@@ -24,6 +24,7 @@ from agonist.experiments.html_report import PAGE, page
 from agonist.experiments.markdown_html import inline, to_html
 from agonist.outputs import finite_json
 from agonist.runs import git_revision, versions
+from extras import needed
 from offscreen import require_offscreen_opengl
 
 
@@ -249,7 +250,7 @@ video.load();
 
 
 def test_a_headless_browser_plays_a_runs_video(tmp_path):
-    video = pytest.importorskip("agonist.video")
+    video = needed("agonist.video")
     import mujoco
     import numpy as np
 

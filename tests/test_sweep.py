@@ -17,6 +17,7 @@ import pytest
 from agonist import ConfigError, sweep
 from agonist.experiments import registry
 from agonist.sweep import expand, point_id, run_sweep
+from extras import needed
 
 EXPERIMENT = "rotary-case"
 POINT = registry.sweep_point(EXPERIMENT)
@@ -81,7 +82,7 @@ def test_table_has_one_row_per_point_in_order(reference):
 
 
 def test_backends_and_worker_counts_give_identical_numbers(points, reference, tmp_path):
-    ray = pytest.importorskip("ray")
+    ray = needed("ray")
     two_workers = POINT.sweep(points, tmp_path / "local2", workers=2, progress=False)
     on_ray = POINT.sweep(points, tmp_path / "ray", workers=2, backend="ray", progress=False)
     assert not ray.is_initialized(), "the sweep shuts down the local Ray it started"
@@ -278,7 +279,7 @@ def test_unreachable_ray_address_fails_before_ray_starts(answering, points, tmp_
     """A closed port, and a port that accepts connections but never answers (on which ray.init
     itself would wait for minutes), both fail at the sweep's own probe, before ray.init and
     before anything runs."""
-    ray = pytest.importorskip("ray")
+    ray = needed("ray")
     with socket.socket() as listener:
         listener.bind(("127.0.0.1", 0))
         address = f"127.0.0.1:{listener.getsockname()[1]}"

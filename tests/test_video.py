@@ -12,10 +12,11 @@ from agonist import models
 from agonist.errors import ConfigError
 from agonist.experiments import paper000, registry
 from agonist.robot import Robot
+from extras import needed
 from offscreen import require_offscreen_opengl
 
-video = pytest.importorskip("agonist.video")
-imageio = pytest.importorskip("imageio.v2")
+video = needed("agonist.video")
+imageio = needed("imageio.v2")
 
 DURATION_S, FPS, WIDTH, HEIGHT = 1.0, 30.0, 320, 240
 
