@@ -6,7 +6,7 @@ p99, the max and the ticks over libfranka's budget of about 500 us are printed t
 warm baseline (the call repeated back to back) it times the same call once after each 1 ms sleep,
 as a loop that waits for the robot calls it: what waking up costs on this machine, with no
 libfranka in it.
-Needs the franka extra. Run: python bench/bench_franka.py
+Needs the franka extra. Run: python bench/bench_franka.py (--smoke: 0.3 s)
 """
 
 import json
@@ -18,9 +18,10 @@ import numpy as np
 
 import agonist as ag
 from agonist.robots import FrankaLoop, FrankySim, fr3_urdf, franka_output_stage
+from timing import scaled
 
 #: The loop's run [s of the robot's time] and the bare calls timed per state.
-SECONDS, CALLS = 5.0, 20
+SECONDS, CALLS = scaled(5.0, 0.3), scaled(20, 1)
 #: libfranka's budget for receive, compute and send [s].
 BUDGET_S = 500e-6
 

@@ -4,7 +4,7 @@ plan cold (nothing is cached between calls), as a ratio to the bare physics of t
 measured in the same run: mujoco.mj_step(m, d, nstep) once per control tick on the world's model
 (17000 ticks x 4 physics steps), from q_ref(0) with no controller. Also checks that the plan is
 the one of the former pure-Python implementation (kept below as the reference, run once) to
-within 1e-9 in every planned array. Run: python bench/bench_plan.py"""
+within 1e-9 in every planned array. Run: python bench/bench_plan.py (--smoke: 0.3 s of the path, once)"""
 
 import json
 import sys
@@ -16,12 +16,12 @@ import pinocchio as pin
 
 from agonist import models
 from agonist.experiments import registry
-from agonist.experiments.paper000 import _trajectory, plan
+from agonist.experiments.paper000 import placed_path, plan
 from agonist.experiments.plant_law import plant_from
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE, PosturalOptimizer
 from agonist.robot import Robot
 from agonist.sim import physics_steps_per_tick
-from timing import report
+from timing import report, scaled
 
 ROUNDS = 5
 TOLERANCE = 1e-9  # the largest difference to the former plan allowed in any planned array
@@ -132,7 +132,8 @@ def former_plan(config, robot, times) -> dict:
     """The planned arrays at ``times`` [s] as the former implementation made them: {name: array}."""
     frame, elbow = config["end_effector"]["frame"], config["elbow"]["frame"]
     optimizer = PosturalOptimizer(robot, frame, nominal=LWR4_FIGURE_EIGHT_POSTURE)
-    q, dq = FormerPostureTracker(optimizer).track(_trajectory(config), times, LWR4_FIGURE_EIGHT_POSTURE)
+    trajectory = placed_path(config, robot)[0]
+    q, dq = FormerPostureTracker(optimizer).track(trajectory, times, LWR4_FIGURE_EIGHT_POSTURE)
     arrays = {"q_ref": q, "dq_ref": dq}
     model = robot.copy()
     for name in (frame, elbow):
@@ -173,7 +174,7 @@ def bare_physics(config, plan_):
 
 
 def main():
-    config = registry.resolve("figure8", {})
+    config = registry.resolve("figure8", scaled({}, {"run.duration_s": 0.3}))
     robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
     first = plan(config, robot)
     step_all, ticks, steps = bare_physics(config, first)

@@ -3,7 +3,7 @@ whole loop: sensors, controller, zero-order hold over 4 physics steps, recording
 to stepping the same MuJoCo model as long with no controller, one mj_step(m, d, 4) per tick, in
 the same run.
 The references (postural optimisation) are computed once before and not timed. Run:
-python bench/bench_sim.py"""
+python bench/bench_sim.py (--smoke: 0.2 s, once)"""
 
 import json
 
@@ -15,13 +15,15 @@ from agonist.experiments.paper000 import plan, simulate_rule
 from agonist.experiments.plant_law import plant_from
 from agonist.robot import Robot
 from agonist.sim import World
-from timing import report
+from timing import report, scaled
 
 ROUNDS = 3
+#: Simulated time [s] (under --smoke: a fifth of a second).
+SECONDS = scaled(10.0, 0.2)
 
 
 def main():
-    config = registry.resolve("figure8", {"run.duration_s": 10.0, "run.rules": ["antagonist"]})
+    config = registry.resolve("figure8", {"run.duration_s": SECONDS, "run.rules": ["antagonist"]})
     references = plan(config, Robot.from_mjcf(models.path("kuka_lwr4")))
     _, timestep = plant_from(config["plant"]).timing(references.rate)
     world = World(models.path("kuka_lwr4"), timestep=timestep)
@@ -38,8 +40,8 @@ def main():
         simulate_rule(config, references, "antagonist")
 
     cases = {baseline_name: bare_stepping, "figure-of-8 loop, two-task superposition": full_loop}
-    ratios = report(f"agonist simulation benchmark: 10 s simulated at 1 kHz ({ticks * per_tick} physics steps)",
-                    cases, ROUNDS, unit="s").ratios
+    title = f"agonist simulation benchmark: {SECONDS:g} s simulated at 1 kHz ({ticks * per_tick} physics steps)"
+    ratios = report(title, cases, ROUNDS, unit="s").ratios
     print(json.dumps({"ratios": ratios}))
 
 

@@ -24,7 +24,8 @@ machine). Linux's scheduler shares the cores between sessions first (autogroups)
 another session keeps the cores busy a local pool gets no more CPU than one worker does, and the
 speed-up measured then says nothing of the engine. A case's time is the mean of its runs.
 
-Run: python bench/bench_sweep.py [--every N]. It ends with one JSON line,
+Run: python bench/bench_sweep.py [--every N] [--smoke] (--smoke: two points of two revolutions,
+1 and 2 local workers once, no Ray). It ends with one JSON line,
 {"ratios": {case: time / 1-worker time, ..., "speed-up of 2 local workers over 1": x}}."""
 
 import argparse
@@ -71,22 +72,28 @@ def time_run(points: list, name: str) -> tuple:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--every", type=int, default=11, metavar="N", help="time every N-th point of the grid")
-    every = parser.parse_args().every
+    parser.add_argument("--smoke", action="store_true", help="two short points, once: that it runs, not its ratios")
+    arguments = parser.parse_args()
+    every = arguments.every
     points = benchmark_points(every)
+    order = ORDER
+    if arguments.smoke:
+        points = [{**point, "run.revolutions": 2} for point in points[:2]]
+        order = (BASELINE, PARALLEL)
     print(f"agonist sweep benchmark: {len(points)} crank runs (1 in {every} points of the default grid); "
           f"local workers start by: {local_start_method()}")
     print(f"{'run':<20} {'wall [s]':>9} {'load at start':>14} {'cores used':>11}  identical to the first run")
     seconds, reference = {name: [] for name in OPTIONS}, None
-    for name in ORDER:
+    for name in order:
         wall, table, load, cores = time_run(points, name)
         reference = table if reference is None else reference
         seconds[name].append(wall)
         cores_text = "n/a" if name == RAY else f"{cores:.2f}"
         print(f"{name:<20} {wall:9.2f} {load:14.2f} {cores_text:>11}  {table.equals(reference)}")
-    mean = {name: statistics.mean(walls) for name, walls in seconds.items()}
-    ratios = {name: round(mean[name] / mean[BASELINE], 3) for name in OPTIONS}
+    mean = {name: statistics.mean(walls) for name, walls in seconds.items() if walls}
+    ratios = {name: round(mean[name] / mean[BASELINE], 3) for name in mean}
     print(f"\n{'case':<20} {'mean wall [s]':>14} {'ratio':>7}   (ratio = time / ({BASELINE}))")
-    for name in OPTIONS:
+    for name in mean:
         print(f"{name:<20} {mean[name]:14.2f} {ratios[name]:7.2f}")
     pairs = ", ".join(f"{one / two:.2f}x" for one, two in zip(seconds[BASELINE], seconds[PARALLEL]))
     speed_up = mean[BASELINE] / mean[PARALLEL]

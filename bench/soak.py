@@ -2,7 +2,7 @@
 sampled-data law, the antagonist rule), one period planned and repeated, the trace decimated.
 It reports the growth of the process's resident memory from the end of the first tenth of the run
 to its end, and the drift of the end-effector RMSE (true state) from the first ten periods to the
-last ten, both as ratios. Not part of CI (a few minutes). Run:
+last ten, both as ratios. CI runs it with --smoke (10 s simulated); the measuring run takes a few minutes. Run:
 python bench/soak.py [--hours H] [--record-every N]"""
 
 import argparse
@@ -34,15 +34,22 @@ class MemorySampler(threading.Thread):
 
     def run(self) -> None:
         while self.running:
-            self.samples.append((time.perf_counter(), resident_bytes()))
+            self.sample()
             time.sleep(self.interval)
+
+    def sample(self) -> None:
+        """One sample now: (time [s], resident bytes)."""
+        self.samples.append((time.perf_counter(), resident_bytes()))
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hours", type=float, default=1.0, help="simulated time [h] (default 1)")
     parser.add_argument("--record-every", type=int, default=50, help="record every N ticks (default 50)")
+    parser.add_argument("--smoke", action="store_true", help="10 s of simulated time: that it runs")
     args = parser.parse_args()
+    if args.smoke:
+        args.hours = 10.0 / 3600.0
 
     config = registry.resolve("figure8-hardware", {"run.periods": 2, "run.rules": ["antagonist"]})
     plant = plant_from(config["plant"])
@@ -71,6 +78,7 @@ def main():
     wall = time.perf_counter() - began
     sampler.running = False
     sampler.join()
+    sampler.sample()  # the end, also of a run shorter than the interval
 
     samples = np.array([rss for t, rss in sampler.samples if t >= began])
     early = samples[len(samples) // 10]

@@ -2,8 +2,18 @@
 the first case (the baseline measured in the same run, since this machine is shared and noisy)."""
 
 import statistics
+import sys
 import timeit
 from typing import NamedTuple
+
+#: ``--smoke`` on a benchmark's command line: it runs once, briefly, to show that it still runs (CI
+#: does this for every benchmark); its ratios then mean nothing.
+SMOKE = "--smoke" in sys.argv[1:]
+
+
+def scaled(full, smoke):
+    """``full`` for a measuring run, ``smoke`` under ``--smoke``."""
+    return smoke if SMOKE else full
 
 #: Per unit: seconds to the unit, and the decimals printed.
 UNITS = {"ns": (1e9, 1), "us": (1e6, 1), "s": (1.0, 3)}
@@ -16,9 +26,10 @@ class Report(NamedTuple):
 
 def report(title: str, cases: dict, rounds: int, calls: int = 1, unit: str = "us") -> Report:
     """Times each callable of ``cases`` (name -> callable; the first is the baseline) over
-    ``rounds`` interleaved rounds of ``calls`` calls and prints the median time per call [unit:
-    ns, us or s] and its ratio."""
+    ``rounds`` interleaved rounds of ``calls`` calls (one of one under ``--smoke``) and prints the
+    median time per call [unit: ns, us or s] and its ratio."""
     scale, decimals = UNITS[unit]
+    rounds, calls = scaled(rounds, 1), scaled(calls, 1)
     timings = {name: [] for name in cases}
     for _ in range(rounds):
         for name, call in cases.items():
