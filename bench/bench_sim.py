@@ -10,9 +10,9 @@ import json
 import mujoco
 
 from agonist import models
-from agonist.experiments import registry
-from agonist.experiments.paper000 import plan, simulate_rule
-from agonist.experiments.plant_law import plant_from
+from agonist.app import registry
+from agonist.app.harness.arm_on_path import plan, simulate_rule
+from agonist.app.harness.plant_law import plant_from
 from agonist.robot import Robot
 from agonist.sim import World
 from timing import report, scaled

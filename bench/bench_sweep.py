@@ -36,9 +36,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from agonist.experiments import registry
-from agonist.experiments.paper002 import grid
-from agonist.sweep import local_start_method
+from agonist.app import registry
+from agonist.app.studies.paper002 import grid
+from agonist.app.sweep import local_start_method
 
 BASELINE, PARALLEL, RAY = "local, 1 worker", "local, 2 workers", "ray, 2 CPUs"
 OPTIONS = {BASELINE: dict(workers=1), PARALLEL: dict(workers=2), RAY: dict(workers=2, backend="ray")}

@@ -13,8 +13,9 @@ import time
 import numpy as np
 
 from agonist import models
-from agonist.experiments import paper000, registry
-from agonist.experiments.plant_law import plant_from
+from agonist.app import registry
+from agonist.app.harness import arm_on_path
+from agonist.app.harness.plant_law import plant_from
 from agonist.robot import Robot
 from agonist.sim import TargetSchedule, simulate
 
@@ -55,10 +56,10 @@ def main():
     plant = plant_from(config["plant"])
     path = models.path(config["run"]["robot"])
     robot = Robot.from_mjcf(path)
-    plan = paper000.plan(config, robot)
+    plan = arm_on_path.plan(config, robot)
     period = int(round(plan.period * plan.rate))
     last = slice(len(plan.times) - period, len(plan.times))
-    ee, elbow, controller, _, _ = paper000.build_controller(config, robot, "antagonist", plan, plant)
+    ee, elbow, controller, _, _ = arm_on_path.build_controller(config, robot, "antagonist", plan, plant)
     ee_reference = plan.references[config["end_effector"]["frame"]]
     elbow_reference = plan.references[config["elbow"]["frame"]]
     targets = [TargetSchedule(ee, ee_reference.positions[last], plan.track.rotation, ee_reference.velocities[last, :3],

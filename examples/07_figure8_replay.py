@@ -2,8 +2,8 @@
 (``pip install ".[experiments]"``), with the plan written for 07_figure8_replay.cpp, which runs
 the same loop with no Python at all.
 
-The script plans the figure-of-8 with the experiment's own planning (``paper000.plan``, config
-``figure8``), runs the experiment's loop (``paper000.simulate_rule``: the MuJoCo world, the
+The script plans the figure-of-8 with the experiment's own planning (``arm_on_path.plan``, config
+``figure8``), runs the experiment's loop (``arm_on_path.simulate_rule``: the MuJoCo world, the
 end-effector 6-D FIC and the elbow 3-D FIC superimposed, model-free, ideal sensors) once per law
 (the papers' law and the sampled-data law), prints each run's end-effector RMSE on the true state
 and writes the plan file: the world, the controller's laws as each run used them and the
@@ -54,8 +54,9 @@ import sys
 import numpy as np
 
 from agonist import models
-from agonist.experiments import paper000, registry
-from agonist.experiments.plant_law import plant_from
+from agonist.app import registry
+from agonist.app.harness import arm_on_path
+from agonist.app.harness.plant_law import plant_from
 from agonist.robot import Robot
 
 MAGIC = b"AGF8PLAN"
@@ -88,9 +89,9 @@ def require_replicable(config: dict) -> None:
 
 def ee_rmse_mm(config: dict, plan, result) -> np.ndarray:
     """x, y, z RMSE [mm] of the end-effector on the true state over the measured ticks, as
-    paper000.measure computes it (without its rounding)."""
+    arm_on_path.measure computes it (without its rounding)."""
     ticks = len(result.trace)
-    error = paper000.true_errors(config, plan, result)["end_effector"][:, :3]
+    error = arm_on_path.true_errors(config, plan, result)["end_effector"][:, :3]
     return np.sqrt(np.mean(error[plan.measured[:ticks]] ** 2, axis=0)) * 1e3
 
 
@@ -198,10 +199,10 @@ def main(argv=None) -> int:
     base = configs[LAWS[0]]
     require_replicable(base)
     robot = Robot.from_mjcf(models.path(base["run"]["robot"]))
-    plan = paper000.plan(base, robot)
+    plan = arm_on_path.plan(base, robot)
     runs = {}
     for law, config in configs.items():
-        runs[law] = paper000.simulate_rule(config, plan, args.rule)
+        runs[law] = arm_on_path.simulate_rule(config, plan, args.rule)
         x, y, z = ee_rmse_mm(config, plan, runs[law])
         print(f"rmse_mm law={law} x={x:.9f} y={y:.9f} z={z:.9f}")
     with open(args.out, "wb") as file:

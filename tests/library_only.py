@@ -73,8 +73,8 @@ def main() -> None:
     check_no_app_dependency()
     import agonist as ag
 
-    loaded = sorted(name for name in sys.modules if name.startswith(("agonist.experiments", "agonist.analysis",
-                                                                      "agonist.sweep", "agonist.cli")))
+    loaded = sorted(name for name in sys.modules if name.startswith(("agonist.app", "agonist.app.analysis",
+                                                                      "agonist.app.sweep", "agonist.app.cli")))
     if loaded:
         fail(f"import agonist loaded app modules: {loaded}")
     check_control_tick(ag)

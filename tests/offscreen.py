@@ -7,7 +7,7 @@ import pytest
 
 def require_offscreen_opengl() -> None:
     """A skip where there is no offscreen OpenGL; a failure in CI, which must run these tests."""
-    from agonist import video
+    from agonist.app.reports import video
 
     try:
         video.gl_context(16, 16).free()

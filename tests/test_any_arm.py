@@ -15,8 +15,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from agonist.cli import main
-from agonist.experiments import paper000, registry
+from agonist.app import registry
+from agonist.app.cli import main
+from agonist.app.harness import arm_on_path
+from agonist.app.studies import paper000
 from agonist.sim import World
 from extras import arm_file
 
@@ -84,7 +86,7 @@ def test_a_perturbed_arm_given_only_its_frames(capsys, tmp_path):
                                           "elbow.frame": "panda_link4", "gains.design": "auto",
                                           "plant.preset": "hardware", "law.kind": "sampled-data",
                                           "run.duration_s": 3.0, "run.rules": ["antagonist"]})
-    _, plan = paper000.plan_arm(config)
+    _, plan = arm_on_path.plan_arm(config)
     world = World(plan.arm.path)
     share = config["gains"]["torque_share"]
     limits = world.torque_limits
@@ -92,7 +94,7 @@ def test_a_perturbed_arm_given_only_its_frames(capsys, tmp_path):
                                design["end_effector"]["rotation"]["max_force"]),
               "elbow": (design["elbow"]["translation"]["max_force"], 0.0)}
     worst = 0.0
-    for q in plan.track.q[::paper000.LAW_POSTURE_STRIDE]:
+    for q in plan.track.q[::arm_on_path.LAW_POSTURE_STRIDE]:
         world.data.qpos[:] = q
         mujoco.mj_kinematics(world.model, world.data)
         mujoco.mj_comPos(world.model, world.data)
@@ -116,7 +118,7 @@ def test_designed_gains_on_the_papers_plant_bring_the_models_gravity(capsys, tmp
                  "antagonist", "--out", str(tmp_path), "--no-progress"]) == 0
     summary = json.loads((tmp_path / "antagonist" / "summary.json").read_text())
     assert summary["config"]["plant"]["preset"] == "papers" and summary["config"]["run"]["gravity_compensation"]
-    assert paper000.DESIGNED_GRAVITY_NOTE in summary["metrics"]["gain_design"]["notes"]
-    assert paper000.DESIGNED_GRAVITY_NOTE in capsys.readouterr().out
+    assert arm_on_path.DESIGNED_GRAVITY_NOTE in summary["metrics"]["gain_design"]["notes"]
+    assert arm_on_path.DESIGNED_GRAVITY_NOTE in capsys.readouterr().out
     metrics = summary["metrics"]
     assert metrics["stable"] and all(metrics["ee_rmse_mm"][axis] <= TRACKING_BOUND_MM[axis] for axis in "xyz")

@@ -4,7 +4,8 @@ refused with its reason while the others go on."""
 
 import pytest
 
-from agonist.experiments import any_arm, registry
+from agonist.app import registry
+from agonist.app.studies import any_arm
 
 
 def test_an_arm_runs_both_experiments_and_a_bad_one_is_refused_with_its_reason(tmp_path):

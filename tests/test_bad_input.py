@@ -9,11 +9,11 @@ import pytest
 
 import agonist as ag
 from agonist import models, sim
-from agonist.cli import main
-from agonist.experiments import registry
-from agonist.experiments.folders import STAMP, claim_folder
-from agonist.outputs import replacing, write_json
-from agonist.runs import write_run
+from agonist.app import registry
+from agonist.app.cli import main
+from agonist.app.folders import STAMP, claim_folder
+from agonist.app.outputs import replacing, write_json
+from agonist.app.runs import write_run
 from agonist.sim import Trace
 
 # --- the command line: (argv, what the message must name) --------------------------------------
@@ -252,8 +252,8 @@ def test_every_packaged_configuration_passes_the_schema(capsys, name):
 
 
 def test_every_packaged_field_is_declared_in_the_schema():
-    from agonist.experiments.config import flatten
-    from agonist.experiments.schema import field
+    from agonist.app.config import flatten
+    from agonist.app.config.schema import field
 
     for experiment in registry.experiments().values():
         for path in flatten(experiment.defaults()):
@@ -261,7 +261,7 @@ def test_every_packaged_field_is_declared_in_the_schema():
 
 
 def test_a_full_duration_is_the_ramp_and_the_periods(robot):
-    from agonist.experiments.paper000 import plan
+    from agonist.app.harness.arm_on_path import plan
 
     config = registry.resolve("figure8", {"run.duration_s": "full", "run.periods": 2})
     assert config["run"]["duration_s"] == "full"
@@ -314,7 +314,7 @@ def test_an_interrupted_write_leaves_the_old_file_and_no_temporary(tmp_path):
 
 
 def test_an_interrupted_run_never_reads_as_a_pass():
-    from agonist.experiments.paper000 import interruption_note, verdict
+    from agonist.app.harness.arm_on_path import interruption_note, verdict
 
     finished = {"stable": True, "interrupted": False}
     stopped = {"stable": True, "interrupted": True}

@@ -8,14 +8,14 @@ import sys
 
 import pytest
 
-from agonist import cli
+from agonist.app import cli
 
 
 @pytest.mark.parametrize("blocked", [cli.APP_MODULES, ("pandas",), ("tqdm", "scipy")])
 @pytest.mark.parametrize("argv", [["list"], ["reproduce", "figure8"], []])
 def test_the_command_without_the_app_says_how_to_install_it(blocked, argv):
     script = (f"import sys\nfor name in {blocked!r}:\n    sys.modules[name] = None\n"
-              f"from agonist import cli\nsys.exit(cli.main({argv!r}))")
+              f"from agonist.app import cli\nsys.exit(cli.main({argv!r}))")
     answer = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert answer.returncode == 2
     lines = answer.stderr.splitlines()

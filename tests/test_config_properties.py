@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from agonist.cli import main
-from agonist.experiments import registry
-from agonist.experiments.config import flatten
+from agonist.app import registry
+from agonist.app.cli import main
+from agonist.app.config import flatten
 
 EXPERIMENTS = sorted(registry.experiments())
 FIELDS = {name: sorted(flatten(registry.get(name).defaults())) for name in EXPERIMENTS}

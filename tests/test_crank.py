@@ -4,8 +4,8 @@ normal force, the planar arm's nullspace claim, and bad cases refused."""
 import pytest
 
 import agonist as ag
-from agonist.experiments import registry
-from agonist.experiments.paper002 import planar_point, point
+from agonist.app import registry
+from agonist.app.studies.paper002 import planar_point, point
 
 
 def crank(**case):

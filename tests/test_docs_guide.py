@@ -24,7 +24,7 @@ def test_a_guide_pages_python_blocks_run_in_order(page, capsys):
 
 
 def test_every_experiment_has_a_results_page_in_the_nav():
-    from agonist.experiments.registry import experiments
+    from agonist.app.registry import experiments
 
     nav = (DOCS.parent / "mkdocs.yml").read_text()
     for name in experiments():

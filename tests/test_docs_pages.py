@@ -1,4 +1,4 @@
-"""The results pages of the documentation site are the run's own output (agonist.experiments.docs_pages)."""
+"""The results pages of the documentation site are the run's own output (agonist.app.reports.docs_pages)."""
 
 import json
 import re
@@ -6,9 +6,9 @@ import re
 import pytest
 from PIL import Image
 
-from agonist.cli import main
-from agonist.experiments.docs_pages import caption, command_line, figure_name, promote_headings, write_page
-from agonist.experiments.experiment import RunResult
+from agonist.app.cli import main
+from agonist.app.experiment import RunResult
+from agonist.app.reports.docs_pages import caption, command_line, figure_name, promote_headings, write_page
 
 
 @pytest.fixture(scope="module")

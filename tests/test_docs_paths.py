@@ -53,7 +53,7 @@ def test_every_cmake_target_the_docs_name_is_exported():
 
 
 def test_the_table_of_parts_names_every_experiment():
-    from agonist.experiments import registry
+    from agonist.app import registry
 
     row = next(line for line in (ROOT / "docs" / "guide" / "parts.md").read_text().splitlines()
                if line.startswith("| experiments |"))

@@ -8,8 +8,8 @@ import pytest
 
 import agonist as ag
 from agonist import models
+from agonist.app.sweep import point_id, run_sweep
 from agonist.planning import LWR4_FIGURE_EIGHT_ROTATION, PosturalOptimizer
-from agonist.sweep import point_id, run_sweep
 
 
 @pytest.fixture(scope="module")

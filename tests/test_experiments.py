@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist import cli
-from agonist.experiments import registry
-from agonist.runs import read_trace
+from agonist.app import cli, registry
+from agonist.app.runs import read_trace
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist.experiments import faults, registry
+from agonist.app import registry
+from agonist.app.studies import faults
 from agonist.sim import Obstacle, World
 
 SHORT = {"run.duration_s": 4.0}  # the faults begin at 2-3 s
@@ -90,7 +91,7 @@ def test_no_expectation_is_looser_than_before_without_its_derivation():
 
 
 def test_a_matched_stiffness_meets_the_target_on_a_falling_rmse():
-    from agonist.experiments.baselines import MATCH_SCALES, matched_scale
+    from agonist.app.harness.baselines import MATCH_SCALES, matched_scale
 
     calls = []
 
@@ -139,9 +140,9 @@ def test_a_broken_law_fails_the_suite(tmp_path):
 
 
 def test_the_forearm_box_on_the_lwr_is_figure8_obstacles_and_reaches_as_deep_on_the_panda():
-    from agonist.experiments import paper000
+    from agonist.app.harness import arm_on_path
 
-    config, plan = paper000.plan_arm(registry.resolve("faults", {}))
+    config, plan = arm_on_path.plan_arm(registry.resolve("faults", {}))
     box = faults.forearm_box(config, plan)
     given = registry.resolve("figure8-obstacle", {})["obstacles"][0]
     assert np.allclose(box["position"], given["position"], atol=0.005) and box["size"] == given["size"]
@@ -152,9 +153,9 @@ def test_the_forearm_box_on_the_lwr_is_figure8_obstacles_and_reaches_as_deep_on_
 
 
 def test_a_target_step_is_replanned_for_the_whole_arm_and_shrunk_into_reach():
-    from agonist.experiments import paper000
+    from agonist.app.harness import arm_on_path
 
-    config, plan = paper000.plan_arm(registry.resolve("faults", {"fault.target_step_m": 0.3}))
+    config, plan = arm_on_path.plan_arm(registry.resolve("faults", {"fault.target_step_m": 0.3}))
     stepped, speed, step = faults.stepped_plan(config, plan)
     size = abs(step)
     assert 0.05 < size < 0.3 and size == pytest.approx(0.3 * faults.STEP_SHRINK ** round(np.log(size / 0.3) /

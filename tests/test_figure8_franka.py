@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 
 from agonist import Controller, FractalImpedance, FrameTask, Robot, Sigmoid, Superposition, describe_arm, models
-from agonist.cli import main
+from agonist.app import registry
+from agonist.app.cli import main
+from agonist.app.harness import arm_on_path
+from agonist.app.runs import read_trace
+from agonist.app.studies import figure8_franka, paper000
 from agonist.errors import ConfigError
-from agonist.experiments import figure8_franka, paper000, registry
 from agonist.robots import FrankySim, franka_output_stage
 from agonist.robots.franka_checks import VelocityLimits, collision_thresholds
-from agonist.runs import read_trace
 from extras import needed
 
 #: A short run: the 1 s ramp and one period of the path (4 s), measured after the ramp.
@@ -100,7 +102,7 @@ def test_a_dry_run_checks_and_times_the_loop_and_moves_nothing(franka_installed,
 
 
 def test_a_plan_faster_than_the_fr3s_velocity_limits_is_refused_before_connecting(franka_installed):
-    config, plan_ = paper000.plan_arm(registry.resolve("figure8-franka", {**SHORT, "trajectory.speed": 3.0}))
+    config, plan_ = arm_on_path.plan_arm(registry.resolve("figure8-franka", {**SHORT, "trajectory.speed": 3.0}))
     with pytest.raises(ConfigError, match=r"franka.velocity_margin: the plan moves joint \d"):
         figure8_franka.prepare(config, plan_)
 

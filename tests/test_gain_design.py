@@ -307,8 +307,8 @@ def test_the_gravity_share_is_the_largest_over_the_postures_and_warns_past_the_b
 def test_the_toml_fragment_passes_the_experiment_configs_checks(rate):
     """At 100 Hz the LWR's rotation band would end beyond pi: its F_max is lowered so that it ends
     inside (a rotation error never exceeds pi), and the other kinds still use the whole budget."""
-    from agonist.experiments.config import merge, packaged
-    from agonist.experiments.schema import validate
+    from agonist.app.config import merge, packaged
+    from agonist.app.config.schema import validate
 
     robot, postures = kuka()
     design = design_gains(robot, "flange", "link4", postures, rate)

@@ -1,4 +1,4 @@
-"""report.html (agonist.experiments.html_report): written by the command line after every run,
+"""report.html (agonist.app.reports.html_report): written by the command line after every run,
 finished or interrupted; one self-contained page (no network, no script) with the report's
 Markdown as HTML, every figure inlined, every video linked, the configuration as run and the
 versions; and it renders in a real headless browser (Debian's chromium) with its tables and
@@ -16,14 +16,14 @@ from html.parser import HTMLParser
 import pytest
 from PIL import Image
 
-from agonist.cli import main
-from agonist.experiments import experiment as experiment_module
-from agonist.experiments import registry
-from agonist.experiments.experiment import RunResult
-from agonist.experiments.html_report import PAGE, page
-from agonist.experiments.markdown_html import inline, to_html
-from agonist.outputs import finite_json
-from agonist.runs import git_revision, versions
+from agonist.app import experiment as experiment_module
+from agonist.app import registry
+from agonist.app.cli import main
+from agonist.app.experiment import RunResult
+from agonist.app.outputs import finite_json
+from agonist.app.reports.html_report import PAGE, page
+from agonist.app.reports.markdown_html import inline, to_html
+from agonist.app.runs import git_revision, versions
 from extras import needed
 from offscreen import require_offscreen_opengl
 
@@ -250,7 +250,7 @@ video.load();
 
 
 def test_a_headless_browser_plays_a_runs_video(tmp_path):
-    video = needed("agonist.video")
+    video = needed("agonist.app.reports.video")
     import mujoco
     import numpy as np
 

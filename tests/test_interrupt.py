@@ -36,7 +36,7 @@ def wait_for(path: Path, process: subprocess.Popen, timeout_s: float) -> None:
 
 def test_sigint_mid_run_keeps_what_finished_and_says_so(tmp_path):
     out = tmp_path / "figure8"
-    process = subprocess.Popen([sys.executable, "-m", "agonist.cli", "reproduce", "figure8", "--out", str(out),
+    process = subprocess.Popen([sys.executable, "-m", "agonist.app.cli", "reproduce", "figure8", "--out", str(out),
                                 "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rules = ["original", "antagonist"]
     wait_for(out / rules[0] / "summary.json", process, timeout_s=300)

@@ -1,8 +1,8 @@
-"""The package's layers, read from the source of every module of agonist (pkgutil + ast): the
-library (model, control, planning, sim) never imports the reproduction app (experiments,
-analysis, sweep, CLI) nor the app's dependencies, not even inside a function; there is no import
-circle among agonist's modules; and a plain ``import agonist`` loads the simulation layer and
-none of the app's dependencies."""
+"""The package's layers, read from the source of every module of agonist (pkgutil + ast) and from
+its folders: the reproduction app is ``agonist/app``, the library is everything else. The library
+never imports the app nor the app's dependencies, not even inside a function; there is no import
+circle among agonist's modules; and a plain ``import agonist`` loads the simulation layer and none
+of the app's dependencies."""
 
 import ast
 import importlib.util
@@ -15,13 +15,15 @@ import pytest
 
 import agonist
 
-#: The library's modules and packages (a package stands for every module under it).
-LIBRARY = ("agonist", "agonist._core", "agonist._sim", "agonist._build_info", "agonist.errors", "agonist.validation",
-           "agonist.robot", "agonist.models", "agonist.description", "agonist.telemetry", "agonist.control",
-           "agonist.planning", "agonist.sim", "agonist.design", "agonist.robots")
-#: The reproduction app's.
-APP = ("agonist.experiments", "agonist.analysis", "agonist.sweep", "agonist.cli", "agonist.outputs",
-       "agonist.runs", "agonist.progress", "agonist.demo", "agonist.video")
+#: The reproduction app: one folder.
+APP = ("agonist.app",)
+#: What the library holds at its top level (a new part is placed here on purpose): the compiled
+#: core and loop, the errors and the checks, the arm (robot, description, packaged models), the
+#: control tree, gain design, planning, simulation, real-arm loops, telemetry, and the shim of the
+#: app's old import paths.
+LIBRARY_PARTS = {"agonist", "agonist._core", "agonist._sim", "agonist._build_info", "agonist._moved", "agonist.errors",
+                 "agonist.validation", "agonist.robot", "agonist.models", "agonist.description", "agonist.telemetry",
+                 "agonist.control", "agonist.planning", "agonist.sim", "agonist.design", "agonist.robots"}
 #: What `pip install "agonist[experiments]"` (and the ray extra) adds to the library's dependencies.
 APP_DEPENDENCIES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm", "ray", "tomli", "imageio",
                     "imageio_ffmpeg")
@@ -68,14 +70,18 @@ def imports_of(name: str, path: str) -> set:
 GRAPH = {name: imports_of(name, path) if path else set() for name, path in MODULES.items()}
 
 
-def test_every_module_is_in_the_library_or_the_app():
-    unplaced = [name for name in MODULES if under(name, LIBRARY) == under(name, APP)]
-    assert not unplaced, f"place each module in LIBRARY or APP: {unplaced}"
-    assert len(MODULES) > 40, "the walk found the package's modules"
+def library(name: str) -> bool:
+    return not under(name, APP)
+
+
+def test_the_folders_are_the_library_and_the_app():
+    tops = {".".join(name.split(".")[:2]) for name in MODULES if library(name)}
+    assert tops == LIBRARY_PARTS, f"place these in the library or in agonist/app: {tops ^ LIBRARY_PARTS}"
+    assert any(under(name, APP) for name in MODULES) and len(MODULES) > 40, "the walk found the package's modules"
     assert all(MODULES[name] is None for name in COMPILED), "the compiled modules are there"
 
 
-@pytest.mark.parametrize("name", sorted(name for name in MODULES if under(name, LIBRARY)))
+@pytest.mark.parametrize("name", sorted(name for name in MODULES if library(name)))
 def test_library_module_imports_neither_the_app_nor_its_dependencies(name):
     upward = sorted(target for target in GRAPH[name] if under(target, APP))
     assert not upward, f"{name} imports the app: {upward}"
@@ -84,7 +90,7 @@ def test_library_module_imports_neither_the_app_nor_its_dependencies(name):
 
 
 def test_no_library_module_imports_the_package_root():
-    upward = sorted(name for name in MODULES if name != "agonist" and under(name, LIBRARY) and "agonist" in GRAPH[name])
+    upward = sorted(name for name in MODULES if name != "agonist" and library(name) and "agonist" in GRAPH[name])
     assert not upward, f"these import the package root, an arrow up the layers: {upward}"
 
 
@@ -106,7 +112,9 @@ def reachable(start: str) -> set:
 
 
 def test_the_sweep_engine_does_not_reach_the_experiments():
-    reached = sorted(target for target in reachable("agonist.sweep") if under(target, ("agonist.experiments",)))
+    experiments = ("agonist.app.experiment", "agonist.app.registry", "agonist.app.config", "agonist.app.harness",
+                   "agonist.app.studies", "agonist.app.reports")
+    reached = sorted(target for target in reachable("agonist.app.sweep") if under(target, experiments))
     assert not reached, reached
 
 

@@ -1,11 +1,11 @@
-"""What first made the output stage act (agonist.analysis.first_limiter_event), on small traces
+"""What first made the output stage act (agonist.app.analysis.first_limiter_event), on small traces
 built here: each kind of event is named on the tick the limiter first acts, in the module's
 order, and none before the start time."""
 
 import numpy as np
 import pytest
 
-from agonist.analysis import EVENT_KINDS, first_limiter_event
+from agonist.app.analysis import EVENT_KINDS, first_limiter_event
 from agonist.sim import Trace
 
 TICKS, RATE = 20, 1000.0

@@ -10,7 +10,9 @@ import pandas as pd
 import pytest
 
 from agonist import models
-from agonist.experiments import model_error, paper000, paper002, registry
+from agonist.app import registry
+from agonist.app.harness import arm_on_path
+from agonist.app.studies import model_error, paper002
 from agonist.planning import LWR4_FIGURE_EIGHT_ROTATION, FigureEight
 from agonist.robot import Robot
 
@@ -78,7 +80,7 @@ def test_figure8_references_are_planned_with_the_wrong_model():
     variant = model_error.figure8_config(study(**{"model_error.lengths": 1.05}))
     believed = model_error.believed_robot(variant)
     assert variant["model_error"]["lengths"] == 1.05
-    plan = paper000.plan(variant, believed)
+    plan = arm_on_path.plan(variant, believed)
     path = FigureEight(speed=variant["trajectory"]["speed"], rotation=LWR4_FIGURE_EIGHT_ROTATION,
                        ramp=variant["run"]["ramp_s"]).sample(plan.times)[0]
     frame = variant["end_effector"]["frame"]
@@ -86,7 +88,7 @@ def test_figure8_references_are_planned_with_the_wrong_model():
     for q in plan.track.q:
         believed.update(q)
         in_belief.append(believed.frame_position(frame))
-    world = paper000.prepare_rule(variant, plan, "antagonist").world
+    world = arm_on_path.prepare_rule(variant, plan, "antagonist").world
     in_truth = world.frame_poses(frame, plan.track.q)[0]
     assert np.abs(np.array(in_belief) - path).max() < 2e-3, "the believed model's hand follows the path"
     assert np.linalg.norm(in_truth - path, axis=1).min() > 5e-3, "the true hand does not"

@@ -1,9 +1,9 @@
-"""agonist.progress: a bar shows done of total, the time elapsed and the ETA."""
+"""agonist.app.progress: a bar shows done of total, the time elapsed and the ETA."""
 
 import io
 import re
 
-from agonist.progress import TICKS, ProgressBar
+from agonist.app.progress import TICKS, ProgressBar
 
 
 def shown(options: dict, calls) -> list:

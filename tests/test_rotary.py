@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist.experiments import registry
-from agonist.experiments.paper001 import Case, measure, measure_switch, run_case, switch_run
+from agonist.app import registry
+from agonist.app.studies.paper001 import Case, measure, measure_switch, run_case, switch_run
 
 
 @pytest.fixture(scope="module")

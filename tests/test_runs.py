@@ -1,4 +1,4 @@
-"""A run on disk (agonist.runs, the app's): a trace read back from Parquet is the trace written,
+"""A run on disk (agonist.app.runs, the app's): a trace read back from Parquet is the trace written,
 column for column and type for type, and the summary beside it says what produced it."""
 
 import json
@@ -7,7 +7,7 @@ import numpy as np
 
 import agonist as ag
 from agonist import sim
-from agonist.runs import read_trace, write_run, write_trace
+from agonist.app.runs import read_trace, write_run, write_trace
 
 Q0 = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
 

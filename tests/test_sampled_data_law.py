@@ -142,7 +142,7 @@ def test_delayed_hold_predicts_the_error_now():
 
 
 def test_phase_statistics_count_switches_and_the_storage_an_episode_creates():
-    from agonist.analysis import phase_statistics
+    from agonist.app.analysis import phase_statistics
 
     profile = ag.Sigmoid(5000, 0.005, 0.08, 150)
     fic = ag.FractalImpedance([profile])

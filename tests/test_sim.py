@@ -7,7 +7,7 @@ import pytest
 
 import agonist as ag
 from agonist import sim
-from agonist.analysis import energy_balance
+from agonist.app.analysis import energy_balance
 
 Q0 = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
 

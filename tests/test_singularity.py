@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from agonist import CartesianImpedance, ConfigError, Robot, models
+from agonist.app import registry
+from agonist.app.studies import singularity
 from agonist.control import critical_damping, effective_masses
-from agonist.experiments import registry, singularity
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE
 
 
@@ -71,7 +72,7 @@ def test_the_line_reaches_the_boundary(robot):
     config = registry.resolve("singularity")
     line = singularity.boundary_line(config, robot)
     far = line.centre + line.direction * line.stroke / 2  # the stroke's far end
-    plan = singularity.paper000.plan(config, robot, line)
+    plan = singularity.arm_on_path.plan(config, robot, line)
     robot.update(plan.track.q[np.argmin(np.abs(plan.track.q[:, singularity.ELBOW_JOINT]))])
     assert np.linalg.norm(robot.frame_position("flange") - far) < 2e-3
     assert np.abs(plan.track.q[:, singularity.ELBOW_JOINT]).min() == pytest.approx(

@@ -14,9 +14,9 @@ import time
 import pandas as pd
 import pytest
 
-from agonist import ConfigError, sweep
-from agonist.experiments import registry
-from agonist.sweep import expand, point_id, run_sweep
+from agonist import ConfigError
+from agonist.app import registry, sweep
+from agonist.app.sweep import expand, point_id, run_sweep
 from extras import needed
 
 EXPERIMENT = "rotary-case"
@@ -163,8 +163,8 @@ def test_forked_workers_give_the_in_process_numbers(tmp_path):
     loaded everything a point needs: numpy's OpenBLAS and pyarrow's jemalloc, which start
     threads, MuJoCo, Pinocchio and OpenMP. None of that keeps the pool from forking."""
     script = ("import sys\n"
-              "from agonist.experiments import registry\n"
-              "from agonist.sweep import expand, local_start_method\n"
+              "from agonist.app import registry\n"
+              "from agonist.app.sweep import expand, local_start_method\n"
               f"point = registry.sweep_point({EXPERIMENT!r})\n"
               f"points = expand({SHORT_GRID!r}, base={SHORT_BASE!r})\n"
               "in_process = point.sweep(points, sys.argv[1] + '/1', progress=False)\n"
@@ -184,8 +184,8 @@ def test_a_worker_runs_blas_and_openmp_on_one_thread():
     if not sweep._thread_controls():
         pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
     script = ("import json, os\n"
-              "from agonist import sweep\n"
-              "from agonist.experiments import registry\n"
+              "from agonist.app import sweep\n"
+              "from agonist.app import registry\n"
               f"sweep._start_worker(registry.sweep_point({EXPERIMENT!r}))\n"
               "print(json.dumps({'counts': [getter() for getter, _ in sweep._thread_controls()],\n"
               "                  'env': {name: os.environ[name] for name in sweep.SINGLE_THREAD_ENV}}))")

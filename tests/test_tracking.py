@@ -10,6 +10,9 @@ import numpy as np
 import pytest
 
 from agonist import Robot, Sigmoid, models
+from agonist.app import registry
+from agonist.app.harness import arm_on_path
+from agonist.app.studies import hardware, paper000
 from agonist.design.tracking import (
     JointFriction,
     TaskAxes,
@@ -19,7 +22,6 @@ from agonist.design.tracking import (
     predict_tracking,
 )
 from agonist.errors import ConfigError
-from agonist.experiments import hardware, paper000, registry
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE
 
 #: Profiles wide enough that the loads below stay in their linear regions (x_0), and stiff enough
@@ -105,9 +107,9 @@ def test_designed_gains_refuse_an_arm_whose_friction_no_error_balances(tmp_path)
                                                    "gains.design": "auto", "end_effector.frame": "flange",
                                                    "elbow.frame": "elbow", "run.duration_s": 4.0})
     with pytest.raises(ConfigError, match=r"viscous friction \(up to .* N m, at joint 'joint\d'\).*no error"):
-        paper000.plan_arm(config)
+        arm_on_path.plan_arm(config)
     config["gains"]["refuse_infeasible"] = False
-    _, plan_ = paper000.plan_arm(config)
+    _, plan_ = arm_on_path.plan_arm(config)
     tracking = plan_.design["tracking"]
     assert tracking["unreached_dissipative"] > 0 and tracking["samples"] > 0
     assert any(note.startswith("predicted tracking") for note in plan_.design["notes"])
@@ -134,7 +136,7 @@ def test_postures_rank_by_what_can_follow_then_the_fewest_unreached_samples_then
 
     ranked = sorted([prediction([1e-3, 1e-3, 1e-3]), prediction([1e-4] * 3, dissipative=1),
                      prediction([1e-4] * 3, unreached=2), prediction([2e-4] * 3), prediction([np.nan] * 3, 240)],
-                    key=paper000._tracking_rank)
+                    key=arm_on_path._tracking_rank)
     assert [p.rmse_m[0] for p in ranked[:2]] == [2e-4, 1e-3]
     assert ranked[2].unreached == 2 and np.isnan(ranked[3].rmse_m[0]) and not ranked[4].can_follow
-    assert paper000._tracking_rank(None) < paper000._tracking_rank(prediction([1e-4] * 3))
+    assert arm_on_path._tracking_rank(None) < arm_on_path._tracking_rank(prediction([1e-4] * 3))

@@ -1,4 +1,4 @@
-"""agonist.video: a 1 s figure-of-8 run rendered offscreen with MuJoCo and written as an MP4 that
+"""agonist.app.reports.video: a 1 s figure-of-8 run rendered offscreen with MuJoCo and written as an MP4 that
 decodes, has a frame per 1/fps of the run at the size asked, shows the arm moving, and draws the
 reference path and the tracked point's trail in their colours."""
 
@@ -9,13 +9,14 @@ import numpy as np
 import pytest
 
 from agonist import models
+from agonist.app import registry
+from agonist.app.harness import arm_on_path
 from agonist.errors import ConfigError
-from agonist.experiments import paper000, registry
 from agonist.robot import Robot
 from extras import needed
 from offscreen import require_offscreen_opengl
 
-video = needed("agonist.video")
+video = needed("agonist.app.reports.video")
 imageio = needed("imageio.v2")
 
 DURATION_S, FPS, WIDTH, HEIGHT = 1.0, 30.0, 320, 240
@@ -31,8 +32,8 @@ def offscreen_opengl():
 def short_run(offscreen_opengl):
     """A 1 s figure-of-8 run with one rule, where a video can be rendered: (config, plan, RuleRun)."""
     config = registry.resolve("figure8", {"run.duration_s": DURATION_S, "run.rules": ["antagonist"]})
-    plan = paper000.plan(config, Robot.from_mjcf(models.path(config["run"]["robot"])))
-    return config, plan, paper000.simulate_rule(config, plan, "antagonist")
+    plan = arm_on_path.plan(config, Robot.from_mjcf(models.path(config["run"]["robot"])))
+    return config, plan, arm_on_path.simulate_rule(config, plan, "antagonist")
 
 
 def frames_of(path) -> np.ndarray:

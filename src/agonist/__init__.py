@@ -5,7 +5,7 @@ controller, linear impedance, pose errors, composition; ``agonist._core``), the 
 (:class:`Robot`, Pinocchio C++), the control layer (tasks and compositions, a tree ticked in
 C++), planning (:mod:`agonist.planning`: reference trajectories, postural optimisation) and the
 simulation (:mod:`agonist.sim`: MuJoCo worlds, sensors, the fixed-rate loop, traces in memory).
-They need NumPy, Pinocchio and MuJoCo only; the reproduction app (``agonist.experiments``, the
+They need NumPy, Pinocchio and MuJoCo only; the reproduction app (``agonist.app``, the
 analysis, the sweeps and the ``agonist`` command) comes with ``pip install "agonist[experiments]"``.
 """
 
@@ -28,7 +28,7 @@ def _check_pinocchio() -> None:
 
 _check_pinocchio()
 
-from agonist import models, planning, sim
+from agonist import _moved, models, planning, sim
 from agonist._core import (
     ConvergenceRule,
     DampedNullspaceProjector,
@@ -78,6 +78,8 @@ from agonist.control import (
 from agonist.description import ArmDescription, describe_arm
 from agonist.errors import AgonistError, ConfigError, RobotError, SweepPointError, UnreachableTargetError
 from agonist.robot import Robot
+
+_moved.install()  # the app's import paths before 0.2 (agonist.experiments, agonist.cli, ...), deprecated
 
 __all__ = [
     "AgonistError",

@@ -44,7 +44,7 @@ class SweepPointError(AgonistError, RuntimeError):
 
     Args:
         message: what failed, naming the point.
-        point: the point's id (see ``agonist.sweep.point_id``), or None.
+        point: the point's id (see ``agonist.app.sweep.point_id``), or None.
         overrides: the point's dotted overrides, or None.
     """
 

@@ -1,5 +1,5 @@
 """Traces of a run: named columns sampled once per control tick, held in memory as NumPy arrays
-(the reproduction app writes them to Parquet: :mod:`agonist.runs`)."""
+(the reproduction app writes them to Parquet: :mod:`agonist.app.runs`)."""
 
 from __future__ import annotations
 
