@@ -40,13 +40,25 @@ def _holding_controller(robot, frame):
     return task, Controller(Superposition([task]), output_stage=franka_output_stage(robot))
 
 
+class Held:
+    """The FR3 connected with the holding controller, its target where the end-effector is plus
+    ``offset`` [m]: ``arm``, ``robot``, ``task``, ``loop``, ``q0`` [rad], ``position`` and
+    ``rotation`` (the target's)."""
+
+    def __init__(self, server, offset=(0.0, 0.0, 0.0), **loop_options):
+        self.arm, self.robot = _fr3()
+        self.task, controller = _holding_controller(self.robot, self.arm.end_effector)
+        self.loop = FrankaLoop(controller, server.address, realtime="ignore", **loop_options)
+        self.q0 = np.array(self.loop.state().q)
+        self.robot.update(self.q0)
+        self.position = self.robot.frame_position(self.arm.end_effector) + np.asarray(offset)
+        self.rotation = self.robot.frame_rotation(self.arm.end_effector).copy()
+        self.task.set_target(self.position, self.rotation)
+
+
 def test_the_fic_holds_the_simulated_fr3_within_frankas_rules(server):
-    arm, robot = _fr3()
-    task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server.address, realtime="ignore")
-    q0 = np.array(loop.state().q)
-    robot.update(q0)
-    task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
+    held = Held(server)
+    robot, loop, q0 = held.robot, held.loop, held.q0
     record = loop.run(1.5).arrays()
     assert record["time"][-1] >= 1.5
     assert len(record["time"]) >= 0.9 * 1.5 * FRANKA_RATE_HZ
@@ -103,24 +115,15 @@ def test_the_robots_model_is_compared_with_the_controllers(server):
 
 
 def test_a_dry_run_computes_every_command_and_sends_zero_torque(server):
-    arm, robot = _fr3()
-    task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server.address, realtime="ignore")
-    q0 = np.array(loop.state().q)
-    robot.update(q0)
-    task.set_target(robot.frame_position(arm.end_effector) + np.array([0.0, 0.0, 0.05]),
-                    robot.frame_rotation(arm.end_effector).copy())
-    record = loop.run(0.5, dry_run=True).arrays()
+    held = Held(server, offset=(0.0, 0.0, 0.05))
+    q0 = held.q0
+    record = held.loop.run(0.5, dry_run=True).arrays()
     assert not record["torque"].any() and np.abs(record["computed"]).max() > 2.0
     assert np.abs(record["echoed"]).max() < 1e-6 and np.abs(record["q"] - q0).max() < 2e-3
 
 
 def test_a_server_that_goes_away_ends_the_run_with_libfrankas_error_and_the_record_kept(server):
-    arm, robot = _fr3()
-    task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server.address, realtime="ignore")
-    robot.update(np.array(loop.state().q))
-    task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
+    loop = Held(server).loop
 
     def stop_the_server(elapsed):
         if elapsed > 0.3:
@@ -153,13 +156,8 @@ ECHO_LAG_TICKS = 5
 
 
 def test_a_target_that_jumps_reaches_the_robot_within_1000_n_m_per_s(server):
-    arm, robot = _fr3()
-    task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server.address, realtime="ignore")
-    robot.update(np.array(loop.state().q))
-    start = robot.frame_position(arm.end_effector).copy()
-    rotation = robot.frame_rotation(arm.end_effector).copy()
-    task.set_target(start, rotation)
+    held = Held(server)
+    task, loop, start, rotation = held.task, held.loop, held.position, held.rotation
 
     def jump(elapsed):
         if elapsed >= 0.3:
@@ -177,13 +175,8 @@ def test_a_target_that_jumps_reaches_the_robot_within_1000_n_m_per_s(server):
 
 
 def test_collision_thresholds_are_set_before_the_run(server):
-    arm, robot = _fr3()
-    task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server.address, realtime="ignore", collision_torque_nm=[80.0] * 4 + [11.0] * 3,
-                      collision_force_n=150.0)
-    robot.update(np.array(loop.state().q))
-    task.set_target(robot.frame_position(arm.end_effector).copy(), robot.frame_rotation(arm.end_effector).copy())
-    assert loop.run(0.2).error is None
+    held = Held(server, collision_torque_nm=[80.0] * 4 + [11.0] * 3, collision_force_n=150.0)
+    assert held.loop.run(0.2).error is None
 
 
 def test_a_controller_without_franka_rules_is_refused_before_connecting():
@@ -200,12 +193,7 @@ def test_a_controller_without_franka_rules_is_refused_before_connecting():
 
 
 def test_ctrl_c_ramps_the_command_to_zero_at_the_rate_limit_and_finishes_the_motion(server):
-    arm, robot = _fr3()
-    task, controller = _holding_controller(robot, arm.end_effector)
-    loop = FrankaLoop(controller, server.address, realtime="ignore")
-    robot.update(np.array(loop.state().q))
-    target = robot.frame_position(arm.end_effector) + np.array([0.0, 0.0, 0.05])  # 50 mm away: a force to ramp
-    task.set_target(target, robot.frame_rotation(arm.end_effector).copy())
+    loop = Held(server, offset=(0.0, 0.0, 0.05)).loop  # the target 50 mm away: a force to ramp
 
     def interrupt(elapsed):
         if elapsed > 0.1:
