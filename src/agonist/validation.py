@@ -98,6 +98,20 @@ def vector(owner: str, field: str, value, size: Optional[int], unit: str = "",
     return array
 
 
+def postures(owner: str, value, joints: int) -> np.ndarray:
+    """``value`` as postures: N x ``joints`` finite numbers [rad], N >= 1 (one posture may be given
+    flat); a ConfigError names the owner, the shape wanted and the one given."""
+    try:
+        array = np.atleast_2d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise ConfigError(f"{owner}: postures must be N x {joints} numbers [rad], got {value!r}") from None
+    if array.ndim != 2 or array.shape[1] != joints or len(array) == 0:
+        raise ConfigError(f"{owner}: postures must be N x {joints} [rad] (N >= 1), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ConfigError(f"{owner}: postures must be finite [rad]")
+    return array
+
+
 def is_rotation(matrices) -> np.ndarray:
     """Whether each 3 x 3 matrix of ``matrices`` (..., 3, 3) is a rotation: finite, R^T R = I
     and det R = +1 within ROTATION_TOLERANCE (a few dozen flops each: cheap enough for every

@@ -26,8 +26,10 @@ from agonist import _core
 from agonist._core import ConfigError, FaultReason, LinearImpedance, Weighting
 from agonist.control.controller import Controller
 from agonist.control.tasks import FrameTask, JointTask
+from agonist.design import dynamics
 from agonist.robot import Robot
 from agonist.validation import non_negative, positive, vector
+from agonist.validation import postures as validated_postures
 
 WEIGHTINGS = ("none", "identity", "mass", "damping", "stiffness")
 
@@ -287,15 +289,13 @@ def effective_masses(task, postures) -> np.ndarray:
     """m_eff = 1 / diag(J M^-1 J^T) of a task's rows [kg or kg m^2] at each posture (N x nq
     [rad]), N x rows, on the task's robot (its state is restored)."""
     robot = task.robot
-    postures = np.atleast_2d(np.asarray(postures, dtype=float))
-    if postures.ndim != 2 or postures.shape[1] != robot.nq or not np.isfinite(postures).all():
-        raise ConfigError(f"effective_masses: postures must be finite, N x {robot.nq} [rad], got {postures.shape}")
+    postures = validated_postures("effective_masses", postures, robot.nq)
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
     masses = []
     for q in postures:
         robot.update(q)
         jacobian = task.jacobian()
-        masses.append(1.0 / np.einsum("ij,ji->i", jacobian, np.linalg.solve(robot.mass_matrix(), jacobian.T)))
+        masses.append(dynamics.effective_masses(jacobian, robot.mass_matrix()))
     robot.update(q_before, dq_before)
     return np.array(masses)
 

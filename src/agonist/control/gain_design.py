@@ -70,9 +70,11 @@ from agonist._core import (
     widen_for_sampling,
 )
 from agonist.control.sampled_data import RATE_SHARE, SampledDataLaw
+from agonist.design import dynamics
 from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
 from agonist.robot import Robot
 from agonist.validation import non_negative, number, positive, whole
+from agonist.validation import postures as validated_postures
 
 #: The axis kinds, as the configs name them (``[end_effector] translation``, ...).
 KINDS = ("end_effector.translation", "end_effector.rotation", "elbow.translation")
@@ -227,14 +229,7 @@ def _frame(robot: Robot, field_name: str, frame) -> str:
 
 
 def _postures(robot: Robot, postures) -> np.ndarray:
-    try:
-        array = np.atleast_2d(np.asarray(postures, dtype=float))
-    except (TypeError, ValueError):
-        raise ConfigError(f"design_gains: postures must be N x {robot.nq} numbers [rad], got {postures!r}") from None
-    if array.ndim != 2 or array.shape[1] != robot.nq or len(array) == 0:
-        raise ConfigError(f"design_gains: postures must be N x {robot.nq} [rad] (N >= 1), got shape {array.shape}")
-    if not np.isfinite(array).all():
-        raise ConfigError("design_gains: postures must be finite")
+    array = validated_postures("design_gains", postures, robot.nq)
     outside = (array < robot.lower_limits - LIMIT_TOLERANCE) | (array > robot.upper_limits + LIMIT_TOLERANCE)
     if outside.any():
         p, j = np.argwhere(outside)[0]
@@ -512,8 +507,8 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
             raise ConfigError(f"{owner}: the torque limit of joint '{robot.joint_names[joint]}' must be finite and "
                               f"> 0 (robot.torque_limits [N m]), got {limit:g}")
     jacobians = jacobians[:, :, chain]
-    inverse = np.linalg.inv(mass_matrices[:, chain][:, :, chain])
-    axis_masses = 1.0 / np.einsum("pij,pjk,pik->pi", jacobians, inverse, jacobians)
+    chain_masses = mass_matrices[:, chain][:, :, chain]
+    axis_masses = dynamics.effective_masses(jacobians, chain_masses)
     noise_gains = np.abs(jacobians).max(axis=2) * np.linalg.norm(jacobians, axis=2)
     alone, scale, max_forces, shares = _budget(jacobians, limits, share, [weight[name] for name in names])
     binding_posture, binding = np.unravel_index(np.argmax(shares), shares.shape)
@@ -554,8 +549,7 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         kinds, rate_bound = _rate_sized(kinds, jacobians, law, rule, [robot.joint_names[j] for j in chain], notes)
         shares = _shares(jacobians, limits, np.array([kind.profile.max_force for kind in kinds]))
     slopes = np.concatenate([[max_axis_slope(kind.profile, rule)] * 3 for kind in kinds])
-    loop = max(float(np.max(np.linalg.eigvals(m_inverse @ (jacobian.T * slopes) @ jacobian).real)) * period**2
-               for m_inverse, jacobian in zip(inverse, jacobians))
+    loop = dynamics.loop_gain(np.einsum("pri,r,prj->pij", jacobians, slopes, jacobians), chain_masses, period)
     if loop > law.stable_gain():
         notes.append(f"WARNING: the superimposed axes' a_loop = {loop:.3g} exceeds the stability bound "
                      f"{law.stable_gain():.3g} of each axis: state lower bandwidths")

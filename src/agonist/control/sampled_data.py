@@ -62,8 +62,10 @@ from agonist._core import (
     max_axis_slope,
     widen_for_sampling,
 )
+from agonist.design import dynamics
 from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
 from agonist.validation import non_negative, positive, whole
+from agonist.validation import postures as validated_postures
 
 #: The torque rate [N m/s] one axis's slope may turn one sigma of encoder noise into (chosen from
 #: the a_max sweep of the figure-of-8 on the LWR 4+ without gravity compensation, docs/results.md).
@@ -285,8 +287,7 @@ def _loop_gain(robot, tasks: list, postures: np.ndarray, period: float, slopes: 
     for q in postures:
         robot.update(q)
         stiffness = sum(task.jacobian().T @ _stiffness_rows(task, slopes) @ task.jacobian() for task in tasks)
-        eigenvalues = np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(), stiffness))
-        worst = max(worst, float(np.max(eigenvalues.real)) * period**2)
+        worst = max(worst, dynamics.loop_gain(stiffness, robot.mass_matrix(), period))
     return worst
 
 
@@ -300,10 +301,7 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
     tasks = tasks_of(controller)
     robot = tasks[0].robot
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
-    postures = np.atleast_2d(robot.q if postures is None else np.asarray(postures, dtype=float))
-    if postures.ndim != 2 or postures.shape[1] != robot.nq or not np.isfinite(postures).all():
-        raise ConfigError(f"apply_sampled_data_law: postures must be finite, N x {robot.nq} [rad], "
-                          f"got shape {postures.shape}")
+    postures = validated_postures("apply_sampled_data_law", robot.q if postures is None else postures, robot.nq)
     fic_tasks = [task for task in tasks if isinstance(task.law, FractalImpedance)]
     masses = {id(task): np.full(task.rows, np.inf) for task in fic_tasks}
     velocity_noise = {id(task): np.zeros(task.rows) for task in fic_tasks}
@@ -311,12 +309,11 @@ def apply_sampled_data_law(controller, law: SampledDataLaw, postures=None) -> La
     jacobians: dict[int, list] = {id(task): [] for task in fic_tasks}
     for q in postures:
         robot.update(q)
-        inverse_mass = np.linalg.inv(robot.mass_matrix())
+        mass_matrix = robot.mass_matrix()
         for task in fic_tasks:
             jacobian = task.jacobian()
             jacobians[id(task)].append(jacobian)
-            masses[id(task)] = np.minimum(masses[id(task)], 1.0 / np.einsum("ij,jk,ik->i", jacobian, inverse_mass,
-                                                                            jacobian))
+            masses[id(task)] = np.minimum(masses[id(task)], dynamics.effective_masses(jacobian, mass_matrix))
             row_norm = np.linalg.norm(jacobian, axis=1)
             velocity_noise[id(task)] = np.maximum(velocity_noise[id(task)], law.velocity_noise * row_norm)
             noise_gain[id(task)] = np.maximum(noise_gain[id(task)], np.abs(jacobian).max(axis=1) * row_norm)
