@@ -151,3 +151,16 @@ def test_import_agonist_loads_the_simulation_and_no_app_dependency():
     assert answer["simulate"] and answer["planning"]
     assert "agonist.sim.loop" in answer["agonist"] and "agonist.planning.posture" in answer["agonist"]
     assert not [name for name in answer["agonist"] if under(name, APP)]
+
+
+def test_the_error_types_have_one_import_path():
+    """Every module takes the error types from agonist.errors, which takes them from the core."""
+    error_names = {"AgonistError", "ConfigError"}
+    elsewhere = []
+    for name, path in MODULES.items():
+        if path is None or name in ("agonist", "agonist.errors"):
+            continue
+        for node in ast.walk(ast.parse(open(path, encoding="utf-8").read(), path)):
+            if isinstance(node, ast.ImportFrom) and node.module == "agonist._core":
+                elsewhere += [(name, alias.name) for alias in node.names if alias.name in error_names]
+    assert not elsewhere, f"import these from agonist.errors: {elsewhere}"

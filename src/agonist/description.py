@@ -36,7 +36,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 
 #: Mesh formats MuJoCo reads.

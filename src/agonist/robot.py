@@ -18,7 +18,8 @@ from typing import NamedTuple, Optional, Union
 
 import numpy as np
 
-from agonist._core import ConfigError, RobotModel
+from agonist._core import RobotModel
+from agonist.errors import ConfigError
 from agonist.validation import vector
 
 FrameRef = Union[str, int]

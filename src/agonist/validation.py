@@ -15,7 +15,7 @@ from typing import Optional
 
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 
 __all__ = ["ROTATION_TOLERANCE", "finite", "is_rotation", "non_negative", "number", "positive", "rotation",
            "rotations", "vector", "whole"]

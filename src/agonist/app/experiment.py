@@ -8,9 +8,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
-from agonist._core import ConfigError
 from agonist.app.config import dotted, merge, packaged
 from agonist.app.config.schema import validate
+from agonist.errors import ConfigError
 
 
 @dataclass

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 from typing import Optional
 
-from agonist._core import ConfigError
 from agonist.app import studies  # noqa: F401  (registers every experiment)
 from agonist.app.config import read_toml
 from agonist.app.experiment import Experiment, RunResult, SweepPoint, merge_overrides, registered
+from agonist.errors import ConfigError
 
 __all__ = ["Experiment", "RunResult", "SweepPoint", "experiments", "get", "load", "merge_overrides", "resolve",
            "sweep_point"]

@@ -52,11 +52,10 @@ from typing import Callable, Optional, Union
 
 import pandas as pd
 
-from agonist._core import ConfigError
 from agonist.app.outputs import replacing, write_json
 from agonist.app.progress import ProgressBar
 from agonist.app.runs import git_revision, versions
-from agonist.errors import SweepPointError
+from agonist.errors import ConfigError, SweepPointError
 
 BACKENDS = ("local", "ray")
 RAY_GCS_PORT = 6379

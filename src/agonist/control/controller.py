@@ -14,8 +14,9 @@ from typing import Optional
 import numpy as np
 
 from agonist import _core
-from agonist._core import ConfigError, FaultReason
+from agonist._core import FaultReason
 from agonist.control.output_stage import OutputStage, counts_dict, status_dict
+from agonist.errors import ConfigError
 from agonist.telemetry import split_telemetry
 
 # The reasons that are a programming error rather than a fault of the robot: torque() raises them.

@@ -6,8 +6,9 @@ depth of a tree."""
 from __future__ import annotations
 
 from agonist import _core
-from agonist._core import ConfigError, FractalImpedance
+from agonist._core import FractalImpedance
 from agonist.control.composition import _Composed
+from agonist.errors import ConfigError
 
 
 class ForceFeedback(_Composed, _core.ForceFeedback):

@@ -61,7 +61,6 @@ from typing import Optional
 import numpy as np
 
 from agonist._core import (
-    ConfigError,
     ConvergenceRule,
     Sigmoid,
     linear_region_slope,
@@ -72,6 +71,7 @@ from agonist._core import (
 from agonist.control.sampled_data import RATE_SHARE, SampledDataLaw
 from agonist.design import dynamics
 from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 from agonist.validation import non_negative, number, positive, whole
 from agonist.validation import postures as validated_postures

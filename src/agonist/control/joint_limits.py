@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from agonist import _core
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 from agonist.telemetry import split_telemetry
 from agonist.validation import number, positive, vector

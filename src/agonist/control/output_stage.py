@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 
 from agonist import _core
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 from agonist.validation import number, positive, vector, whole
 

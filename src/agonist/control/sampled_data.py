@@ -54,7 +54,6 @@ from typing import Optional
 import numpy as np
 
 from agonist._core import (
-    ConfigError,
     FractalImpedance,
     LinearImpedance,
     linear_region_slope,
@@ -64,6 +63,7 @@ from agonist._core import (
 )
 from agonist.design import dynamics
 from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
+from agonist.errors import ConfigError
 from agonist.validation import non_negative, positive, whole
 from agonist.validation import postures as validated_postures
 

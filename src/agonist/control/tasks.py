@@ -16,7 +16,13 @@ from typing import Optional
 import numpy as np
 
 from agonist import _core
-from agonist._core import ConfigError, FractalImpedance, LinearImpedance, OrientationError, orientation_error
+from agonist._core import (
+    FractalImpedance,
+    LinearImpedance,
+    OrientationError,
+    orientation_error,
+)
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 from agonist.telemetry import split_telemetry
 from agonist.validation import rotation as checked_rotation

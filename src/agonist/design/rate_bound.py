@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agonist._core import ConfigError, Profile, Sigmoid
+from agonist._core import Profile, Sigmoid
+from agonist.errors import ConfigError
 
 #: Amplitudes scanned across a sigmoid's band [x_0, x_b] (the demand peaks in it or at its ends).
 BAND_SAMPLES = 4000

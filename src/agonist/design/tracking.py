@@ -36,7 +36,8 @@ from typing import Optional, Union
 import mujoco
 import numpy as np
 
-from agonist._core import ConfigError, Sigmoid
+from agonist._core import Sigmoid
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 
 #: Newton iterations per sample (a converging sample takes a few).

@@ -18,7 +18,7 @@ from typing import Optional
 
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.planning.trajectories import FigureEight, Line
 from agonist.robot import FrameRef, Robot
 

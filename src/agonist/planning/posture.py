@@ -55,8 +55,8 @@ from typing import NamedTuple, Optional
 import numpy as np
 import pinocchio as pin
 
-from agonist._core import ConfigError, PostureSolver, frame_references
-from agonist.errors import UnreachableTargetError
+from agonist._core import PostureSolver, frame_references
+from agonist.errors import ConfigError, UnreachableTargetError
 from agonist.robot import Robot
 from agonist.validation import non_negative, positive, rotation, vector, whole
 

@@ -28,7 +28,7 @@ from typing import ClassVar, Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.validation import finite, non_negative, positive, rotation, vector
 
 

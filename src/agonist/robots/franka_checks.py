@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 
 #: Collision thresholds are this x the tasks' peak torque and force, by default.
 COLLISION_MARGIN = 1.25

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Optional
 
 from agonist import models
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 
 #: What franky-sim prints when it accepts connections.
 READY_LINE = "Connect to the server"

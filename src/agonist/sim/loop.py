@@ -21,7 +21,7 @@ from typing import Callable, Optional
 import mujoco
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.sim.perturbations import Push, PushSchedule
 from agonist.sim.sensors import SensorModel
 from agonist.sim.targets import TargetSchedule

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.sim.world import named_id
 from agonist.validation import non_negative, positive, vector
 

@@ -18,7 +18,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.sim.sensors import SensorModel
 from agonist.sim.world import World
 from agonist.validation import non_negative, positive, vector, whole

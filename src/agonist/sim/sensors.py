@@ -9,7 +9,7 @@ from typing import Optional
 
 import numpy as np
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.validation import non_negative, whole
 
 

@@ -12,7 +12,8 @@ from typing import Optional, Union
 
 import numpy as np
 
-from agonist._core import ConfigError, FrameTask, JointTask
+from agonist._core import FrameTask, JointTask
+from agonist.errors import ConfigError
 from agonist.validation import rotations
 
 

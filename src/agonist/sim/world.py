@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 from agonist.validation import finite, non_negative, positive, vector
 
 SHAPES = {"box": (mujoco.mjtGeom.mjGEOM_BOX, 3), "capsule": (mujoco.mjtGeom.mjGEOM_CAPSULE, 2),

@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from agonist._core import ConfigError
+from agonist.errors import ConfigError
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 from agonist import models
-from agonist._core import ConfigError, ConvergenceRule
+from agonist._core import ConvergenceRule
+from agonist.errors import ConfigError
 
 #: Largest durations and periods the schema accepts [s]: an hour of simulated time.
 LONGEST_S = 3600.0

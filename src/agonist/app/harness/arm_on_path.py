@@ -19,7 +19,7 @@ from typing import Optional
 import numpy as np
 
 from agonist import models
-from agonist._core import ConfigError, FractalImpedance, Sigmoid, orientation_error
+from agonist._core import FractalImpedance, Sigmoid, orientation_error
 from agonist.app.analysis import energy_balance, fic_state, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.app.harness.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
 from agonist.app.progress import TICKS, ProgressBar
@@ -28,7 +28,7 @@ from agonist.control.gain_design import design_gains, profile_parameters
 from agonist.control.sampled_data import apply_sampled_data_law
 from agonist.description import ArmDescription, describe_arm
 from agonist.design.tracking import TaskAxes, TrackingPrediction, joint_friction, predict_tracking
-from agonist.errors import UnreachableTargetError
+from agonist.errors import ConfigError, UnreachableTargetError
 from agonist.planning import (
     LWR4_FIGURE_EIGHT_POSTURE,
     LWR4_FIGURE_EIGHT_ROTATION,

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from agonist._core import ConfigError, LinearImpedance
+from agonist._core import LinearImpedance
 from agonist.app.harness import arm_on_path
 from agonist.control import CartesianImpedance, JointTask, critical_damping
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 from agonist.sim import TargetSchedule
 

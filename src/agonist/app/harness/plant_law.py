@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from typing import Optional
 
-from agonist._core import ConfigError
 from agonist.control.sampled_data import SampledDataLaw
+from agonist.errors import ConfigError
 from agonist.sim.plant import Plant
 
 LAW_KINDS = ("papers", "sampled-data")

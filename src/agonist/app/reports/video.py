@@ -18,8 +18,8 @@ from typing import Any, Optional, Union
 import mujoco
 import numpy as np
 
-from agonist._core import ConfigError
 from agonist.app.outputs import replacing
+from agonist.errors import ConfigError
 from agonist.validation import positive, whole
 
 #: The reference path's colour (RGBA): a magenta no part of the project's models has.

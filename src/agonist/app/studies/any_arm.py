@@ -8,11 +8,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agonist._core import ConfigError
 from agonist.app.experiment import RunResult, register, registered
 from agonist.app.outputs import write_text
 from agonist.app.studies import faults, hardware
-from agonist.errors import UnreachableTargetError
+from agonist.errors import ConfigError, UnreachableTargetError
 
 #: figure8-hardware's grid for every arm: the sampled-data law, the arm's compensation on, no obstacle.
 FIGURE8 = {"grid.laws": ["sampled-data"], "grid.robot_gravity_compensation": [True], "grid.obstacle": False}

@@ -32,7 +32,7 @@ from typing import Callable, Optional
 import mujoco
 import numpy as np
 
-from agonist._core import ConfigError, LinearImpedance, Sigmoid
+from agonist._core import LinearImpedance, Sigmoid
 from agonist.app.analysis import first_limiter_event
 from agonist.app.experiment import RunResult, merge_overrides, register
 from agonist.app.harness import arm_on_path, baselines
@@ -42,7 +42,7 @@ from agonist.app.reports import figures
 from agonist.app.runs import write_run
 from agonist.control import Controller, OutputStage
 from agonist.control.sampled_data import apply_sampled_data_law
-from agonist.errors import UnreachableTargetError
+from agonist.errors import ConfigError, UnreachableTargetError
 from agonist.robot import Robot
 from agonist.sim import Obstacle, Trace, World
 

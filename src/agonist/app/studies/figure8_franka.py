@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist._core import ConfigError
 from agonist.app.analysis import rmse, torque_rate_summary
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness import arm_on_path
@@ -28,6 +27,7 @@ from agonist.app.outputs import write_text
 from agonist.app.runs import write_run
 from agonist.app.studies import paper000
 from agonist.control import Controller
+from agonist.errors import ConfigError
 from agonist.planning.posture import TaskReference
 from agonist.robot import Robot
 from agonist.robots import FrankaLoop, FrankaRun, FrankySim, franka_output_stage

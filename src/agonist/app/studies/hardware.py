@@ -13,7 +13,6 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Optional
 
-from agonist._core import ConfigError
 from agonist.app.config import packaged
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness import arm_on_path
@@ -22,6 +21,7 @@ from agonist.app.outputs import write_text
 from agonist.app.progress import RUNS, ProgressBar
 from agonist.app.runs import write_run
 from agonist.app.studies import paper000
+from agonist.errors import ConfigError
 
 #: What a real arm's torque interface asks (libfranka refuses more than 1000 N m/s).
 GOALS = {"max_torque_rate_after_ramp_nm_per_s": 1000.0, "p99_torque_rate_nm_per_s": 300.0}

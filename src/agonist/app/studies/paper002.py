@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from agonist import models
-from agonist._core import ConfigError, FractalImpedance, LinearImpedance, Sigmoid
+from agonist._core import FractalImpedance, LinearImpedance, Sigmoid
 from agonist.app.analysis import rmse
 from agonist.app.config import flatten
 from agonist.app.experiment import RunResult, SweepPoint, register
@@ -19,6 +19,7 @@ from agonist.app.harness.plant_law import LAW_KINDS
 from agonist.app.outputs import write_json, write_text
 from agonist.control import CartesianImpedance, FrameTask, JointTask, NullspaceProjection, Superposition
 from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
+from agonist.errors import ConfigError
 from agonist.robot import Robot
 from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
 
