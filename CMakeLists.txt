@@ -135,7 +135,7 @@ set(AGONIST_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror)
 # The clone's folders reach the C++ tests and the benchmark through tests/cpp/source_paths.cpp
 # alone: a compiler cache then shares every other object between clones in different folders.
 set_source_files_properties(tests/cpp/source_paths.cpp PROPERTIES COMPILE_DEFINITIONS
-  "AGONIST_VECTORS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors\";AGONIST_MODELS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models\"")
+  "AGONIST_VECTORS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors\";AGONIST_MODELS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/arm/models\"")
 
 if(AGONIST_BUILD_TESTS)
   enable_testing()
@@ -192,7 +192,7 @@ if(AGONIST_BUILD_EXAMPLES)
     target_link_libraries(example_${name} PRIVATE ${ARGN})
     target_compile_options(example_${name} PRIVATE ${AGONIST_WARNINGS})
     target_compile_definitions(example_${name} PRIVATE
-      AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/models")
+      AGONIST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/src/agonist/arm/models")
     # ctest runs each rung that needs no input (about a second in all); scripts/examples.sh
     # also compares every rung with its Python twin.
     if(AGONIST_BUILD_TESTS AND NOT name MATCHES "^07_")
@@ -244,7 +244,7 @@ install(TARGETS ${AGONIST_EXPORTED_TARGETS} EXPORT agonistTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} ${AGONIST_CPP_INSTALL}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/agonist DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} ${AGONIST_CPP_INSTALL})
-install(DIRECTORY src/agonist/models/ DESTINATION ${AGONIST_INSTALL_MODELSDIR} ${AGONIST_CPP_INSTALL}
+install(DIRECTORY src/agonist/arm/models/ DESTINATION ${AGONIST_INSTALL_MODELSDIR} ${AGONIST_CPP_INSTALL}
         FILES_MATCHING PATTERN "*.xml")
 install(EXPORT agonistTargets NAMESPACE agonist:: DESTINATION ${AGONIST_INSTALL_CMAKEDIR} ${AGONIST_CPP_INSTALL})
 configure_package_config_file(cmake/agonist-config.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/agonist-config.cmake"

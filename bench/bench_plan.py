@@ -14,12 +14,12 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.harness.arm_on_path import placed_path, plan
 from agonist.app.harness.plant_law import plant_from
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE, PosturalOptimizer
-from agonist.robot import Robot
 from agonist.sim import physics_steps_per_tick
 from timing import report, scaled
 

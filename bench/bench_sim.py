@@ -9,11 +9,11 @@ import json
 
 import mujoco
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.harness.arm_on_path import plan, simulate_rule
 from agonist.app.harness.plant_law import plant_from
-from agonist.robot import Robot
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.sim import World
 from timing import report, scaled
 

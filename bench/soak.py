@@ -12,11 +12,11 @@ import time
 
 import numpy as np
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.harness import arm_on_path
 from agonist.app.harness.plant_law import plant_from
-from agonist.robot import Robot
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.sim import TargetSchedule, simulate
 
 

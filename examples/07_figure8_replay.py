@@ -53,11 +53,11 @@ import sys
 
 import numpy as np
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.harness import arm_on_path
 from agonist.app.harness.plant_law import plant_from
-from agonist.robot import Robot
+from agonist.arm import models
+from agonist.arm.robot import Robot
 
 MAGIC = b"AGF8PLAN"
 VERSION = 1

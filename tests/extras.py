@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from agonist import models
+from agonist.arm import models
 
 
 def needed(module: str):
@@ -22,7 +22,7 @@ def needed(module: str):
 
 
 def arm_file(name: str) -> Path:
-    """The model file of the arm ``name`` (agonist.models.resolve: a packaged model or an extra's
+    """The model file of the arm ``name`` (agonist.arm.models.resolve: a packaged model or an extra's
     arm); outside CI a skip when its extra is not installed."""
     try:
         return Path(models.resolve(name))

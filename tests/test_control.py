@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist import models
+from agonist.arm import models
 
 EE_TRANSLATION = ag.Sigmoid(5000, 0.005, 0.006, 150)
 EE_ROTATION = ag.Sigmoid(100, 0.057, 0.63, 100)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from agonist import Robot, models
-from agonist.description import describe_arm
+from agonist.arm.description import describe_arm
 from agonist.errors import ConfigError
 from agonist.sim import World
 from extras import arm_file

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist import models
 from agonist.app.sweep import point_id, run_sweep
+from agonist.arm import models
 from agonist.planning import LWR4_FIGURE_EIGHT_ROTATION, PosturalOptimizer
 
 

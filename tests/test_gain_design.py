@@ -1,4 +1,4 @@
-"""FIC gains designed for an arm and a rate (agonist.control.gain_design), re-checked here
+"""FIC gains designed for an arm and a rate (agonist.design.gain_design), re-checked here
 independently on the project's Kuka models and, when the example-robot-data wheel is installed,
 the Panda URDF: the torque budget holds and binds, K_0 follows the bandwidth, every slope meets
 the sampled-data law's bound (and that law keeps the profiles), bad input is refused."""
@@ -13,7 +13,7 @@ import pytest
 
 import agonist as ag
 from agonist.control import GainDesign, design_gains
-from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
+from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE
 from extras import arm_file
 

@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.runs import read_trace
+from agonist.arm import models
 from agonist.sim import World
 
 FIELDS = ("law", "rule", "robot_gravity_compensation", "obstacle", "ee_rmse_mm", "max_torque_rate_nm_per_s",

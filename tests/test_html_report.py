@@ -254,7 +254,7 @@ def test_a_headless_browser_plays_a_runs_video(tmp_path):
     import mujoco
     import numpy as np
 
-    from agonist import models
+    from agonist.arm import models
 
     chromium()
     require_offscreen_opengl()

@@ -19,11 +19,11 @@ import agonist
 APP = ("agonist.app",)
 #: What the library holds at its top level (a new part is placed here on purpose): the compiled
 #: core and loop, the errors and the checks, the arm (robot, description, packaged models), the
-#: control tree, gain design, planning, simulation, real-arm loops, telemetry, and the shim of the
-#: app's old import paths.
+#: control tree, the sizing (m_eff, a_loop, the sampled-data law, the gain design), planning,
+#: simulation, real-arm loops, telemetry, and the shim of the old import paths.
 LIBRARY_PARTS = {"agonist", "agonist._core", "agonist._sim", "agonist._build_info", "agonist._moved", "agonist.errors",
-                 "agonist.validation", "agonist.robot", "agonist.models", "agonist.description", "agonist.telemetry",
-                 "agonist.control", "agonist.planning", "agonist.sim", "agonist.design", "agonist.robots"}
+                 "agonist.validation", "agonist.arm", "agonist.telemetry", "agonist.control", "agonist.design",
+                 "agonist.planning", "agonist.sim", "agonist.robots"}
 #: What `pip install "agonist[experiments]"` (and the ray extra) adds to the library's dependencies.
 APP_DEPENDENCIES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm", "ray", "tomli", "imageio",
                     "imageio_ffmpeg")

@@ -9,12 +9,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.harness import arm_on_path
 from agonist.app.studies import model_error, paper002
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.planning import LWR4_FIGURE_EIGHT_ROTATION, FigureEight
-from agonist.robot import Robot
 
 SHORT_CRANK = {"run.revolutions": 2, "case.condition": "fast"}
 

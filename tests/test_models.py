@@ -1,4 +1,4 @@
-"""Property tests of the packaged MJCF models (``agonist.models``).
+"""Property tests of the packaged MJCF models (``agonist.arm.models``).
 
 Every model must load in MuJoCo and in Pinocchio, describe a physically valid 7-joint arm with
 torque actuators at the documented limits, and give the same kinematics and mass matrix in both
@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from agonist import models
+from agonist.arm import models
 
 # Documented joint torque limits in N m (KUKA data sheets, cited in each model's header).
 TORQUE_LIMITS = {

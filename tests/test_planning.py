@@ -11,8 +11,8 @@ import pinocchio as pin
 import pytest
 
 import agonist as ag
-from agonist import models
 from agonist._core import rotation_log_jacobian
+from agonist.arm import models
 from agonist.planning import (
     LWR4_FIGURE_EIGHT_POSTURE,
     LWR4_FIGURE_EIGHT_ROTATION,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.design import force_rate_demand, joint_rate_demand, size_for_rate
+from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from lwr_tree import POSTURES, table1_tree
 
 #: (K_0, x_0, x_b, F_max): Table 1's end-effector, widened, sized; its rotation; the rotary bench's (falling band).

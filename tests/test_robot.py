@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import agonist as ag
-from agonist import models
+from agonist.arm import models
 
 FRAMES = ("flange", "elbow", "link4", "link7")
 

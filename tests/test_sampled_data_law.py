@@ -1,4 +1,4 @@
-"""The sampled-data law (agonist.control.sampled_data) on the project's LWR 4+ model: the sizing
+"""The sampled-data law (agonist.design.sampled_data) on the project's LWR 4+ model: the sizing
 keeps Table 1's gains, meets each axis's bound or says infeasible, uses m_eff from the model, and
 sets the hold, the rest band and the damping; and the hold-averaged force itself."""
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import agonist as ag
-from agonist.control.sampled_data import (
+from agonist.design.sampled_data import (
     INFEASIBLE_BAND_MARGIN,
     MAX_DAMPING_GAIN,
     REST_BAND_FLOOR,

@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from agonist import models
 from agonist.app import registry
 from agonist.app.harness import arm_on_path
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from extras import needed
 from offscreen import require_offscreen_opengl
 

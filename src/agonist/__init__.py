@@ -9,6 +9,7 @@ They need NumPy, Pinocchio and MuJoCo only; the reproduction app (``agonist.app`
 analysis, the sweeps and the ``agonist`` command) comes with ``pip install "agonist[experiments]"``.
 """
 
+import sys as _sys
 from importlib import metadata as _metadata
 
 import agonist._build_info as _build_info
@@ -28,7 +29,7 @@ def _check_pinocchio() -> None:
 
 _check_pinocchio()
 
-from agonist import _moved, models, planning, sim
+from agonist import _moved, planning, sim
 from agonist._core import (
     ConvergenceRule,
     DampedNullspaceProjector,
@@ -59,6 +60,7 @@ from agonist._core import (
     widen_for_sampling,
     wrap_angle,
 )
+from agonist.arm import ArmDescription, Robot, describe_arm, models
 from agonist.control import (
     CartesianImpedance,
     Controller,
@@ -75,11 +77,10 @@ from agonist.control import (
     Task,
     design_gains,
 )
-from agonist.description import ArmDescription, describe_arm
 from agonist.errors import AgonistError, ConfigError, RobotError, SweepPointError, UnreachableTargetError
-from agonist.robot import Robot
 
-_moved.install()  # the app's import paths before 0.2 (agonist.experiments, agonist.cli, ...), deprecated
+_sys.modules.setdefault("agonist.models", models)  # ``agonist.models`` stays the packaged models' name
+_moved.install()  # the import paths before 0.2 (agonist.experiments, agonist.cli, agonist.robot, ...), deprecated
 
 __all__ = [
     "AgonistError",

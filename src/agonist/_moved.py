@@ -1,7 +1,7 @@
-"""The import paths the reproduction app had before it moved into :mod:`agonist.app` (0.2): they
-keep working for one minor version, each with a DeprecationWarning naming the new path, and go in
-0.3. ``import agonist`` installs the finder; it imports nothing of the app until an old path is
-imported."""
+"""The import paths before 0.2, when the reproduction app moved into :mod:`agonist.app`, the arm's
+modules into :mod:`agonist.arm` and the sizing into :mod:`agonist.design`: they keep working for
+one minor version, each with a DeprecationWarning naming the new path, and go in 0.3. ``import
+agonist`` installs the finder; it imports nothing until an old path is imported."""
 
 from __future__ import annotations
 
@@ -39,6 +39,10 @@ MOVED = {
     "agonist.experiments.paper000": ("agonist.app.studies.paper000", "agonist.app.harness.arm_on_path"),
     **{f"agonist.experiments.{name}": (f"agonist.app.studies.{name}",) for name in _STUDIES},
     **{f"agonist.experiments.{name}": (f"agonist.app.reports.{name}",) for name in _REPORTS},
+    "agonist.robot": ("agonist.arm.robot",),
+    "agonist.description": ("agonist.arm.description",),
+    "agonist.control.sampled_data": ("agonist.design.sampled_data",),
+    "agonist.control.gain_design": ("agonist.design.gain_design",),
 }
 #: The old packages (their submodules are imported through this finder too).
 PACKAGES = ("agonist.analysis", "agonist.experiments")

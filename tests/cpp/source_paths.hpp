@@ -7,7 +7,7 @@
 
 namespace agonist_test {
 
-/// The packaged MJCF models (src/agonist/models), an absolute path.
+/// The packaged MJCF models (src/agonist/arm/models), an absolute path.
 std::string models_dir();
 /// The shared test vectors (tests/vectors), an absolute path.
 std::string vectors_dir();

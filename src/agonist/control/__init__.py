@@ -13,10 +13,10 @@ from agonist.control.composition import (
 )
 from agonist.control.controller import Controller
 from agonist.control.force import ForceFeedback
-from agonist.control.gain_design import GainDesign, design_gains
 from agonist.control.joint_limits import JointLimitBarrier
 from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
+from agonist.design.gain_design import GainDesign, design_gains
 
 __all__ = ["CartesianImpedance", "Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GainDesign",
            "GravityCompensation", "Hierarchy", "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage",

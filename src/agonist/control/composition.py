@@ -24,11 +24,11 @@ import numpy as np
 
 from agonist import _core
 from agonist._core import FaultReason, LinearImpedance, Weighting
+from agonist.arm.robot import Robot
 from agonist.control.controller import Controller
 from agonist.control.tasks import FrameTask, JointTask
 from agonist.design import dynamics
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.validation import non_negative, positive, vector
 from agonist.validation import postures as validated_postures
 

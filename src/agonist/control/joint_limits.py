@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from agonist import _core
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.telemetry import split_telemetry
 from agonist.validation import number, positive, vector
 

@@ -17,8 +17,8 @@ from typing import Optional
 import numpy as np
 
 from agonist import _core
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.validation import number, positive, vector, whole
 
 #: The fields of :attr:`Controller.output_stage_counts`, in order.

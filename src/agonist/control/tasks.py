@@ -22,8 +22,8 @@ from agonist._core import (
     OrientationError,
     orientation_error,
 )
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.telemetry import split_telemetry
 from agonist.validation import rotation as checked_rotation
 from agonist.validation import vector

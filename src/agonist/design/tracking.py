@@ -37,8 +37,8 @@ import mujoco
 import numpy as np
 
 from agonist._core import Sigmoid
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 
 #: Newton iterations per sample (a converging sample takes a few).
 NEWTON_ITERATIONS = 60

@@ -18,9 +18,9 @@ from typing import Optional
 
 import numpy as np
 
+from agonist.arm.robot import FrameRef, Robot
 from agonist.errors import ConfigError
 from agonist.planning.trajectories import FigureEight, Line
-from agonist.robot import FrameRef, Robot
 
 #: Where the nominal posture puts the frame, in front of the shoulder and above it, as shares of the
 #: reach: paper 000's figure-of-8 centre is 0.6 m in front of the LWR 4+'s shoulder and 0.19 m above
@@ -33,7 +33,7 @@ WORKING_DISTANCE, WORKING_HEIGHT = 0.6, 0.22
 def paper_reach() -> float:
     """The LWR 4+'s reach to its flange [m] (:func:`reach` on the packaged model): paper 000's
     path sizes are for this reach."""
-    from agonist import models
+    from agonist.arm import models
 
     return reach(Robot.from_mjcf(models.path("kuka_lwr4")), "flange")
 

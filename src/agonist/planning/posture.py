@@ -56,8 +56,8 @@ import numpy as np
 import pinocchio as pin
 
 from agonist._core import PostureSolver, frame_references
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError, UnreachableTargetError
-from agonist.robot import Robot
 from agonist.validation import non_negative, positive, rotation, vector, whole
 
 #: The LWR 4+'s constant flange orientation for the figure-of-8 of paper 000: pointing down,

@@ -36,9 +36,9 @@ from typing import Callable, Optional
 import numpy as np
 
 from agonist._core import LinearImpedance
+from agonist.arm.robot import Robot
 from agonist.control import Controller, JointTask, OutputStage
 from agonist.errors import ConfigError, RobotError
-from agonist.robot import Robot
 from agonist.robots.franka_checks import model_differences
 from agonist.telemetry import split_telemetry
 from agonist.validation import positive, vector

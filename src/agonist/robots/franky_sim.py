@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from agonist import models
+from agonist.arm import models
 from agonist.errors import ConfigError
 
 #: What franky-sim prints when it accepts connections.
@@ -27,7 +27,7 @@ READY_LINE = "Connect to the server"
 
 def fr3_urdf() -> Path:
     """The FR3 description franky-sim ships (the robot it simulates; the arm ``"fr3"`` of
-    :data:`agonist.models.ARMS`)."""
+    :data:`agonist.arm.models.ARMS`)."""
     try:
         return Path(models.resolve("fr3"))
     except ValueError as error:

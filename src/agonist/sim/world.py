@@ -247,7 +247,7 @@ class World:
     """A MuJoCo world built from an MJCF file, unsensed obstacles and environment forces.
 
     Args:
-        model_path: an MJCF file (e.g. ``agonist.models.path("kuka_lwr4")``).
+        model_path: an MJCF file (e.g. ``agonist.arm.models.path("kuka_lwr4")``).
         obstacles: fixed geoms added to the world body; they collide with the arm.
         environments: forces applied at every physics step (see Environment).
         timestep: the physics step [s]; default the file's (0.25 ms for the project's arms).

@@ -15,8 +15,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from agonist import models
 from agonist._core import ConvergenceRule
+from agonist.arm import models
 from agonist.errors import ConfigError
 
 #: Largest durations and periods the schema accepts [s]: an hour of simulated time.
@@ -29,7 +29,7 @@ class Field:
 
     Args:
         kind: ``"number"``, ``"integer"``, ``"bool"``, ``"text"``, ``"model"`` (a robot that
-            :func:`agonist.models.resolve` finds), ``"table"`` (a table whose
+            :func:`agonist.arm.models.resolve` finds), ``"table"`` (a table whose
             entries the code that applies it checks) or ``"tables"`` (a list of tables, each
             checked by the ``<path>[].<key>`` fields).
         low, high: the range of a number; ``low_open`` / ``high_open`` exclude the bound.

@@ -18,15 +18,16 @@ from typing import Optional
 
 import numpy as np
 
-from agonist import models
 from agonist._core import FractalImpedance, Sigmoid, orientation_error
 from agonist.app.analysis import energy_balance, fic_state, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.app.harness.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
 from agonist.app.progress import TICKS, ProgressBar
+from agonist.arm import models
+from agonist.arm.description import ArmDescription, describe_arm
+from agonist.arm.robot import Robot
 from agonist.control import FrameTask, JointTask, Superposition
-from agonist.control.gain_design import design_gains, profile_parameters
-from agonist.control.sampled_data import apply_sampled_data_law
-from agonist.description import ArmDescription, describe_arm
+from agonist.design.gain_design import design_gains, profile_parameters
+from agonist.design.sampled_data import apply_sampled_data_law
 from agonist.design.tracking import TaskAxes, TrackingPrediction, joint_friction, predict_tracking
 from agonist.errors import ConfigError, UnreachableTargetError
 from agonist.planning import (
@@ -38,7 +39,6 @@ from agonist.planning import (
     task_references,
 )
 from agonist.planning.placement import find_nominal_postures, place
-from agonist.robot import Robot
 from agonist.sim import Obstacle, TargetSchedule, World, random_pushes, simulate
 
 

@@ -17,9 +17,9 @@ import numpy as np
 
 from agonist._core import LinearImpedance
 from agonist.app.harness import arm_on_path
+from agonist.arm.robot import Robot
 from agonist.control import CartesianImpedance, JointTask, critical_damping
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.sim import TargetSchedule
 
 COMPOSITIONS = ("fic", "franka", "joint_impedance")

@@ -1,12 +1,12 @@
 """The ``[plant]`` and ``[law]`` tables of an experiment's configuration, read into the library's
-:class:`~agonist.sim.plant.Plant` and :class:`~agonist.control.sampled_data.SampledDataLaw`, and
+:class:`~agonist.sim.plant.Plant` and :class:`~agonist.design.sampled_data.SampledDataLaw`, and
 written back as run (every summary records both)."""
 
 from __future__ import annotations
 
 from typing import Optional
 
-from agonist.control.sampled_data import SampledDataLaw
+from agonist.design.sampled_data import SampledDataLaw
 from agonist.errors import ConfigError
 from agonist.sim.plant import Plant
 

@@ -40,10 +40,10 @@ from agonist.app.outputs import write_text
 from agonist.app.progress import RUNS, ProgressBar
 from agonist.app.reports import figures
 from agonist.app.runs import write_run
+from agonist.arm.robot import Robot
 from agonist.control import Controller, OutputStage
-from agonist.control.sampled_data import apply_sampled_data_law
+from agonist.design.sampled_data import apply_sampled_data_law
 from agonist.errors import ConfigError, UnreachableTargetError
-from agonist.robot import Robot
 from agonist.sim import Obstacle, Trace, World
 
 #: How far from the stretched posture (every joint at zero: a KUKA straight up, singular) the

@@ -26,10 +26,10 @@ from agonist.app.harness.plant_law import plant_from, tables_as_run
 from agonist.app.outputs import write_text
 from agonist.app.runs import write_run
 from agonist.app.studies import paper000
+from agonist.arm.robot import Robot
 from agonist.control import Controller
 from agonist.errors import ConfigError
 from agonist.planning.posture import TaskReference
-from agonist.robot import Robot
 from agonist.robots import FrankaLoop, FrankaRun, FrankySim, franka_output_stage
 from agonist.robots.franka_checks import PAYLOAD_TOLERANCE_KG, VelocityLimits, collision_thresholds, model_mismatch
 from agonist.sim.trace import Trace

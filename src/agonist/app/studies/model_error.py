@@ -35,13 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist import models
 from agonist.app.config import flatten
 from agonist.app.experiment import RunResult, SweepPoint, configuration, register
 from agonist.app.harness import arm_on_path
 from agonist.app.outputs import write_json, write_text
 from agonist.app.studies import paper002
-from agonist.robot import Robot
+from agonist.arm import models
+from agonist.arm.robot import Robot
 
 NAME = "model-error"
 #: The controller's true model (no factor wrong).

@@ -10,16 +10,16 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist import models
 from agonist._core import FractalImpedance, Sigmoid
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness.plant_law import LAW_KINDS
 from agonist.app.outputs import write_text
 from agonist.app.runs import write_run
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.control import ForceFeedback, JointTask, Superposition
-from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
+from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.sim import JointSpringDamper, World, simulate
 
 BENCH = "rotary_bench"

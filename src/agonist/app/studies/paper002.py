@@ -10,17 +10,17 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist import models
 from agonist._core import FractalImpedance, LinearImpedance, Sigmoid
 from agonist.app.analysis import rmse
 from agonist.app.config import flatten
 from agonist.app.experiment import RunResult, SweepPoint, register
 from agonist.app.harness.plant_law import LAW_KINDS
 from agonist.app.outputs import write_json, write_text
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.control import CartesianImpedance, FrameTask, JointTask, NullspaceProjection, Superposition
-from agonist.control.sampled_data import SampledDataLaw, apply_sampled_data_law
+from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
 
 COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist import models
 from agonist.app.analysis import energy_balance, torque_rate_summary
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness import arm_on_path
@@ -26,6 +25,8 @@ from agonist.app.outputs import write_text
 from agonist.app.runs import write_run
 from agonist.app.studies.faults import STRETCHED_OFFSET_RAD
 from agonist.app.studies.faults import _summary_trace as decimated
+from agonist.arm import models
+from agonist.arm.robot import Robot
 from agonist.control import (
     CartesianImpedance,
     Controller,
@@ -35,7 +36,6 @@ from agonist.control import (
     critical_damping,
 )
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE, LWR4_FIGURE_EIGHT_ROTATION, Line
-from agonist.robot import Robot
 from agonist.sim import TargetSchedule, simulate
 
 #: The compositions' labels in the report, in the order of the configuration's list.

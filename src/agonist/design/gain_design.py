@@ -68,11 +68,11 @@ from agonist._core import (
     max_axis_slope,
     widen_for_sampling,
 )
-from agonist.control.sampled_data import RATE_SHARE, SampledDataLaw
+from agonist.arm.robot import Robot
 from agonist.design import dynamics
 from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, rate_caps, size_for_rate
+from agonist.design.sampled_data import RATE_SHARE, SampledDataLaw
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 from agonist.validation import non_negative, number, positive, whole
 from agonist.validation import postures as validated_postures
 

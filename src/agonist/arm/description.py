@@ -36,8 +36,8 @@ from typing import Optional, Union
 
 import numpy as np
 
+from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
-from agonist.robot import Robot
 
 #: Mesh formats MuJoCo reads.
 MESH_FORMATS = (".stl", ".obj", ".msh")
