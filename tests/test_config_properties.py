@@ -125,3 +125,13 @@ def test_the_packaged_fields_reset_to_their_defaults_are_accepted(capsys, name):
     arguments = [item for path, value in defaults.items() for item in ("--set", f"{path}={toml_value(value)}")]
     assert main(["check", name, *arguments]) == 0
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("name, reason", [("singularity", "LWR 4+'s figure-of-8 posture"),
+                                          ("crank", "written for the packaged KUKA models")])
+def test_an_experiment_written_for_given_arms_refuses_another_at_check_with_the_reason(name, reason, capsys):
+    from agonist.app.cli import main
+
+    assert main(["check", name, "--set", "run.robot=panda"]) == 2
+    error = capsys.readouterr().err
+    assert "field 'run.robot' = \"panda\"" in error and reason in error, error

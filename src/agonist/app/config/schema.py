@@ -41,6 +41,7 @@ class Field:
             list as long as the packaged default; an int for a list of exactly that length.
         unique: a list's values must differ; ``ordered``: a list must not decrease.
         required: for the keys of a list of tables: the key must be there.
+        why: the reason for the limit, added to a refusal (e.g. what an experiment supports).
     """
 
     kind: str
@@ -56,6 +57,7 @@ class Field:
     unique: bool = False
     ordered: bool = False
     required: bool = False
+    why: str = ""
 
     def describe(self, default: Any = None) -> str:
         """The valid values in words, e.g. ``a number in (0, 3600] s`` (``default``, the packaged
@@ -92,6 +94,10 @@ class Field:
 
     def problem(self, value: Any, default: Any) -> Optional[str]:
         """Why ``value`` is refused (None if it is valid); ``default`` is the packaged value."""
+        reason = self._problem(value, default)
+        return reason if reason is None or not self.why else f"{reason} ({self.why})"
+
+    def _problem(self, value: Any, default: Any) -> Optional[str]:
         if isinstance(value, str) and value in self.words:
             return None
         if self.items is None:
@@ -423,9 +429,14 @@ FIELDS: dict = {
 }
 
 #: Paths whose meaning depends on the packaged configuration (its name, e.g. "crank").
+#: The packaged KUKA models, for the studies written on their sites (flange, elbow) and postures.
+PACKAGED_ARM = choice(*models.names(), why="this study is written for the packaged KUKA models (their flange and "
+                      "elbow sites and postures); figure8, line, figure8-hardware and faults take any arm")
 SPECIFIC: dict = {
-    "crank": {"case.nullspace": choice(1, 4), "run.robot": choice("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")},
-    "model_error": {"case.nullspace": choice(1, 4), "run.robot": choice("kuka_lwr4", "kuka_iiwa7", "kuka_iiwa14")},
+    "crank": {"case.nullspace": choice(1, 4), "run.robot": PACKAGED_ARM},
+    "model_error": {"case.nullspace": choice(1, 4), "run.robot": PACKAGED_ARM},
+    "singularity": {"run.robot": choice("kuka_lwr4", why="the line to the boundary starts at the LWR 4+'s "
+                                        "figure-of-8 posture and is measured on its shoulder, elbow and wrist")},
     "planar": {"case.nullspace": choice(0, 1)},
 }
 

@@ -92,7 +92,7 @@ def figure8_config(config: dict) -> dict:
 def believed_robot(config: dict) -> Robot:
     """The controller's model of a paper-000 configuration: the arm scaled by its [model_error]."""
     model_error = config["model_error"]
-    return Robot.from_mjcf(models.path(config["run"]["robot"])).scaled(model_error["lengths"], model_error["masses"])
+    return Robot.from_mjcf(models.resolve(config["run"]["robot"])).scaled(model_error["lengths"], model_error["masses"])
 
 
 def setting(config: dict) -> tuple:

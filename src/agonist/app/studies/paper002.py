@@ -66,7 +66,7 @@ def crank_run(config: dict):
     not the belief."""
     run, case = config["run"], config["case"]
     _check_case(case)
-    path = models.path(run["robot"])
+    path = models.resolve(run["robot"])
     truth = Robot.from_mjcf(path)
     q0 = np.deg2rad(run["q0_deg"])
     truth.update(q0)

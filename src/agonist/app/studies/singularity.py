@@ -171,7 +171,7 @@ def simulate_case(config: dict, plan_: arm_on_path.Plan, spec: RunSpec, duration
     """One run (``config`` already ``spec.configured``): (trace, world, Composed, tables)."""
     run = config["run"]
     plant = plant_from(config["plant"])
-    path = models.path(run["robot"])
+    path = models.resolve(run["robot"])
     believed = Robot.from_mjcf(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
     composed = compose(config, spec.composition, spec.rule, believed, plan_, plant)
     world = plant.world(path, plan_.rate)
@@ -325,7 +325,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, quick: b
     figures and the report."""
     from agonist.app.reports import figures
 
-    robot = Robot.from_mjcf(models.path(config["run"]["robot"]))
+    robot = Robot.from_mjcf(models.resolve(config["run"]["robot"]))
     plans = {case: arm_on_path.plan(config, robot, boundary_line(config, robot, case == "stretched"))
              for case in config["singularity"]["cases"]}
     results, series, files = {}, {}, []
