@@ -58,6 +58,9 @@ CLI_CASES = [
     (["check", "figure8", "--set", "law.rest_band=-1"], ["law.rest_band", "-1"]),
     (["check", "figure8", "--set", "law.assumed_delay_ticks=-2"], ["law.assumed_delay_ticks", "-2"]),
     (["check", "figure8", "--set", "plant.preset=robot"], ["plant.preset", "robot"]),
+    (["reproduce", "figure8", "--out", ""], ["--out", "''"]),
+    (["reproduce", "figure8-hardware", "--set", "plant.physics_timestep_s=0.002", "--set", "run.duration_s=0.1"],
+     ["physics_timestep_s = 0.002", "0.001 s", "500 Hz"]),
     (["check", "figure8", "--set", "plant.drop_rate=1"], ["plant.drop_rate", "1"]),
     (["check", "figure8", "--set", "plant.delay_ticks=-1"], ["plant.delay_ticks", "-1"]),
     (["check", "figure8", "--set", "plant.delay_ticks=1.5"], ["plant.delay_ticks", "1.5"]),
@@ -196,6 +199,11 @@ API_CASES = {
         lambda robot, tmp: _frame_task(robot).set_target(rotation=-np.eye(3)), ["rotation", "-1."]),
     "a NaN target rotation": (
         lambda robot, tmp: _frame_task(robot).set_target(rotation=np.full((3, 3), np.nan)), ["rotation", "nan"]),
+    "a NaN target position": (
+        lambda robot, tmp: _frame_task(robot).set_target(np.array([0.1, np.nan, 0.2])), ["position", "nan"]),
+    "a NaN target velocity": (
+        lambda robot, tmp: _frame_task(robot).set_target(velocity=np.array([np.nan, 0.0, 0.0])),
+        ["velocity", "nan"]),
     "a schedule of scaled rotations": (
         lambda robot, tmp: sim.TargetSchedule(_frame_task(robot), np.zeros((3, 3)), 2.0 * np.eye(3)),
         ["rotation", "2.0"]),
@@ -237,6 +245,26 @@ def test_the_python_api_refuses_a_bad_input_in_one_line(robot, tmp_path, case):
     assert "\n" not in message
     for name in names:
         assert name in message, (name, message)
+
+
+def test_a_profile_whose_linear_region_ends_above_max_force_is_built_with_a_warning_naming_the_peak():
+    with pytest.warns(UserWarning, match=r"stiffness x linear_limit = 25 .* above max_force = 1.*peak_force = 25"):
+        profile = ag.Sigmoid(stiffness=5000.0, linear_limit=0.005, saturation=0.006, max_force=1.0)
+    assert profile.peak_force == pytest.approx(25.0) and profile.force(0.0065) == pytest.approx(1.0, rel=1e-3)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ag.Sigmoid(stiffness=5000.0, linear_limit=0.005, saturation=0.006, max_force=150.0)  # Table 1's: no warning
+
+
+def test_a_composition_reports_the_fault_of_its_own_tick(robot):
+    task = _frame_task(robot)
+    composed = ag.Superposition([task])
+    composed.torque(np.full(7, np.nan), np.zeros(7))
+    assert composed.fault_reason == ag.FaultReason.non_finite_input and composed.fault
+    composed.reset()
+    assert composed.fault_reason == ag.FaultReason.none and not composed.fault
 
 
 def test_the_corpus_is_large_enough():

@@ -115,8 +115,15 @@ def _shortcuts(parser) -> None:
                         help="connect, check and time the loop on the robot's state, commanding zero torque")
 
 
+def _folder(text: str) -> Path:
+    """A folder named on the command line; an empty name (which would be the current folder) is refused."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"give a folder, got {text!r}")
+    return Path(text)
+
+
 def _run_options(parser) -> None:
-    parser.add_argument("--out", type=Path, metavar="DIR", help="output folder (default runs/NAME)")
+    parser.add_argument("--out", type=_folder, metavar="DIR", help="output folder (default runs/NAME)")
     parser.add_argument("--force", action="store_true",
                         help="write into an output folder that holds another configuration's results")
     _overrides_option(parser)

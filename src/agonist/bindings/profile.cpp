@@ -18,6 +18,21 @@ std::string profile_repr(const Profile& profile) {
   return text.str();
 }
 
+/// A profile whose linear region ends above F_max (K_0 x_0 > F_max) peaks at K_0 x_0 and falls to
+/// F_max just past x_0. Paper 001's rotary case does that on purpose, so it is allowed, with a
+/// UserWarning naming the fields and the peak force (an error where warnings are errors).
+void warn_if_peak_above_max_force(const Sigmoid& profile) {
+  const double linear_end = profile.stiffness() * profile.linear_limit();
+  if (!(linear_end > profile.max_force())) return;
+  std::ostringstream text;
+  text.precision(6);
+  text << "Sigmoid: stiffness x linear_limit = " << linear_end << " N (or N m) is above max_force = "
+       << profile.max_force() << ": the force peaks at " << profile.peak_force()
+       << " at linear_limit and falls to max_force just past it (peak_force = " << profile.peak_force()
+       << "); give max_force >= stiffness x linear_limit for a force that never falls";
+  if (PyErr_WarnEx(PyExc_UserWarning, text.str().c_str(), 1) < 0) throw nb::python_error();
+}
+
 }  // namespace
 
 void bind_profile(nb::module_& m) {
@@ -50,8 +65,13 @@ void bind_profile(nb::module_& m) {
                                "The sigmoidal profile of paper 000 eq. 6. Units: stiffness K_0 "
                                "[N/m or N m/rad], linear_limit x~_0 and saturation x~_b [m or rad], "
                                "max_force F_max [N or N m], shape S [-].")
-      .def(nb::init<double, double, double, double, double>(), "stiffness"_a, "linear_limit"_a,
-           "saturation"_a, "max_force"_a, "shape"_a = 20.0);
+      .def("__init__",
+           [](Sigmoid* self, double stiffness, double linear_limit, double saturation, double max_force,
+              double shape) {
+             new (self) Sigmoid(stiffness, linear_limit, saturation, max_force, shape);
+             warn_if_peak_above_max_force(*self);
+           },
+           "stiffness"_a, "linear_limit"_a, "saturation"_a, "max_force"_a, "shape"_a = 20.0);
 
   nb::class_<Linear, Profile>(m, "Linear", "The linear profile F = K_0 e (no saturation).")
       .def(nb::init<double>(), "stiffness"_a);

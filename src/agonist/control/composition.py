@@ -63,7 +63,6 @@ class _Composed:
     robot: Robot
     gravity_compensation: bool
     _parts: list  # the C++ composition's
-    fault_reason: FaultReason  # the C++ composition's
 
     def parts(self) -> list:
         """The tasks and compositions this one is made of."""
@@ -89,9 +88,19 @@ class _Composed:
         self._controller().raise_configuration_fault()
 
     @property
+    def fault_reason(self) -> FaultReason:
+        """The latched reason: the one of the composition's own ticks (:meth:`torque`, e.g.
+        ``non_finite_input`` after a NaN state) where there is one, else the C++ composition's
+        (a part's fault, as a Controller above it sees it); ``none`` while healthy."""
+        controller = self.__dict__.get("_own_controller")
+        if controller is not None and controller.fault_reason != FaultReason.none:
+            return controller.fault_reason
+        return super().fault_reason  # type: ignore[misc]
+
+    @property
     def fault(self) -> bool:
         """Latched: a tick fell back to the safe output, or a part has a fault."""
-        return self._controller().fault or self.fault_reason != FaultReason.none
+        return self.fault_reason != FaultReason.none
 
     def reset(self) -> None:
         """Resets every part's state and clears the fault."""

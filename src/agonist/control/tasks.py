@@ -39,13 +39,16 @@ def _law_size(law, owner: str) -> int:
 
 
 def _set(setter, value, checked) -> None:
-    """Calls a C++ setter with ``value`` as it is (a float64 array of the right shape converts
-    without a copy), or with ``checked()`` (which converts, or raises a ConfigError naming the
-    field) when the binding refuses it."""
-    try:
-        setter(value)
-    except TypeError:
-        setter(checked())
+    """Calls a C++ setter with ``value`` as it is where it is a finite float64 array (one of the
+    right shape converts without a copy), else with ``checked()``, which converts, or raises a
+    ConfigError naming the field (a NaN target among them)."""
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and np.isfinite(value).all():
+        try:
+            setter(value)
+            return
+        except TypeError:
+            pass
+    setter(checked())
 
 
 def _orientation(value, owner: str) -> OrientationError:
@@ -144,11 +147,8 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
             twist = self.target_velocity
             linear = twist[:3] if velocity is None else velocity
             angular = twist[3:] if angular_velocity is None else angular_velocity
-            try:
-                self.set_target_velocity(linear, angular)
-            except TypeError:
-                self.set_target_velocity(vector(self._owner, "velocity", linear, 3, "m/s"),
-                                         vector(self._owner, "angular_velocity", angular, 3, "rad/s"))
+            self.set_target_velocity(vector(self._owner, "velocity", linear, 3, "m/s"),
+                                     vector(self._owner, "angular_velocity", angular, 3, "rad/s"))
 
     def coordinate(self, axis: int) -> float:
         """The measured value of controlled translation ``axis`` (an index into ``axes``) [m]."""

@@ -98,7 +98,11 @@ class Plant:
         positive("Plant", "the control rate", rate, "Hz")
         if self.physics_timestep_s == 0.0:
             return float(rate), 1.0 / (rate * self.physics_steps)
-        steps = max(1, round(1.0 / (rate * self.physics_timestep_s)))
+        if rate * self.physics_timestep_s > 1.0 + 1e-9:
+            raise ConfigError(f"Plant: physics_timestep_s = {self.physics_timestep_s:g} s is longer than the control "
+                              f"period {1.0 / rate:g} s ({rate:g} Hz): the control would run at "
+                              f"{1.0 / self.physics_timestep_s:g} Hz; give a physics step no longer than the period")
+        steps = round(1.0 / (rate * self.physics_timestep_s))
         return 1.0 / (steps * self.physics_timestep_s), self.physics_timestep_s
 
     def world(self, model_path, rate: float, **world_options) -> World:
