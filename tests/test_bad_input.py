@@ -378,3 +378,14 @@ def test_the_cli_refuses_a_folder_of_another_run_and_runs_with_force(capsys, tmp
     assert main([*short, "--rate", "500", "--force"]) == 0
     summary = json.loads((tmp_path / "out" / "antagonist" / "summary.json").read_text())
     assert summary["config"]["run"]["rate_hz"] == 500.0 and summary["interrupted"] is False
+
+
+def test_a_configured_profile_that_peaks_above_its_max_force_warns_naming_the_field():
+    from agonist.app.harness import arm_on_path
+    from agonist.app.harness.plant_law import plant_from
+
+    config = registry.resolve("figure8", {"end_effector.translation.max_force": 1.0, "run.duration_s": 0.5})
+    config, plan = arm_on_path.plan_arm(config)
+    with pytest.warns(UserWarning, match=r"end_effector\.translation: Sigmoid: stiffness x linear_limit = 25"):
+        arm_on_path.build_controller(config, ag.Robot.load(plan.arm.path), "antagonist", plan,
+                                     plant_from(config["plant"]))

@@ -93,3 +93,17 @@ def test_cli_run_config_file(tmp_path, capsys):
     assert cli.main(["run", str(config), "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     assert "| end-effector RMSE x [mm]" in capsys.readouterr().out
     assert (tmp_path / "out" / "antagonist" / "summary.json").is_file()
+
+
+def test_the_stable_flag_says_no_for_an_arm_its_gains_cannot_hold():
+    """Profiles too soft for the LWR's weight (the papers' plant does not compensate gravity): the
+    arm falls, and ``stable`` says so, for the reason the rule gives (the error beyond max_error_m)."""
+    from agonist.app.harness import arm_on_path
+
+    soft = {"stiffness": 50.0, "linear_limit": 0.05, "saturation": 0.1, "max_force": 5.0, "shape": 20.0}
+    config = registry.resolve("figure8", {"run.rules": ["antagonist"], "run.duration_s": 3.0,
+                                          "end_effector.translation": soft, "elbow.translation": soft})
+    config, plan = arm_on_path.plan_arm(config)
+    metrics = arm_on_path.measure(config, plan, arm_on_path.simulate_rule(config, plan, "antagonist"))
+    assert not metrics["robot_gravity_compensation"] and not metrics["stable"]
+    assert metrics["ee_max_error_mm"] > 1e3 * config["stability"]["max_error_m"], metrics["ee_max_error_mm"]

@@ -137,6 +137,9 @@ def test_a_broken_law_fails_the_suite(tmp_path):
     for metrics in (free, step):
         assert not metrics["passed"], metrics["verdict"]
         assert metrics["all_torques_finite"] and metrics["command_within_limits"], "the output stage holds"
+        # and for the reasons the law gives: the arm leaves its path, and the limiter fights the law
+        assert "unstable (max error" in metrics["verdict"] and metrics["safe_stop"], metrics["verdict"]
+    assert "energy excess" in free["verdict"], free["verdict"]  # the injected energy, where nothing else works
 
 
 def test_the_forearm_box_on_the_lwr_is_figure8_obstacles_and_reaches_as_deep_on_the_panda():

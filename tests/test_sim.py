@@ -257,3 +257,27 @@ def test_bad_input_is_refused_clearly():
         world.body_id("nose")
     with pytest.raises(ag.ConfigError, match="q must have 1 entries"):
         sim.simulate(world, Counting(1), rate=1000, duration=0.1, initial_q=[0.0, 1.0])
+
+
+class _AntiDamped(ag.Task):
+    """A joint law that feeds the measured velocity back with the wrong sign: it injects energy."""
+
+    def __init__(self, robot, gain: float = 2.0):
+        super().__init__(robot, 1, name="anti_damped")
+        self.gain = gain
+
+    def jacobian(self):
+        return np.eye(1)
+
+    def wrench(self):
+        return self.gain * self.robot.dq
+
+
+def test_the_energy_monitor_says_no_to_a_law_that_injects_energy():
+    robot = ag.Robot.from_mjcf(ag.models.path("rotary_bench"))
+    world = sim.World(ag.models.path("rotary_bench"))
+    trace = sim.simulate(world, ag.Superposition([_AntiDamped(robot)]), rate=1000, duration=2.0, initial_q=[0.0],
+                         initial_dq=[0.5])
+    balance = energy_balance(trace)
+    assert not balance.bounded and balance.excess > 10 * balance.tolerance, (balance.excess, balance.tolerance)
+    assert trace["energy_kinetic"][-1] > 2 * trace["energy_kinetic"][0], "the kinetic energy grew"

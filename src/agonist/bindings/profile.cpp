@@ -71,7 +71,14 @@ void bind_profile(nb::module_& m) {
              new (self) Sigmoid(stiffness, linear_limit, saturation, max_force, shape);
              warn_if_peak_above_max_force(*self);
            },
-           "stiffness"_a, "linear_limit"_a, "saturation"_a, "max_force"_a, "shape"_a = 20.0);
+           "stiffness"_a, "linear_limit"_a, "saturation"_a, "max_force"_a, "shape"_a = 20.0)
+      .def_static("_sized",
+                  [](double stiffness, double linear_limit, double saturation, double max_force, double shape) {
+                    return Sigmoid(stiffness, linear_limit, saturation, max_force, shape);
+                  },
+                  "stiffness"_a, "linear_limit"_a, "saturation"_a, "max_force"_a, "shape"_a = 20.0,
+                  "The same profile without the warning: for the sizing's own profiles (agonist.design), "
+                  "which may peak above max_force by design.");
 
   nb::class_<Linear, Profile>(m, "Linear", "The linear profile F = K_0 e (no saturation).")
       .def(nb::init<double>(), "stiffness"_a);

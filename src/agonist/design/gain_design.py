@@ -361,13 +361,13 @@ def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndar
                      f"for the {rule} rule)")
         k0, reason = bound, f"{reason}, capped by the slope bound"
     x0 = linear_share * force / k0
-    start = Sigmoid(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
+    start = Sigmoid._sized(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
     axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(linear_region_slope(k0, rule), period, float(m)))
                    for m, g in zip(m_min, g_max)]
     widened = [widen_for_sampling(start, rule, period, float(m), a) for m, (a, _) in zip(m_min, axis_bounds)]
     if not all(w.feasible for w in widened):  # the linear region's slope is below every axis's a_max: cannot happen
         raise RuntimeError(f"design_gains: {name}: no band meets the slope bound although K_0 does")
-    profile = Sigmoid(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
+    profile = Sigmoid._sized(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
                       max_force=force, shape=shape)
     return KindDesign(name, frame, _AXES[name.split(".")[1]], profile, m_min.tolist(), m_max.tolist(), design_mass,
                       reason, bound, math.sqrt(k0 / design_mass) / (2.0 * math.pi), alone,

@@ -36,7 +36,7 @@ BISECTIONS = 60
 def _sigmoid(profile: Profile, **changes) -> Sigmoid:
     values = {name: float(getattr(profile, name))
               for name in ("stiffness", "linear_limit", "saturation", "max_force", "shape")} | changes
-    return Sigmoid(**values)
+    return Sigmoid._sized(**values)
 
 
 def force_rate_demand(profile: Profile, mass: float) -> tuple:

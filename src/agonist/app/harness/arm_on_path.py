@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,11 +69,19 @@ class RuleRun:
     tables: dict  # the [plant] and [law] tables as run
 
 
-def _sigmoid(table: dict, field: str) -> Sigmoid:
+def _sigmoid(config: dict, table: dict, field: str) -> Sigmoid:
+    """The profile of a configuration's table ``field``. One whose linear region ends above its
+    max_force warns, naming the field, unless the gains are designed (the design may do that)."""
+    designed = config.get("gains", {}).get("design") == "auto"
     try:
-        return Sigmoid(**table)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", UserWarning)
+            profile = (Sigmoid._sized if designed else Sigmoid)(**table)
     except TypeError as error:
         raise ConfigError(f"{field}: {error}") from error
+    for warning in caught:
+        warnings.warn(f"{field}: {warning.message}", UserWarning, stacklevel=3)
+    return profile
 
 
 #: The arm of paper 000, on which "auto" placements and postures are the paper's own.
@@ -290,11 +299,11 @@ def predicted_tracking(config: dict, robot: Robot, plan_: Plan) -> TrackingPredi
     model, and the fault suite adds friction as a fault."""
     frame, elbow = config["end_effector"]["frame"], elbow_frame(config)
     axes = [TaskAxes(f"end_effector.{kind}", frame, rows,
-                     _sigmoid(config["end_effector"][kind], f"end_effector.{kind}"))
+                     _sigmoid(config, config["end_effector"][kind], f"end_effector.{kind}"))
             for kind, rows in (("translation", slice(0, 3)), ("rotation", slice(3, 6)))]
     if elbow is not None:
         axes.append(TaskAxes("elbow.translation", elbow, slice(0, 3),
-                             _sigmoid(config["elbow"]["translation"], "elbow.translation")))
+                             _sigmoid(config, config["elbow"]["translation"], "elbow.translation")))
     friction = joint_friction(plan_.arm.path, robot.joint_names)
     return predict_tracking(robot.copy(), axes, plan_.track.q[plan_.measured], plan_.track.dq[plan_.measured],
                             1.0 / plan_.rate, friction, stride=TRACKING_STRIDE)
@@ -340,14 +349,14 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
     law_table = config["law"]
     ee_config, elbow_config = config["end_effector"], config["elbow"]
     ee = FrameTask(robot, ee_config["frame"], FractalImpedance.pose(
-        _sigmoid(ee_config["translation"], "end_effector.translation"),
-        _sigmoid(ee_config["rotation"], "end_effector.rotation"), rule=rule,
+        _sigmoid(config, ee_config["translation"], "end_effector.translation"),
+        _sigmoid(config, ee_config["rotation"], "end_effector.rotation"), rule=rule,
         **papers_options(law_table, ["translation"] * 3 + ["rotation"] * 3)),
         orientation=ee_config["orientation"], name="end_effector")
     elbow = None
     if elbow_frame(config):
         elbow = FrameTask(robot, elbow_config["frame"], FractalImpedance.position(
-            _sigmoid(elbow_config["translation"], "elbow.translation"), rule=rule,
+            _sigmoid(config, elbow_config["translation"], "elbow.translation"), rule=rule,
             **papers_options(law_table, ["translation"] * 3)), name="elbow")
     posture = posture_keeper(config, robot, rule)
     controller = Superposition([task for task in (ee, elbow, posture) if task is not None],

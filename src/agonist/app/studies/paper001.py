@@ -95,8 +95,10 @@ def _world(config: dict, period: float, environments=()) -> World:
 
 
 def _profile(config: dict, stiffness: float) -> Sigmoid:
+    """The bench's profile at ``stiffness``: paper 001's stiffer cases (K_0 = 1000 N m/rad on its
+    0.1 rad x_0, F_max 15 N m) peak above F_max on purpose, so without the warning a user's gets."""
     fic = config["fic"]
-    return Sigmoid(stiffness, fic["linear_limit"], fic["saturation"], fic["max_force"], fic["shape"])
+    return Sigmoid._sized(stiffness, fic["linear_limit"], fic["saturation"], fic["max_force"], fic["shape"])
 
 
 def sized_law(config: dict, task, period: float):
