@@ -38,12 +38,13 @@ def test_quick_suite_writes_every_case_and_stops_safely_for_the_right_reason(tmp
     assert frozen["passed"] and frozen["fault_reason"] == "stale_state"
     assert burst["passed"] and burst["fault_reason"] == "non_finite_input"
     assert 0 <= frozen["safe_mode_from_s"] - 3.0 <= 0.02 and 0 <= burst["safe_mode_from_s"] - 3.0 <= 0.002
-    assert by_fault["none"]["passed"]
+    verdicts = {fault: metrics["verdict"] for fault, metrics in by_fault.items() if not metrics["passed"]}
+    assert not verdicts, f"the new law passes every quick fault: {verdicts}"
     step = by_fault["target step 0.3 m"]
     window = next(w for w in step["recovery_windows"] if w["what"] == "target step")
     assert window["from_s"] == 3.0 and window["to_s"] > 3.0 + faults.RECOVERY_S, "the governor's release, then 1 s"
     report = (tmp_path / "report.md").read_text()
-    assert f"of {len(grid)} runs pass" in report and "| fault | new law |" in report
+    assert f"{len(grid)} of {len(grid)} runs pass" in report and "| fault | new law |" in report
     assert (tmp_path / "fault_matrix.png").stat().st_size > 1000
 
 
