@@ -1,7 +1,8 @@
 // A million random and adversarial states through every composition and both core laws on the
 // LWR 4+: whatever the state (NaN, Inf, 1e300 rad, 1e306 rad/s, denormals, jumping targets), a
 // tick returns a finite torque; a non-finite input latches non_finite_input and a non-finite
-// target law_fault; a healthy superposition's torque is sum_i J_i^T h_i; and no tick allocates.
+// target law_fault; an ordinary state (finite, within about a radian of the posture) latches
+// nothing; a healthy superposition's torque is sum_i J_i^T h_i; and no tick allocates.
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -35,9 +36,11 @@ class StateSource {
  public:
   explicit StateSource(const Eigen::VectorXd& q0) : q0_(q0) {}
 
-  /// q, dq into `state`; returns whether every entry is finite.
+  /// q, dq into `state`; returns whether every entry is finite. `healthy()` then says whether the
+  /// state is also an ordinary one: finite, within about 1 rad and 1 rad/s of the posture at rest.
   bool draw(agonist::RobotState& state) {
     const double scale = pick_scale();
+    healthy_ = scale <= 1.0;
     for (Eigen::Index i = 0; i < q0_.size(); ++i) {
       state.q[i] = q0_[i] + scale * normal_(generator_);
       state.dq[i] = scale * normal_(generator_);
@@ -45,8 +48,12 @@ class StateSource {
     bool finite = true;
     if (uniform_(generator_) < 0.05) finite = corrupt(state.q) && finite;
     if (uniform_(generator_) < 0.05) finite = corrupt(state.dq) && finite;
+    healthy_ = healthy_ && finite && state.q.allFinite() && state.dq.allFinite() &&
+               (state.q - q0_).cwiseAbs().maxCoeff() < 10.0 && state.dq.cwiseAbs().maxCoeff() < 10.0;
     return finite;
   }
+
+  bool healthy() const { return healthy_; }
 
   /// A target jump: positions up to 1e3 m away, or (rarely) a NaN entry; returns its finiteness.
   bool target(Eigen::Vector3d& position) {
@@ -83,6 +90,7 @@ class StateSource {
   }
 
   Eigen::VectorXd q0_;
+  bool healthy_ = false;
   std::mt19937_64 generator_{20261216};
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
@@ -127,7 +135,8 @@ TEST(RandomStates, EveryTreeAnswersEveryStateFinitelyWithTheRightReasonAndNoAllo
   agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7));
   const Eigen::Vector3d elbow_target = f.elbow->target_position();
   Eigen::Vector3d target;
-  long states = 0, unexpected_reasons = 0, identity_failures = 0, faults = 0, allocations = 0;
+  long states = 0, unexpected_reasons = 0, identity_failures = 0, faults = 0, allocations = 0, healthy = 0,
+       healthy_faults = 0;
   Eigen::VectorXd sum(7);
   for (auto& [name, root] : trees) {
     Controller controller(f.model, root);
@@ -145,6 +154,10 @@ TEST(RandomStates, EveryTreeAnswersEveryStateFinitelyWithTheRightReasonAndNoAllo
       ASSERT_TRUE(torque.allFinite()) << name << " state " << k;
       const FaultReason reason = controller.fault();
       faults += reason != FaultReason::none;
+      if (source.healthy() && target_finite) {
+        ++healthy;
+        healthy_faults += reason != FaultReason::none;
+      }
       if (!input_finite && reason != FaultReason::non_finite_input) ++unexpected_reasons;
       if (input_finite && !target_finite && reason != FaultReason::law_fault && root->fault() != FaultReason::law_fault)
         ++unexpected_reasons;
@@ -167,6 +180,8 @@ TEST(RandomStates, EveryTreeAnswersEveryStateFinitelyWithTheRightReasonAndNoAllo
   EXPECT_EQ(identity_failures, 0);
   EXPECT_GE(states, 1000000);
   EXPECT_GT(faults, states / 100) << "the adversarial states reached the fault paths";
+  EXPECT_EQ(healthy_faults, 0) << "of " << healthy << " ordinary states, some latched a fault";
+  EXPECT_GT(healthy, states / 2) << "most states are ordinary ones";
 }
 
 }  // namespace
