@@ -30,3 +30,11 @@ def arm_file(name: str) -> Path:
         if os.environ.get("CI"):
             raise
         pytest.skip(f"the arm {name!r} is not installed (its extra: see pyproject.toml)")
+
+
+def unavailable(reason: str):
+    """A part of the machine a test needs is missing: outside CI a skip with ``reason``; under CI,
+    where .ci/run installs every part, a failure."""
+    if os.environ.get("CI"):
+        pytest.fail(f"{reason} (CI installs it: see .ci/run)")
+    pytest.skip(reason)

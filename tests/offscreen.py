@@ -1,8 +1,6 @@
 """What the rendering tests need: offscreen OpenGL (EGL or OSMesa), which .ci/run installs."""
 
-import os
-
-import pytest
+from extras import unavailable
 
 
 def require_offscreen_opengl() -> None:
@@ -12,6 +10,4 @@ def require_offscreen_opengl() -> None:
     try:
         video.gl_context(16, 16).free()
     except RuntimeError as error:
-        if os.environ.get("CI"):
-            pytest.fail(f"no offscreen OpenGL in CI: {error}")
-        pytest.skip(f"no offscreen OpenGL here: {error}")
+        unavailable(f"no offscreen OpenGL here: {error}")

@@ -7,7 +7,6 @@ images decoded and no console error."""
 import base64
 import html
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -24,7 +23,7 @@ from agonist.app.outputs import finite_json
 from agonist.app.reports.html_report import PAGE, page
 from agonist.app.reports.markdown_html import inline, to_html
 from agonist.app.runs import git_revision, versions
-from extras import needed
+from extras import needed, unavailable
 from offscreen import require_offscreen_opengl
 
 
@@ -183,9 +182,7 @@ def chromium() -> str:
     """The chromium binary, or a skip (a failure in CI: CI must run this test)."""
     found = shutil.which("chromium") or shutil.which("chromium-browser")
     if found is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is not on PATH in CI (.ci/run installs it)")
-        pytest.skip("chromium is not on PATH (apt-get install chromium)")
+        unavailable("chromium is not on PATH (apt-get install chromium)")
     return found
 
 

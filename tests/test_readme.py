@@ -10,7 +10,8 @@ import subprocess
 import sysconfig
 
 import numpy as np
-import pytest
+
+from extras import unavailable
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
 README = REPOSITORY / "README.md"
@@ -36,7 +37,7 @@ def test_readme_cpp_block_compiles(tmp_path):
     names it takes from the user's loop (the error, its rate, a Jacobian and the torque)."""
     compiler = shutil.which("g++")
     if compiler is None:
-        pytest.skip("no g++ on this machine")
+        unavailable("no g++ on this machine")
     blocks = re.findall(r"```cpp\n(.*?)```", README.read_text(), flags=re.S)
     assert blocks, "the README has a C++ quickstart"
     eigen = pathlib.Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "include" / "eigen3"

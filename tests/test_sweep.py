@@ -17,7 +17,7 @@ import pytest
 from agonist import ConfigError
 from agonist.app import registry, sweep
 from agonist.app.sweep import expand, point_id, run_sweep
-from extras import needed
+from extras import needed, unavailable
 
 EXPERIMENT = "rotary-case"
 POINT = registry.sweep_point(EXPERIMENT)
@@ -182,7 +182,7 @@ def test_a_python_thread_keeps_the_pool_from_forking(python_thread):
 
 def test_a_worker_runs_blas_and_openmp_on_one_thread():
     if not sweep._thread_controls():
-        pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
+        unavailable("no BLAS or OpenMP runtime with a thread-count call is loaded")
     script = ("import json, os\n"
               "from agonist.app import sweep\n"
               "from agonist.app import registry\n"
@@ -198,7 +198,7 @@ def test_a_worker_runs_blas_and_openmp_on_one_thread():
 def test_a_one_worker_sweep_runs_the_libraries_on_one_thread_and_gives_their_counts_back(short_points, tmp_path):
     before = [getter() for getter, _ in sweep._thread_controls()]
     if not before:
-        pytest.skip("no BLAS or OpenMP runtime with a thread-count call is loaded")
+        unavailable("no BLAS or OpenMP runtime with a thread-count call is loaded")
     with sweep._one_thread_per_library():
         assert {getter() for getter, _ in sweep._thread_controls()} == {1}
     POINT.sweep(short_points[:2], tmp_path, progress=False)
