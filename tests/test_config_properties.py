@@ -39,6 +39,13 @@ def toml_value(value) -> str:
     return str(value)
 
 
+def _non_finite(value) -> bool:
+    """A NaN or an infinity, or a list holding one: no field of any configuration takes it."""
+    if isinstance(value, list):
+        return any(_non_finite(item) for item in value)
+    return isinstance(value, float) and not math.isfinite(value)
+
+
 @st.composite
 def overrides(draw):
     """(experiment, dotted field of it or a near miss, a value)."""
@@ -65,6 +72,8 @@ def test_any_set_passes_or_is_refused_in_one_line_naming_the_field(capsys, overr
     name, path, value = override
     code = main(["check", name, "--set", f"{path}={toml_value(value)}"])
     assert_checked(capsys, code, path)
+    if path not in FIELDS[name] or _non_finite(value):  # what no field accepts must be refused
+        assert code == 2, (name, path, value)
     if code == 0:
         config = registry.resolve(name, {path: value})
         assert flatten(config)[path] == value or (isinstance(value, int) and flatten(config)[path] == float(value))
