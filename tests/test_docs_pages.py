@@ -97,3 +97,19 @@ def test_figure_names_are_flat_and_captioned(tmp_path):
     assert figure_name(path, tmp_path / "elsewhere") == "end_effector.png"
     assert caption("original-end_effector.png") == "original: end effector"
     assert caption("torques.png") == "torques"
+
+
+def test_the_figure8_page_holds_the_numbers_a_rerun_gives(tmp_path):
+    """The results page of paper 000's figure-of-8 against a full rerun (about 10 s): its table is
+    the report the run prints, to the last digit shown, so a change of the numbers cannot leave the
+    page stale."""
+    from pathlib import Path
+
+    from agonist.app import registry
+
+    experiment = registry.get("figure8")
+    report = experiment.run(experiment.resolve({}), tmp_path, False).report
+    page = (Path(__file__).resolve().parents[1] / "docs" / "results" / "figure8.md").read_text()
+    table = [line for line in report.splitlines() if line.startswith("|")]
+    assert table and table == [line for line in page.splitlines() if line.startswith("|")], \
+        "docs/results/figure8.md is stale: rerun agonist reproduce figure8 --docs docs/results"
