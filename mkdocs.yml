@@ -78,7 +78,10 @@ nav:
   - Theory: theory.md
   - Results:
       - Overview: results.md
-      - The fault suite: faults.md
+      - "The fault suite":
+          - what it shows: faults.md
+          - on the LWR 4+: results/faults.md
+          - on the Panda: results/faults-panda.md
       - "Paper 000: figure-of-8 and line":
           - figure8: results/figure8.md
           - figure8-obstacle: results/figure8-obstacle.md
@@ -95,8 +98,6 @@ nav:
           - crank: results/crank.md
           - planar: results/planar.md
       - "Beyond the papers":
-          - faults: results/faults.md
-          - faults on the Panda: results/faults-panda.md
           - any arm: results/any-arm.md
           - singularity: results/singularity.md
           - model-error: results/model-error.md
