@@ -177,7 +177,7 @@ def test_a_periodic_schedule_repeats_its_rows():
                                                ag.LinearImpedance(np.ones(7), np.ones(7)), target=Q0),
                                   np.zeros((3, 7)), periodic=True)
     assert schedule.rows() > 10**9
-    with pytest.raises(ag.ConfigError, match="record_every must be a whole number of ticks >= 1"):
+    with pytest.raises(ag.ConfigError, match=r"simulate: record_every \[ticks\] must be a whole number >= 1, got 0"):
         sim.simulate(sim.World(ag.models.path("kuka_lwr4")), Idle(), RATE, 0.1, Q0, record_every=0)
 
 

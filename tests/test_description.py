@@ -140,7 +140,8 @@ def test_a_missing_torque_limit_names_the_joint(tmp_path):
     arm = _quiet(path, torque_limits={"panda_joint6": 11.0}, cache_dir=tmp_path)
     assert arm.torque_limits[5] == 11.0
     np.testing.assert_array_equal(World(arm.path).torque_limits, arm.torque_limits)
-    with pytest.raises(ConfigError, match=r"torque_limits\['panda_joint6'\] must be finite and > 0"):
+    refused = r"describe_arm: torque_limits\['panda_joint6'\] \[N m\] must be finite and > 0, got -1.0"
+    with pytest.raises(ConfigError, match=refused):
         _quiet(path, torque_limits={"panda_joint6": -1.0}, cache_dir=tmp_path)
     with pytest.raises(ConfigError, match="not the arm's.*panda_finger_joint1"):
         _quiet(path, torque_limits={"panda_finger_joint1": 5.0, "panda_joint6": 5.0}, cache_dir=tmp_path)

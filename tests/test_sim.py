@@ -245,7 +245,7 @@ def test_bad_input_is_refused_clearly():
         sim.simulate(world, Counting(1), rate=8000, duration=1.0, initial_q=[0.0])
     with pytest.raises(ag.ConfigError, match="not a whole number of physics steps"):
         sim.simulate(world, Counting(1), rate=333.3, duration=1.0, initial_q=[0.0])
-    with pytest.raises(ag.ConfigError, match="duration must be finite and > 0"):
+    with pytest.raises(ag.ConfigError, match=r"simulate: duration \[s\] must be finite and > 0, got 0.0"):
         sim.simulate(world, Counting(1), rate=1000, duration=0.0, initial_q=[0.0])
     with pytest.raises(ag.ConfigError, match="size entries must be finite and > 0"):
         sim.Obstacle("box", (0.1, -0.2, 0.1), (0.5, 0, 0.3))

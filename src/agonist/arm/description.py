@@ -38,6 +38,7 @@ import numpy as np
 
 from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
+from agonist.validation import positive
 
 #: Mesh formats MuJoCo reads.
 MESH_FORMATS = (".stl", ".obj", ".msh")
@@ -274,9 +275,7 @@ def _torque_limit(joint: _Joint, given: Mapping, path: Path) -> float:
             raise ConfigError(f"describe_arm: joint '{joint.name}' in '{path}' has no <limit> (a revolute URDF joint "
                               f"needs lower, upper and effort)")
     if joint.name in given:
-        value = float(given[joint.name])
-        if not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"describe_arm: torque_limits['{joint.name}'] must be finite and > 0 [N m], got {value}")
+        value = positive("describe_arm", f"torque_limits['{joint.name}']", given[joint.name], "N m")
         limit.set("effort", f"{value:.17g}")
         return value
     value = float(limit.get("effort", "0"))

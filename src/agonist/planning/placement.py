@@ -21,6 +21,7 @@ import numpy as np
 from agonist.arm.robot import FrameRef, Robot
 from agonist.errors import ConfigError
 from agonist.planning.trajectories import FigureEight, Line
+from agonist.validation import positive
 
 #: Where the nominal posture puts the frame, in front of the shoulder and above it, as shares of the
 #: reach: paper 000's figure-of-8 centre is 0.6 m in front of the LWR 4+'s shoulder and 0.19 m above
@@ -164,6 +165,4 @@ def place(robot: Robot, frame: FrameRef, nominal: np.ndarray, centre: Optional[n
     centre = model.frame_position(frame).copy() if centre is None else np.asarray(centre, dtype=float)
     if scale is None:
         scale = min(1.0, reach(model, frame) / paper_reach())
-    if not (np.isfinite(scale) and scale > 0):
-        raise ConfigError(f"place: scale must be finite and > 0, got {scale}")
-    return Placement(centre, float(scale), model.frame_rotation(frame).copy())
+    return Placement(centre, positive("place", "scale", scale), model.frame_rotation(frame).copy())

@@ -14,7 +14,6 @@ telemetry (each task's target, pose, error, FIC phase and storage), when it has 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Callable, Optional
 
@@ -28,12 +27,12 @@ from agonist.sim.targets import TargetSchedule
 from agonist.sim.trace import Trace
 from agonist.sim.world import World
 from agonist.telemetry import split_telemetry
+from agonist.validation import non_negative, positive, whole
 
 
 def physics_steps_per_tick(rate: float, timestep: float) -> int:
     """The whole number of physics steps [s] in a control period 1/rate [Hz]."""
-    if not (math.isfinite(rate) and rate > 0):
-        raise ConfigError(f"simulate: rate must be finite and > 0 Hz, got {rate}")
+    rate = positive("simulate", "rate", rate, "Hz")
     steps = 1.0 / (rate * timestep)
     if steps < 1.0 - 1e-9:
         raise ConfigError(f"simulate: the control rate {rate:g} Hz is above the physics rate "
@@ -115,15 +114,12 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     Returns the trace. An interrupted run (Ctrl-C) returns what it finished, with
     ``trace.meta["interrupted"] = True``.
     """
-    if not (math.isfinite(duration) and duration > 0):
-        raise ConfigError(f"simulate: duration must be finite and > 0 s, got {duration}")
+    duration = positive("simulate", "duration", duration, "s")
     steps = physics_steps_per_tick(rate, world.timestep)
     ticks = int(round(duration * rate))
     if ticks < 1:
         raise ConfigError(f"simulate: duration {duration} s is shorter than one control period at {rate:g} Hz")
-    if int(record_every) != record_every or record_every < 1:
-        raise ConfigError(f"simulate: record_every must be a whole number of ticks >= 1, got {record_every}")
-    record_every = int(record_every)
+    record_every = whole("simulate", "record_every", record_every, 1, "ticks")
     if progress is not None and not callable(progress):
         raise ConfigError(f"simulate: progress must be None or a callable progress(done, total), "
                           f"got {progress!r}")
@@ -167,8 +163,7 @@ def _due_events(events: Sequence[tuple], rate: float, ticks: int) -> dict:
         if len(entry) != 2 or not callable(entry[1]):
             raise ConfigError(f"simulate: each event must be (time [s], callable), got {entry!r}")
         time, call = entry
-        if not (math.isfinite(time) and time >= 0):
-            raise ConfigError(f"simulate: an event's time must be finite and >= 0 s, got {time}")
+        time = non_negative("simulate", "an event's time", time, "s")
         due.setdefault(int(round(time * rate)), []).append(call)
     return {tick: calls for tick, calls in due.items() if tick < ticks}
 
