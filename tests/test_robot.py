@@ -122,3 +122,18 @@ def test_scaled_model_for_model_error_studies():
         robot.scaled(masses=[1.0, 2.0])
     with pytest.raises(ag.ConfigError, match="lengths\\[0\\] must be finite and > 0"):
         robot.scaled(lengths=-1.0)
+
+
+def test_a_robot_knows_whether_its_file_gives_an_armature(tmp_path):
+    from agonist.arm import models
+
+    source = open(models.path("rotary_bench")).read()
+    assert 'armature="0"' in source  # the bench states none
+    with_armature = tmp_path / "bench.xml"
+    with_armature.write_text(source.replace('armature="0"', 'armature="0.05"'))
+    plain, heavier = ag.Robot.from_mjcf(models.path("rotary_bench")), ag.Robot.from_mjcf(with_armature)
+    assert not plain.has_armature and heavier.has_armature and heavier.copy().has_armature
+    assert heavier.scaled(1.0, 1.2).has_armature and ag.Robot.from_mjcf(models.path("kuka_lwr4")).has_armature
+    plain.update([0.0])
+    heavier.update([0.0])
+    assert heavier.mass_matrix()[0, 0] == pytest.approx(plain.mass_matrix()[0, 0] + 0.05)  # the rotor's inertia

@@ -32,39 +32,18 @@ class Placement(NamedTuple):
     rotation: np.ndarray
 
 
-def _mjcf_torque_limits(path: Path, joint_names: list) -> np.ndarray:
-    """|tau| limits [N m] from the MJCF's motor actuators' ctrlrange, else from the joint's
-    ``actuatorfrcrange`` (what the world's added motors then take), inf where neither is given."""
-    limits = dict.fromkeys(joint_names, np.inf)
+def _read_mjcf(path: Path, model: RobotModel) -> tuple:
+    """What the controller takes from an MJCF file beyond Pinocchio's model, in one read: the |tau|
+    limits [N m] per joint (the motor actuators' ctrlrange x gear, else the joint's
+    ``actuatorfrcrange``, what the world's added motors then take; inf where neither is given),
+    and whether any element gives an armature (rotor inertia). Refuses a joint ``range`` that does
+    not read as two finite numbers lower <= upper (Pinocchio's parser reads ``range="abc def"`` as
+    arbitrary numbers) and a model whose parsed limits are not ordered."""
     try:
         root = ElementTree.parse(path).getroot()
     except ElementTree.ParseError as error:
         raise ConfigError(f"Robot: cannot read the MJCF file '{path}': {error}") from error
-
-    def smaller(text: str) -> float:
-        low, high = (float(v) for v in text.split())
-        return min(abs(low), abs(high))
-
-    for element in root.iter("joint"):
-        name, force_range = element.get("name", ""), element.get("actuatorfrcrange")
-        if name in limits and force_range:
-            limits[name] = smaller(force_range)
-    for motor in root.iter("motor"):
-        joint, ctrlrange = motor.get("joint", ""), motor.get("ctrlrange")
-        if joint in limits and ctrlrange:
-            limits[joint] = smaller(ctrlrange) * abs(float(motor.get("gear", "1").split()[0]))
-    return np.array([limits[name] for name in joint_names])
-
-
-def _check_joint_ranges(path: Path, model: RobotModel) -> None:
-    """Refuses an MJCF file whose joint ``range`` attributes do not read as two finite numbers
-    lower <= upper (Pinocchio's parser reads ``range="abc def"`` as arbitrary numbers), and a
-    model whose parsed limits are not ordered."""
-    try:
-        joints = list(ElementTree.parse(path).getroot().iter("joint"))
-    except ElementTree.ParseError as error:
-        raise ConfigError(f"Robot: cannot read the MJCF file '{path}': {error}") from error
-    for joint in joints:
+    for joint in root.iter("joint"):
         text = joint.get("range")
         if text is None:
             continue
@@ -76,6 +55,25 @@ def _check_joint_ranges(path: Path, model: RobotModel) -> None:
             raise ConfigError(f"Robot: joint '{joint.get('name')}' in '{path}': range = \"{text}\" must be two "
                               f"finite numbers, lower <= upper")
     _check_ordered_limits(path, model)
+    limits = dict.fromkeys(model.joint_names, np.inf)
+
+    def smaller(text: str) -> float:
+        low, high = (float(v) for v in text.split())
+        return min(abs(low), abs(high))
+
+    for element in root.iter("joint"):
+        name, force_range = element.get("name", ""), element.get("actuatorfrcrange")
+        if name in limits and force_range:
+            limits[name] = smaller(force_range)
+    for motor in root.iter("motor"):
+        joint_name, ctrlrange = motor.get("joint", ""), motor.get("ctrlrange")
+        if joint_name in limits and ctrlrange:
+            limits[joint_name] = smaller(ctrlrange) * abs(float(motor.get("gear", "1").split()[0]))
+    try:
+        armature = any(float(element.get("armature", "0")) > 0 for element in root.iter())
+    except ValueError as error:
+        raise ConfigError(f"Robot: an armature in '{path}' is not a number: {error}") from None
+    return np.array([limits[name] for name in model.joint_names]), armature
 
 
 def _check_ordered_limits(path: Path, model: RobotModel) -> None:
@@ -94,9 +92,11 @@ class Robot:
     Args:
         model: the C++ model (see :meth:`load`, :meth:`from_mjcf`, :meth:`from_urdf`).
         torque_limits: |tau| limits per joint [N m]; default the model's effort limits.
+        has_armature: whether the model's file gives the joints a rotor inertia (an MJCF
+            ``armature``; a URDF has none): M(q) then includes the motors' reflected inertia.
     """
 
-    def __init__(self, model: RobotModel, torque_limits: Optional[np.ndarray] = None):
+    def __init__(self, model: RobotModel, torque_limits: Optional[np.ndarray] = None, has_armature: bool = False):
         if not isinstance(model, RobotModel):
             raise ConfigError(f"Robot: model must be an agonist RobotModel (see Robot.load), "
                               f"got {type(model).__name__}")
@@ -107,6 +107,7 @@ class Robot:
                                     model.effort_limits if torque_limits is None else torque_limits, model.nv,
                                     "N m", require_finite=False)
         self._frame_ids = {name: i for i, name in reversed(list(enumerate(self.frame_names)))}
+        self.has_armature = bool(has_armature)
 
     @classmethod
     def load(cls, path: Union[str, Path]) -> Robot:
@@ -120,8 +121,8 @@ class Robot:
     def from_mjcf(cls, path: Union[str, Path]) -> Robot:
         """Loads an MJCF file; torque limits come from its motor actuators' ctrlrange."""
         model = RobotModel.load(str(cls._existing(path)))
-        _check_joint_ranges(Path(path), model)
-        return cls(model, _mjcf_torque_limits(Path(path), list(model.joint_names)))
+        torque_limits, armature = _read_mjcf(Path(path), model)
+        return cls(model, torque_limits, armature)
 
     @classmethod
     def from_urdf(cls, path: Union[str, Path]) -> Robot:
@@ -147,11 +148,11 @@ class Robot:
         centre of mass and frame placements scaled by ``lengths`` and its mass and rotational
         inertia by ``masses``. Each is a factor, or one factor per joint (the link it moves).
         The inertia is scaled by masses x lengths^2, as for a link stretched uniformly."""
-        return Robot(self.model.scaled(lengths, masses), self.torque_limits.copy())
+        return Robot(self.model.scaled(lengths, masses), self.torque_limits.copy(), self.has_armature)
 
     def copy(self) -> Robot:
         """An independent copy (its own state): planning on it never disturbs this one's tick."""
-        return Robot(self.model.copy(), self.torque_limits.copy())
+        return Robot(self.model.copy(), self.torque_limits.copy(), self.has_armature)
 
     # --- description -------------------------------------------------------------------------
 

@@ -52,7 +52,6 @@ higher rate can give a softer axis.
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -259,15 +258,7 @@ def _fraction(field_name: str, value, closed: bool) -> float:
 
 def _armature_note(robot: Robot) -> Optional[str]:
     """A note when the model carries no armature (a URDF never does; an MJCF may set it)."""
-    path = Path(robot.source.split(" (")[0])
-    if path.suffix.lower() == ".urdf":
-        found = False
-    else:
-        try:
-            found = any(float(element.get("armature", "0")) > 0 for element in ElementTree.parse(path).getroot().iter())
-        except (OSError, ElementTree.ParseError, ValueError):
-            return None
-    if found:
+    if robot.has_armature:
         return None
     return ("no armature in the model (rotor inertias): m_eff is the links' alone, the smallest a real arm can "
             "have, so the slope bound is sized for it (conservative for the real arm, and the rotations' m_eff is "
