@@ -25,7 +25,7 @@ def scanned_demand(profile, mass):
 
 @pytest.mark.parametrize("parameters", PROFILES)
 def test_demand_matches_a_dense_scan_and_is_at_least_the_linear_regions(parameters):
-    profile = ag.Sigmoid(*parameters)
+    profile = ag.Sigmoid._sized(*parameters)  # some peak above max_force on purpose (paper 001's bench)
     for mass in (0.01, 2.0):
         demand, amplitude = force_rate_demand(profile, mass)
         assert demand == pytest.approx(scanned_demand(profile, mass), rel=2e-3)
@@ -40,7 +40,7 @@ def test_demand_matches_a_dense_scan_and_is_at_least_the_linear_regions(paramete
 @pytest.mark.parametrize("parameters", PROFILES)
 @pytest.mark.parametrize("share", [0.9, 0.3, 0.05, 0.005])
 def test_sizing_meets_the_target_and_never_raises_a_gain(parameters, share):
-    profile = ag.Sigmoid(*parameters)
+    profile = ag.Sigmoid._sized(*parameters)  # some peak above max_force on purpose (paper 001's bench)
     mass = 2.0
     target = share * force_rate_demand(profile, mass)[0]
     sized, reason = size_for_rate(profile, mass, target, max_band=0.2)

@@ -93,7 +93,7 @@ def test_the_passivity_damping_is_a_floor_of_c_k0_t_over_two_under_the_given_dam
 
 def test_given_bound_and_infeasible_axes():
     robot = ag.Robot.from_mjcf(LWR)
-    stiff = ag.FrameTask(robot, "flange", ag.FractalImpedance([ag.Sigmoid(1e5, 0.01, 0.5, 500)] * 3),
+    stiff = ag.FrameTask(robot, "flange", ag.FractalImpedance([ag.Sigmoid._sized(1e5, 0.01, 0.5, 500)] * 3),
                          axes=("rx", "ry", "rz"))
     report = apply_sampled_data_law(stiff, SampledDataLaw(period=1e-3, max_gain=0.03), POSTURES)
     assert not report.feasible

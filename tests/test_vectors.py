@@ -43,7 +43,7 @@ def test_bindings_match_shared_vectors():
     assert len(cases) >= 20
     for case in cases:
         kind, *numbers = case["profile"]
-        profile = ag.Linear(numbers[0]) if kind == "linear" else ag.Sigmoid(*numbers)
+        profile = ag.Linear(numbers[0]) if kind == "linear" else ag.Sigmoid._sized(*numbers)  # the corpus's own
         fic = ag.FractalImpedance([profile], **case["options"])
         for index, (e, de, v, h, diverging, x_max, energy) in enumerate(case["steps"]):
             out = fic.update([e], [de], [v])[0]

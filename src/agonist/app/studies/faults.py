@@ -193,8 +193,8 @@ def _retune(laws: list, factor: float) -> None:
             law.retune(law.stiffness * factor, law.damping * np.sqrt(factor))
             continue
         for axis, profile in enumerate(law.profiles):
-            law.retune(axis, Sigmoid(profile.stiffness * factor, profile.linear_limit, profile.saturation,
-                                     profile.max_force * factor, profile.shape))
+            law.retune(axis, Sigmoid._sized(profile.stiffness * factor, profile.linear_limit, profile.saturation,
+                                            profile.max_force * factor, profile.shape))
 
 
 #: A fault that takes the arm off its path on purpose must have it back within this long [s] after
