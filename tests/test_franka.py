@@ -98,6 +98,15 @@ def test_the_robots_end_effector_pose_is_agonists_kinematics_over_random_posture
             assert _angle(pose[:3, :3], robot.frame_rotation(arm.end_effector)) < 1e-6
 
 
+def test_a_move_outside_the_joint_limits_is_refused_before_it_starts(server):
+    held = Held(server)
+    goal = held.q0.copy()
+    goal[3] = held.robot.upper_limits[3] + 0.1
+    with pytest.raises(ConfigError, match=r"goal\[3\] = .* outside joint 'fr3_joint4''s limits"):
+        held.loop.move_to(goal)
+    assert str(held.loop.state().robot_mode).endswith("Idle"), "nothing was commanded"
+
+
 def test_the_robots_model_is_compared_with_the_controllers(server):
     """load_model() against the controller's model: the FR3's own passes (franky-sim serves no
     gravity, which is said rather than compared); one whose masses are 30 % off is refused."""

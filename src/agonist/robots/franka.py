@@ -185,8 +185,14 @@ class FrankaLoop:
         smaller at the two postures) through Franka's output stage. Returns the move's record."""
         goal = vector("FrankaLoop.move_to", "goal", goal, 7, "rad")
         positive("FrankaLoop.move_to", "peak_speed_rad_s", peak_speed_rad_s, "rad/s")
-        start = np.array(self.state().q)
         robot = self.controller.robot
+        outside = np.flatnonzero((goal < robot.lower_limits) | (goal > robot.upper_limits))
+        if outside.size:
+            joint = int(outside[0])
+            raise ConfigError(f"FrankaLoop.move_to: goal[{joint}] = {goal[joint]:.4g} rad is outside joint "
+                              f"'{robot.joint_names[joint]}''s limits [{robot.lower_limits[joint]:.4g}, "
+                              f"{robot.upper_limits[joint]:.4g}] rad")
+        start = np.array(self.state().q)
         q_before, dq_before = robot.q.copy(), robot.dq.copy()
         inertia = np.full(7, np.inf)
         for q in (start, goal):
