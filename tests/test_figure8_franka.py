@@ -96,6 +96,7 @@ def test_a_dry_run_checks_and_times_the_loop_and_moves_nothing(franka_installed,
     assert result.error is None and "move_error_rad" not in checks and checks["start_distance_rad"] > 0.1
     assert metrics["max_abs_torque_nm"] == [0.0] * 7 and metrics["max_torque_rate_nm_per_s"] == 0.0
     assert metrics["compute_us"]["p50"] > 0 and "dry run: nothing commanded" in result.report
+    assert "not tracked (dry run" in result.report
     trace = read_trace(tmp_path / "run" / "trace.parquet")
     assert np.abs(trace["computed"]).max() > 0.1, "every command computed"
     assert np.abs(trace["q"] - trace["q"][0]).max() < 2e-3  # [rad]: held by the arm's own gravity compensation

@@ -235,6 +235,8 @@ def report(name: str, config: dict, metrics: dict, setup: Setup, address: str) -
         f"the Franka at {franka['robot_ip']}"
     checks = metrics["checks"]
     rmse_cells = " / ".join(f"{metrics['ee_rmse_mm'][axis]:.2f}" for axis in "xyz")
+    if franka["dry_run"]:  # the arm stood still while the targets moved: no tracking to speak of
+        rmse_cells = f"not tracked (dry run: the arm held still; RMSE to the moving targets {rmse_cells})"
     compute = metrics["compute_us"]
     differences = checks.get("model_differences", {})
     gravity = differences.get("gravity")
