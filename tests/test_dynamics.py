@@ -6,7 +6,7 @@ per-posture values."""
 import numpy as np
 
 from agonist import Robot, models
-from agonist.design import effective_masses, loop_gain
+from agonist.design.dynamics import effective_masses, superimposed_loop_gain
 
 rng = np.random.default_rng(3)
 ROBOT = Robot.load(models.path("kuka_lwr4"))
@@ -32,7 +32,7 @@ def test_the_loop_gain_of_one_row_is_k_t_squared_over_its_effective_mass():
     ROBOT.update(_posture())
     row, mass = ROBOT.frame_jacobian("flange")[1:2], ROBOT.mass_matrix()
     expected = stiffness * period**2 / effective_masses(row, mass)[0]
-    assert np.isclose(loop_gain(stiffness * row.T @ row, mass, period), expected, rtol=1e-9)
+    assert np.isclose(superimposed_loop_gain(stiffness * row.T @ row, mass, period), expected, rtol=1e-9)
 
 
 def test_a_stack_of_postures_gives_each_postures_values():
@@ -46,4 +46,5 @@ def test_a_stack_of_postures_gives_each_postures_values():
     for k in range(4):
         np.testing.assert_allclose(stacked[k], effective_masses(jacobians[k], masses[k]), rtol=1e-12)
     stiffness = np.array([jacobian.T @ jacobian * 100.0 for jacobian in jacobians])
-    assert loop_gain(stiffness, np.array(masses), 1e-3) == max(loop_gain(s, m, 1e-3) for s, m in zip(stiffness, masses))
+    each = [superimposed_loop_gain(s, m, 1e-3) for s, m in zip(stiffness, masses)]
+    assert superimposed_loop_gain(stiffness, np.array(masses), 1e-3) == max(each)

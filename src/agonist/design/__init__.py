@@ -3,7 +3,6 @@ stays model-free): m_eff and a_loop (``dynamics``, their one home), the rate bou
 (``rate_bound``), the sampled-data law (``sampled_data``), the gain design (``gain_design``; also
 ``agonist.design_gains``) and what an arm can track (``tracking``)."""
 
-from agonist.design.dynamics import effective_masses, loop_gain
 from agonist.design.rate_bound import RateBound, force_rate_demand, joint_rate_demand, size_for_rate
 
-__all__ = ["RateBound", "effective_masses", "force_rate_demand", "joint_rate_demand", "loop_gain", "size_for_rate"]
+__all__ = ["RateBound", "force_rate_demand", "joint_rate_demand", "size_for_rate"]

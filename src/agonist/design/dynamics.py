@@ -6,7 +6,9 @@
   rows J_i sampled at period T [s]: the superimposed axes' gain, which must stay below the bound
   of one axis (docs/theory.md, "The sampled-data law").
 
-Both take arrays (one posture, or a stack of them) and know nothing of tasks or robots."""
+Both take arrays (one posture, or a stack of them) and know nothing of tasks or robots. (The
+core's ``loop_gain(k, T, m)`` is the one-axis case of the second: k T^2 / m; the task-level
+``agonist.control.effective_masses(task, postures)`` is the first over a task's postures.)"""
 
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ def effective_masses(jacobian: np.ndarray, mass_matrix: np.ndarray) -> np.ndarra
     return 1.0 / np.einsum("...ij,...jk,...ik->...i", jacobian, inverse, jacobian)
 
 
-def loop_gain(stiffness, mass_matrix, period: float) -> float:
+def superimposed_loop_gain(stiffness, mass_matrix, period: float) -> float:
     """a_loop = lambda_max(M^-1 K_q) T^2 for the joint-space stiffness K_q = sum_i J_i^T K_i J_i
     [N m/rad] (n x n, or P x n x n: the largest over the postures) and M (the same shape), at
     period T [s]."""

@@ -540,7 +540,8 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         kinds, rate_bound = _rate_sized(kinds, jacobians, law, rule, [robot.joint_names[j] for j in chain], notes)
         shares = _shares(jacobians, limits, np.array([kind.profile.max_force for kind in kinds]))
     slopes = np.concatenate([[max_axis_slope(kind.profile, rule)] * 3 for kind in kinds])
-    loop = dynamics.loop_gain(np.einsum("pri,r,prj->pij", jacobians, slopes, jacobians), chain_masses, period)
+    joint_stiffness = np.einsum("pri,r,prj->pij", jacobians, slopes, jacobians)
+    loop = dynamics.superimposed_loop_gain(joint_stiffness, chain_masses, period)
     if loop > law.stable_gain():
         notes.append(f"WARNING: the superimposed axes' a_loop = {loop:.3g} exceeds the stability bound "
                      f"{law.stable_gain():.3g} of each axis: state lower bandwidths")

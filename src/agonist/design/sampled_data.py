@@ -287,7 +287,7 @@ def _loop_gain(robot, tasks: list, postures: np.ndarray, period: float, slopes: 
     for q in postures:
         robot.update(q)
         stiffness = sum(task.jacobian().T @ _stiffness_rows(task, slopes) @ task.jacobian() for task in tasks)
-        worst = max(worst, dynamics.loop_gain(stiffness, robot.mass_matrix(), period))
+        worst = max(worst, dynamics.superimposed_loop_gain(stiffness, robot.mass_matrix(), period))
     return worst
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agonist.design.sampled_data import tasks_of
 from agonist.errors import ConfigError
 
 #: Collision thresholds are this x the tasks' peak torque and force, by default.
@@ -29,12 +30,6 @@ MODEL_TOLERANCE = {"mass_matrix": 0.05, "gravity": 0.05, "jacobian": 1e-4}
 PAYLOAD_TOLERANCE_KG = 0.05
 
 
-def _tasks(node) -> list:
-    """The tasks of a control tree (the nodes without parts)."""
-    parts = getattr(node, "parts", None)
-    return [task for part in parts() for task in _tasks(part)] if parts is not None else [node]
-
-
 def peak_loads(controller, postures) -> tuple:
     """The largest joint torque [N m] (per joint) and end-effector force [N, N m] (x, y, z, then
     the rotation axes) the controller's FIC tasks may command together: every axis at its
@@ -42,27 +37,24 @@ def peak_loads(controller, postures) -> tuple:
     (N x nq [rad]); the translations of every frame task add up on the force's x, y, z, the
     end-effector's rotations (a 6-row task's) on the torque's. The robot's state is restored."""
     robot = controller.robot
-    tasks = [task for task in _tasks(controller.root) if hasattr(task.law, "profiles")]
-    if not tasks:
+    peaks = [(task, np.array([profile.peak_force for profile in task.law.profiles]))
+             for task in tasks_of(controller.root) if hasattr(task.law, "profiles")]
+    if not peaks:
         raise ConfigError("collision thresholds: the controller has no FIC task to size them from")
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
     torque, force = np.zeros(robot.nv), np.zeros(6)
     try:
         for q in np.atleast_2d(postures):
             robot.update(q)
-            loads = np.zeros(robot.nv)
-            for task in tasks:
-                peaks = np.array([profile.peak_force for profile in task.law.profiles])
-                loads += np.abs(np.asarray(task.jacobian())).T @ peaks
+            loads = sum(np.abs(np.asarray(task.jacobian())).T @ peak for task, peak in peaks)
             torque = np.maximum(torque, loads)
     finally:
         robot.update(q_before, dq_before)
-    for task in tasks:
-        peaks = np.array([profile.peak_force for profile in task.law.profiles])
-        if hasattr(task, "frame") and len(peaks) in (3, 6):
-            force[:3] += peaks[:3].max()
-            if len(peaks) == 6:
-                force[3:] = np.maximum(force[3:], peaks[3:].max())
+    for task, peaks_of_task in peaks:
+        if hasattr(task, "frame") and len(peaks_of_task) in (3, 6):
+            force[:3] += peaks_of_task[:3].max()
+            if len(peaks_of_task) == 6:
+                force[3:] = np.maximum(force[3:], peaks_of_task[3:].max())
     return torque, force
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist.app.analysis import rmse, torque_rate_summary
+from agonist.app.analysis import torque_rate_summary
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness import arm_on_path
 from agonist.app.harness.plant_law import plant_from, tables_as_run
@@ -157,17 +157,21 @@ def as_trace(record: FrankaRun, robot: Robot, frames: dict, meta: dict) -> Trace
     return Trace(columns, meta)
 
 
+def plan_ticks(plan_: arm_on_path.Plan, time: np.ndarray) -> np.ndarray:
+    """The plan's tick at each of the robot's times [s] (the path's last beyond its end)."""
+    return np.minimum(np.round(np.asarray(time) * plan_.rate).astype(int), len(plan_.times) - 1)
+
+
 def measure(config: dict, plan_: arm_on_path.Plan, setup: Setup, trace: Trace, counts: dict) -> dict:
     """Tracking on the reported state against the plan's tick at the robot's time, the torque
     rates (sent and echoed), the limiter after the ramp, the loop's timing."""
     time = trace["time"]
-    ticks = np.minimum(np.round(time * plan_.rate).astype(int), len(plan_.times) - 1)
+    ticks = plan_ticks(plan_, time)
     window = plan_.measured[ticks] if len(ticks) else np.zeros(0, bool)
     ee_frame = config["end_effector"]["frame"]
     error = plan_.references[ee_frame].positions[ticks] - trace["truth.end_effector.position"]
     measured = bool(window.any())
-    ee_rmse = rmse(plan_.references[ee_frame].positions[ticks], trace["truth.end_effector.position"], window) * 1e3 \
-        if measured else np.full(3, np.nan)
+    ee_rmse = np.sqrt(np.mean(error[window] ** 2, axis=0)) * 1e3 if measured else np.full(3, np.nan)
     ramp, limit = config["run"]["ramp_s"], GOALS["max_torque_rate_after_ramp_nm_per_s"]
     sent = torque_rate_summary(trace["torque"], time, plan_.rate, ramp, limit)
     echoed = torque_rate_summary(trace["echoed"], time, plan_.rate, ramp, limit)
@@ -315,7 +319,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, **_optio
                                       setup.law_report)
     directory = out_dir / "run"
     files = [write_run(directory, trace, {"experiment": name, **config}, metrics)]
-    ticks = np.minimum(np.round(trace["time"] * plan_.rate).astype(int), len(plan_.times) - 1)
+    ticks = plan_ticks(plan_, trace["time"])
     aligned = arm_on_path.Plan(**{**plan_.__dict__, "references": {
         frame: TaskReference(*(part[ticks] for part in reference)) for frame, reference in plan_.references.items()}})
     files += figures.arm_figures(directory, trace, aligned, config)
