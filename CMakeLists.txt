@@ -87,7 +87,7 @@ if(AGONIST_BUILD_MODEL OR AGONIST_BUILD_PYTHON)
     find_package(pinocchio REQUIRED)
   endif()
   message(STATUS "agonist: model layer on Pinocchio ${pinocchio_VERSION}")
-  add_library(agonist_model STATIC src/model/robot_model.cpp)
+  add_library(agonist_model STATIC src/arm/robot_model.cpp)
   add_library(agonist::model ALIAS agonist_model)
   set_target_properties(agonist_model PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME model)
   target_link_libraries(agonist_model PUBLIC agonist::agonist PRIVATE pinocchio::pinocchio_default
@@ -101,9 +101,13 @@ if(AGONIST_BUILD_PYTHON)
     COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
     OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
   find_package(nanobind CONFIG REQUIRED)
-  file(GLOB AGONIST_BINDINGS CONFIGURE_DEPENDS src/agonist/bindings/*.cpp)
+  # src/bindings/ mirrors include/agonist/: one file per header (its arm/ and planning/ too), the
+  # module's entry in module.cpp; mujoco_loop.cpp is agonist._sim's.
+  file(GLOB_RECURSE AGONIST_BINDINGS CONFIGURE_DEPENDS src/bindings/*.cpp)
+  list(REMOVE_ITEM AGONIST_BINDINGS "${CMAKE_CURRENT_SOURCE_DIR}/src/bindings/mujoco_loop.cpp")
   # NOMINSIZE: the tick runs in this module, so it is built for speed (-O3), not size (-Os).
   nanobind_add_module(_core NB_STATIC NOMINSIZE ${AGONIST_BINDINGS})
+  target_include_directories(_core PRIVATE src/bindings)
   target_link_libraries(_core PRIVATE agonist::agonist agonist::model)
   # Pinocchio's libraries are the `pin` wheel's, next to this package in site-packages.
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
@@ -111,7 +115,8 @@ if(AGONIST_BUILD_PYTHON)
   # agonist._sim: the compiled simulation loop, on the MuJoCo C API of the `mujoco` wheel (loaded
   # once in the process: the very libmujoco the mujoco package uses, found next to this package).
   agonist_find_mujoco(REQUIRED)
-  nanobind_add_module(_sim NB_STATIC NOMINSIZE src/sim/loop.cpp src/sim/python.cpp)
+  nanobind_add_module(_sim NB_STATIC NOMINSIZE src/mujoco_loop/loop.cpp src/bindings/mujoco_loop.cpp)
+  target_include_directories(_sim PRIVATE src/mujoco_loop)
   target_link_libraries(_sim PRIVATE agonist::agonist agonist::model agonist_mujoco)
   set_target_properties(_sim PROPERTIES INSTALL_RPATH "$ORIGIN/../mujoco;$ORIGIN/../cmeel.prefix/lib")
   install(TARGETS _sim LIBRARY DESTINATION agonist)
@@ -158,6 +163,7 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_output_stage.cpp
     tests/cpp/test_joint_limit_barrier.cpp
     tests/cpp/test_validation.cpp
+    tests/cpp/test_moved_headers.cpp
     tests/cpp/source_paths.cpp)
   target_link_libraries(agonist_tests PRIVATE agonist::agonist agonist::model GTest::gtest GTest::gtest_main)
   target_compile_options(agonist_tests PRIVATE ${AGONIST_WARNINGS})

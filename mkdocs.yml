@@ -121,7 +121,7 @@ nav:
           - "fic.hpp": api/cpp/fic.md
           - "impedance.hpp": api/cpp/impedance.md
           - "pose.hpp": api/cpp/pose.md
-          - "composition.hpp": api/cpp/composition.md
+          - "projection.hpp": api/cpp/projection.md
           - "damped_projection.hpp": api/cpp/damped_projection.md
           - "haptic.hpp": api/cpp/haptic.md
           - "sampled_data.hpp": api/cpp/sampled_data.md
@@ -131,10 +131,11 @@ nav:
           - "errors.hpp": api/cpp/errors.md
           - "validation.hpp": api/cpp/validation.md
           - "version.hpp": api/cpp/version.md
-          - "model/robot_model.hpp": api/cpp/model/robot_model.md
-          - "model/tasks.hpp": api/cpp/model/tasks.md
-          - "model/compositions.hpp": api/cpp/model/compositions.md
-          - "model/cartesian_impedance.hpp": api/cpp/model/cartesian_impedance.md
-          - "model/controller.hpp": api/cpp/model/controller.md
-          - "model/joint_limit_barrier.hpp": api/cpp/model/joint_limit_barrier.md
-          - "model/posture.hpp": api/cpp/model/posture.md
+          - "arm/robot_model.hpp": api/cpp/arm/robot_model.md
+          - "arm/tasks.hpp": api/cpp/arm/tasks.md
+          - "arm/external_task.hpp": api/cpp/arm/external_task.md
+          - "arm/compositions.hpp": api/cpp/arm/compositions.md
+          - "arm/cartesian_impedance.hpp": api/cpp/arm/cartesian_impedance.md
+          - "arm/controller.hpp": api/cpp/arm/controller.md
+          - "arm/joint_limit_barrier.hpp": api/cpp/arm/joint_limit_barrier.md
+          - "planning/posture.hpp": api/cpp/planning/posture.md

@@ -22,7 +22,7 @@
 #include <pinocchio/parsers/mjcf.hpp>
 
 #include "agonist/agonist.hpp"
-#include "agonist/model/controller.hpp"
+#include "agonist/arm/controller.hpp"
 #include "source_paths.hpp"
 #include "timing.hpp"
 

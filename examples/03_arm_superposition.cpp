@@ -19,7 +19,7 @@
 #include <memory>
 #include <vector>
 
-#include <agonist/model/controller.hpp>
+#include <agonist/arm/controller.hpp>
 
 #include "mujoco_world.hpp"
 

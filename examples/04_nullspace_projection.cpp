@@ -21,7 +21,7 @@
 #include <vector>
 
 #include <Eigen/Cholesky>
-#include <agonist/model/controller.hpp>
+#include <agonist/arm/controller.hpp>
 
 namespace {
 

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include <agonist/model/controller.hpp>
+#include <agonist/arm/controller.hpp>
 
 #include "mujoco_world.hpp"
 

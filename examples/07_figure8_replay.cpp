@@ -63,7 +63,7 @@
 #include <Eigen/Core>
 #include <mujoco/mujoco.h>
 
-#include "agonist/model/controller.hpp"
+#include "agonist/arm/controller.hpp"
 #include "mujoco_world.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 // agonist: passive, composable impedance control. Include this one header for the whole core.
 #pragma once
 
-#include "agonist/composition.hpp"
+#include "agonist/projection.hpp"
 #include "agonist/damped_projection.hpp"
 #include "agonist/errors.hpp"
 #include "agonist/fic.hpp"

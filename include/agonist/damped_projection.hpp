@@ -1,6 +1,6 @@
 // agonist: the damped pseudo-inverse nullspace projector of Franka's Cartesian impedance example
 // controller (franka_ros, cartesian_impedance_example_controller), a baseline beside the
-// projections of composition.hpp.
+// projections of projection.hpp.
 #pragma once
 
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "agonist/composition.hpp"
+#include "agonist/projection.hpp"
 #include "agonist/validation.hpp"
 
 namespace agonist {

@@ -1,7 +1,9 @@
 """The import paths before 0.2, when the reproduction app moved into :mod:`agonist.app`, the arm's
-modules into :mod:`agonist.arm` and the sizing into :mod:`agonist.design`: they keep working for
-one minor version, each with a DeprecationWarning naming the new path, and go in 0.3. ``import
-agonist`` installs the finder; it imports nothing until an old path is imported."""
+modules into :mod:`agonist.arm`, the sizing into :mod:`agonist.design`, and
+``agonist.control.composition`` took the plural of the C++ ``arm/compositions.hpp`` it wraps:
+they keep working for one minor version, each with a DeprecationWarning naming the new path, and
+go in 0.3. ``import agonist`` installs the finder; it imports nothing until an old path is
+imported."""
 
 from __future__ import annotations
 
@@ -43,6 +45,7 @@ MOVED = {
     "agonist.description": ("agonist.arm.description",),
     "agonist.control.sampled_data": ("agonist.design.sampled_data",),
     "agonist.control.gain_design": ("agonist.design.gain_design",),
+    "agonist.control.composition": ("agonist.control.compositions",),
 }
 #: The old packages (their submodules are imported through this finder too).
 PACKAGES = ("agonist.analysis", "agonist.experiments")

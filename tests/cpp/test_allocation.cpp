@@ -13,8 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "agonist/agonist.hpp"
-#include "agonist/model/cartesian_impedance.hpp"
-#include "agonist/model/joint_limit_barrier.hpp"
+#include "agonist/arm/cartesian_impedance.hpp"
+#include "agonist/arm/joint_limit_barrier.hpp"
 #include "allocation_counter.hpp"
 #include "tree_fixture.hpp"
 

@@ -9,7 +9,7 @@
 #include <Eigen/SVD>
 #include <gtest/gtest.h>
 
-#include "agonist/model/cartesian_impedance.hpp"
+#include "agonist/arm/cartesian_impedance.hpp"
 #include "test_support.hpp"
 #include "tree_fixture.hpp"
 

@@ -18,7 +18,7 @@
 
 #include "test_support.hpp"
 
-#include "agonist/composition.hpp"
+#include "agonist/projection.hpp"
 
 namespace {
 

@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "agonist/model/controller.hpp"
-#include "agonist/model/joint_limit_barrier.hpp"
+#include "agonist/arm/controller.hpp"
+#include "agonist/arm/joint_limit_barrier.hpp"
 #include "test_support.hpp"
 #include "tree_fixture.hpp"
 

@@ -1,4 +1,4 @@
-// The postural optimisation's inner loop (include/agonist/model/posture.hpp): Jlog against finite
+// The postural optimisation's inner loop (include/agonist/planning/posture.hpp): Jlog against finite
 // differences of the rotation log, A = -de/dq against finite differences of the pose error, the
 // step solves its normal equations and pulls only in the nullspace, iterations reach reachable
 // targets inside the bounds, a track stops at an unreachable sample, and the frame references
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "agonist/model/posture.hpp"
+#include "agonist/planning/posture.hpp"
 #include "source_paths.hpp"
 #include "test_support.hpp"
 

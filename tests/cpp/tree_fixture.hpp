@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "agonist/agonist.hpp"
-#include "agonist/model/controller.hpp"
+#include "agonist/arm/controller.hpp"
 #include "source_paths.hpp"
 
 namespace agonist::testing {

@@ -1,7 +1,7 @@
 """The control layer: tasks on frames or joints, compositions into joint torques, and the
 per-tick root controller, all nodes of the C++ control tree."""
 
-from agonist.control.composition import (
+from agonist.control.compositions import (
     WEIGHTINGS,
     CartesianImpedance,
     GravityCompensation,

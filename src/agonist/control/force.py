@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from agonist import _core
 from agonist._core import FractalImpedance
-from agonist.control.composition import _Composed
+from agonist.control.compositions import _Composed
+from agonist.control.tasks import FrameTask, JointTask
 from agonist.errors import ConfigError
 
 
@@ -32,7 +33,7 @@ class ForceFeedback(_Composed, _core.ForceFeedback):
 
     def __init__(self, task, desired_force: float, contact_offset: float = 0.0, axis: int = 0,
                  sigma: float = 0.01, control_period: float = 1e-3):
-        if not isinstance(task, _core.LawTask) or not isinstance(task.law, FractalImpedance):
+        if not isinstance(task, (FrameTask, JointTask)) or not isinstance(task.law, FractalImpedance):
             raise ConfigError("ForceFeedback: task must be a JointTask or FrameTask with a FractalImpedance law")
         if not control_period > 0:
             raise ConfigError(f"ForceFeedback: control_period must be > 0 s, got {control_period}")

@@ -39,7 +39,7 @@ q_ref:
   ``restarts`` seeded random configurations before it is declared unreachable.
 
 The iterations (e and A, the step, the stopping rules, the loop over a trajectory's samples) run
-in C++ (:class:`agonist._core.PostureSolver`, include/agonist/model/posture.hpp), as do the task
+in C++ (:class:`agonist._core.PostureSolver`, include/agonist/planning/posture.hpp), as do the task
 references' forward kinematics; this module checks the settings, draws the restarts and maps the
 task velocities to dq_ref.
 
@@ -211,7 +211,7 @@ class PosturalOptimizer:
         self._solver = self._make_solver()
 
     def _make_solver(self) -> PostureSolver:
-        """The C++ iterations (include/agonist/model/posture.hpp) with this optimiser's settings,
+        """The C++ iterations (include/agonist/planning/posture.hpp) with this optimiser's settings,
         on their own copy of the model."""
         return PostureSolver(
             self.robot.model, self._frame_id, self.lower, self.upper, self.posture_weights,

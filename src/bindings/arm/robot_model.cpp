@@ -1,10 +1,10 @@
-// agonist._core: the bindings of include/agonist/model/robot_model.hpp. Pinocchio's own Python
+// agonist._core: the bindings of include/agonist/arm/robot_model.hpp. Pinocchio's own Python
 // bindings are Boost.Python, so this module loads the model itself and speaks NumPy only.
 #include <memory>
 
 #include <nanobind/stl/shared_ptr.h>
 
-#include "agonist/model/robot_model.hpp"
+#include "agonist/arm/robot_model.hpp"
 #include "common.hpp"
 
 namespace agonist::bindings {

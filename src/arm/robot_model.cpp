@@ -1,5 +1,5 @@
-// agonist model layer: RobotModel on Pinocchio C++ (see include/agonist/model/robot_model.hpp).
-#include "agonist/model/robot_model.hpp"
+// agonist model layer: RobotModel on Pinocchio C++ (see include/agonist/arm/robot_model.hpp).
+#include "agonist/arm/robot_model.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,5 @@
-// agonist._core: the nanobind module. One bindings file per header (see this folder).
+// agonist._core: the nanobind module. Each bind_NAME is in the file that mirrors include/agonist/'s
+// header of that name (arm/ and planning/ as there); the order registers bases before their users.
 #include "common.hpp"
 
 namespace agonist::bindings {
@@ -6,14 +7,19 @@ void bind_profile(nb::module_& m);
 void bind_fic(nb::module_& m);
 void bind_sampled_data(nb::module_& m);
 void bind_impedance(nb::module_& m);
-void bind_composition(nb::module_& m);
+void bind_projection(nb::module_& m);
+void bind_damped_projection(nb::module_& m);
 void bind_haptic(nb::module_& m);
 void bind_pose(nb::module_& m);
+void bind_fault(nb::module_& m);
+void bind_output_stage(nb::module_& m);
 void bind_robot_model(nb::module_& m);
 void bind_posture(nb::module_& m);
-void bind_control(nb::module_& m);
-void bind_output_stage(nb::module_& m);
+void bind_tasks(nb::module_& m);
 void bind_joint_limit_barrier(nb::module_& m);
+void bind_compositions(nb::module_& m);
+void bind_cartesian_impedance(nb::module_& m);
+void bind_controller(nb::module_& m);
 }  // namespace agonist::bindings
 
 NB_MODULE(_core, m) {
@@ -36,12 +42,17 @@ NB_MODULE(_core, m) {
   bind_fic(m);
   bind_sampled_data(m);
   bind_impedance(m);
-  bind_composition(m);
+  bind_projection(m);
+  bind_damped_projection(m);
   bind_haptic(m);
   bind_pose(m);
+  bind_fault(m);
+  bind_output_stage(m);
   bind_robot_model(m);
   bind_posture(m);
-  bind_control(m);
-  bind_output_stage(m);
+  bind_tasks(m);
   bind_joint_limit_barrier(m);
+  bind_compositions(m);
+  bind_cartesian_impedance(m);
+  bind_controller(m);
 }

@@ -1,5 +1,5 @@
-// agonist._core: the binding of include/agonist/model/joint_limit_barrier.hpp.
-#include "agonist/model/joint_limit_barrier.hpp"
+// agonist._core: the binding of include/agonist/arm/joint_limit_barrier.hpp.
+#include "agonist/arm/joint_limit_barrier.hpp"
 #include "common.hpp"
 
 namespace agonist::bindings {

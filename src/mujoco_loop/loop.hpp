@@ -14,7 +14,7 @@
 #include <Eigen/Core>
 #include <mujoco/mujoco.h>
 
-#include "agonist/model/controller.hpp"
+#include "agonist/arm/controller.hpp"
 
 namespace agonist::sim {
 

@@ -1,8 +1,8 @@
-// agonist._core: the bindings of include/agonist/model/posture.hpp (the postural optimisation's
+// agonist._core: the bindings of include/agonist/planning/posture.hpp (the postural optimisation's
 // inner loop; src/agonist/planning/posture.py is its Python face).
 #include <vector>
 
-#include "agonist/model/posture.hpp"
+#include "agonist/planning/posture.hpp"
 #include "common.hpp"
 
 namespace agonist::bindings {

@@ -194,11 +194,6 @@ class NullspaceProjection(_Composed, _core.NullspaceProjection):
         self.robot, self.primary, self.secondary = primary[0].robot, primary, secondary
         self._parts = primary + secondary
 
-    @property
-    def nullspace(self) -> np.ndarray:
-        """N of the last tick."""
-        return super().nullspace()
-
 
 class Hierarchy(_Composed, _core.Hierarchy):
     """Successive projection over levels: tau = tau_1 + N_1 tau_2 + N_12 tau_3 + ..., each level
@@ -288,11 +283,6 @@ class CartesianImpedance(_Composed, _core.CartesianImpedance):
         joints = JointTask(robot, LinearImpedance(np.full(robot.nv, k_ns), np.full(robot.nv, 2.0 * np.sqrt(k_ns))),
                            target=posture, name="posture")
         return cls(task, joints, pseudo_inverse_damping, coriolis)
-
-    @property
-    def nullspace(self) -> np.ndarray:
-        """N = I - J^T (J J^T + lambda^2 I)^-1 J of the last tick."""
-        return super().nullspace()
 
 
 def effective_masses(task, postures) -> np.ndarray:
