@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Builds the documentation site into build/site with warnings as errors:
-#   1. the .pyi stubs of the compiled modules (nanobind's stub generator, on the installed
-#      agonist), beside a copy of the Python sources, for the Python reference (mkdocstrings);
+#   1. a copy of the Python sources with the committed .pyi stubs of the compiled modules
+#      (scripts/stubs.sh writes them; tests/test_stubs.py keeps them fresh), for the Python
+#      reference (mkdocstrings);
 #   2. Doxygen's XML of include/agonist/, rendered into Markdown for the C++ reference;
 #   3. mkdocs build --strict.
-# Needs: agonist installed (its compiled modules), doxygen (apt-get install doxygen) and the
+# Needs: doxygen (apt-get install doxygen) and the
 # packages of docs/requirements.txt. Usage, from anywhere: bash scripts/docs.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,10 +15,8 @@ OUT=build/docs
 rm -rf "$OUT/python" "$OUT/doxygen" docs/api/cpp
 mkdir -p "$OUT/python" "$OUT/doxygen"
 
-echo "== stubs of agonist._core and agonist._sim (nanobind.stubgen) beside the Python sources in $OUT/python"
+echo "== the Python sources with the stubs of agonist._core and agonist._sim in $OUT/python"
 cp -r src/agonist "$OUT/python/agonist"
-"$PYTHON" -m nanobind.stubgen -q -m agonist._core -o "$OUT/python/agonist/_core.pyi"
-"$PYTHON" -m nanobind.stubgen -q -m agonist._sim -o "$OUT/python/agonist/_sim.pyi"
 
 echo "== the C++ reference: doxygen, then its XML as Markdown in docs/api/cpp"
 doxygen Doxyfile

@@ -87,7 +87,7 @@ lint() {
 }
 
 docs() {
-  echo "== the documentation site: stubs, Doxygen, mkdocs build --strict (scripts/docs.sh)"
+  echo "== the documentation site: the sources with their stubs, Doxygen, mkdocs build --strict (scripts/docs.sh)"
   "${PIP[@]}" install --quiet -r docs/requirements.txt
   PYTHON=$PYTHON bash scripts/docs.sh
 }

@@ -16,6 +16,7 @@ import numpy as np
 from agonist import _core
 from agonist._core import FaultReason
 from agonist.control.output_stage import OutputStage, counts_dict, status_dict
+from agonist.control.tasks import Task
 from agonist.errors import ConfigError
 from agonist.telemetry import split_telemetry
 
@@ -52,7 +53,7 @@ class Controller:
         for node in self._nodes:
             if getattr(node, "robot", self.robot) is not self.robot:
                 raise ConfigError("Controller: every task must use the same Robot")
-        self._python_tasks = [node for node in self._nodes if isinstance(node, _core.PythonTask)]
+        self._python_tasks = [node for node in self._nodes if isinstance(node, Task)]
         if output_stage is not None and not isinstance(output_stage, OutputStage):
             raise ConfigError(f"Controller: output_stage must be an OutputStage, got {type(output_stage).__name__}")
         if output_stage is not None and _borrowed:

@@ -10,8 +10,8 @@ retuning are visible between ticks. The task protocol every composition relies o
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import Optional
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -59,14 +59,19 @@ def _orientation(value, owner: str) -> OrientationError:
     return OrientationError[value]
 
 
-class _TaskProtocol:
+# What the mixin below is mixed into: a C++ task (at run time the mixin's base is object, so that
+# the C++ class comes right after it in the order of bases).
+if TYPE_CHECKING:
+    _CppTask = _core.Task
+else:
+    _CppTask = object
+
+
+class _TaskProtocol(_CppTask):
     """What every task adds in Python: its robot, its law, and telemetry outside a controller."""
 
     robot: Robot
     law = None
-    fault_reason: _core.FaultReason  # the C++ task's
-    tick: Callable[[_core.RobotModel], np.ndarray]  # the C++ task's
-    own_telemetry: Callable[[], tuple]  # the C++ task's
 
     def _require_target(self) -> None:
         """Raises ConfigError when the task lacks a target it needs (each task says which)."""
@@ -183,8 +188,9 @@ class FrameTask(_TaskProtocol, _core.FrameTask):
         full = np.zeros(6)
         if self._needs_position:
             full[:3] = self.target_position - self.robot.frame_position(self.frame_index, self.offset)
-        if self._needs_rotation:
-            full[3:] = orientation_error(self.target_rotation, self.robot.frame_rotation(self.frame_index),
+        rotation = self.target_rotation
+        if self._needs_rotation and rotation is not None:
+            full[3:] = orientation_error(rotation, self.robot.frame_rotation(self.frame_index),
                                          OrientationError[self.orientation])
         return full[self._rows]
 

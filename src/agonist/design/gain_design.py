@@ -151,13 +151,20 @@ class GainDesign:
             raise ConfigError(f"GainDesign: kind must be one of {', '.join(KINDS)}, got {name!r}")
         return next((kind.profile for kind in self.kinds if kind.name == name), None)
 
+    def _end_effector(self, name: str) -> Sigmoid:
+        """The end effector's profile of a kind: every design has both of its kinds."""
+        profile = self.profile(name)
+        if profile is None:
+            raise ConfigError(f"GainDesign: the design of {self.robot} has no {name} profile")
+        return profile
+
     @property
     def end_effector_translation(self) -> Sigmoid:
-        return self.profile("end_effector.translation")
+        return self._end_effector("end_effector.translation")
 
     @property
     def end_effector_rotation(self) -> Sigmoid:
-        return self.profile("end_effector.rotation")
+        return self._end_effector("end_effector.rotation")
 
     @property
     def elbow_translation(self) -> Optional[Sigmoid]:

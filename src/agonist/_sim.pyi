@@ -1,0 +1,56 @@
+"""
+The compiled simulation loop of agonist.sim.simulate (MuJoCo C API + the C++ control tree).
+"""
+
+from collections.abc import Sequence
+from typing import Annotated
+
+import numpy
+from numpy.typing import NDArray
+
+import agonist._core
+
+
+MUJOCO_VERSION: int = 4001000
+
+class Loop:
+    """
+    simulate()'s loop over a world's mjModel and mjData (which the caller keeps alive).
+    """
+
+    def __init__(self, model_address: int, data_address: int, controller: agonist._core.Controller, rate: float, steps_per_tick: int, ticks: int, record_every: int = 1) -> None:
+        """
+        ticks control ticks at rate [Hz], the torque held over steps_per_tick mj_step calls, every record_every-th tick recorded.
+        """
+
+    def schedule_frame(self, task: agonist._core.FrameTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], angular_velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')]) -> None:
+        """
+        Row k of each part is set before tick k (k mod the rows when periodic; one row: every tick; no rows: left alone).
+        """
+
+    def schedule_joints(self, task: agonist._core.JointTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')]) -> None: ...
+
+    def set_sensors(self, start: int, delay: int, position_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], held: Sequence[int]) -> None:
+        """
+        The sensors' draws for ticks [start, start + len(held)); run() stops where they end.
+        """
+
+    def add_push(self, body: int, start: float, duration: float, force: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], torque: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
+
+    def set_obstacle_geoms(self, geoms: Sequence[int]) -> None: ...
+
+    def run(self, count: int) -> int:
+        """Runs up to count more ticks; returns the ticks completed in all."""
+
+    @property
+    def completed(self) -> int: ...
+
+    @property
+    def recorded(self) -> int:
+        """The rows recorded so far."""
+
+    @property
+    def ticks(self) -> int: ...
+
+    def columns(self) -> dict:
+        """Every column (recorded rows x width), views of the loop's storage."""
