@@ -29,7 +29,7 @@ def _check_pinocchio() -> None:
 
 _check_pinocchio()
 
-from agonist import _moved, planning, sim
+from agonist import _moved, control, planning, sim
 from agonist._core import (
     ConvergenceRule,
     DampedNullspaceProjector,
@@ -61,22 +61,7 @@ from agonist._core import (
     wrap_angle,
 )
 from agonist.arm import ArmDescription, Robot, describe_arm, models
-from agonist.control import (
-    CartesianImpedance,
-    Controller,
-    ForceFeedback,
-    FrameTask,
-    GainDesign,
-    GravityCompensation,
-    Hierarchy,
-    JointLimitBarrier,
-    JointTask,
-    NullspaceProjection,
-    OutputStage,
-    Superposition,
-    Task,
-    design_gains,
-)
+from agonist.control import *  # noqa: F403 (the control layer's names are its __all__)
 from agonist.errors import AgonistError, ConfigError, RobotError, SweepPointError, UnreachableTargetError
 
 _sys.modules.setdefault("agonist.models", models)  # ``agonist.models`` stays the packaged models' name
@@ -85,41 +70,27 @@ _moved.install()  # the import paths before 0.2 (agonist.experiments, agonist.cl
 __all__ = [
     "AgonistError",
     "ArmDescription",
-    "GainDesign",
     "describe_arm",
-    "design_gains",
-    "CartesianImpedance",
     "ConfigError",
-    "Controller",
     "ConvergenceRule",
     "DampedNullspaceProjector",
     "FaultReason",
     "FicOptions",
-    "GravityCompensation",
     "OrientationError",
     "RestPhase",
     "RobotModel",
     "Weighting",
-    "ForceFeedback",
     "FractalImpedance",
-    "FrameTask",
     "HapticExploration",
-    "Hierarchy",
-    "JointLimitBarrier",
-    "JointTask",
     "Linear",
     "LinearImpedance",
-    "NullspaceProjection",
     "NullspaceProjector",
-    "OutputStage",
     "Profile",
     "Robot",
     "RobotError",
     "Sigmoid",
     "SuccessiveProjector",
     "SweepPointError",
-    "Task",
-    "Superposition",
     "UnreachableTargetError",
     "Widening",
     "__version__",
@@ -137,3 +108,4 @@ __all__ = [
     "widen_for_sampling",
     "wrap_angle",
 ]
+__all__ += control.__all__

@@ -1,14 +1,9 @@
 """The studies, one module per experiment (or family of experiments): importing this package
-imports each, and each registers its experiments (:func:`agonist.app.experiment.register`)."""
+imports every module in it, and each registers its experiments
+(:func:`agonist.app.experiment.register`). A new study is a new module here."""
 
-from agonist.app.studies import (  # noqa: F401
-    any_arm,
-    faults,
-    figure8_franka,
-    hardware,
-    model_error,
-    paper000,
-    paper001,
-    paper002,
-    singularity,
-)
+import importlib
+import pkgutil
+
+for _study in sorted(info.name for info in pkgutil.iter_modules(__path__)):
+    importlib.import_module(f"{__name__}.{_study}")
