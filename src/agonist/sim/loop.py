@@ -175,7 +175,7 @@ class _CompiledRun:
 
     def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, record_every: int,
                  sensors: SensorModel, pushes: PushSchedule, events: dict, targets: list):
-        from agonist import _sim  # type: ignore[attr-defined]
+        from agonist import _sim
 
         self.controller, self.completed, self.ticks, self.events = controller, 0, ticks, events
         self.layout = [tuple(slot) for slot in tick.telemetry_layout]
