@@ -187,6 +187,12 @@ if(AGONIST_BUILD_BENCH)
   target_link_libraries(bench_tick PRIVATE agonist::agonist agonist::model pinocchio::pinocchio_default
                         pinocchio::pinocchio_parsers)
   target_compile_options(bench_tick PRIVATE -O3)
+  # ctest runs each C++ benchmark once with --smoke (a few iterations), so that none can rot.
+  if(AGONIST_BUILD_TESTS)
+    foreach(bench bench_core bench_tick)
+      add_test(NAME ${bench}.smoke COMMAND ${bench} --smoke)
+    endforeach()
+  endif()
 endif()
 
 # The examples ladder (examples/README.md): examples/NN_name.cpp builds <build>/examples/NN_name.

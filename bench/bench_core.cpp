@@ -91,7 +91,9 @@ void authors_fic(const AuthorsGains& gains, const Vector6d& error, const Vector6
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bool smoke = agonist::bench::smoke_run(argc, argv, "bench_core");
+  const int calls = smoke ? 20 : kCalls, rounds = smoke ? 1 : kRounds;
   using Matrix67 = Eigen::Matrix<double, 6, 7>;
   using Vector7d = Eigen::Matrix<double, 7, 1>;
 
@@ -233,12 +235,12 @@ int main() {
       {"random: FractalImpedance<6>::update (defaults)", agonist_on(fic_random, random), {}},
       {"random: FractalImpedance<6>::update (authors' law)", agonist_on(fic_law_random, random), {}},
   };
-  for (int round = 0; round < kRounds; ++round)
-    for (Case& c : cases) c.ns.push_back(time_per_call(c.body, kCalls));
+  for (int round = 0; round < rounds; ++round)
+    for (Case& c : cases) c.ns.push_back(time_per_call(c.body, calls));
 
   const double baseline = median(cases[0].ns);
   std::vector<std::pair<std::string, double>> ratios;
-  std::printf("agonist core benchmark: median of %d rounds of %d calls; ratio = time / baseline\n", kRounds, kCalls);
+  std::printf("agonist core benchmark: median of %d rounds of %d calls; ratio = time / baseline\n", rounds, calls);
   std::printf("%-56s %10s %8s\n", "call", "ns/call", "ratio");
   for (const Case& c : cases) {
     std::printf("%-56s %10.2f %8.2f\n", c.name.c_str(), median(c.ns), median(c.ns) / baseline);

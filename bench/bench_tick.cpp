@@ -37,7 +37,9 @@ constexpr int kRounds = 15;
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bool smoke = agonist::bench::smoke_run(argc, argv, "bench_tick");
+  const int calls = smoke ? 20 : kCalls, rounds = smoke ? 1 : kRounds;
   const std::string path = agonist_test::models_dir() + "/kuka_lwr4.xml";
   pinocchio::Model pin_model;
   pinocchio::mjcf::buildModel(path, pin_model);
@@ -93,11 +95,11 @@ int main() {
       {"tick: Superposition(ee 6-D FIC, elbow 3-D FIC)", [&](int i) { sink += superposition.torque(state(i))[0]; }, {}},
       {"tick: NullspaceProjection(ee; elbow), W = M(q)", [&](int i) { sink += projection.torque(state(i))[0]; }, {}},
   };
-  for (int round = 0; round < kRounds; ++round)
-    for (Case& c : cases) c.ns.push_back(time_per_call(c.body, kCalls));
+  for (int round = 0; round < rounds; ++round)
+    for (Case& c : cases) c.ns.push_back(time_per_call(c.body, calls));
 
   const double floor = median(cases[0].ns), superposed = median(cases[1].ns);
-  std::printf("agonist C++ tick benchmark: median of %d rounds of %d ticks\n", kRounds, kCalls);
+  std::printf("agonist C++ tick benchmark: median of %d rounds of %d ticks\n", rounds, calls);
   std::printf("%-58s %10s %8s\n", "call", "ns/tick", "ratio");
   std::vector<std::pair<std::string, double>> ratios;
   for (const Case& c : cases) {

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <string>
 #include <utility>
@@ -23,6 +25,15 @@ inline double time_per_call(const std::function<void(int)>& body, int calls) {
 inline double median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
   return values[values.size() / 2];
+}
+
+/// True for `--smoke` (a few iterations: the benchmark still runs, its ratios mean nothing),
+/// false without arguments; any other argument exits with a message.
+inline bool smoke_run(int argc, char** argv, const char* name) {
+  if (argc == 1) return false;
+  if (argc == 2 && std::strcmp(argv[1], "--smoke") == 0) return true;
+  std::fprintf(stderr, "%s: the only argument is --smoke, got '%s'\n", name, argv[1]);
+  std::exit(2);
 }
 
 /// {"ratios": {name: ratio, ...}} with 3 decimals, on one line.
