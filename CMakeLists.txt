@@ -187,9 +187,14 @@ if(AGONIST_BUILD_BENCH)
   target_link_libraries(bench_tick PRIVATE agonist::agonist agonist::model pinocchio::pinocchio_default
                         pinocchio::pinocchio_parsers)
   target_compile_options(bench_tick PRIVATE -O3)
+  # The tick's tail at a 1 kHz loop's pace, beside a spin of the same length (the machine's jitter).
+  add_executable(bench_tail bench/bench_tail.cpp tests/cpp/source_paths.cpp)
+  target_include_directories(bench_tail PRIVATE tests/cpp)
+  target_link_libraries(bench_tail PRIVATE agonist::agonist agonist::model)
+  target_compile_options(bench_tail PRIVATE -O3 ${AGONIST_WARNINGS})
   # ctest runs each C++ benchmark once with --smoke (a few iterations), so that none can rot.
   if(AGONIST_BUILD_TESTS)
-    foreach(bench bench_core bench_tick)
+    foreach(bench bench_core bench_tick bench_tail)
       add_test(NAME ${bench}.smoke COMMAND ${bench} --smoke)
     endforeach()
   endif()
