@@ -58,7 +58,8 @@ Options parse(int argc, char** argv) {
     } else if (argument == "--ticks" && i + 1 < argc) {
       options.ticks = std::strtol(argv[++i], nullptr, 10);
     } else {
-      std::fprintf(stderr, "bench_tail: unknown argument '%s' (use --smoke, --ticks N, --realtime, --busy-wait)\n", argv[i]);
+      std::fprintf(stderr, "bench_tail: unknown argument '%s' (use --smoke, --ticks N, --realtime, --busy-wait)\n",
+                   argv[i]);
       std::exit(2);
     }
   }
@@ -92,9 +93,10 @@ std::array<double, 5> quantiles(std::vector<double>& samples) {
 }
 
 /// Runs `bodies` once per 1 ms period for `periods` periods, each timed into its column of
-/// `samples` [ns], after an untimed `prepare(k)`; they take turns in their order within a period. The next period is waited
-/// for asleep (clock_nanosleep to an absolute time, as a robot's loop waits) or, with
-/// `busy_wait`, spinning on the clock (which keeps the caches and the core's clock warm).
+/// `samples` [ns], after an untimed `prepare(k)`; they take turns in their order within a
+/// period. The next period is waited for asleep (clock_nanosleep to an absolute time, as a
+/// robot's loop waits) or, with `busy_wait`, spinning on the clock (which keeps the caches and
+/// the core's clock warm).
 void run_paced(const std::function<void(long)>& prepare, const std::vector<std::function<void(long)>>& bodies,
                long first, long periods, bool busy_wait, std::vector<std::vector<double>>& samples) {
   timespec wake{};
@@ -160,11 +162,13 @@ int main(int argc, char** argv) {
   };
   double sink = 0.0;
 
-  // Calibration at the same pace: the superposition tick's p50, and the spin that lasts as long.
-  const auto superposition_tick = [&](long) { sink += superposition.torque(state)[0]; };
-  const long calibration = std::min(options.ticks, 2000L);
-  std::vector<std::vector<double>> warm(1, std::vector<double>(static_cast<std::size_t>(calibration), 0.0));
-  run_paced(advance, {superposition_tick}, 0, calibration, options.busy_wait, warm);
+  // Calibration at the same pace, with both ticks taking turns as they will: the superposition
+  // tick's p50, and the spin that lasts as long.
+  const std::function<void(long)> superposition_tick = [&](long) { sink += superposition.torque(state)[0]; };
+  const std::function<void(long)> projection_tick = [&](long) { sink += projection.torque(state)[0]; };
+  const long calibration = std::min(options.ticks, 5000L);
+  std::vector<std::vector<double>> warm(2, std::vector<double>(static_cast<std::size_t>(calibration), 0.0));
+  run_paced(advance, {superposition_tick, projection_tick}, 0, calibration, options.busy_wait, warm);
   const double tick_median = quantiles(warm[0])[0];
   long iterations = 1000;
   const double per_iteration = agonist::bench::time_per_call([&](int i) { sink += spin(iterations, i); }, 2000) /
@@ -175,8 +179,8 @@ int main(int argc, char** argv) {
   std::vector<std::vector<double>> samples(3, std::vector<double>(static_cast<std::size_t>(options.ticks), 0.0));
   superposition.restart_output_stage();
   projection.restart_output_stage();
-  run_paced(advance, {superposition_tick, [&](long) { sink += projection.torque(state)[0]; },
-             [&](long k) { sink += spin(iterations, static_cast<double>(k)); }},
+  const std::function<void(long)> spin_of_p50 = [&](long k) { sink += spin(iterations, static_cast<double>(k)); };
+  run_paced(advance, {superposition_tick, projection_tick, spin_of_p50},
             calibration, options.ticks, options.busy_wait, samples);
 
   std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s), the spin %ld iterations "
