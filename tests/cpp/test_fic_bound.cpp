@@ -21,12 +21,12 @@ using agonist::RestPhase;
 using agonist::Sigmoid;
 
 /// Table 1's profiles, the rotary bench's (K_0 x_0 > F_max), and a widened band.
-std::vector<Profile> profiles() {
+std::vector<Profile> bound_profiles() {
   return {Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(5000, 0.01, 0.011, 50),
           Sigmoid(1000, 0.10, 0.11, 15), Sigmoid(5000, 0.005, 0.08, 150), Sigmoid(0.1, 0.1, 0.11, 15)};
 }
 
-std::vector<FicOptions> option_sets() {
+std::vector<FicOptions> bound_option_sets() {
   std::vector<FicOptions> sets;
   for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous})
     for (double hold : {0.0, 1e-3})
@@ -98,8 +98,8 @@ class Adversary {
 TEST(FicBound, HoldsOnMillionsOfRandomAndAdversarialInputs) {
   long checked = 0;
   std::uint64_t seed = 20261216;
-  for (const Profile& profile : profiles()) {
-    for (const FicOptions& options : option_sets()) {
+  for (const Profile& profile : bound_profiles()) {
+    for (const FicOptions& options : bound_option_sets()) {
       FicAxis axis(profile, options);
       Adversary adversary(profile, options, ++seed);
       double worst = 0.0;

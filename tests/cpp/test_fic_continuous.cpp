@@ -26,7 +26,7 @@ using agonist::Sigmoid;
 
 /// Table 1's profiles, the rotary bench's (K_0 x_0 > F_max: a falling band), widened and sized
 /// bands, and a linear profile.
-std::vector<Profile> profiles() {
+std::vector<Profile> continuous_profiles() {
   return {Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(5000, 0.01, 0.011, 50),
           Sigmoid(1000, 0.10, 0.11, 15),    Sigmoid(5000, 0.005, 0.0675, 150), Sigmoid(5000, 0.005, 0.2, 60),
           Linear(800)};
@@ -44,7 +44,7 @@ FicOptions continuous(double hold = 0.0, double delay = 0.0, double rest_band = 
   return options;
 }
 
-std::vector<FicOptions> option_sets() {
+std::vector<FicOptions> continuous_option_sets() {
   return {continuous(), continuous(1e-3), continuous(1e-3, 1.0, 1e-2), continuous(1e-3, 1.0, 1e-2, 500.0),
           continuous(1e-3, 3.0, 5e-2, 5000.0, 4.0), continuous(0.0, 0.0, 1e-2, 0.0, 2.0)};
 }
@@ -81,11 +81,11 @@ class Walk {
 TEST(ContinuousRule, ForceIsLipschitzOnTheErrorPathOverAMillionTicks) {
   long checked = 0;
   std::uint64_t seed = 20261223;
-  for (const Profile& profile : profiles()) {
+  for (const Profile& profile : continuous_profiles()) {
     const double slope = agonist::max_convergence_stiffness(profile, ConvergenceRule::continuous);
     // eq. 6's step of dF exp(-S) at x_b (about 1e-7 N for Table 1) and rounding
     const double tolerance = 1e-6 * (std::isfinite(profile.peak_force()) ? profile.peak_force() : 1.0);
-    for (const FicOptions& options : option_sets()) {
+    for (const FicOptions& options : continuous_option_sets()) {
       FicAxis axis(profile, options);
       Walk walk(profile, ++seed);
       Walk::Tick last = walk.next();
@@ -120,7 +120,7 @@ TEST(ContinuousRule, StorageGrowsByNoMoreThanTheWorkDoneOnTheAxis) {
   // dS <= h de along every branch (docs/theory.md): on fine random walks the storage S_k - S_0
   // never exceeds the trapezoidal work sum of h de, and it is never negative.
   std::uint64_t seed = 7;
-  for (const Profile& profile : profiles()) {
+  for (const Profile& profile : continuous_profiles()) {
     const double scale = std::isfinite(profile.saturation()) ? 2.0 * profile.saturation() : 0.05;
     FicAxis axis(profile, continuous());
     std::mt19937_64 random(++seed);
@@ -190,7 +190,7 @@ TEST(ContinuousRule, ForceIsContinuousAtEntryAndExitAndMatchesTheProfileOutside)
 }
 
 TEST(ContinuousRule, TurningBackReArmsTheProfileBeforeXmax) {
-  for (const Profile& profile : profiles()) {
+  for (const Profile& profile : continuous_profiles()) {
     const double x_max = std::isfinite(profile.saturation()) ? 0.5 * (profile.linear_limit() + profile.saturation())
                                                               : 0.02;
     FicAxis axis(profile, continuous());
@@ -278,7 +278,7 @@ TEST(ContinuousRule, UnitMassReleasedFromXmaxComesToRestAtTheTarget) {
 TEST(ContinuousRule, SizingKnowsItsSteepestSlope) {
   // max_convergence_stiffness for the continuous rule is the largest reload slope k_up over
   // every x_max, found here by seeding an axis on the profile at each x_max of a dense scan.
-  for (const Profile& profile : profiles()) {
+  for (const Profile& profile : continuous_profiles()) {
     if (!std::isfinite(profile.saturation())) {
       EXPECT_DOUBLE_EQ(agonist::max_convergence_stiffness(profile, ConvergenceRule::continuous),
                        (agonist::kContinuousDescentRatio + 1.0) * profile.stiffness());

@@ -22,7 +22,7 @@ using agonist::NodePtr;
 using agonist::OutputStageOptions;
 using agonist::ReferenceGovernor;
 using agonist::testing::TreeFixture;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using agonist_test::kInf;
 
 TEST(Governor, AFeasibleMovingTargetPassesBitForBit) {
   const double period = 1e-3;

@@ -21,7 +21,7 @@ using agonist::OutputStageOptions;
 using Eigen::VectorXd;
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using agonist_test::kInf;
 
 OutputStageOptions options_at(double rate_hz) {
   OutputStageOptions options;

@@ -18,7 +18,7 @@ using agonist::FicOptions;
 using agonist::Profile;
 using agonist::Sigmoid;
 
-std::vector<Profile> profiles() {
+std::vector<Profile> sizing_profiles() {
   return {Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(5000, 0.01, 0.011, 50),
           Sigmoid(1000, 0.10, 0.11, 15), Sigmoid(5000, 0.005, 0.08, 150), Sigmoid(300, 0.01, 0.5, 20, 5.0)};
 }
@@ -37,7 +37,7 @@ double scanned_max_stiffness(const Profile& profile, ConvergenceRule rule) {
 }
 
 TEST(SampledData, MaxConvergenceStiffnessMatchesADenseScan) {
-  for (const Profile& p : profiles()) {
+  for (const Profile& p : sizing_profiles()) {
     for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist}) {
       const double scanned = scanned_max_stiffness(p, rule);
       const double found = agonist::max_convergence_stiffness(p, rule);
@@ -49,7 +49,7 @@ TEST(SampledData, MaxConvergenceStiffnessMatchesADenseScan) {
 
 TEST(SampledData, WideningKeepsTheGainsAndMeetsTheBound) {
   const double period = 1e-3;
-  for (const Profile& p : profiles()) {
+  for (const Profile& p : sizing_profiles()) {
     for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous}) {
       for (double mass : {0.005, 0.02, 0.5, 2.0, 10.0}) {
         for (double bound : {0.01, 0.03, 0.2}) {

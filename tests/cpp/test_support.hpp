@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -9,6 +10,8 @@
 #include "agonist/errors.hpp"
 
 namespace agonist_test {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// Expects `make` to throw agonist::ConfigError whose message contains `text`.
 inline void expect_config_error(const std::function<void()>& make, const std::string& text) {

@@ -16,7 +16,7 @@ namespace {
 using agonist_test::expect_config_error;
 namespace detail = agonist::detail;
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using agonist_test::kInf;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 TEST(Validation, ScalarsInTheirRangePassAndOthersAreNamed) {
