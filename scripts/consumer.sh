@@ -17,8 +17,11 @@ fi
 TREE=$1
 PYTHON=$2
 JOBS=${JOBS:-2}
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+# inside the tree, at the same place in every clone: the compiler cache (scripts/test.sh) then
+# hits the consumer's objects too, where a new temporary folder per run missed them all
+work=$TREE/consumer-check
+rm -rf "$work"
+mkdir -p "$work"
 prefix=$work/prefix
 build=$work/build
 
