@@ -19,7 +19,7 @@ PYTHON=$2
 JOBS=${JOBS:-2}
 # inside the tree, at the same place in every clone: the compiler cache (scripts/test.sh) then
 # hits the consumer's objects too, where a new temporary folder per run missed them all
-work=$TREE/consumer-check
+work=$(cd "$TREE" && pwd)/consumer-check
 rm -rf "$work"
 mkdir -p "$work"
 prefix=$work/prefix
