@@ -163,25 +163,25 @@ int main(int argc, char** argv) {
   double sink = 0.0;
 
   // Calibration at the same pace, with both ticks taking turns as they will: the superposition
-  // tick's p50, and the spin that lasts as long.
+  // tick's p50, and the spin that lasts as long. A first pass of the same length warms up (the
+  // output stage's soft start, the core's clock): the first periods ran slower than the rest.
   const std::function<void(long)> superposition_tick = [&](long) { sink += superposition.torque(state)[0]; };
   const std::function<void(long)> projection_tick = [&](long) { sink += projection.torque(state)[0]; };
   const long calibration = std::min(options.ticks, 5000L);
+  std::vector<std::vector<double>> samples(3, std::vector<double>(static_cast<std::size_t>(options.ticks), 0.0));
   std::vector<std::vector<double>> warm(2, std::vector<double>(static_cast<std::size_t>(calibration), 0.0));
-  run_paced(advance, {superposition_tick, projection_tick}, 0, calibration, options.busy_wait, warm);
+  for (long pass = 0; pass < 2; ++pass)
+    run_paced(advance, {superposition_tick, projection_tick}, pass * calibration, calibration, options.busy_wait, warm);
   const double tick_median = quantiles(warm[0])[0];
   long iterations = 1000;
   const double per_iteration = agonist::bench::time_per_call([&](int i) { sink += spin(iterations, i); }, 2000) /
                                static_cast<double>(iterations);
   iterations = std::max(1L, std::lround(tick_median / per_iteration));
 
-  // The measured periods.
-  std::vector<std::vector<double>> samples(3, std::vector<double>(static_cast<std::size_t>(options.ticks), 0.0));
-  superposition.restart_output_stage();
-  projection.restart_output_stage();
+  // The measured periods, the controllers carrying on from the calibration's state.
   const std::function<void(long)> spin_of_p50 = [&](long k) { sink += spin(iterations, static_cast<double>(k)); };
-  run_paced(advance, {superposition_tick, projection_tick, spin_of_p50},
-            calibration, options.ticks, options.busy_wait, samples);
+  run_paced(advance, {superposition_tick, projection_tick, spin_of_p50}, 2 * calibration, options.ticks,
+            options.busy_wait, samples);
 
   std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s), the spin %ld iterations "
               "(calibrated to the superposition tick's p50 at that pace, %.2f us)\n",
