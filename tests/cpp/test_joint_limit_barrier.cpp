@@ -23,7 +23,7 @@ class Barrier : public ::testing::Test {
  protected:
   std::shared_ptr<RobotModel> model =
       std::make_shared<RobotModel>(RobotModel::load(agonist_test::models_dir() + "/kuka_lwr4.xml"));
-  VectorXd torque_limits = (VectorXd(7) << 176, 176, 100, 100, 100, 38, 38).finished();
+  VectorXd torque_limits = agonist::testing::lwr4_torque_limits();
   double margin = 0.1;
   JointLimitBarrier barrier{*model, margin, JointLimitBarrier::default_stiffness(torque_limits, margin)};
   VectorXd lower = model->lower_limits(), upper = model->upper_limits();

@@ -26,7 +26,7 @@ using agonist_test::kInf;
 OutputStageOptions options_at(double rate_hz) {
   OutputStageOptions options;
   options.period = 1.0 / rate_hz;
-  options.torque_limits = (VectorXd(7) << 176, 176, 100, 100, 100, 38, 38).finished();
+  options.torque_limits = agonist::testing::lwr4_torque_limits();
   return options;
 }
 

@@ -12,12 +12,16 @@
 
 namespace agonist::testing {
 
+/// The LWR 4+'s torque limits [N m] (the model file's actuator ranges, which Pinocchio does not read).
+inline Eigen::VectorXd lwr4_torque_limits() {
+  return (Eigen::VectorXd(7) << 176, 176, 100, 100, 100, 38, 38).finished();
+}
+
 struct TreeFixture {
   std::shared_ptr<RobotModel> model =
       std::make_shared<RobotModel>(RobotModel::load(agonist_test::models_dir() + "/kuka_lwr4.xml"));
   Eigen::VectorXd q0 = (Eigen::VectorXd(7) << 0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0).finished();
-  /// The LWR 4+'s torque limits [N m] (the model file's actuator ranges, which Pinocchio does not read).
-  Eigen::VectorXd torque_limits = (Eigen::VectorXd(7) << 176, 176, 100, 100, 100, 38, 38).finished();
+  Eigen::VectorXd torque_limits = lwr4_torque_limits();
   std::shared_ptr<FractalImpedance<>> ee_law = std::make_shared<FractalImpedance<>>(std::vector<Profile>{
       Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(5000, 0.005, 0.006, 150),
       Sigmoid(100, 0.057, 0.63, 100), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(100, 0.057, 0.63, 100)});
