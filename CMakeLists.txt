@@ -119,7 +119,8 @@ if(AGONIST_BUILD_PYTHON)
   # agonist._sim: the compiled simulation loop, on the MuJoCo C API of the `mujoco` wheel (loaded
   # once in the process: the very libmujoco the mujoco package uses, found next to this package).
   agonist_find_mujoco(REQUIRED)
-  nanobind_add_module(_sim NB_STATIC NOMINSIZE src/mujoco_loop/loop.cpp src/bindings/mujoco_loop.cpp)
+  nanobind_add_module(_sim NB_STATIC NOMINSIZE src/mujoco_loop/loop.cpp src/mujoco_loop/environments.cpp
+                    src/bindings/mujoco_loop.cpp)
   target_include_directories(_sim PRIVATE src/mujoco_loop)
   target_link_libraries(_sim PRIVATE agonist::agonist agonist::model agonist_mujoco)
   set_target_properties(_sim PROPERTIES INSTALL_RPATH "$ORIGIN/../mujoco;$ORIGIN/../cmeel.prefix/lib")

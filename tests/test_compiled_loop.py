@@ -213,3 +213,72 @@ def test_both_loops_number_the_readings_alike_for_the_output_stages_watchdog():
     assert_same_trace(compiled, python)
     safe = compiled["output.safe_mode"].astype(bool)
     assert not safe[:500].any() and safe[500 + stage.build(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))).stale_ticks]
+
+
+def crank_run(loop: str, sensors=None, pushes=()):
+    """The crank of paper 002, short: the iiwa's hand on a radial spring-damper (the world's force
+    sensor), its zero-force point moving round a circle, in the loop named."""
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_iiwa7"))
+    q0 = np.array([0.3, 0.5, 0.0, -1.3, 0.0, 0.9, 0.0])
+    robot.update(q0)
+    hand = robot.frame_position("flange")
+    ee = ag.FrameTask(robot, "flange", ag.LinearImpedance(np.full(3, 1500.0), np.full(3, 40.0)), axes=("x", "y", "z"))
+    joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 10.0), np.full(7, 2.0)), target=q0)
+    centre = hand - np.array([0.1, 0.0, 0.0])
+    constraint = sim.RadialSpringDamper("link7", centre, radius=0.08, stiffness=2500.0, damping=40.0,
+                                        offset=robot.frame_in_joint("flange").translation)
+    world = sim.World(ag.models.path("kuka_iiwa7"), environments=[constraint])
+    angle = 2 * np.pi * np.arange(TICKS) / RATE
+    circle = sim.TargetSchedule(ee, centre + 0.1 * np.stack([np.cos(angle), np.sin(angle), 0 * angle], axis=1))
+    controller = ag.Superposition([ee, joints], gravity_compensation=True)
+    calls = dict(targets=[circle]) if loop == "compiled" else dict(before_tick=circle)
+    return sim.simulate(world, controller, RATE, DURATION, q0, sensors=sensors, pushes=pushes, **calls)
+
+
+def test_compiled_loop_gives_the_python_loops_trace_on_the_crank_with_its_force_sensor():
+    def sensors():
+        return sim.SensorModel(position_noise=2e-5, velocity_noise=2e-3, force_noise=0.5, delay=1, drop_rate=0.1,
+                               seed=4, nan_ticks=(500, 3))
+
+    pushes = [sim.Push("link5", 0.3, 0.1, (0.0, 20.0, 0.0))]
+    compiled, python = crank_run("compiled", sensors(), pushes), crank_run("python", sensors(), pushes)
+    assert_same_trace(compiled, python)
+    reading, measured = compiled["force_reading"], compiled["force_measured"]
+    assert reading.max() > 20.0, "the constraint held the hand"
+    assert np.all(np.isnan(measured[500:503])) and np.isfinite(measured[:500]).all()
+    fresh = np.isfinite(measured) & (np.diff(compiled["q_measured"][:, 0], prepend=np.nan) != 0)
+    assert 0.3 < np.std((measured - np.roll(reading, 1))[fresh][1:]) < 0.7, "the force noise, a tick late"
+    assert compiled["work_external"][-1] != 0.0
+
+
+def test_compiled_loop_gives_the_python_loops_trace_under_force_feedback_on_a_spring_damper():
+    def run(loop):
+        robot = ag.Robot.from_mjcf(ag.models.path("rotary_bench"))
+        task = ag.JointTask(robot, ag.FractalImpedance([ag.Sigmoid(100.0, 0.1, 0.11, 15.0)], rule="antagonist"),
+                            target=[0.0], name="axis")
+        controller = ag.ForceFeedback(task, 5.0, sigma=0.01, control_period=1.0 / RATE)
+        world = sim.World(ag.models.path("rotary_bench"), environments=[sim.JointSpringDamper("axis", 100.0, 189.7)])
+        extra = {} if loop == "compiled" else dict(before_tick=lambda k, t: None)
+        return sim.simulate(world, controller, RATE, 2.0, [0.0], sensors=sim.SensorModel(force_noise=0.01, seed=1),
+                            **extra)
+
+    compiled, python = run("compiled"), run("python")
+    assert_same_trace(compiled, python)
+    assert compiled["force_reading"][-200:].mean() == pytest.approx(5.0, abs=0.5), "the force fed back"
+
+
+def test_an_environment_written_in_python_runs_in_the_python_loop():
+    class Spring(sim.Environment):
+        def bind(self, model):
+            self.dof = 0
+
+        def apply(self, model, data):
+            data.qfrc_applied[self.dof] -= 5.0 * data.qpos[self.dof]
+
+    robot = ag.Robot.from_mjcf(ag.models.path("rotary_bench"))
+    hold = ag.JointTask(robot, ag.LinearImpedance([1.0], [0.5]), target=[0.0])
+    world = sim.World(ag.models.path("rotary_bench"), environments=[Spring()])
+    trace = sim.simulate(world, ag.Superposition([hold]), RATE, 0.5, [0.4])
+    assert trace.meta["loop"] == "python" and abs(trace["q"][-1, 0]) < 0.4
+    with pytest.raises(NotImplementedError, match="Environment.apply"):
+        sim.Environment().apply(world.model, world.data)

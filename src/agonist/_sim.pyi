@@ -13,6 +13,33 @@ import agonist._core
 
 MUJOCO_VERSION: int = 4001000
 
+class Environment:
+    """
+    A force applied before every physics step, and the world's force sensor's reading of it.
+    """
+
+    def apply(self, model_address: int, data_address: int) -> None:
+        """
+        Adds the generalised force to qfrc_applied, at the kinematics of the last mj_step1 (or mj_forward).
+        """
+
+    def reading(self, model_address: int, data_address: int) -> float:
+        """The force sensor's value [N or N m]."""
+
+class JointSpringDamper(Environment):
+    """
+    tau = -(K (theta - theta_c) + D dtheta) on one hinge (unilateral: only for theta > theta_c, only pushing); reads that torque [N m].
+    """
+
+    def __init__(self, model_address: int, dof: int, qpos: int, stiffness: float, damping: float, contact_angle: float, unilateral: bool) -> None: ...
+
+class RadialSpringDamper(Environment):
+    """
+    A point of a body pulled radially towards a vertical circle: -(K (r - R) + D dr/dt) r_hat; reads f_n = K (r - R) + D dr/dt [N].
+    """
+
+    def __init__(self, model_address: int, body: int, offset: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], center: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], radius: float, stiffness: float, damping: float) -> None: ...
+
 class Loop:
     """
     simulate()'s loop over a world's mjModel and mjData (which the caller keeps alive).
@@ -30,12 +57,17 @@ class Loop:
 
     def schedule_joints(self, task: agonist._core.JointTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')]) -> None: ...
 
-    def set_sensors(self, start: int, delay: int, position_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], held: Sequence[int]) -> None:
+    def set_sensors(self, start: int, delay: int, position_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], force_noise: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], held: Sequence[int]) -> None:
         """
         The sensors' draws for ticks [start, start + len(held)); run() stops where they end.
         """
 
     def add_push(self, body: int, start: float, duration: float, force: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], torque: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None: ...
+
+    def add_environment(self, environment: Environment, reads_force: bool) -> None:
+        """
+        A force before every physics step; the first with reads_force is the world's force sensor.
+        """
 
     def set_obstacle_geoms(self, geoms: Sequence[int]) -> None: ...
 
@@ -53,4 +85,6 @@ class Loop:
     def ticks(self) -> int: ...
 
     def columns(self) -> dict:
-        """Every column (recorded rows x width), views of the loop's storage."""
+        """
+        Every column the run records (recorded rows x width), views of the loop's storage.
+        """

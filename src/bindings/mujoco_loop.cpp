@@ -20,8 +20,14 @@ using namespace nb::literals;
 namespace {
 
 using agonist::sim::Column;
+using agonist::sim::Environment;
+using agonist::sim::JointSpringDamper;
 using agonist::sim::Loop;
+using agonist::sim::RadialSpringDamper;
 using agonist::sim::Rows;
+
+const mjModel* model_at(std::uintptr_t address) { return reinterpret_cast<const mjModel*>(address); }
+mjData* data_at(std::uintptr_t address) { return reinterpret_cast<mjData*>(address); }
 
 /// The first `rows` rows of a column as a NumPy view of the loop's storage (no copy; the loop
 /// stays alive while the view does).
@@ -53,13 +59,50 @@ NB_MODULE(_sim, m) {
 
   m.attr("MUJOCO_VERSION") = mjVERSION_HEADER;
 
+  nb::class_<Environment>(m, "Environment",
+                          "A force applied before every physics step, and the world's force sensor's reading of it.")
+      .def(
+          "apply",
+          [](Environment& environment, std::uintptr_t model, std::uintptr_t data) {
+            environment.apply(model_at(model), data_at(data));
+          },
+          "model_address"_a, "data_address"_a,
+          "Adds the generalised force to qfrc_applied, at the kinematics of the last mj_step1 (or mj_forward).")
+      .def(
+          "reading",
+          [](Environment& environment, std::uintptr_t model, std::uintptr_t data) {
+            return environment.reading(model_at(model), data_at(data));
+          },
+          "model_address"_a, "data_address"_a, "The force sensor's value [N or N m].");
+
+  nb::class_<JointSpringDamper, Environment>(m, "JointSpringDamper",
+                                             "tau = -(K (theta - theta_c) + D dtheta) on one hinge (unilateral: "
+                                             "only for theta > theta_c, only pushing); reads that torque [N m].")
+      .def(
+          "__init__",
+          [](JointSpringDamper* self, std::uintptr_t model, int dof, int qpos, double stiffness, double damping,
+             double contact_angle, bool unilateral) {
+            new (self) JointSpringDamper(model_at(model), dof, qpos, stiffness, damping, contact_angle, unilateral);
+          },
+          "model_address"_a, "dof"_a, "qpos"_a, "stiffness"_a, "damping"_a, "contact_angle"_a, "unilateral"_a);
+
+  nb::class_<RadialSpringDamper, Environment>(m, "RadialSpringDamper",
+                                              "A point of a body pulled radially towards a vertical circle: "
+                                              "-(K (r - R) + D dr/dt) r_hat; reads f_n = K (r - R) + D dr/dt [N].")
+      .def(
+          "__init__",
+          [](RadialSpringDamper* self, std::uintptr_t model, int body, const Eigen::Vector3d& offset,
+             const Eigen::Vector3d& center, double radius, double stiffness, double damping) {
+            new (self) RadialSpringDamper(model_at(model), body, offset, center, radius, stiffness, damping);
+          },
+          "model_address"_a, "body"_a, "offset"_a, "center"_a, "radius"_a, "stiffness"_a, "damping"_a);
+
   nb::class_<Loop>(m, "Loop", "simulate()'s loop over a world's mjModel and mjData (which the caller keeps alive).")
       .def(
           "__init__",
           [](Loop* self, std::uintptr_t model, std::uintptr_t data, agonist::Controller& controller, double rate,
              int steps_per_tick, Eigen::Index ticks, Eigen::Index record_every) {
-            new (self) Loop(reinterpret_cast<const mjModel*>(model), reinterpret_cast<mjData*>(data), controller, rate,
-                            steps_per_tick, ticks, record_every);
+            new (self) Loop(model_at(model), data_at(data), controller, rate, steps_per_tick, ticks, record_every);
           },
           "model_address"_a, "data_address"_a, "controller"_a, "rate"_a, "steps_per_tick"_a, "ticks"_a,
           "record_every"_a = 1, nb::keep_alive<1, 4>(),
@@ -86,17 +129,20 @@ NB_MODULE(_sim, m) {
       .def(
           "set_sensors",
           [](Loop& loop, Eigen::Index start, Eigen::Index delay, Rows position_noise, Rows velocity_noise,
-             std::vector<std::uint8_t> held) {
+             Eigen::VectorXd force_noise, std::vector<std::uint8_t> held) {
             loop.set_sensors(agonist::sim::SensorSchedule{start, delay, std::move(position_noise),
-                                                          std::move(velocity_noise), std::move(held)});
+                                                          std::move(velocity_noise), std::move(force_noise),
+                                                          std::move(held)});
           },
-          "start"_a, "delay"_a, "position_noise"_a, "velocity_noise"_a, "held"_a,
+          "start"_a, "delay"_a, "position_noise"_a, "velocity_noise"_a, "force_noise"_a, "held"_a,
           "The sensors' draws for ticks [start, start + len(held)); run() stops where they end.")
       .def(
           "add_push",
           [](Loop& loop, int body, double start, double duration, const Eigen::Vector3d& force,
              const Eigen::Vector3d& torque) { loop.add_push({body, start, duration, force, torque}); },
           "body"_a, "start"_a, "duration"_a, "force"_a, "torque"_a)
+      .def("add_environment", &Loop::add_environment, "environment"_a, "reads_force"_a,
+           "A force before every physics step; the first with reads_force is the world's force sensor.")
       .def("set_obstacle_geoms", &Loop::set_obstacle_geoms, "geoms"_a)
       .def("run", &Loop::run, "count"_a, "Runs up to count more ticks; returns the ticks completed in all.")
       .def_prop_ro("completed", &Loop::completed)
@@ -107,8 +153,9 @@ NB_MODULE(_sim, m) {
           [](nb::handle self) {
             nb::dict columns;
             const Loop& loop = nb::cast<const Loop&>(self);
-            for (const Column& column : loop.columns()) columns[column.name.c_str()] = view(column, loop.recorded(), self);
+            for (const Column& column : loop.columns())
+              if (column.values.cols() > 0) columns[column.name.c_str()] = view(column, loop.recorded(), self);
             return columns;
           },
-          "Every column (recorded rows x width), views of the loop's storage.");
+          "Every column the run records (recorded rows x width), views of the loop's storage.");
 }

@@ -46,6 +46,7 @@ Loop::Loop(const mjModel* model, mjData* data, Controller& controller, double ra
       {"time", 1},           {"q", nq},
       {"dq", nv},            {"q_measured", nq},
       {"dq_measured", nv},   {"torque_command", nv},
+      {"force_reading", 0},  {"force_measured", 0},
       {"_telemetry", controller_.telemetry().size()},
       {"energy_controller", 1},
       {"work_external", 1},  {"energy_kinetic", 1},
@@ -102,14 +103,30 @@ void Loop::set_sensors(SensorSchedule sensors) {
   if (sensors.velocity_noise.size() > 0 &&
       (sensors.velocity_noise.rows() != count || sensors.velocity_noise.cols() != model_->nv))
     detail::throw_size_error(owner, "velocity_noise entries", count * model_->nv, sensors.velocity_noise.size());
+  if (sensors.force_noise.size() > 0 && sensors.force_noise.size() != count)
+    detail::throw_size_error(owner, "force_noise entries", count, sensors.force_noise.size());
   sensors_ = std::move(sensors);
-  history_.resize(sensors_.delay + 1, model_->nq + model_->nv);
+  history_.resize(sensors_.delay + 1, history_.cols());
 }
 
 void Loop::add_push(const Push& push) {
   if (push.body < 0 || push.body >= model_->nbody)
     detail::throw_config_error("sim.Loop.add_push", "body", "a body id of the world", push.body);
   pushes_.push_back(push);
+}
+
+void Loop::add_environment(std::shared_ptr<Environment> environment, bool reads_force) {
+  const char* owner = "sim.Loop.add_environment";
+  if (!environment) throw ConfigError(std::string(owner) + ": environment must not be null");
+  if (completed_ > 0) throw ConfigError(std::string(owner) + ": the run has started");
+  if (reads_force && force_sensor_ == nullptr) {
+    force_sensor_ = environment.get();
+    const Eigen::Index rows = columns_[time].values.rows();
+    for (ColumnId column : {force_reading, force_measured})
+      columns_[column].values = Rows::Constant(rows, 1, std::numeric_limits<double>::quiet_NaN());
+    history_.resize(history_.rows(), model_->nq + model_->nv + 1);
+  }
+  environments_.push_back(std::move(environment));
 }
 
 void Loop::set_obstacle_geoms(std::vector<int> geoms) { obstacle_geoms_ = std::move(geoms); }
@@ -134,15 +151,21 @@ Eigen::Map<Eigen::VectorXd> Loop::row(ColumnId column, Eigen::Index row) {
 void Loop::read_sensors(Eigen::Index k) {
   const Eigen::Index nq = model_->nq, nv = model_->nv, slots = history_.rows();
   history_.row(k % slots).head(nq) = Eigen::Map<const Eigen::RowVectorXd>(data_->qpos, nq);
-  history_.row(k % slots).tail(nv) = Eigen::Map<const Eigen::RowVectorXd>(data_->qvel, nv);
+  history_.row(k % slots).segment(nq, nv) = Eigen::Map<const Eigen::RowVectorXd>(data_->qvel, nv);
+  if (force_sensor_ != nullptr) history_(k % slots, nq + nv) = force_;
   const Eigen::Index drawn = k - sensors_.start;  // the row of this tick's draws
   if (k > 0 && !sensors_.held.empty() && sensors_.held[static_cast<std::size_t>(drawn)] != 0) return;
   const auto sample = history_.row(std::max<Eigen::Index>(0, k - sensors_.delay) % slots);
   state_.sequence += 1;
   state_.q = sample.head(nq).transpose();
-  state_.dq = sample.tail(nv).transpose();
+  state_.dq = sample.segment(nq, nv).transpose();
   if (sensors_.position_noise.size() > 0) state_.q += sensors_.position_noise.row(drawn).transpose();
   if (sensors_.velocity_noise.size() > 0) state_.dq += sensors_.velocity_noise.row(drawn).transpose();
+  if (force_sensor_ != nullptr) {
+    state_.has_force = true;
+    state_.force = sample(nq + nv);
+    if (sensors_.force_noise.size() > 0) state_.force += sensors_.force_noise(drawn);
+  }
 }
 
 void Loop::set_targets(Eigen::Index k) {
@@ -216,6 +239,9 @@ void Loop::tick(Eigen::Index k) {
     row(q, r) = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);
     row(dq, r) = Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
   }
+  const bool fresh_kinematics = !environments_.empty();  // their forces need this step's kinematics
+  if (fresh_kinematics) mj_step1(model_, data_);
+  if (force_sensor_ != nullptr) force_ = force_sensor_->reading(model_, data_);
   read_sensors(k);
   set_targets(k);
   const Eigen::VectorXd& torque = controller_.torque(state_);
@@ -224,19 +250,29 @@ void Loop::tick(Eigen::Index k) {
     row(q_measured, r) = state_.q;
     row(dq_measured, r) = state_.dq;
     row(torque_command, r) = torque;
+    if (force_sensor_ != nullptr) {
+      row(force_reading, r)[0] = force_;
+      row(force_measured, r)[0] = state_.force;
+    }
     row(telemetry, r) = controller_.telemetry();
     row(energy_controller, r)[0] = controller_.stored_energy();
     row(work_external, r)[0] = external_work_;
   }
-  const bool applies_forces = !pushes_.empty();
+  const bool applies_forces = !pushes_.empty() || fresh_kinematics;
   Eigen::Vector3d push_total = Eigen::Vector3d::Zero();
   for (int step = 0; step < steps_; ++step) {
+    if (fresh_kinematics && step > 0) mj_step1(model_, data_);
     if (applies_forces) {
       mju_zero(data_->qfrc_applied, model_->nv);
       push_total = apply_pushes();
+      for (const auto& environment : environments_) environment->apply(model_, data_);
     }
     velocity_before_ = Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
-    mj_step(model_, data_);
+    if (fresh_kinematics) {
+      mj_step2(model_, data_);
+    } else {
+      mj_step(model_, data_);
+    }
     if (applies_forces || data_->nefc) {
       velocity_before_ += Eigen::Map<const Eigen::VectorXd>(data_->qvel, nv);
       double power = data_->nefc ? Eigen::Map<const Eigen::VectorXd>(data_->qfrc_constraint, nv).dot(velocity_before_) : 0.0;

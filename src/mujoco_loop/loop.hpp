@@ -1,9 +1,11 @@
 // agonist._sim: the simulation loop of agonist.sim.simulate compiled, on MuJoCo's C API and the
 // C++ control tree: per control tick the readings, the scheduled targets, one Controller::torque
 // call, the zero-order hold over the physics steps with the pushes, and one row of every trace
-// column. It runs the same functions in the same order as the Python loop, so both give the same
-// trace to the last bit; the Python loop remains for what only Python can do (environments,
-// force sensors, before_tick callables).
+// column. With environments (environments.hpp) it refreshes the kinematics before each physics
+// step, applies their forces and reads the world's force sensor. It runs the same functions in
+// the same order as the Python loop, so both give the same trace to the last bit; the Python loop
+// remains for what only Python can do (environments and tasks written in Python, before_tick
+// callables).
 #pragma once
 
 #include <cstdint>
@@ -15,6 +17,7 @@
 #include <mujoco/mujoco.h>
 
 #include "agonist/arm/controller.hpp"
+#include "environments.hpp"
 
 namespace agonist::sim {
 
@@ -50,6 +53,7 @@ struct SensorSchedule {
   Eigen::Index delay = 0;
   Rows position_noise;             ///< [rad], one row per tick, or empty for none
   Rows velocity_noise;             ///< [rad/s], one row per tick, or empty for none
+  Eigen::VectorXd force_noise;     ///< [N or N m] on the force reading, one per tick, or empty for none
   std::vector<std::uint8_t> held;  ///< one per tick
 };
 
@@ -82,6 +86,10 @@ class Loop {
   /// The sensors' draws for the next ticks; run() stops where they end.
   void set_sensors(SensorSchedule sensors);
   void add_push(const Push& push);
+  /// A force applied before every physics step; the first added with `reads_force` is the
+  /// world's force sensor, which the controller gets (RobotState::force) and the trace records
+  /// (force_reading, the true value; force_measured, what the sensors delivered). Before run().
+  void add_environment(std::shared_ptr<Environment> environment, bool reads_force);
   /// The geoms whose contacts count as the obstacle's (contact_force, contact_point).
   void set_obstacle_geoms(std::vector<int> geoms);
 
@@ -98,7 +106,7 @@ class Loop {
 
  private:
   enum ColumnId : std::size_t {
-    time, q, dq, q_measured, dq_measured, torque_command, telemetry, energy_controller, work_external,
+    time, q, dq, q_measured, dq_measured, torque_command, force_reading, force_measured, telemetry, energy_controller, work_external,
     energy_kinetic, energy_potential, torque_applied, torque_joint, contact_force, contact_point, push_force,
     column_count
   };
@@ -123,10 +131,13 @@ class Loop {
   std::vector<JointTargets> joint_targets_;
   SensorSchedule sensors_;
   std::vector<Push> pushes_;
+  std::vector<std::shared_ptr<Environment>> environments_;
+  Environment* force_sensor_ = nullptr;
+  double force_ = 0.0;  ///< this tick's true force reading
   std::vector<int> obstacle_geoms_;
   std::vector<Column> columns_;
   RobotState state_;
-  /// The true q, dq of the last delay + 1 ticks, tick k in row k mod (delay + 1).
+  /// The true q, dq (and force reading) of the last delay + 1 ticks, tick k in row k mod (delay + 1).
   Rows history_;
   Eigen::VectorXd velocity_before_;
   double external_work_ = 0.0;

@@ -20,6 +20,7 @@ from typing import Callable, Optional
 import mujoco
 import numpy as np
 
+from agonist import _sim
 from agonist.errors import ConfigError
 from agonist.sim.perturbations import Push, PushSchedule
 from agonist.sim.sensors import SensorModel
@@ -71,7 +72,8 @@ class _Recorder:
 _PACKED_TELEMETRY = "_telemetry"
 
 #: The columns that hold one number per tick.
-_SCALAR_COLUMNS = ("time", "energy_controller", "work_external", "energy_kinetic", "energy_potential", "contact_force")
+_SCALAR_COLUMNS = ("time", "force_reading", "force_measured", "energy_controller", "work_external", "energy_kinetic",
+                   "energy_potential", "contact_force")
 
 #: Ticks per call of the compiled loop: between calls the progress callback runs and Ctrl-C lands.
 _COMPILED_CHUNK = 500
@@ -108,8 +110,9 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
             move a progress bar; a KeyboardInterrupt it raises interrupts the run.
 
     An agonist controller whose tasks are all C++ runs in the compiled loop (agonist._sim: the
-    same steps in C++, no Python per tick but at the events) unless a before_tick callable, an environment or a
-    force sensor needs Python each tick; both loops give the same trace.
+    same steps in C++, no Python per tick but at the events) unless a before_tick callable or an
+    environment written in Python needs Python each tick; both loops give the same trace (move
+    targets by ``targets`` rather than ``before_tick`` to keep a run compiled).
 
     Returns the trace. An interrupted run (Ctrl-C) returns what it finished, with
     ``trace.meta["interrupted"] = True``.
@@ -137,11 +140,13 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     world.reset(initial_q, initial_dq)
     world.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     tick = None
-    if before_tick is None and not world.environments and not world.has_force_sensor:
+    environments = [(environment.compiled, environment.has_reading) for environment in world.environments
+                    if environment.compiled is not None]
+    if before_tick is None and len(environments) == len(world.environments):
         tick = getattr(controller, "compiled_tick", lambda: None)()
     if tick is not None:
         run: _CompiledRun | _PythonRun = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every,
-                                                      sensors, push_schedule, due, targets)
+                                                      sensors, push_schedule, due, targets, environments)
     else:
         calls = targets + ([before_tick] if before_tick is not None else [])
         run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, push_schedule, due, calls)
@@ -174,9 +179,7 @@ class _CompiledRun:
     name = "compiled"
 
     def __init__(self, world: World, controller, tick, rate: float, steps: int, ticks: int, record_every: int,
-                 sensors: SensorModel, pushes: PushSchedule, events: dict, targets: list):
-        from agonist import _sim
-
+                 sensors: SensorModel, pushes: PushSchedule, events: dict, targets: list, environments: list):
         self.controller, self.completed, self.ticks, self.events = controller, 0, ticks, events
         self.layout = [tuple(slot) for slot in tick.telemetry_layout]
         self.loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, ticks, record_every)
@@ -184,8 +187,10 @@ class _CompiledRun:
         for schedule in targets:
             schedule.bind(self.loop)
         self.sensors = None if sensors.ideal else sensors
-        self.joints = (world.model.nq, world.model.nv)
+        self.sizes = (world.model.nq, world.model.nv, world.has_force_sensor)
         pushes.bind(self.loop)
+        for environment, reads_force in environments:
+            self.loop.add_environment(environment, reads_force)
         self.loop.set_obstacle_geoms(world.obstacle_geoms)
 
     def run(self, progress: Optional[Callable[[int, int], None]]) -> None:
@@ -196,9 +201,9 @@ class _CompiledRun:
             pending = [tick for tick in pending if tick > self.completed]
             count = min(_COMPILED_CHUNK, (pending[0] if pending else self.ticks) - self.completed)
             if self.sensors is not None:  # the next chunk's draws: memory stays one chunk's
-                drawn = self.sensors.schedule(self.completed, count, *self.joints)
+                drawn = self.sensors.schedule(self.completed, count, *self.sizes)
                 self.loop.set_sensors(drawn.start, drawn.delay, drawn.position_noise, drawn.velocity_noise,
-                                      drawn.held.astype(int).tolist())
+                                      drawn.force_noise, drawn.held.astype(int).tolist())
             self.completed = self.loop.run(count)
             self.controller.raise_configuration_fault()
             if progress is not None:
@@ -213,7 +218,7 @@ class _CompiledRun:
 
 
 class _PythonRun:
-    """The loop in Python: any controller, environments, force sensors and before_tick callables."""
+    """The loop in Python: any controller, environments written in Python, before_tick callables."""
 
     name = "python"
 

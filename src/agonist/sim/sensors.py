@@ -34,6 +34,7 @@ class SensorSchedule:
     delay: int
     position_noise: np.ndarray  #: N x nq [rad], or 0 x nq when there is none
     velocity_noise: np.ndarray  #: N x nv [rad/s], or 0 x nv
+    force_noise: np.ndarray  #: N [N or N m] on the force reading, or 0 when there is none
     held: np.ndarray  #: N, bool
 
 
@@ -118,20 +119,23 @@ class SensorModel:
         self._last = noisy
         return noisy
 
-    def schedule(self, start: int, count: int, nq: int, nv: int) -> SensorSchedule:
-        """The draws of the reads of ticks [start, start + count) without a force reading, in
-        the order read() makes them: schedules of consecutive ranges after a reset() continue the
-        generator's stream, so a run on them receives what read() would give."""
+    def schedule(self, start: int, count: int, nq: int, nv: int, with_force: bool = False) -> SensorSchedule:
+        """The draws of the reads of ticks [start, start + count), with a force reading or
+        without, in the order read() makes them: schedules of consecutive ranges after a reset()
+        continue the generator's stream, so a run on them receives what read() would give."""
         position = np.zeros((count if self.position_noise or self.nan_ticks else 0, nq))
         velocity = np.zeros((count if self.velocity_noise or self.nan_ticks else 0, nv))
+        force = np.zeros(count if with_force and (self.force_noise or self.nan_ticks) else 0)
         held = np.zeros(count, dtype=bool)
         for row in range(count):
-            held[row], q_noise, dq_noise, _ = self._draw(start + row, with_force=False, nq=nq, nv=nv)
+            held[row], q_noise, dq_noise, f_noise = self._draw(start + row, with_force, nq=nq, nv=nv)
             if q_noise is not None:
                 position[row] = q_noise
             if dq_noise is not None:
                 velocity[row] = dq_noise
-        return SensorSchedule(start, self.delay, position, velocity, held)
+            if f_noise is not None:
+                force[row] = f_noise
+        return SensorSchedule(start, self.delay, position, velocity, force, held)
 
     def _draw(self, tick: int, with_force: bool, nq: int, nv: int):
         """The draws of the read of ``tick``: (held, position noise, velocity noise, force

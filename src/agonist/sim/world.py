@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
+from agonist import _sim
 from agonist.errors import ConfigError
 from agonist.validation import finite, non_negative, positive, vector
 
@@ -60,21 +61,30 @@ class Obstacle:
 
 class Environment:
     """A force the world applies at every physics step (a spring, a constraint), and what the
-    world's force sensor reads from it. Subclasses implement ``bind`` and ``apply``."""
+    world's force sensor reads from it. Subclasses implement ``bind`` and ``apply`` in Python
+    (such a world runs in the Python loop), or set ``compiled`` in ``bind`` to the C++
+    environment that computes both (agonist._sim; both loops then call the same code, and the
+    compiled loop can run the world)."""
 
     #: Whether ``reading`` gives the world's force sensor value.
     has_reading = False
+    #: The C++ environment behind ``apply`` and ``reading``, once bound, or None.
+    compiled: Optional[_sim.Environment] = None
 
     def bind(self, model: mujoco.MjModel) -> None:
         """Resolves names against the compiled model (raise ConfigError for unknown ones)."""
 
     def apply(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Adds this environment's generalised force to ``data.qfrc_applied``."""
-        raise NotImplementedError
+        if self.compiled is None:
+            raise NotImplementedError(f"{type(self).__name__}.apply")
+        self.compiled.apply(model._address, data._address)
 
     def reading(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         """The force sensor value (only when ``has_reading``)."""
-        raise NotImplementedError
+        if self.compiled is None:
+            raise NotImplementedError(f"{type(self).__name__}.reading")
+        return self.compiled.reading(model._address, data._address)
 
 
 @dataclass
@@ -97,8 +107,7 @@ class JointSpringDamper(Environment):
     contact_angle: float = 0.0
     unilateral: bool = False
     has_reading = True
-    _dof: int = field(default=-1, init=False, repr=False)
-    _qpos: int = field(default=-1, init=False, repr=False)
+    compiled: Optional[_sim.Environment] = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         owner = f"JointSpringDamper '{self.joint}'"
@@ -108,21 +117,9 @@ class JointSpringDamper(Environment):
 
     def bind(self, model):
         joint_id = named_id(model, mujoco.mjtObj.mjOBJ_JOINT, self.joint, "joint")
-        self._dof, self._qpos = int(model.jnt_dofadr[joint_id]), int(model.jnt_qposadr[joint_id])
-
-    def _spring_torque(self, data) -> float:
-        """K (theta - theta_c) + D dtheta, or 0 out of contact (unilateral)."""
-        penetration = data.qpos[self._qpos] - self.contact_angle
-        if self.unilateral and penetration <= 0.0:
-            return 0.0
-        torque = self.stiffness * penetration + self.damping * data.qvel[self._dof]
-        return max(torque, 0.0) if self.unilateral else torque
-
-    def apply(self, model, data):
-        data.qfrc_applied[self._dof] -= self._spring_torque(data)
-
-    def reading(self, model, data):
-        return self._spring_torque(data)
+        self.compiled = _sim.JointSpringDamper(model._address, int(model.jnt_dofadr[joint_id]),
+                                               int(model.jnt_qposadr[joint_id]), self.stiffness, self.damping,
+                                               self.contact_angle, self.unilateral)
 
 
 @dataclass
@@ -146,7 +143,7 @@ class RadialSpringDamper(Environment):
     damping: float
     offset: ArrayLike = (0.0, 0.0, 0.0)
     has_reading = True
-    _body: int = field(default=-1, init=False, repr=False)
+    compiled: Optional[_sim.Environment] = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         owner = f"RadialSpringDamper '{self.body}'"
@@ -157,32 +154,10 @@ class RadialSpringDamper(Environment):
         self.offset = np.array(vector(owner, "offset", self.offset, 3, "m"))
 
     def bind(self, model):
-        self._body = named_id(model, mujoco.mjtObj.mjOBJ_BODY, self.body, "body")
-        self._jacobian = np.zeros((3, model.nv))
-
-    def _radial(self, model, data):
-        """(point, r_hat, r, dr/dt) of the handle point."""
-        point = data.xpos[self._body] + data.xmat[self._body].reshape(3, 3) @ self.offset
-        mujoco.mj_jac(model, data, self._jacobian, None, point, self._body)
-        velocity = self._jacobian @ data.qvel
-        planar = (point - self.center)[:2]
-        r = float(np.hypot(*planar))
-        r_hat = np.zeros(3)
-        if r > 1e-12:
-            r_hat[:2] = planar / r
-        return point, r_hat, r, float(velocity @ r_hat)
-
-    def _normal_force(self, r: float, r_rate: float) -> float:
-        return self.stiffness * (r - self.radius) + self.damping * r_rate
-
-    def apply(self, model, data):
-        point, r_hat, r, r_rate = self._radial(model, data)
-        force = -self._normal_force(r, r_rate) * r_hat
-        mujoco.mj_applyFT(model, data, force, np.zeros(3), point, self._body, data.qfrc_applied)
-
-    def reading(self, model, data):
-        _, _, r, r_rate = self._radial(model, data)
-        return self._normal_force(r, r_rate)
+        body = named_id(model, mujoco.mjtObj.mjOBJ_BODY, self.body, "body")
+        self.compiled = _sim.RadialSpringDamper(model._address, body, np.asarray(self.offset, dtype=float),
+                                                np.asarray(self.center, dtype=float), self.radius, self.stiffness,
+                                                self.damping)
 
 
 def _compensate_gravity(spec: mujoco.MjSpec) -> None:

@@ -21,7 +21,7 @@ from agonist.arm.robot import Robot
 from agonist.control import CartesianImpedance, FrameTask, JointTask, NullspaceProjection, Superposition
 from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.errors import ConfigError
-from agonist.sim import RadialSpringDamper, SensorModel, World, simulate
+from agonist.sim import RadialSpringDamper, SensorModel, TargetSchedule, World, simulate
 
 COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")
 WEIGHTINGS = {"superposition": "none", "identity": "identity", "mass": "mass", "damping": "damping",
@@ -127,27 +127,39 @@ def crank_run(config: dict):
     rate = run["rate_hz"]
     world = World(path, environments=environments, timestep=1.0 / (rate * run["physics_steps"]))
     period = config["conditions"]["fast_s" if case["condition"] == "fast" else "standard_s"]
-    radius, ramp = task["radius_m"], run["ramp_s"]
-
-    def follow(_k: int, time: float) -> None:
-        """The zero-force point on the circle, its radius ramped up smoothly over ``ramp``."""
-        grow = 1.0 if time >= ramp else 0.5 - 0.5 * math.cos(math.pi * time / ramp)
-        grow_rate = 0.0 if time >= ramp else 0.5 * math.pi / ramp * math.sin(math.pi * time / ramp)
-        angle, speed = 2 * math.pi * time / period, 2 * math.pi / period
-        direction = np.array([math.cos(angle), math.sin(angle), 0.0])
-        tangent = np.array([-math.sin(angle), math.cos(angle), 0.0])
-        end_effector.set_target(planned_origin + radius * grow * direction,
-                                velocity=radius * (grow_rate * direction + grow * speed * tangent))
-
+    duration = run["revolutions"] * period
+    circle = crank_path(end_effector, planned_origin, task["radius_m"], period, run["ramp_s"],
+                        tick_times(duration, rate))
     rng = np.random.default_rng(case["trial"])
     start = q0 + rng.normal(0.0, run["initial_perturbation_rad"], size=q0.size)
     sensors = SensorModel(position_noise=run["position_noise_rad"], velocity_noise=run["velocity_noise_rad_s"],
                           seed=case["trial"])
-    trace = simulate(world, controller, rate, run["revolutions"] * period, start, sensors=sensors, before_tick=follow)
+    trace = simulate(world, controller, rate, duration, start, sensors=sensors, targets=[circle])
     trace.columns["truth.end_effector.position"] = world.frame_poses("flange", trace["q"], true_tool_offset(config))[0]
     trace.meta["planned_crank_origin_m"] = planned_origin.tolist()
     measured = trace["time"] >= period
     return trace, origin, measured
+
+
+def tick_times(duration: float, rate: float) -> np.ndarray:
+    """The times [s] of the control ticks of a run of ``duration`` [s] at ``rate`` [Hz], k / rate."""
+    return np.arange(int(round(duration * rate))) / rate
+
+
+def crank_path(task: FrameTask, centre: np.ndarray, radius: float, period: float, ramp: float,
+               times: np.ndarray) -> TargetSchedule:
+    """The end effector's zero-force point on the crank's horizontal circle of ``radius`` [m]
+    about ``centre``, one turn per ``period`` [s], with its velocity; the radius grows smoothly
+    from 0 over ``ramp`` [s] (a half cosine); row k is the target at ``times[k]`` [s]."""
+    ramping = times < ramp
+    grow = np.where(ramping, 0.5 - 0.5 * np.cos(np.pi * times / ramp), 1.0)
+    grow_rate = np.where(ramping, 0.5 * np.pi / ramp * np.sin(np.pi * times / ramp), 0.0)
+    angle, speed = 2 * np.pi * times / period, 2 * np.pi / period
+    zero = np.zeros_like(times)
+    direction = np.stack([np.cos(angle), np.sin(angle), zero], axis=1)
+    tangent = np.stack([-np.sin(angle), np.cos(angle), zero], axis=1)
+    return TargetSchedule(task, centre + radius * grow[:, None] * direction,
+                          velocity=radius * (grow_rate[:, None] * direction + (grow * speed)[:, None] * tangent))
 
 
 def point(config: dict) -> dict:
@@ -272,12 +284,11 @@ def planar_point(config: dict) -> dict:
     period = run["period_s"]
     world = World(path, timestep=1.0 / (run["rate_hz"] * run["physics_steps"]))
 
-    def follow(_k: int, time: float) -> None:
-        angle = 2 * math.pi * time / period
-        tip.set_target(np.array([run["x_m"], run["amplitude_m"] * math.cos(angle), 0.0]),
-                       velocity=np.array([0.0, -run["amplitude_m"] * 2 * math.pi / period * math.sin(angle), 0.0]))
-
-    trace = simulate(world, controller, run["rate_hz"], period, q0, before_tick=follow)
+    angle = 2 * np.pi * tick_times(period, run["rate_hz"]) / period
+    zero = np.zeros_like(angle)
+    path = TargetSchedule(tip, np.stack([np.full_like(angle, run["x_m"]), run["amplitude_m"] * np.cos(angle), zero], 1),
+                          velocity=np.stack([zero, -run["amplitude_m"] * 2 * np.pi / period * np.sin(angle), zero], 1))
+    trace = simulate(world, controller, run["rate_hz"], period, q0, targets=[path])
     reference = trace["task.tip.target_position"]
     position = trace["task.tip.position"]
     angle = np.array([math.atan2(r[1, 0], r[0, 0]) for r in _tip_rotations(robot, trace["q"])])
