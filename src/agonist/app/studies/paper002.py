@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import NamedTuple, Union
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from agonist.arm.robot import Robot
 from agonist.control import CartesianImpedance, FrameTask, JointTask, NullspaceProjection, Superposition
 from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.errors import ConfigError
-from agonist.sim import RadialSpringDamper, SensorModel, TargetSchedule, World, simulate
+from agonist.sim import RadialSpringDamper, SensorModel, TargetSchedule, Trace, World, simulate
 
 COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")
 WEIGHTINGS = {"superposition": "none", "identity": "identity", "mass": "mass", "damping": "damping",
@@ -55,15 +56,44 @@ def believed_tool_offset(config: dict) -> np.ndarray:
     return true_tool_offset(config) + np.array([0.0, 0.0, config["model_error"]["tool_offset_m"]])
 
 
+class CrankSetup(NamedTuple):
+    """One crank run as :func:`crank_setup` builds it, ready to simulate."""
+
+    world: World
+    controller: Union[Superposition, NullspaceProjection]
+    rate: float  #: the control rate [Hz]
+    duration: float  #: [s]
+    start: np.ndarray  #: q at t = 0 [rad]
+    sensors: SensorModel
+    circle: TargetSchedule  #: the end effector's zero-force point along the run
+    origin: np.ndarray  #: the crank's true centre [m]
+    planned_origin: np.ndarray  #: where the controller's model puts it [m]
+    period: float  #: [s] per revolution
+
+    def simulate(self) -> Trace:
+        return simulate(self.world, self.controller, self.rate, self.duration, self.start, sensors=self.sensors,
+                        targets=[self.circle])
+
+
 def crank_run(config: dict):
     """One run of the [case] table; returns (trace, crank origin, ticks of the measured window).
-
-    The crank is where the real hand (the true U-joint centre) is at q0; the controller plans
-    its zero-force circle about where its model (``[model_error]``: lengths, masses, tool
-    offset) puts the hand at q0, as a real robot would (``trace.meta["planned_crank_origin_m"]``).
     The trace gains the true hand's position, ``truth.end_effector.position`` [m] (the
     simulator's flange site at the true tool offset, for each recorded q): the metrics read it,
     not the belief."""
+    setup = crank_setup(config)
+    trace = setup.simulate()
+    trace.columns["truth.end_effector.position"] = setup.world.frame_poses("flange", trace["q"],
+                                                                           true_tool_offset(config))[0]
+    trace.meta["planned_crank_origin_m"] = setup.planned_origin.tolist()
+    return trace, setup.origin, trace["time"] >= setup.period
+
+
+def crank_setup(config: dict) -> CrankSetup:
+    """The world, controller, sensors and targets of one run of the [case] table.
+
+    The crank is where the real hand (the true U-joint centre) is at q0; the controller plans
+    its zero-force circle about where its model (``[model_error]``: lengths, masses, tool
+    offset) puts the hand at q0, as a real robot would (``planned_origin``)."""
     run, case = config["run"], config["case"]
     _check_case(case)
     path = models.resolve(run["robot"])
@@ -134,11 +164,7 @@ def crank_run(config: dict):
     start = q0 + rng.normal(0.0, run["initial_perturbation_rad"], size=q0.size)
     sensors = SensorModel(position_noise=run["position_noise_rad"], velocity_noise=run["velocity_noise_rad_s"],
                           seed=case["trial"])
-    trace = simulate(world, controller, rate, duration, start, sensors=sensors, targets=[circle])
-    trace.columns["truth.end_effector.position"] = world.frame_poses("flange", trace["q"], true_tool_offset(config))[0]
-    trace.meta["planned_crank_origin_m"] = planned_origin.tolist()
-    measured = trace["time"] >= period
-    return trace, origin, measured
+    return CrankSetup(world, controller, rate, duration, start, sensors, circle, origin, planned_origin, period)
 
 
 def tick_times(duration: float, rate: float) -> np.ndarray:
