@@ -87,7 +87,7 @@ if(AGONIST_BUILD_MODEL OR AGONIST_BUILD_PYTHON)
     find_package(pinocchio REQUIRED)
   endif()
   message(STATUS "agonist: model layer on Pinocchio ${pinocchio_VERSION}")
-  add_library(agonist_model STATIC src/arm/robot_model.cpp)
+  add_library(agonist_model STATIC src/arm/robot_model.cpp src/arm/compositions.cpp)
   add_library(agonist::model ALIAS agonist_model)
   set_target_properties(agonist_model PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME model)
   target_link_libraries(agonist_model PUBLIC agonist::agonist PRIVATE pinocchio::pinocchio_default

@@ -429,12 +429,14 @@ class NullspaceProjector {
 ///   tau = tau_1 + N_{1} tau_2 + N_{1,2} tau_3 + ...,
 /// where N_{1..k} is the projector of the stacked Jacobian [J_1; ...; J_k]. The last level needs
 /// no Jacobian (it may be a joint-space task). Dynamic sizes; allocates at construction only,
-/// each level choosing its path (NullspaceProjector).
-class SuccessiveProjector {
+/// each level choosing its path (`Level`, a NullspaceProjector of dynamic size). Use it as
+/// SuccessiveProjector; it is a template so that its code compiles only where it is used.
+template <typename Level = NullspaceProjector<>>
+class BasicSuccessiveProjector {
  public:
   /// `level_rows[k]`: the task rows of level k (k = 0 .. L-2); the last level has none.
-  SuccessiveProjector(const std::vector<Eigen::Index>& level_rows, Eigen::Index joints,
-                       const ProjectionOptions& options = {}) {
+  BasicSuccessiveProjector(const std::vector<Eigen::Index>& level_rows, Eigen::Index joints,
+                           const ProjectionOptions& options = {}) {
     if (level_rows.empty()) detail::throw_size_error("SuccessiveProjector", "level_rows", 1, 0);
     Eigen::Index stacked = 0;
     for (Eigen::Index rows : level_rows) {
@@ -488,7 +490,7 @@ class SuccessiveProjector {
   }
 
   /// The projector into the nullspace of levels 1..k+1 (k = 0 .. L-2).
-  const NullspaceProjector<>& projector(std::size_t k) const noexcept { return projectors_[k]; }
+  const Level& projector(std::size_t k) const noexcept { return projectors_[k]; }
   Eigen::Index levels() const noexcept { return static_cast<Eigen::Index>(projectors_.size()) + 1; }
   Eigen::Index stacked_rows() const noexcept { return projectors_.back().rows(); }
   Eigen::Index joints() const noexcept { return projectors_.back().joints(); }
@@ -505,11 +507,13 @@ class SuccessiveProjector {
     for (auto& projector : projectors_) projector.invalidate();
   }
 
-  std::vector<NullspaceProjector<>> projectors_;
+  std::vector<Level> projectors_;
   Eigen::MatrixXd inverse_weighting_;
   detail::SmallCholesky<Eigen::Dynamic> weighting_factor_{0};
   Eigen::VectorXd total_;
   bool size_fault_ = false;
 };
+
+using SuccessiveProjector = BasicSuccessiveProjector<>;
 
 }  // namespace agonist

@@ -1,5 +1,7 @@
 // agonist control tree, part 2: the compositions that turn tasks into one joint torque
 // (superposition, nullspace projection, hierarchy), force feedback and gravity compensation.
+// The code that instantiates the core projectors is compiled once, in src/arm/compositions.cpp
+// (the agonist::model library), so that a file including this header stays quick to compile.
 #pragma once
 
 #include <memory>
@@ -205,47 +207,22 @@ inline Eigen::Index stacked_rows(const std::vector<TaskPtr>& tasks) {
 /// allocation-free.
 class SizedProjector {
  public:
-  SizedProjector(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options)
-      : projector_(std::in_place_index<2>, rows, joints, options) {
-    if (joints == 7 && rows == 6) projector_.emplace<0>(rows, joints, options);
-    if (joints == 7 && rows == 3) projector_.emplace<1>(rows, joints, options);
-  }
+  SizedProjector(Eigen::Index rows, Eigen::Index joints, const ProjectionOptions& options);
 
-  void set_no_weighting() noexcept {
-    std::visit([](auto& p) { p.set_no_weighting(); }, projector_);
-  }
-  void set_weighting(const Eigen::MatrixXd& weighting) {
-    std::visit([&](auto& p) { p.set_weighting(weighting); }, projector_);
-  }
-  void update(const Eigen::MatrixXd& jacobian) noexcept {
-    std::visit([&](auto& p) { p.update(jacobian); }, projector_);
-  }
-  void update(const Eigen::MatrixXd& jacobian, const Eigen::MatrixXd& weighting) noexcept {
-    std::visit([&](auto& p) { p.update(jacobian, weighting); }, projector_);
-  }
+  void set_no_weighting() noexcept;
+  void set_weighting(const Eigen::MatrixXd& weighting);
+  void update(const Eigen::MatrixXd& jacobian) noexcept;
+  void update(const Eigen::MatrixXd& jacobian, const Eigen::MatrixXd& weighting) noexcept;
   /// out = tau_1 + N tau_2 with the N of the last update.
-  void project(const Eigen::VectorXd& primary, const Eigen::VectorXd& secondary, Eigen::VectorXd& out) const noexcept {
-    std::visit([&](const auto& p) {
-      out = primary;
-      out.noalias() += p.nullspace() * secondary;
-    }, projector_);
-  }
-  bool fault() const noexcept { return std::visit([](const auto& p) { return p.fault(); }, projector_); }
-  void clear_fault() noexcept {
-    std::visit([](auto& p) { p.clear_fault(); }, projector_);
-  }
+  void project(const Eigen::VectorXd& primary, const Eigen::VectorXd& secondary, Eigen::VectorXd& out) const noexcept;
+  bool fault() const noexcept;
+  void clear_fault() noexcept;
   /// N of the last update (a copy: for reading outside the tick).
-  Eigen::MatrixXd nullspace() const {
-    return std::visit([](const auto& p) { return Eigen::MatrixXd(p.nullspace()); }, projector_);
-  }
-  Eigen::MatrixXd generalized_inverse_transpose() const {
-    return std::visit([](const auto& p) { return Eigen::MatrixXd(p.generalized_inverse_transpose()); }, projector_);
-  }
-  double conditioning() const noexcept { return std::visit([](const auto& p) { return p.conditioning(); }, projector_); }
-  bool conditioning_is_estimate() const noexcept {
-    return std::visit([](const auto& p) { return p.conditioning_is_estimate(); }, projector_);
-  }
-  double damping() const noexcept { return std::visit([](const auto& p) { return p.damping(); }, projector_); }
+  Eigen::MatrixXd nullspace() const;
+  Eigen::MatrixXd generalized_inverse_transpose() const;
+  double conditioning() const noexcept;
+  bool conditioning_is_estimate() const noexcept;
+  double damping() const noexcept;
 
  private:
   std::variant<NullspaceProjector<6, 7>, NullspaceProjector<3, 7>, NullspaceProjector<>> projector_;
@@ -297,56 +274,15 @@ class Hierarchy : public detail::Projected<SuccessiveProjector> {
  public:
   Hierarchy(std::vector<std::vector<TaskPtr>> upper_levels, std::vector<NodePtr> last_level,
             Weighting weighting = Weighting::identity, const Eigen::MatrixXd& matrix = {},
-            bool gravity_compensation = false, const ProjectionOptions& options = {})
-      : Projected("hierarchy", flattened(upper_levels, last_level), stacked(upper_levels),
-                  SuccessiveProjector(level_rows(upper_levels), joints_of(last_level), options), weighting, matrix,
-                  gravity_compensation) {
-    for (const auto& level : upper_levels) {
-      detail::require_parts(detail::as_nodes(level), "Hierarchy", "level");
-      level_sizes_.push_back(level.size());
-    }
-    detail::require_parts(last_level, "Hierarchy", "last level");
-    level_sizes_.push_back(last_level.size());
-    detail::require_parts(parts_, "Hierarchy", "levels");
-    if (stacked_.rows() > joints())
-      detail::throw_config_error("Hierarchy", "stacked task rows of the levels above the last",
-                                 "<= joints (" + std::to_string(joints()) + ")", static_cast<double>(stacked_.rows()));
-    level_torques_ = Eigen::MatrixXd::Zero(joints(), static_cast<Eigen::Index>(level_sizes_.size()));
-  }
+            bool gravity_compensation = false, const ProjectionOptions& options = {});
 
-  void update(const TickContext& context) noexcept override {
-    update_parts(context);
-    update_projector(context);
-    level_torques_.setZero();
-    std::size_t part = 0;
-    for (std::size_t level = 0; level < level_sizes_.size(); ++level)
-      for (std::size_t i = 0; i < level_sizes_[level]; ++i)
-        level_torques_.col(static_cast<Eigen::Index>(level)) += parts_[part++]->torque();
-    torque_ = projector_.torque(level_torques_);
-    add_gravity(context);
-  }
+  void update(const TickContext& context) noexcept override;
 
  private:
-  static std::vector<NodePtr> flattened(const std::vector<std::vector<TaskPtr>>& upper, const std::vector<NodePtr>& last) {
-    std::vector<NodePtr> parts;
-    for (const auto& level : upper) parts.insert(parts.end(), level.begin(), level.end());
-    parts.insert(parts.end(), last.begin(), last.end());
-    return parts;
-  }
-  static std::vector<TaskPtr> stacked(const std::vector<std::vector<TaskPtr>>& upper) {
-    std::vector<TaskPtr> tasks;
-    for (const auto& level : upper) tasks.insert(tasks.end(), level.begin(), level.end());
-    return tasks;
-  }
-  static std::vector<Eigen::Index> level_rows(const std::vector<std::vector<TaskPtr>>& upper) {
-    if (upper.empty()) throw ConfigError("Hierarchy: needs at least 2 levels, got 1");
-    std::vector<Eigen::Index> rows;
-    for (const auto& level : upper) rows.push_back(std::max<Eigen::Index>(detail::stacked_rows(level), 1));
-    return rows;
-  }
-  static Eigen::Index joints_of(const std::vector<NodePtr>& last) {
-    return last.empty() || !last.front() ? 1 : last.front()->joints();
-  }
+  static std::vector<NodePtr> flattened(const std::vector<std::vector<TaskPtr>>& upper, const std::vector<NodePtr>& last);
+  static std::vector<TaskPtr> stacked(const std::vector<std::vector<TaskPtr>>& upper);
+  static std::vector<Eigen::Index> level_rows(const std::vector<std::vector<TaskPtr>>& upper);
+  static Eigen::Index joints_of(const std::vector<NodePtr>& last);
 
   std::vector<std::size_t> level_sizes_;
   Eigen::MatrixXd level_torques_;
