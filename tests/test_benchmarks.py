@@ -13,7 +13,8 @@ BENCH = Path(__file__).resolve().parents[1] / "bench"
 SCRIPTS = sorted(path.name for path in BENCH.glob("*.py") if path.name != "timing.py")
 
 
-@pytest.mark.parametrize("script", SCRIPTS)
+@pytest.mark.parametrize("script", [pytest.param(name, marks=pytest.mark.paced) if name == "bench_franka.py" else name
+                                    for name in SCRIPTS])
 def test_the_benchmark_runs_and_ends_with_its_ratios(script):
     if script == "bench_franka.py":
         from extras import needed

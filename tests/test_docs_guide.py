@@ -9,13 +9,16 @@ import pytest
 DOCS = pathlib.Path(__file__).resolve().parents[1] / "docs"
 GUIDE = sorted((DOCS / "guide").glob("*.md"))
 PYTHON_PAGES = [page for page in GUIDE if "```python" in page.read_text()]
+#: The pages whose examples drive a simulated robot in real time (run alone: see pyproject's markers).
+PACED_PAGES = ("real-robot",)
 
 
 def test_the_guide_has_python_examples():
     assert len(PYTHON_PAGES) >= 6
 
 
-@pytest.mark.parametrize("page", PYTHON_PAGES, ids=lambda page: page.stem)
+@pytest.mark.parametrize("page", [pytest.param(page, marks=pytest.mark.paced) if page.stem in PACED_PAGES else page
+                                  for page in PYTHON_PAGES], ids=lambda page: page.stem)
 def test_a_guide_pages_python_blocks_run_in_order(page, capsys):
     namespace = {}
     for block in re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S):

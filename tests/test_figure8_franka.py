@@ -23,6 +23,10 @@ from extras import needed
 SHORT = {"run.duration_s": 5.0, "franka.move_speed_rad_s": 1.0}
 
 
+#: a loop paced by franky-sim's clock: run alone (pyproject's markers)
+pytestmark = pytest.mark.paced
+
+
 @pytest.fixture
 def franka_installed():
     needed("pylibfranka")

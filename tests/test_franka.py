@@ -15,6 +15,9 @@ from agonist.robots import FRANKA_RATE_HZ, FRANKA_TORQUE_RATE, FrankaLoop, Frank
 from agonist.robots.franka_checks import MODEL_TOLERANCE, model_differences, model_mismatch
 from extras import needed
 
+#: a loop paced by franky-sim's clock: run alone (pyproject's markers)
+pytestmark = pytest.mark.paced
+
 
 @pytest.fixture
 def server():
