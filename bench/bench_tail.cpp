@@ -7,9 +7,13 @@
 // the same pace and in the same run. The three take turns in their order within a period.
 // Prints p50, p99, p99.9, p99.99 and the max of each [us], then one JSON line of the ticks'
 // percentiles over the spin's.
-//   bench_tail [--smoke | --ticks N] [--realtime]
+//   bench_tail [--smoke | --ticks N] [--realtime] [--busy-wait] [--same-state] [--records FILE]
 // --smoke runs 2000 periods (to show the bench still runs; its ratios mean nothing); --realtime
-// locks the memory and asks for SCHED_FIFO, as a robot's loop would (reported when refused).
+// locks the memory and asks for SCHED_FIFO, as a robot's loop would (reported when refused);
+// --busy-wait waits for each period on the clock, not asleep; --same-state gives every tick
+// the same q and dq (a fresh sample each period), so that a tail that remains is not the data's;
+// --records FILE writes each period's three durations [ns] as CSV, to see whether a slow tick
+// shares its period with a slow spin (the machine) or not (the tick's own).
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -43,6 +47,8 @@ struct Options {
   long ticks = 1000000;
   bool realtime = false;
   bool busy_wait = false;  ///< wait for the next period spinning on the clock, not asleep
+  bool same_state = false;  ///< every tick at q0, dq = 0
+  std::string records;      ///< a CSV file of every period's durations, or empty
 };
 
 Options parse(int argc, char** argv) {
@@ -55,10 +61,15 @@ Options parse(int argc, char** argv) {
       options.realtime = true;
     } else if (argument == "--busy-wait") {
       options.busy_wait = true;
+    } else if (argument == "--same-state") {
+      options.same_state = true;
+    } else if (argument == "--records" && i + 1 < argc) {
+      options.records = argv[++i];
     } else if (argument == "--ticks" && i + 1 < argc) {
       options.ticks = std::strtol(argv[++i], nullptr, 10);
     } else {
-      std::fprintf(stderr, "bench_tail: unknown argument '%s' (use --smoke, --ticks N, --realtime, --busy-wait)\n",
+      std::fprintf(stderr,
+                   "bench_tail: unknown argument '%s' (use --smoke, --ticks N, --realtime, --busy-wait, --same-state, --records FILE)\n",
                    argv[i]);
       std::exit(2);
     }
@@ -124,6 +135,24 @@ void run_paced(const std::function<void(long)>& prepare, const std::vector<std::
   }
 }
 
+/// Where body `which` ran in period k (0: first after the wait), as run_paced orders them.
+std::size_t position(std::size_t which, std::size_t k, std::size_t bodies = 3) {
+  return (which + bodies - k % bodies) % bodies;
+}
+
+/// Every period's durations [ns], one row per period: superposition, projection, spin.
+void write_records(const std::string& path, const std::vector<std::vector<double>>& samples) {
+  std::FILE* file = std::fopen(path.c_str(), "w");
+  if (file == nullptr) {
+    std::fprintf(stderr, "bench_tail: cannot write --records %s\n", path.c_str());
+    std::exit(2);
+  }
+  std::fprintf(file, "superposition_ns,projection_ns,spin_ns\n");
+  for (std::size_t k = 0; k < samples[0].size(); ++k)
+    std::fprintf(file, "%.0f,%.0f,%.0f\n", samples[0][k], samples[1][k], samples[2][k]);
+  std::fclose(file);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -150,14 +179,16 @@ int main(int argc, char** argv) {
                                                      std::vector<NodePtr>{tree.elbow}, agonist::Weighting::mass),
       stage);
 
-  // The arm moves along a slow sinusoid about q0, so that every tick sees a new, smooth state.
+  // The arm moves along a slow sinusoid about q0, so that every tick sees a new, smooth state
+  // (or, with --same-state, stays at q0).
   agonist::RobotState state;
   state.q = tree.q0;
   state.dq = Eigen::VectorXd::Zero(tree.model->nv());
+  const double amplitude = options.same_state ? 0.0 : 1.0;
   const std::function<void(long)> advance = [&](long k) {
     const double t = 1e-3 * static_cast<double>(k);
-    state.q = tree.q0 + 0.05 * std::sin(2.0 * t) * Eigen::VectorXd::Ones(tree.model->nv());
-    state.dq = 0.1 * std::cos(2.0 * t) * Eigen::VectorXd::Ones(tree.model->nv());
+    state.q = tree.q0 + amplitude * 0.05 * std::sin(2.0 * t) * Eigen::VectorXd::Ones(tree.model->nv());
+    state.dq = amplitude * 0.1 * std::cos(2.0 * t) * Eigen::VectorXd::Ones(tree.model->nv());
     state.sequence = static_cast<std::uint64_t>(k + 1);
   };
   double sink = 0.0;
@@ -183,12 +214,15 @@ int main(int argc, char** argv) {
   run_paced(advance, {superposition_tick, projection_tick, spin_of_p50}, 2 * calibration, options.ticks,
             options.busy_wait, samples);
 
-  std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s), the spin %ld iterations "
+  std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s%s), the spin %ld iterations "
               "(calibrated to the superposition tick's p50 at that pace, %.2f us)\n",
-              options.ticks, options.busy_wait ? "on the clock" : "asleep", iterations, tick_median / 1e3);
+              options.ticks, options.busy_wait ? "on the clock" : "asleep", options.same_state ? ", one state" : "",
+              iterations, tick_median / 1e3);
   std::printf("%-44s", "[us]");
   for (const char* name : kQuantileNames) std::printf(" %9s", name);
   std::printf("\n");
+  if (!options.records.empty()) write_records(options.records, samples);
+  const std::vector<std::vector<double>> period_samples = samples;  // in period order (quantiles sorts)
   const std::array<const char*, 3> names{"tick: Superposition(ee, elbow) + output stage",
                                          "tick: NullspaceProjection, W = M(q) + stage", "spin of the tick's p50"};
   std::array<std::array<double, 5>, 3> table{};
@@ -198,11 +232,31 @@ int main(int argc, char** argv) {
     for (double value : table[which]) std::printf(" %9.2f", value / 1e3);
     std::printf("\n");
   }
+  // The two ticks share the arm's model and tasks. Where one ran earlier in the same period, the
+  // other finds that memory in the cache; where it is the first tick after the wait, it may not.
+  std::printf("split by whether the other tick ran earlier in the same period (their shared model data in the cache):\n");
+  const std::array<const char*, 2> ticks{"superposition", "projection"};
+  std::array<std::array<double, 5>, 2> warm_table{};
+  for (std::size_t which = 0; which < 2; ++which) {
+    std::array<std::vector<double>, 2> split;  // [0]: the other tick ran before it, [1]: it did not
+    for (std::size_t k = 0; k < period_samples[which].size(); ++k)
+      split[position(1 - which, k) < position(which, k) ? 0 : 1].push_back(period_samples[which][k]);
+    for (std::size_t part = 0; part < 2; ++part) {
+      const auto values = quantiles(split[part]);
+      if (part == 0) warm_table[which] = values;
+      std::printf("%-44s", (std::string(ticks[which]) + (part == 0 ? ", after the other tick" : ", before it")).c_str());
+      for (double value : values) std::printf(" %9.2f", value / 1e3);
+      std::printf("\n");
+    }
+  }
   std::vector<std::pair<std::string, double>> ratios;
   for (std::size_t k = 0; k < kQuantiles.size(); ++k) {
     ratios.emplace_back(std::string("superposition ") + kQuantileNames[k] + " / spin", table[0][k] / table[2][k]);
     ratios.emplace_back(std::string("projection ") + kQuantileNames[k] + " / spin", table[1][k] / table[2][k]);
   }
+  for (std::size_t which = 0; which < 2; ++which)
+    ratios.emplace_back(std::string(ticks[which]) + " after the other tick p99.99 / spin",
+                        warm_table[which][3] / table[2][3]);
   agonist::bench::print_ratios_json(ratios);
   return sink == 12345.678 ? 1 : 0;
 }
