@@ -15,6 +15,9 @@ import pytest
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PNG_END = b"IEND\xaeB`\x82"
 
+#: the signal must land while the run is busy: run alone (pyproject's markers)
+pytestmark = pytest.mark.paced
+
 
 def strict_json(path: Path):
     """The file's JSON, refusing the bare NaN/Infinity that Python's json would accept."""
