@@ -4,7 +4,7 @@
 # the test tools and the linters; then ruff and mypy, ctest, the examples ladder (C++ and Python
 # print the same results), the C++ package built against from outside the tree, the library
 # alone in a fresh virtual environment, the documentation site (strict), and pytest with coverage
-# (on two workers; the tests that race the wall clock after them, alone). Each step is
+# (on two workers; the tests paced by a simulated robot's clock after them, alone). Each step is
 # a function below, run in the order of STEPS at the end: a new step is a new function and a new
 # entry there.
 # Usage, from anywhere: bash scripts/test.sh
@@ -95,7 +95,7 @@ docs() {
 }
 
 python_tests() {
-  echo "== Python tests (pytest) on $JOBS workers, then the paced ones (they race the wall clock) alone, with the coverage of the installed package"
+  echo "== Python tests (pytest) on $JOBS workers, then the paced ones (a loop on franky-sim's clock) alone, with the coverage of the installed package"
   "$PYTHON" -m pytest -q tests -m "not paced" -n "$JOBS" --cov=agonist --cov-report=
   "$PYTHON" -m pytest -q tests -m paced --cov=agonist --cov-append --cov-report=term:skip-covered
 }

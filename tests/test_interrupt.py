@@ -15,9 +15,6 @@ import pytest
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PNG_END = b"IEND\xaeB`\x82"
 
-#: the signal must land while the run is busy: run alone (pyproject's markers)
-pytestmark = pytest.mark.paced
-
 
 def strict_json(path: Path):
     """The file's JSON, refusing the bare NaN/Infinity that Python's json would accept."""
@@ -39,8 +36,11 @@ def wait_for(path: Path, process: subprocess.Popen, timeout_s: float) -> None:
 
 def test_sigint_mid_run_keeps_what_finished_and_says_so(tmp_path):
     out = tmp_path / "figure8"
+    # a shell without job control starts background jobs with SIGINT ignored, and a child inherits
+    # that (Python then installs no KeyboardInterrupt handler): the run gets the default, as at a terminal
     process = subprocess.Popen([sys.executable, "-m", "agonist.app.cli", "reproduce", "figure8", "--out", str(out),
-                                "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     rules = ["original", "antagonist"]
     wait_for(out / rules[0] / "summary.json", process, timeout_s=300)
     process.send_signal(signal.SIGINT)
