@@ -92,8 +92,8 @@ double elapsed_ns(Clock::time_point start) {
   return std::chrono::duration<double, std::nano>(Clock::now() - start).count();
 }
 
-/// The sample's value at quantile q (nearest rank), the max at q = 1; sorts `samples`.
-std::array<double, 5> quantiles(std::vector<double>& samples) {
+/// The sample's value at quantile q (nearest rank), the max at q = 1.
+std::array<double, 5> quantiles(std::vector<double> samples) {
   std::sort(samples.begin(), samples.end());
   std::array<double, 5> values{};
   for (std::size_t k = 0; k < kQuantiles.size(); ++k) {
@@ -222,7 +222,6 @@ int main(int argc, char** argv) {
   for (const char* name : kQuantileNames) std::printf(" %9s", name);
   std::printf("\n");
   if (!options.records.empty()) write_records(options.records, samples);
-  const std::vector<std::vector<double>> period_samples = samples;  // in period order (quantiles sorts)
   const std::array<const char*, 3> names{"tick: Superposition(ee, elbow) + output stage",
                                          "tick: NullspaceProjection, W = M(q) + stage", "spin of the tick's p50"};
   std::array<std::array<double, 5>, 3> table{};
@@ -239,8 +238,8 @@ int main(int argc, char** argv) {
   std::array<std::array<double, 5>, 2> warm_table{};
   for (std::size_t which = 0; which < 2; ++which) {
     std::array<std::vector<double>, 2> split;  // [0]: the other tick ran before it, [1]: it did not
-    for (std::size_t k = 0; k < period_samples[which].size(); ++k)
-      split[position(1 - which, k) < position(which, k) ? 0 : 1].push_back(period_samples[which][k]);
+    for (std::size_t k = 0; k < samples[which].size(); ++k)
+      split[position(1 - which, k) < position(which, k) ? 0 : 1].push_back(samples[which][k]);
     for (std::size_t part = 0; part < 2; ++part) {
       const auto values = quantiles(split[part]);
       if (part == 0) warm_table[which] = values;

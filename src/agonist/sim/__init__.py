@@ -3,7 +3,7 @@ and its traces, held in memory. It never imports the control layer: the loop tak
 with a ``torque(q, dq)`` method, and runs compiled (agonist._sim) when that object hands it a C++
 tick."""
 
-from agonist.sim.loop import physics_steps_per_tick, simulate
+from agonist.sim.loop import physics_steps_per_tick, simulate, tick_times
 from agonist.sim.perturbations import Push, random_pushes
 from agonist.sim.sensors import Readings, SensorModel, SensorSchedule
 from agonist.sim.targets import TargetSchedule
@@ -12,4 +12,4 @@ from agonist.sim.world import Environment, JointSpringDamper, Obstacle, RadialSp
 
 __all__ = ["Environment", "JointSpringDamper", "Obstacle", "Push", "RadialSpringDamper", "Readings", "SensorModel",
            "SensorSchedule", "TargetSchedule", "Trace", "World", "physics_steps_per_tick", "random_pushes",
-           "simulate"]
+           "simulate", "tick_times"]

@@ -44,6 +44,12 @@ def physics_steps_per_tick(rate: float, timestep: float) -> int:
     return int(round(steps))
 
 
+def tick_times(duration: float, rate: float) -> np.ndarray:
+    """The times [s] of the control ticks that simulate() runs for ``duration`` [s] at ``rate``
+    [Hz]: k / rate for k = 0 .. round(duration * rate) - 1 (a plan's rows, one per tick)."""
+    return np.arange(int(round(duration * rate))) / rate
+
+
 class _Recorder:
     """Preallocated columns, filled one tick at a time."""
 

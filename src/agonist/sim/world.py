@@ -9,7 +9,7 @@ model that has none), whose ``ctrlrange`` clamps them to the arm's limits.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Union
 
@@ -107,7 +107,6 @@ class JointSpringDamper(Environment):
     contact_angle: float = 0.0
     unilateral: bool = False
     has_reading = True
-    compiled: Optional[_sim.Environment] = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         owner = f"JointSpringDamper '{self.joint}'"
@@ -143,7 +142,6 @@ class RadialSpringDamper(Environment):
     damping: float
     offset: ArrayLike = (0.0, 0.0, 0.0)
     has_reading = True
-    compiled: Optional[_sim.Environment] = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         owner = f"RadialSpringDamper '{self.body}'"

@@ -40,7 +40,7 @@ from agonist.planning import (
     task_references,
 )
 from agonist.planning.placement import find_nominal_postures, place
-from agonist.sim import Obstacle, TargetSchedule, World, random_pushes, simulate
+from agonist.sim import Obstacle, TargetSchedule, World, random_pushes, simulate, tick_times
 
 
 @dataclass
@@ -181,7 +181,7 @@ def plan(config: dict, robot: Robot, trajectory=None) -> Plan:
     rate = control_rate(config)
     full = run["ramp_s"] + run["periods"] * trajectory.period
     duration = full if run["duration_s"] == "full" else run["duration_s"]
-    times = np.arange(int(round(duration * rate))) / rate
+    times = tick_times(duration, rate)
     optimizer = PosturalOptimizer(robot, config["end_effector"]["frame"], nominal=nominal)
     track = optimizer.track(trajectory, times, q_start=nominal)
     frames = [config["end_effector"]["frame"]] + ([elbow_frame(config)] if elbow_frame(config) else [])

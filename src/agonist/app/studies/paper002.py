@@ -22,7 +22,7 @@ from agonist.arm.robot import Robot
 from agonist.control import CartesianImpedance, FrameTask, JointTask, NullspaceProjection, Superposition
 from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.errors import ConfigError
-from agonist.sim import RadialSpringDamper, SensorModel, TargetSchedule, Trace, World, simulate
+from agonist.sim import RadialSpringDamper, SensorModel, TargetSchedule, Trace, World, simulate, tick_times
 
 COMPOSITIONS = ("superposition", "identity", "mass", "damping", "stiffness", "fic", "franka")
 WEIGHTINGS = {"superposition": "none", "identity": "identity", "mass": "mass", "damping": "damping",
@@ -165,11 +165,6 @@ def crank_setup(config: dict) -> CrankSetup:
     sensors = SensorModel(position_noise=run["position_noise_rad"], velocity_noise=run["velocity_noise_rad_s"],
                           seed=case["trial"])
     return CrankSetup(world, controller, rate, duration, start, sensors, circle, origin, planned_origin, period)
-
-
-def tick_times(duration: float, rate: float) -> np.ndarray:
-    """The times [s] of the control ticks of a run of ``duration`` [s] at ``rate`` [Hz], k / rate."""
-    return np.arange(int(round(duration * rate))) / rate
 
 
 def crank_path(task: FrameTask, centre: np.ndarray, radius: float, period: float, ramp: float,
