@@ -212,7 +212,15 @@ def test_both_loops_number_the_readings_alike_for_the_output_stages_watchdog():
     python = arm_run("python", sensors(), output_stage=stage)
     assert_same_trace(compiled, python)
     safe = compiled["output.safe_mode"].astype(bool)
-    assert not safe[:500].any() and safe[500 + stage.build(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))).stale_ticks]
+    built = stage.build(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4")))
+    assert not safe[:500].any() and safe[500 + built.stale_ticks]
+    # With no state at all the safe mode holds on the dead reckoning for reckoning_time, then
+    # releases the arm to its brakes: from then on the joints do not move.
+    phase = compiled["output.safe_phase"].astype(int)
+    released = int(np.argmax(phase == ag.SafePhase.released.value))
+    assert 500 + built.stale_ticks < released <= 500 + built.stale_ticks + built.reckoning_time * RATE + 2
+    assert np.all(compiled["output.dead_reckoned"][500 + built.stale_ticks + 1:released] == 1.0)
+    assert np.all(compiled["q"][released + 1:] == compiled["q"][released + 1])
 
 
 def crank_run(loop: str, sensors=None, pushes=()):

@@ -40,11 +40,17 @@ def test_bad_options_are_refused_naming_the_field(robot):
             ag.OutputStage(rate_hz=RATE_HZ, stale_ticks=ticks)
     with pytest.raises(ag.ConfigError, match=r"max_torque_rate \[N m/s\] must be finite and > 0, got -1"):
         ag.OutputStage(rate_hz=RATE_HZ, max_torque_rate=-1)
-    for field in ("max_torque_rate", "stall_error", "stall_speed", "stall_time"):
+    for field in ("max_torque_rate", "stall_error", "stall_speed", "stall_time", "hold_time", "settle_time"):
         with pytest.raises(ag.ConfigError, match=field):
             ag.OutputStage(rate_hz=RATE_HZ, **{field: "abc"})
     with pytest.raises(ag.ConfigError, match="stall_time"):
         ag.OutputStage(rate_hz=RATE_HZ, stall_time=0.0)
+    with pytest.raises(ag.ConfigError, match=r"settle_time \[s\] must be finite and > 0"):
+        ag.OutputStage(rate_hz=RATE_HZ, settle_time=0.0)
+    with pytest.raises(ag.ConfigError, match=r"hold_stiffness\[1\] \[N m/rad\]"):
+        ag.OutputStage(rate_hz=RATE_HZ, hold_stiffness=[1, -1, 1, 1, 1, 1, 1])
+    with pytest.raises(ag.ConfigError, match="interface_compensates_gravity"):
+        ag.OutputStage(rate_hz=RATE_HZ, interface_compensates_gravity="yes")
     with pytest.raises(ag.ConfigError, match=r"safe_damping"):
         ag.OutputStage(rate_hz=RATE_HZ, safe_damping=["x"])
     with pytest.raises(ag.ConfigError, match=r"safe_damping \[N m s/rad\] must have 7 entries"):
@@ -90,23 +96,51 @@ def test_commands_stay_within_the_limits_and_equal_the_composition_when_idle(rob
     assert plain.output_stage_counts is None and plain.status is None
 
 
-def test_a_non_finite_state_ramps_down_and_latches_until_reset(robot):
-    controller = ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ))
+def test_a_non_finite_state_is_held_on_the_dead_reckoning_then_released_and_latched_until_reset(robot):
+    stage = ag.OutputStage(rate_hz=RATE_HZ)
+    controller = ag.Controller(pose_tree(robot), output_stage=stage)
     for k in range(1, 200):
         held = controller.torque(Q0, np.zeros(7), sequence=k)
     bad = Q0.copy()
     bad[2] = np.nan
-    magnitudes = [np.max(np.abs(controller.torque(bad, np.zeros(7), sequence=200 + k))) for k in range(200)]
+    reckoning = round(stage.reckoning_time * RATE_HZ)
+    commands = []
+    for k in range(reckoning):
+        commands.append(controller.torque(bad, np.zeros(7), sequence=200 + k))
+        telemetry = controller.telemetry()
+        assert telemetry["output.dead_reckoned"] and telemetry["output.safe_mode"]
+        assert controller.safe_phase == ag.SafePhase.hold
     assert controller.fault_reason == ag.FaultReason.non_finite_input
+    # At rest on its targets the arm's command is g(q): the model's forward dynamics keep the
+    # estimate there, so the hold commands what held the arm before the fault.
+    np.testing.assert_allclose(np.array(commands), np.tile(held, (reckoning, 1)), atol=1e-6 * np.max(np.abs(held)))
+    magnitudes = [np.max(np.abs(controller.torque(bad, np.zeros(7), sequence=300 + k))) for k in range(150)]
+    assert controller.safe_phase == ag.SafePhase.released, "no measurement for reckoning_time: to the brakes"
     assert np.all(np.diff(magnitudes) <= 1e-12) and magnitudes[-1] == 0.0
-    assert magnitudes[0] == pytest.approx(np.max(np.abs(held)) - 1.0)
     controller.torque(Q0, np.zeros(7), sequence=1000)
     assert controller.fault_reason == ag.FaultReason.non_finite_input, "latched"
-    assert controller.telemetry()["output.safe_mode"]
+    assert controller.safe_phase == ag.SafePhase.released, "a measurement does not take the arm back"
     controller.reset()
     controller.torque(Q0, np.zeros(7), sequence=1001)
     assert controller.fault_reason == ag.FaultReason.none
-    assert controller.output_stage_counts["non_finite"] == 200
+    assert controller.output_stage_counts["non_finite"] == reckoning + 150
+
+
+def test_the_stop_button_holds_the_pose_until_reset(robot):
+    controller = ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ))
+    for k in range(1, 200):
+        held = controller.torque(Q0, np.zeros(7), sequence=k)
+    controller.stop()
+    assert controller.fault_reason == ag.FaultReason.stop_requested
+    q = Q0 + 0.01
+    for k in range(200, 220):  # the rate limit lets the hold's torque rise by 1 N m a tick
+        tau = controller.torque(q, np.zeros(7), sequence=k)
+    stage = ag.OutputStage(rate_hz=RATE_HZ).build(robot)
+    np.testing.assert_allclose(tau, held + stage.hold_stiffness * (Q0 - q), atol=1e-9)
+    assert controller.safe_phase == ag.SafePhase.hold
+    controller.reset()
+    controller.torque(Q0, np.zeros(7), sequence=221)
+    assert controller.fault_reason == ag.FaultReason.none and controller.safe_phase == ag.SafePhase.none
 
 
 class BrokenTask(ag.Task):
@@ -121,7 +155,7 @@ class BrokenTask(ag.Task):
 
 def test_a_law_fault_gives_damping_and_gravity(robot):
     tree = ag.Superposition([BrokenTask(robot, 3)], gravity_compensation=True)
-    stage = ag.OutputStage(rate_hz=RATE_HZ)
+    stage = ag.OutputStage(rate_hz=RATE_HZ, hold_time=0.05, settle_time=0.05)
     controller = ag.Controller(tree, output_stage=stage)
     dq = np.array([0.05, -0.1, 0.2, 0.0, -0.3, 0.1, 0.4])
     for k in range(1, 200):

@@ -28,6 +28,9 @@ enum class FaultReason : std::uint8_t {
   /// The output stage's rate limiter acted on most ticks for a while: the law fights the
   /// interface's rate limit (a chattering or unstable loop).
   sustained_rate_limit,
+  /// Someone pressed stop (OutputStage::stop: the API, Ctrl-C on a run on an arm, a Franka's user
+  /// stop): latched like any fault, cleared only by reset().
+  stop_requested,
 };
 
 /// The enum's name as text ("none", "non_finite_input", ...).
@@ -43,6 +46,7 @@ constexpr const char* fault_name(FaultReason reason) noexcept {
     case FaultReason::missing_reading: return "missing_reading";
     case FaultReason::stale_state: return "stale_state";
     case FaultReason::sustained_rate_limit: return "sustained_rate_limit";
+    case FaultReason::stop_requested: return "stop_requested";
   }
   return "unknown";
 }

@@ -52,6 +52,40 @@ struct OutputStageOptions {
   /// stops a loop that chatters against the limit within about 0.2 s.
   double sustained_limit_time = 0.25;
   double sustained_limit_share = 0.5;
+  /// The safe mode's hold (docs/theory.md, "The safe mode: hold, then settle"): for this long [s]
+  /// after the fault the stage holds the pose q_h of the fault with the joint impedance
+  /// K_hold (q_h - q) - D_safe dq and the last command before the fault as feed-forward...
+  double hold_time = 2.0;
+  /// ...then over this long [s] it ramps the feed-forward to the hold torque (g(q), or zero on an
+  /// interface that compensates gravity itself) and K_hold to zero; from then on it commands the
+  /// hold torque - D_safe dq (> 0).
+  double settle_time = 1.0;
+  /// K_hold per joint [N m/rad], >= 0; empty selects default_hold_stiffness(torque_limits).
+  Eigen::VectorXd hold_stiffness;
+  /// The torque interface adds g(q) to the command itself (libfranka, KUKA FRI): the settle then
+  /// ramps to zero. A Controller reads it to choose the hold torque: g(q) of its model unless the
+  /// interface compensates and its tree does not.
+  bool interface_compensates_gravity = true;
+  /// The longest [s] the safe mode holds on an estimated state (apply's `estimated`: no
+  /// measurement) before it releases the arm to the interface's brakes (SafePhase::released):
+  /// an estimate drifts from the arm, and on an arm that gravity pulls away the drift grows
+  /// within a fraction of a second. 0: release on the first such tick.
+  double reckoning_time = 0.05;
+};
+
+/// The safe mode's phase (see OutputStageOptions::hold_time).
+enum class SafePhase : std::uint8_t {
+  /// Healthy: no fault latched.
+  none = 0,
+  /// Holding the pose of the fault with K_hold and the feed-forward.
+  hold,
+  /// Ramping the feed-forward to the hold torque and K_hold to zero.
+  settle,
+  /// The hold torque - D_safe dq.
+  settled,
+  /// Released to the interface's brakes (the stage left torque mode: a driver ends its control
+  /// loop, a simulated arm locks its joints); the command ramps to zero at the rate limit.
+  released,
 };
 
 /// How many ticks each stage acted on since construction (or restart()).
@@ -88,9 +122,16 @@ struct OutputStatus {
 /// 3. saturation at the joint torque limits;
 /// 4. the torque rate limiter |tau_k - tau_{k-1}| <= r_max T, the first command ramped from zero;
 ///    sustained rate limiting (see OutputStageOptions) is a fault.
-/// Safe mode, latched with its reason until reset(), commands tau = hold - D_safe dq while dq is
-/// fresh and finite (hold = g(q) when the controller has a model, else 0), and otherwise the
-/// last command ramped to zero; both go through stages 3 and 4. apply() is noexcept, allocates
+/// Safe mode, latched with its reason until reset() (a fault, or stop()), holds and then settles
+/// (docs/theory.md, "The safe mode: hold, then settle"). With the last command before the fault
+/// tau_ff, the pose of the fault q_h, the hold torque g (g(q), or zero on an interface that
+/// compensates gravity itself) and s ramping from 0 to 1 over settle_time after hold_time:
+///   tau = (1 - s) (tau_ff + K_hold (q_h - q)) + s g - D_safe dq.
+/// It needs a usable state, fresh or an estimate the caller vouches for (apply's `estimated`);
+/// on a tick without one (a stale or non-finite state and no estimate) there is nothing to hold
+/// against or to damp: it commands (1 - s) tau_ff + s g with the last finite g, and a hold that
+/// meets such a tick settles from then on. A caller that gives no position holds with the
+/// damping alone. The command goes through stages 3 and 4. apply() is noexcept, allocates
 /// nothing and always returns a finite torque within the limits.
 class OutputStage {
  public:
@@ -113,6 +154,14 @@ class OutputStage {
     return kSafeDampingTime * torque_limits;
   }
 
+  /// K_hold = the torque limit / this deflection [rad]: the hold's spring reaches the limit 0.5 rad
+  /// from the held pose.
+  static constexpr double kHoldDeflection = 0.5;
+
+  static Eigen::VectorXd default_hold_stiffness(const Eigen::VectorXd& torque_limits) {
+    return torque_limits / kHoldDeflection;
+  }
+
   explicit OutputStage(const OutputStageOptions& options) : options_(options) {
     const std::string owner = "OutputStage";
     detail::require_positive(owner, "period [s]", options_.period);
@@ -128,6 +177,13 @@ class OutputStage {
     detail::require_size(owner, "safe_damping [N m s/rad]", n, options_.safe_damping.size());
     for (Eigen::Index i = 0; i < n; ++i)
       detail::require_non_negative(owner, indexed("safe_damping", i, "N m s/rad"), options_.safe_damping[i]);
+    if (options_.hold_stiffness.size() == 0) options_.hold_stiffness = default_hold_stiffness(options_.torque_limits);
+    detail::require_size(owner, "hold_stiffness [N m/rad]", n, options_.hold_stiffness.size());
+    for (Eigen::Index i = 0; i < n; ++i)
+      detail::require_non_negative(owner, indexed("hold_stiffness", i, "N m/rad"), options_.hold_stiffness[i]);
+    detail::require_non_negative(owner, "hold_time [s]", options_.hold_time);
+    detail::require_positive(owner, "settle_time [s]", options_.settle_time);
+    detail::require_non_negative(owner, "reckoning_time [s]", options_.reckoning_time);
     if (std::isnan(options_.stall_error) || options_.stall_error <= 0.0)
       detail::throw_config_error(owner, "stall_error [m or rad]", "> 0 (inf disables the status)", options_.stall_error);
     detail::require_non_negative(owner, "stall_speed [rad/s]", options_.stall_speed);
@@ -140,29 +196,36 @@ class OutputStage {
     share_gain_ = std::min(1.0, options_.period / options_.sustained_limit_time);
     stall_ticks_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(options_.stall_time / options_.period - 1e-9)));
     soft_start_ticks_ = static_cast<std::uint64_t>(std::ceil(options_.torque_limits.maxCoeff() / max_step_ - 1e-9));
-    command_ = target_ = Eigen::VectorXd::Zero(n);
+    hold_ticks_ = static_cast<std::uint64_t>(std::ceil(options_.hold_time / options_.period - 1e-9));
+    settle_ticks_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(options_.settle_time / options_.period - 1e-9)));
+    reckoning_ticks_ = static_cast<std::uint64_t>(std::ceil(options_.reckoning_time / options_.period - 1e-9));
+    command_ = target_ = feed_forward_ = hold_position_ = last_position_ = last_hold_torque_ = Eigen::VectorXd::Zero(n);
   }
 
   /// One tick: the command [N m] for the composed `torque` [N m], this tick's measured
-  /// `velocity` dq [rad/s] and state `sequence` number, the `hold_torque` [N m] the safe mode
-  /// adds to its damping (g(q), or zero), the fault the controller found this tick (`upstream`,
-  /// none when healthy; a non_finite_input or size_mismatch also marks the state unusable), and
-  /// the largest task error coordinate [m or rad] for the stall monitor (NaN: none watched).
+  /// `position` q [rad] (empty: the hold has no spring) and `velocity` dq [rad/s] and state
+  /// `sequence` number, the `hold_torque` [N m] the safe mode settles to (g(q), or zero), the
+  /// fault the controller found this tick (`upstream`, none when healthy; a non_finite_input or
+  /// size_mismatch also marks the state unusable), the largest task error coordinate [m or rad]
+  /// for the stall monitor (NaN: none watched), and whether q and dq are an `estimated` state the
+  /// caller vouches for (a prediction through a lost or non-finite reading): the hold then uses
+  /// them even where the watchdog finds the sequence stale.
   const Eigen::VectorXd& apply(const Eigen::Ref<const Eigen::VectorXd>& torque,
+                               const Eigen::Ref<const Eigen::VectorXd>& position,
                                const Eigen::Ref<const Eigen::VectorXd>& velocity, std::uint64_t sequence,
-                               const Eigen::Ref<const Eigen::VectorXd>& hold_torque,
-                               FaultReason upstream = FaultReason::none,
-                               double task_error = std::numeric_limits<double>::quiet_NaN()) noexcept {
+                               const Eigen::Ref<const Eigen::VectorXd>& hold_torque, FaultReason upstream,
+                               double task_error, bool estimated = false) noexcept {
     ++counts_.ticks;
     FaultReason found = upstream;
     const Eigen::Index n = joints();
-    const bool sizes_match = torque.size() == n && velocity.size() == n && hold_torque.size() == n;
+    const bool sizes_match = torque.size() == n && velocity.size() == n && hold_torque.size() == n &&
+                             (position.size() == n || position.size() == 0);
     bool state_usable = sizes_match && upstream != FaultReason::non_finite_input && upstream != FaultReason::size_mismatch;
     bool non_finite = upstream == FaultReason::non_finite_input || upstream == FaultReason::non_finite_output;
     if (!sizes_match) {
       keep_first(found, FaultReason::size_mismatch);
     } else {
-      if (!velocity.allFinite() || !hold_torque.allFinite()) {
+      if (!velocity.allFinite() || !hold_torque.allFinite() || !position.allFinite()) {
         keep_first(found, FaultReason::non_finite_input);
         state_usable = false;
         non_finite = true;
@@ -184,16 +247,20 @@ class OutputStage {
       keep_first(found, FaultReason::stale_state);
       state_usable = false;
     }
-    if (fault_ == FaultReason::none) fault_ = found;
+    const bool finite_state = sizes_match && velocity.allFinite() && position.allFinite();
+    const bool hold_usable = finite_state && (state_usable || estimated);
+    const bool positioned = hold_usable && position.size() == n;
+    if (fault_ == FaultReason::none) latch(found);
+    if (positioned && phase_ == SafePhase::none) last_position_ = position;
+    has_last_position_ = has_last_position_ || (positioned && phase_ == SafePhase::none);
+    if (sizes_match && hold_torque.allFinite()) last_hold_torque_ = hold_torque;
 
-    if (fault_ == FaultReason::none) {
+    if (phase_ == SafePhase::none) {
       target_ = torque;
-    } else if (state_usable) {
-      target_ = hold_torque - options_.safe_damping.cwiseProduct(velocity);
     } else {
-      target_.setZero();
+      safe_target(positioned ? &position : nullptr, hold_usable ? &velocity : nullptr, estimated && !state_usable);
     }
-    counts_.safe_mode += fault_ != FaultReason::none;
+    counts_.safe_mode += phase_ != SafePhase::none;
 
     const bool saturated = saturate();
     const bool rate_limited = limit_rate();
@@ -205,10 +272,32 @@ class OutputStage {
     return command_;
   }
 
+  /// The same tick for a caller without a position: the hold has no spring (damping alone).
+  const Eigen::VectorXd& apply(const Eigen::Ref<const Eigen::VectorXd>& torque,
+                               const Eigen::Ref<const Eigen::VectorXd>& velocity, std::uint64_t sequence,
+                               const Eigen::Ref<const Eigen::VectorXd>& hold_torque,
+                               FaultReason upstream = FaultReason::none,
+                               double task_error = std::numeric_limits<double>::quiet_NaN()) noexcept {
+    return apply(torque, Eigen::VectorXd::ConstMapType(nullptr, 0), velocity, sequence, hold_torque, upstream,
+                 task_error);
+  }
+
+  /// The stop button: latches stop_requested (a fault already latched keeps its reason) from now
+  /// on, with the hold of the safe mode from the next tick. Cleared only by reset().
+  void stop() noexcept {
+    stop_requested_ = true;
+    if (fault_ == FaultReason::none) latch(FaultReason::stop_requested);
+  }
+
   /// Clears the latched fault and the watchdog's and the stall monitor's memory; the rate
   /// limiter goes on from the last command (no jump).
   void reset() noexcept {
     fault_ = FaultReason::none;
+    phase_ = SafePhase::none;
+    stop_requested_ = false;
+    has_last_position_ = false;
+    safe_ticks_ = 0;
+    estimated_run_ = 0;
     has_sequence_ = false;
     stale_run_ = 0;
     stall_run_ = 0;
@@ -229,6 +318,15 @@ class OutputStage {
   /// The first fault since the last reset (none while healthy): it holds the safe mode.
   FaultReason fault() const noexcept { return fault_; }
   bool safe_mode() const noexcept { return fault_ != FaultReason::none; }
+  /// The safe mode's phase (none while healthy).
+  SafePhase safe_phase() const noexcept { return phase_; }
+  /// stop() was called since the last reset (also when an earlier fault kept its reason).
+  bool stop_requested() const noexcept { return stop_requested_; }
+  /// The pose the safe mode holds [rad] (valid while has_hold_position()).
+  const Eigen::VectorXd& hold_position() const noexcept { return hold_position_; }
+  bool has_hold_position() const noexcept { return has_hold_position_; }
+  /// tau_ff [N m]: the last command before the fault.
+  const Eigen::VectorXd& feed_forward() const noexcept { return feed_forward_; }
   const OutputStatus& status() const noexcept { return status_; }
   const OutputStageCounts& counts() const noexcept { return counts_; }
   /// The last command [N m].
@@ -245,6 +343,47 @@ class OutputStage {
   }
   static void keep_first(FaultReason& found, FaultReason reason) noexcept {
     if (found == FaultReason::none) found = reason;
+  }
+
+  /// Enters the safe mode for `reason` (none: stays healthy): the last command becomes the
+  /// feed-forward and the last usable position the held pose.
+  void latch(FaultReason reason) noexcept {
+    if (reason == FaultReason::none) return;
+    fault_ = reason;
+    phase_ = options_.hold_time > 0.0 ? SafePhase::hold : SafePhase::settle;
+    safe_ticks_ = 0;
+    estimated_run_ = 0;
+    feed_forward_ = command_;
+    hold_position_ = last_position_;
+    has_hold_position_ = has_last_position_;
+  }
+
+  /// target_ for this tick of the safe mode, with this tick's position and velocity where they
+  /// are usable (nullptr where not), and the phase advanced. A hold on an `estimated` state does
+  /// not advance: settling without a measurement (the spring gone, g of a drifting estimate) lets
+  /// gravity pull the arm away, so the settle waits for a measured state; after reckoning_time
+  /// of estimates the arm is released to its brakes, until reset().
+  void safe_target(const Eigen::Ref<const Eigen::VectorXd>* position,
+                   const Eigen::Ref<const Eigen::VectorXd>* velocity, bool estimated) noexcept {
+    estimated_run_ = estimated ? estimated_run_ + 1 : 0;
+    if (estimated_run_ > reckoning_ticks_) phase_ = SafePhase::released;
+    if (phase_ == SafePhase::released) {
+      target_.setZero();
+      return;
+    }
+    if (velocity == nullptr && phase_ == SafePhase::hold) {
+      phase_ = SafePhase::settle;  // nothing to hold against: settle from now on
+      safe_ticks_ = hold_ticks_;
+    }
+    const std::uint64_t settled = safe_ticks_ > hold_ticks_ ? safe_ticks_ - hold_ticks_ : 0;
+    const double s = std::min(1.0, static_cast<double>(settled) / static_cast<double>(settle_ticks_));
+    if (phase_ != SafePhase::hold) phase_ = s < 1.0 ? SafePhase::settle : SafePhase::settled;
+    target_ = (1.0 - s) * feed_forward_ + s * last_hold_torque_;
+    if (position != nullptr && has_hold_position_)
+      target_ += (1.0 - s) * options_.hold_stiffness.cwiseProduct(hold_position_ - *position);
+    if (velocity != nullptr) target_ -= options_.safe_damping.cwiseProduct(*velocity);
+    if (!(estimated && phase_ == SafePhase::hold)) ++safe_ticks_;
+    if (phase_ == SafePhase::hold && safe_ticks_ >= hold_ticks_) phase_ = SafePhase::settle;
   }
 
   bool saturate() noexcept {
@@ -290,7 +429,7 @@ class OutputStage {
     }
     rate_limited_share_ += share_gain_ * ((rate_limited ? 1.0 : 0.0) - rate_limited_share_);
     if (fault_ == FaultReason::none && rate_limited_share_ > options_.sustained_limit_share)
-      fault_ = FaultReason::sustained_rate_limit;
+      latch(FaultReason::sustained_rate_limit);
   }
 
   void monitor_stall(bool velocity_usable, const Eigen::Ref<const Eigen::VectorXd>& velocity, double task_error) noexcept {
@@ -310,6 +449,15 @@ class OutputStage {
   std::uint64_t stall_ticks_ = 1;
   Eigen::VectorXd command_, target_;
   FaultReason fault_ = FaultReason::none;
+  // The safe mode: its phase, the ticks since the fault, the hold's and the settle's lengths,
+  // tau_ff, q_h, the position of the last healthy tick with a usable one, the last finite g.
+  SafePhase phase_ = SafePhase::none;
+  bool stop_requested_ = false;
+  std::uint64_t safe_ticks_ = 0, hold_ticks_ = 0, settle_ticks_ = 1;
+  /// Consecutive safe-mode ticks on an estimated state, and how many release the arm.
+  std::uint64_t estimated_run_ = 0, reckoning_ticks_ = 0;
+  Eigen::VectorXd feed_forward_, hold_position_, last_position_, last_hold_torque_;
+  bool has_hold_position_ = false, has_last_position_ = false;
   OutputStatus status_;
   OutputStageCounts counts_;
   bool started_ = false;

@@ -606,6 +606,23 @@ class FaultReason(enum.Enum):
 
     sustained_rate_limit = 9
 
+    stop_requested = 10
+
+class SafePhase(enum.Enum):
+    """
+    The safe mode's phase: none (healthy), hold, settle, settled, released (to the brakes).
+    """
+
+    none = 0
+
+    hold = 1
+
+    settle = 2
+
+    settled = 3
+
+    released = 4
+
 class OutputStageCounts:
     """How many ticks each stage acted on."""
 
@@ -659,14 +676,53 @@ class OutputStage:
     rate limit, with a latched safe mode (docs/theory.md, "The output stage").
     """
 
-    def __init__(self, period: float, torque_limits: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], max_torque_rate: float = 1000.0, stale_ticks: int = 0, safe_damping: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, soft_start: bool = True, stall_error: float = 0.01, stall_speed: float = 0.005, stall_time: float = 0.5, sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5) -> None: ...
+    def __init__(self, period: float, torque_limits: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], max_torque_rate: float = 1000.0, stale_ticks: int = 0, safe_damping: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, soft_start: bool = True, stall_error: float = 0.01, stall_speed: float = 0.005, stall_time: float = 0.5, sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5, hold_time: float = 2.0, settle_time: float = 1.0, hold_stiffness: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, interface_compensates_gravity: bool = True, reckoning_time: float = 0.05) -> None: ...
 
-    def apply(self, torque: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], sequence: int, hold_torque: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upstream: FaultReason = FaultReason.none, task_error: float = float('nan')) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def apply(self, torque: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], sequence: int, hold_torque: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upstream: FaultReason = FaultReason.none, task_error: float = float('nan'), position: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, estimated: bool = False) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
         One tick: the command [N m] for the composed torque [N m], dq [rad/s], the state's sequence
-        number, the safe mode's hold torque [N m] (g(q) or zeros), the controller's fault of this tick
-        and the largest task error [m or rad] (NaN: none).
+        number, the safe mode's hold torque [N m] (g(q) or zeros), the controller's fault of this tick,
+        the largest task error [m or rad] (NaN: none), q [rad] for the hold's spring (None: damping
+        alone) and whether q and dq are an estimate the hold may use on a stale tick.
         """
+
+    def stop(self) -> None:
+        """The stop button: latches stop_requested until reset()."""
+
+    @property
+    def safe_phase(self) -> SafePhase: ...
+
+    @property
+    def stop_requested(self) -> bool: ...
+
+    @property
+    def hold_position(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None:
+        """
+        q_h [rad], the pose the safe mode holds (None while healthy or without one).
+        """
+
+    @property
+    def feed_forward(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """tau_ff [N m], the last command before the fault."""
+
+    @property
+    def hold_time(self) -> float:
+        """[s]."""
+
+    @property
+    def settle_time(self) -> float:
+        """[s]."""
+
+    @property
+    def hold_stiffness(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """K_hold [N m/rad]."""
+
+    @property
+    def reckoning_time(self) -> float:
+        """[s]."""
+
+    @property
+    def interface_compensates_gravity(self) -> bool: ...
 
     def reset(self) -> None:
         """
@@ -1241,6 +1297,17 @@ class Controller:
     @property
     def output_status(self) -> OutputStatus | None:
         """The output stage's warnings of the last tick (None without one)."""
+
+    @property
+    def safe_phase(self) -> SafePhase:
+        """
+        The output stage's safe-mode phase (none without one or while healthy).
+        """
+
+    def stop(self) -> None:
+        """
+        The stop button: latches stop_requested; the output stage holds the pose, then settles.
+        """
 
     def restart_output_stage(self) -> None:
         """

@@ -14,7 +14,8 @@ void bind_fault(nb::module_& m) {
       .value("missing_target", FaultReason::missing_target)
       .value("missing_reading", FaultReason::missing_reading)
       .value("stale_state", FaultReason::stale_state)
-      .value("sustained_rate_limit", FaultReason::sustained_rate_limit);
+      .value("sustained_rate_limit", FaultReason::sustained_rate_limit)
+      .value("stop_requested", FaultReason::stop_requested);
 }
 
 }  // namespace agonist::bindings

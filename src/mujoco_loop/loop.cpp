@@ -246,6 +246,11 @@ void Loop::tick(Eigen::Index k) {
   set_targets(k);
   const Eigen::VectorXd& torque = controller_.torque(state_);
   Eigen::Map<Eigen::VectorXd>(data_->ctrl, model_->nu) = torque;
+  const OutputStage* stage = controller_.output_stage();
+  if (!braked_ && stage != nullptr && stage->safe_phase() == SafePhase::released) {
+    braked_ = true;
+    locked_q_ = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);
+  }
   if (recorded) {
     row(q_measured, r) = state_.q;
     row(dq_measured, r) = state_.dq;
@@ -278,6 +283,10 @@ void Loop::tick(Eigen::Index k) {
       double power = data_->nefc ? Eigen::Map<const Eigen::VectorXd>(data_->qfrc_constraint, nv).dot(velocity_before_) : 0.0;
       if (applies_forces) power += Eigen::Map<const Eigen::VectorXd>(data_->qfrc_applied, nv).dot(velocity_before_);
       external_work_ += 0.5 * model_->opt.timestep * power;
+    }
+    if (braked_) {  // the interface's brakes: the joints stay where they were when released
+      Eigen::Map<Eigen::VectorXd>(data_->qpos, model_->nq) = locked_q_;
+      mju_zero(data_->qvel, nv);
     }
     if (step == 0 && recorded) record_first_step(r, push_total);
   }

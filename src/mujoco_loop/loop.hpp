@@ -2,7 +2,8 @@
 // C++ control tree: per control tick the readings, the scheduled targets, one Controller::torque
 // call, the zero-order hold over the physics steps with the pushes, and one row of every trace
 // column. With environments (environments.hpp) it refreshes the kinematics before each physics
-// step, applies their forces and reads the world's force sensor. It runs the same functions in
+// step, applies their forces and reads the world's force sensor. When the output stage releases the
+// arm (SafePhase::released) the joints are locked where they are, as a real arm's brakes would. It runs the same functions in
 // the same order as the Python loop, so both give the same trace to the last bit; the Python loop
 // remains for what only Python can do (environments and tasks written in Python, before_tick
 // callables).
@@ -141,6 +142,10 @@ class Loop {
   Rows history_;
   Eigen::VectorXd velocity_before_;
   double external_work_ = 0.0;
+  /// The interface's brakes: engaged from the tick the output stage released the arm, they hold
+  /// the joints at locked_q_ after every physics step.
+  bool braked_ = false;
+  Eigen::VectorXd locked_q_;
 };
 
 }  // namespace agonist::sim

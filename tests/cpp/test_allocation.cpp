@@ -264,10 +264,12 @@ TEST(Allocation, TheOutputStageDoesNotAllocate) {
     torque[2] = k % 7 == 0 ? std::nan("") : 10.0 * std::sin(0.3 * k);
     sink += controller.torque(state).sum() + controller.telemetry().sum() + barrier_controller.torque(state).sum();
     sink += controller.torque(bad).sum() + controller.torque(short_state).sum();
-    sink += stage.apply(torque, state.dq, state.sequence, hold, agonist::FaultReason::none, 0.2).sum();
+    sink += stage.apply(torque, state.q, state.dq, state.sequence, hold, agonist::FaultReason::none, 0.2, k % 3 == 0).sum();
     sink += stage.apply(short_torque, state.dq, state.sequence, hold).sum();
+    if (k % 50 == 20) controller.stop();  // the hold, the dead reckoning on the frozen ticks, the release
     if (k % 50 == 49) controller.reset();
     if (k == 99) stage.restart();
+    if (k == 120) stage.stop();
   }
   EXPECT_EQ(allocations.load() - before, 0);
   if (counts_mallocs) {

@@ -1,12 +1,14 @@
 // The output stage (include/agonist/output_stage.hpp): its bounds on random and adversarial
 // input, the watchdog under packet loss and on a frozen state, the safe mode, the latch, the
 // counts and the statuses; then the stage inside a Controller on the LWR 4+ tree.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 
 #include "agonist/output_stage.hpp"
@@ -58,6 +60,10 @@ TEST(OutputStage, RefusesBadOptionsNamingTheField) {
   expect_config_error(with([](OutputStageOptions& o) { o.safe_damping = VectorXd::Ones(3); }), "safe_damping");
   expect_config_error(with([](OutputStageOptions& o) { o.safe_damping = -VectorXd::Ones(7); }), "safe_damping[0]");
   expect_config_error(with([](OutputStageOptions& o) { o.stall_error = 0.0; }), "stall_error");
+  expect_config_error(with([](OutputStageOptions& o) { o.hold_stiffness = VectorXd::Ones(2); }), "hold_stiffness");
+  expect_config_error(with([](OutputStageOptions& o) { o.hold_stiffness = -VectorXd::Ones(7); }), "hold_stiffness[0] [N m/rad]");
+  expect_config_error(with([](OutputStageOptions& o) { o.hold_time = -1.0; }), "hold_time [s]");
+  expect_config_error(with([](OutputStageOptions& o) { o.settle_time = 0.0; }), "settle_time [s] must be finite and > 0");
   expect_config_error(with([](OutputStageOptions& o) { o.stall_speed = kNan; }), "stall_speed");
   expect_config_error(with([](OutputStageOptions& o) { o.stall_time = -1.0; }), "stall_time");
 }
@@ -198,19 +204,98 @@ TEST(OutputStage, SafeModeDampsAFreshStateAndLatchesUntilReset) {
   EXPECT_LE((after - before).cwiseAbs().maxCoeff(), stage.max_step() * (1.0 + 1e-12)) << "no jump at reset";
 }
 
-TEST(OutputStage, SafeModeAddsTheHoldTorque) {
-  OutputStage stage(options_at(1000.0));
-  const VectorXd hold = (VectorXd(7) << 0, -30, 1, 12, 0, 0.5, 0).finished();
-  const VectorXd velocity = VectorXd::Constant(7, 0.1);
-  std::uint64_t sequence = 0;
-  stage.apply(hold, velocity, ++sequence, hold, FaultReason::projection_fault);
-  for (int k = 0; k < 100; ++k) stage.apply(VectorXd::Zero(7), velocity, ++sequence, hold);
-  EXPECT_TRUE(stage.command().isApprox(hold - stage.options().safe_damping.cwiseProduct(velocity)));
+/// Options whose safe mode holds for `hold_ticks` and settles over `settle_ticks` at 1 kHz,
+/// with a rate limit that never acts on the tests' torques.
+OutputStageOptions hold_options(int hold_ticks, int settle_ticks) {
+  OutputStageOptions options = options_at(1000.0);
+  options.hold_time = hold_ticks * options.period;
+  options.settle_time = settle_ticks * options.period;
+  options.max_torque_rate = 1e9;
+  options.soft_start = false;
+  return options;
 }
 
-TEST(OutputStage, UnusableStateRampsTheLastCommandToZero) {
+TEST(OutputStage, SafeModeHoldsThePoseWithTheFeedForwardThenSettlesToTheHoldTorque) {
+  constexpr int kHold = 40, kSettle = 20;
+  OutputStage stage(hold_options(kHold, kSettle));
+  const VectorXd command = (VectorXd(7) << 3, -30, 1, 12, 0, 0.5, 0).finished();
+  const VectorXd gravity = (VectorXd(7) << 0, -28, 2, 10, 0, 0.4, 0).finished();
+  const VectorXd q_fault = (VectorXd(7) << 0.1, 0.5, -0.2, 1.0, 0.0, -0.3, 0.2).finished();
+  const VectorXd velocity = VectorXd::Constant(7, 0.1);
+  const VectorXd& stiffness = stage.options().hold_stiffness;
+  const VectorXd& damping = stage.options().safe_damping;
+  EXPECT_TRUE(stiffness.isApprox(stage.options().torque_limits / OutputStage::kHoldDeflection)) << "the default";
+  std::uint64_t sequence = 0;
+  for (int k = 0; k < 5; ++k) stage.apply(command, q_fault, velocity, ++sequence, gravity, FaultReason::none, kNan);
+  const VectorXd moved = q_fault + VectorXd::Constant(7, 0.01);
+  stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::projection_fault, kNan);
+  ASSERT_EQ(stage.safe_phase(), agonist::SafePhase::hold);
+  EXPECT_TRUE(stage.feed_forward().isApprox(command)) << "the last command before the fault";
+  EXPECT_TRUE(stage.hold_position().isApprox(q_fault)) << "the pose of the last healthy tick";
+  const VectorXd held = command + stiffness.cwiseProduct(q_fault - moved) - damping.cwiseProduct(velocity);
+  EXPECT_TRUE(stage.command().isApprox(held));
+  for (int k = 1; k < kHold; ++k) stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::none, kNan);
+  EXPECT_TRUE(stage.command().isApprox(held)) << "the whole hold_time";
+  EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::settle);
+  for (int k = 0; k <= kSettle / 2; ++k)
+    stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::none, kNan);
+  const VectorXd halfway = 0.5 * (command + stiffness.cwiseProduct(q_fault - moved)) + 0.5 * gravity -
+                           damping.cwiseProduct(velocity);
+  EXPECT_TRUE(stage.command().isApprox(halfway, 1e-12)) << "s = 1/2";
+  for (int k = 0; k < kSettle; ++k) stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::none, kNan);
+  EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::settled);
+  EXPECT_TRUE(stage.command().isApprox(gravity - damping.cwiseProduct(velocity)));
+  EXPECT_EQ(stage.fault(), FaultReason::projection_fault);
+}
+
+TEST(OutputStage, TheStopButtonLatchesUntilReset) {
+  OutputStage stage(hold_options(1000, 1000));
+  const VectorXd command = VectorXd::Constant(7, 2.0), zero = VectorXd::Zero(7), q = VectorXd::Constant(7, 0.3);
+  std::uint64_t sequence = 0;
+  for (int k = 0; k < 3; ++k) stage.apply(command, q, zero, ++sequence, zero, FaultReason::none, kNan);
+  stage.stop();
+  EXPECT_EQ(stage.fault(), FaultReason::stop_requested);
+  EXPECT_TRUE(stage.stop_requested());
+  for (int k = 0; k < 50; ++k) stage.apply(VectorXd::Constant(7, -9.0), q, zero, ++sequence, zero, FaultReason::none, kNan);
+  EXPECT_TRUE(stage.command().isApprox(command)) << "held at the pose with the feed-forward, the new torque ignored";
+  EXPECT_EQ(stage.fault(), FaultReason::stop_requested) << "healthy ticks do not clear it";
+  stage.reset();
+  EXPECT_FALSE(stage.safe_mode());
+  EXPECT_FALSE(stage.stop_requested());
+
+  stage.apply(command, q, zero, ++sequence, zero, FaultReason::law_fault, kNan);
+  stage.stop();
+  EXPECT_EQ(stage.fault(), FaultReason::law_fault) << "the first reason is kept";
+  EXPECT_TRUE(stage.stop_requested());
+}
+
+TEST(OutputStage, AnEstimatedStateIsHeldForReckoningTimeThenReleasedToTheBrakes) {
+  OutputStageOptions options = hold_options(10, 10);
+  options.reckoning_time = 0.02;
+  OutputStage stage(options);
+  const VectorXd command = VectorXd::Constant(7, 2.0), zero = VectorXd::Zero(7), q = VectorXd::Constant(7, 0.3);
+  std::uint64_t sequence = 0;
+  for (int k = 0; k < 3; ++k) stage.apply(command, q, zero, ++sequence, zero, FaultReason::none, kNan);
+  stage.stop();
+  int held = 0;
+  while (stage.safe_phase() != agonist::SafePhase::released && held < 1000) {
+    stage.apply(command, q, zero, sequence, zero, FaultReason::none, kNan, true);  // no new state: an estimate
+    held += stage.safe_phase() == agonist::SafePhase::hold;
+  }
+  // A repeated state is a lost packet until the watchdog finds it stale (stale_ticks - 1 ticks), then an
+  // estimate for reckoning_time (20 ticks); the hold's own clock (10 ticks) stands still on estimates.
+  EXPECT_EQ(held, stage.options().stale_ticks - 1 + 20);
+  EXPECT_TRUE(stage.command().isZero()) << "released: nothing to command";
+  stage.apply(command, q, zero, ++sequence, zero, FaultReason::none, kNan);
+  EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::released) << "a fresh state does not take the arm back";
+  stage.reset();
+  EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::none);
+}
+
+TEST(OutputStage, AStateThatCannotBeHeldSettlesFromTheLastCommand) {
+  constexpr int kSettle = 50;
   for (const char* cause : {"non-finite dq", "frozen state", "wrong size"}) {
-    OutputStage stage(options_at(1000.0));
+    OutputStage stage(hold_options(1000, kSettle));
     const VectorXd target = (VectorXd(7) << 30, -20, 10, 5, -2, 1, 0).finished();
     std::uint64_t sequence = 0;
     feed(stage, target, 100, sequence);
@@ -224,16 +309,15 @@ TEST(OutputStage, UnusableStateRampsTheLastCommandToZero) {
                                         : what == "frozen state" ? FaultReason::stale_state
                                                                  : FaultReason::size_mismatch;
     VectorXd previous = stage.command();
-    const double start = previous.cwiseAbs().maxCoeff();
-    const int ramp = ticks_for(start, stage.max_step());
-    for (int k = 1; k <= ramp + 3; ++k) {
+    for (int k = 1; k <= kSettle + 2; ++k) {
       const VectorXd& command = what == "wrong size" ? stage.apply(target, short_velocity, ++sequence, velocity)
                                                      : stage.apply(target, velocity, sequence, velocity);
       EXPECT_TRUE((command.cwiseAbs().array() <= previous.cwiseAbs().array() + 1e-12).all()) << cause << " " << k;
-      EXPECT_NEAR(command.cwiseAbs().maxCoeff(), std::max(0.0, start - k * stage.max_step()), 1e-9) << cause << k;
+      EXPECT_LE((previous - command).cwiseAbs().maxCoeff(), target.cwiseAbs().maxCoeff() / kSettle * (1 + 1e-9))
+          << "a linear ramp over settle_time: " << cause << " " << k;
       previous = command;
     }
-    EXPECT_TRUE(stage.command().isZero()) << cause;
+    EXPECT_TRUE(stage.command().isZero()) << "settled to the hold torque: " << cause;
     EXPECT_EQ(stage.fault(), expected_reason) << cause;
   }
 }
@@ -344,6 +428,8 @@ TEST_F(ControllerOutputStage, IdleLimitersGiveTheComposedTorque) {
 }
 
 TEST_F(ControllerOutputStage, ControllerFaultsGoToTheSafeMode) {
+  options.hold_time = 0.05;
+  options.settle_time = 0.05;
   auto unset = std::make_shared<agonist::FrameTask>(
       *f.model, "link5", agonist::TaskLaw(f.elbow_law),
       std::vector<agonist::FrameAxis>{agonist::FrameAxis::x, agonist::FrameAxis::y, agonist::FrameAxis::z});
@@ -359,17 +445,45 @@ TEST_F(ControllerOutputStage, ControllerFaultsGoToTheSafeMode) {
   EXPECT_EQ(controller.fault(), FaultReason::missing_target);
   f.model->update(f.q0, dq);
   const VectorXd expected = f.model->gravity() - controller.output_stage()->options().safe_damping.cwiseProduct(dq);
-  EXPECT_TRUE(controller.last_torque().isApprox(expected, 1e-9)) << "damping + g(q)";
+  EXPECT_TRUE(controller.last_torque().isApprox(expected, 1e-9)) << "settled: damping + g(q)";
   EXPECT_EQ(controller.output_stage()->counts().safe_mode, 200U);
 
   state.q[0] = kNan;
   state.sequence = ++sequence;
-  const double before = controller.last_torque().cwiseAbs().maxCoeff();
-  EXPECT_NEAR(controller.torque(state).cwiseAbs().maxCoeff(), before - controller.output_stage()->max_step(), 1e-9)
-      << "a non-finite state ramps down";
+  EXPECT_TRUE(controller.torque(state).allFinite()) << "a non-finite state is dead-reckoned";
+  const auto& layout = controller.telemetry_layout();
+  const auto dead_reckoned = std::find_if(layout.begin(), layout.end(), [](const auto& s) { return s.name == "output.dead_reckoned"; });
+  ASSERT_NE(dead_reckoned, layout.end());
+  EXPECT_EQ(controller.telemetry()[dead_reckoned->offset], 1.0);
   EXPECT_EQ(controller.fault(), FaultReason::missing_target);
   controller.reset();
   EXPECT_EQ(controller.fault(), FaultReason::none);
+}
+
+TEST_F(ControllerOutputStage, TheDeadReckoningIsTheModelsForwardDynamics) {
+  options.interface_compensates_gravity = false;
+  agonist::Controller controller(f.model, tree(f), options);
+  const VectorXd dq = VectorXd::Constant(7, 0.2);
+  agonist::RobotState state = f.state(f.q0, dq);
+  state.sequence = 1;
+  controller.torque(state);
+  controller.stop();
+  state.sequence = 2;
+  const VectorXd command = controller.torque(state);  // the hold's first command, on a fresh state
+  EXPECT_EQ(controller.fault(), FaultReason::stop_requested);
+  // The state freezes: the next tick works on semi-implicit Euler substeps of M ddq = tau - (C dq + g)
+  // from (q0, dq), on a copy of the model.
+  const int substeps = agonist::Controller::kDeadReckoningSubsteps;
+  agonist::RobotModel model(*f.model);
+  VectorXd q_next = f.q0, dq_next = dq;
+  for (int k = 0; k < substeps; ++k) {
+    model.update(q_next, dq_next);
+    dq_next += options.period / substeps * model.mass_matrix().llt().solve(command - model.nonlinear_effects());
+    q_next += options.period / substeps * dq_next;
+  }
+  controller.torque(state);
+  EXPECT_TRUE(controller.model().q().isApprox(q_next, 1e-12));
+  EXPECT_TRUE(controller.model().dq().isApprox(dq_next, 1e-12));
 }
 
 TEST_F(ControllerOutputStage, TheWatchdogReadsTheSequence) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Cholesky>
 
 #include "agonist/arm/compositions.hpp"
 #include "agonist/output_stage.hpp"
@@ -46,12 +47,20 @@ struct TelemetrySlot {
 /// out by telemetry_layout().
 ///
 /// With an output stage (docs/theory.md, "The output stage") the composed torque goes through
-/// it instead: a fault of the controller, a non-finite input or a stale state sequence puts it
-/// in its latched safe mode (damping + g(q) when the tree compensates gravity, or a ramp to zero
-/// when the state is unusable), and every command is saturated and rate limited. Its statuses
-/// (limiter_active, stalled over the frame tasks' errors) and safe mode are then telemetry too.
+/// it instead: a fault of the controller, a non-finite input, a stale state sequence or stop()
+/// puts it in its latched safe mode, which holds the pose of the fault and then settles to the
+/// hold torque (g(q) of the model unless the interface compensates gravity and the tree does
+/// not; see OutputStage), and every command is saturated and rate limited. Where the safe mode
+/// gets no usable state (a lost, frozen or non-finite one) the controller dead-reckons it: the
+/// model's forward dynamics under the commands it sent, from the last state it used (docs/theory.md,
+/// "The safe mode: hold, then settle"). Its statuses (limiter_active, stalled over the frame
+/// tasks' errors) and safe mode are then telemetry too.
 class Controller {
  public:
+  /// Substeps of the dead reckoning per control period: the estimate's error grows under
+  /// gravity's unstable modes, so the integration's part of it is kept small.
+  static constexpr int kDeadReckoningSubsteps = 4;
+
   Controller(std::shared_ptr<RobotModel> model, NodePtr root) : model_(std::move(model)), root_(std::move(root)) {
     if (!model_) throw ConfigError("Controller: model must not be null");
     if (!root_) throw ConfigError("Controller: root must not be null");
@@ -88,7 +97,11 @@ class Controller {
     stage_.emplace(output_stage);
     predict_ = predict_lost_states && model_->nq() == model_->nv();
     fresh_.q = predicted_.q = Eigen::VectorXd::Zero(model_->nq());
-    fresh_.dq = predicted_.dq = Eigen::VectorXd::Zero(model_->nv());
+    fresh_.dq = predicted_.dq = acceleration_ = applied_ = Eigen::VectorXd::Zero(model_->nv());
+    dynamics_ = Eigen::LLT<Eigen::MatrixXd>(model_->nv());
+    // A tree that compensates gravity runs on an interface that does not (else g twice).
+    interface_gravity_ = output_stage.interface_compensates_gravity && !compensates_gravity_;
+    holds_gravity_ = !interface_gravity_;
     if (stage_->joints() != model_->nv())
       detail::throw_size_error("Controller", "output_stage torque_limits", model_->nv(), stage_->joints());
     std::vector<const Node*> nodes;
@@ -101,13 +114,16 @@ class Controller {
     layout_.push_back({"output.stalled", output_offset_ + 2, 1, true, true});
     layout_.push_back({"output.fault_reason", output_offset_ + 3, 1, false, true});  // the FaultReason's value
     layout_.push_back({"output.predicted_state", output_offset_ + 4, 1, true, true});
-    telemetry_ = Eigen::VectorXd::Zero(output_offset_ + 5);
+    layout_.push_back({"output.safe_phase", output_offset_ + 5, 1, false, true});  // the SafePhase's value
+    layout_.push_back({"output.dead_reckoned", output_offset_ + 6, 1, true, true});
+    telemetry_ = Eigen::VectorXd::Zero(output_offset_ + 7);
   }
 
   /// One tick: the joint torque [N m], always finite.
   const Eigen::VectorXd& torque(const RobotState& state) noexcept {
     const RobotState& used = stage_ ? received(state) : state;
-    const FaultReason reason = compose(used);
+    FaultReason reason = compose(used);
+    if (reason == FaultReason::none) reason = input_fault_;
     if (fault_ == FaultReason::none) fault_ = reason;
     if (stage_) return torque_ = stage_output(used, reason);
     if (fault_ != FaultReason::none) return torque_ = safe_torque_;
@@ -130,6 +146,12 @@ class Controller {
   }
   /// The output stage, or nullptr when the controller has none.
   const OutputStage* output_stage() const noexcept { return stage_ ? &*stage_ : nullptr; }
+  /// The stop button: the output stage latches stop_requested and holds (OutputStage::stop);
+  /// without an output stage the controller latches it and returns its safe output.
+  void stop() noexcept {
+    if (stage_) stage_->stop();
+    if (fault_ == FaultReason::none) fault_ = FaultReason::stop_requested;
+  }
   /// Restarts the output stage (soft start again, counts from zero); no effect without one.
   void restart_output_stage() noexcept {
     if (stage_) stage_->restart();
@@ -160,13 +182,19 @@ class Controller {
     for (const Writer& writer : writers_) writer.node->write_telemetry(telemetry_.data() + writer.offset);
   }
 
-  /// The state a tick works on: `state`, or for a repeated sequence number the prediction from
-  /// the last fresh state (see the constructor).
+  /// The state a tick works on: `state`; for a repeated sequence number the prediction from
+  /// the last fresh state (see the constructor); and in the safe mode, or for a non-finite
+  /// state, the dead-reckoned one (see the class comment; a non-finite state still latches
+  /// non_finite_input).
   const RobotState& received(const RobotState& state) noexcept {
     const bool sized = state.q.size() == fresh_.q.size() && state.dq.size() == fresh_.dq.size();
-    predicting_ = predict_ && sized && has_fresh_ && state.sequence == fresh_.sequence;
-    if (!predicting_) {
-      if (sized) {
+    const bool finite = sized && state.q.allFinite() && state.dq.allFinite();
+    const bool repeated = has_fresh_ && state.sequence == fresh_.sequence;
+    input_fault_ = sized && !finite ? FaultReason::non_finite_input : FaultReason::none;
+    const bool was_estimate = predicting_;
+    predicting_ = dead_reckoning_ = false;
+    if (!predict_ || !sized || !has_fresh_ || (finite && !repeated)) {
+      if (finite) {
         fresh_.q = state.q;
         fresh_.dq = state.dq;
         fresh_.sequence = state.sequence;
@@ -175,13 +203,38 @@ class Controller {
       missed_ = 0;
       return state;
     }
+    predicting_ = true;
     ++missed_;
-    predicted_.q = fresh_.q + (static_cast<double>(missed_) * stage_->options().period) * fresh_.dq;
-    predicted_.dq = fresh_.dq;
+    const double period = stage_->options().period;
+    if (stage_->safe_mode() || !finite) {
+      dead_reckoning_ = true;
+      dead_reckon(was_estimate ? predicted_ : fresh_, period);
+    } else {
+      predicted_.q = fresh_.q + (static_cast<double>(missed_) * period) * fresh_.dq;
+      predicted_.dq = fresh_.dq;
+    }
     predicted_.force = state.force;
     predicted_.has_force = state.has_force;
     predicted_.sequence = state.sequence;
     return predicted_;
+  }
+
+  /// predicted_ one period T [s] after `from` (the state the model was last updated with) under
+  /// the last command, held over the period: kDeadReckoningSubsteps semi-implicit Euler steps of
+  /// the model's forward dynamics M ddq = tau + g_interface - (C dq + g).
+  void dead_reckon(const RobotState& from, double period) noexcept {
+    const double step = period / kDeadReckoningSubsteps;
+    predicted_.q = from.q;
+    predicted_.dq = from.dq;
+    for (int k = 0; k < kDeadReckoningSubsteps; ++k) {
+      if (k > 0) model_->update(predicted_.q, predicted_.dq);
+      applied_ = torque_ - model_->nonlinear_effects();
+      if (interface_gravity_) applied_ += model_->gravity();
+      dynamics_.compute(model_->mass_matrix());
+      acceleration_ = dynamics_.solve(applied_);
+      predicted_.dq += step * acceleration_;
+      predicted_.q += step * predicted_.dq;
+    }
   }
 
   /// Updates the model and ticks the tree; returns this tick's fault (none when the tree's
@@ -192,7 +245,7 @@ class Controller {
     if (!state.q.allFinite() || !state.dq.allFinite() || (state.has_force && !std::isfinite(state.force)))
       return FaultReason::non_finite_input;
     model_->update(state.q, state.dq);
-    if (stage_ && compensates_gravity_) safe_torque_ = model_->gravity();
+    if (stage_ && holds_gravity_) safe_torque_ = model_->gravity();
     const TickContext context{*model_, state.force, state.has_force};
     root_->update(context);
     write_telemetry();
@@ -206,20 +259,29 @@ class Controller {
     double task_error = watched_.empty() ? std::numeric_limits<double>::quiet_NaN() : 0.0;
     if (reason == FaultReason::none)
       for (const FrameTask* task : watched_) task_error = std::max(task_error, task->error().cwiseAbs().maxCoeff());
-    const Eigen::VectorXd& command =
-        stage_->apply(root_->torque(), state.dq, state.sequence, safe_torque_, reason, task_error);
+    const Eigen::VectorXd& command = stage_->apply(root_->torque(), state.q, state.dq, state.sequence, safe_torque_,
+                                                   reason, task_error, predicting_);
     telemetry_[output_offset_] = stage_->safe_mode() ? 1.0 : 0.0;
     telemetry_[output_offset_ + 1] = stage_->status().limiter_active ? 1.0 : 0.0;
     telemetry_[output_offset_ + 2] = stage_->status().stalled ? 1.0 : 0.0;
     telemetry_[output_offset_ + 3] = static_cast<double>(stage_->fault());
     telemetry_[output_offset_ + 4] = predicting_ ? 1.0 : 0.0;
+    telemetry_[output_offset_ + 5] = static_cast<double>(stage_->safe_phase());
+    telemetry_[output_offset_ + 6] = dead_reckoning_ ? 1.0 : 0.0;
     return command;
   }
 
   std::shared_ptr<RobotModel> model_;
   NodePtr root_;
   bool compensates_gravity_ = false;
+  /// The safe mode's hold torque is the model's g(q) (the tree or the interface lacks it).
+  bool holds_gravity_ = false;
+  /// The interface adds g(q) to every command (OutputStageOptions::interface_compensates_gravity,
+  /// unless the tree compensates gravity).
+  bool interface_gravity_ = true;
   FaultReason fault_ = FaultReason::none;
+  /// non_finite_input when this tick's state was, before any prediction replaced it.
+  FaultReason input_fault_ = FaultReason::none;
   Eigen::VectorXd torque_, safe_torque_, telemetry_;
   std::vector<TelemetrySlot> layout_;
   std::vector<Writer> writers_;
@@ -227,9 +289,12 @@ class Controller {
   std::vector<const FrameTask*> watched_;
   Eigen::Index output_offset_ = 0;
   // Lost packets: the last fresh state, the prediction, the ticks since the fresh one.
-  bool predict_ = false, predicting_ = false, has_fresh_ = false;
+  bool predict_ = false, predicting_ = false, has_fresh_ = false, dead_reckoning_ = false;
   RobotState fresh_, predicted_;
   long missed_ = 0;
+  // The dead reckoning's workspace: the torque beyond C dq + g, ddq, and M's factorization.
+  Eigen::VectorXd applied_, acceleration_;
+  Eigen::LLT<Eigen::MatrixXd> dynamics_;
 };
 
 }  // namespace agonist

@@ -127,6 +127,19 @@ class Controller:
         """Clears the fault (and the output stage's safe mode) and resets every law's state."""
         self._tick.reset()
 
+    def stop(self) -> None:
+        """The stop button: latches ``FaultReason.stop_requested`` (an earlier fault keeps its
+        reason). With an output stage the arm holds the pose of the stop, then settles to the
+        hold torque (see :class:`~agonist.OutputStage`); cleared only by :meth:`reset`."""
+        self._tick.stop()
+
+    @property
+    def safe_phase(self) -> _core.SafePhase:
+        """The output stage's safe-mode phase: ``none`` while healthy (or without a stage),
+        ``hold``, ``settle``, ``settled``, or ``released`` (to the interface's brakes: a loop
+        that sees it leaves torque mode; the simulation locks the joints)."""
+        return self._tick.safe_phase
+
     def restart_output_stage(self) -> None:
         """The output stage starts over: a new soft start and counts from zero."""
         self._tick.restart_output_stage()

@@ -4,9 +4,11 @@ A torque interface refuses commands that are not finite, beyond the joint torque
 change faster than it allows (libfranka: 1000 N m/s per joint), and it stops when the controller
 stops answering. The :class:`OutputStage` runs after the composition, in C++, in this order: the
 non-finite guard, the stale-state watchdog, saturation at the torque limits, and the torque rate
-limiter with a soft start. Any fault puts it in a latched safe mode (joint damping plus g(q)
-while the state is fresh and finite, else the last command ramped to zero) until ``reset()``.
-See docs/theory.md, "The output stage".
+limiter with a soft start. Any fault, or the stop button, puts it in a latched safe mode until
+``reset()``: it holds the pose of the fault with a joint impedance and the last command as
+feed-forward, then settles to the hold torque (g(q), or zero on an interface that compensates
+gravity itself) with joint damping. See docs/theory.md, "The output stage" and "The safe mode:
+hold, then settle".
 """
 
 from __future__ import annotations
@@ -58,15 +60,29 @@ class OutputStage:
             start's ramp does not count.
         predict_lost_states: a state whose sequence number did not advance (a lost packet) is
             replaced by the prediction from the last fresh one, q + dq T per missed tick
-            (docs/theory.md, "Dropped packets"); False gives the tree the repeated state. The
-            watchdog counts the repeats either way.
+            (docs/theory.md, "Dropped packets"), and in the safe mode a lost, frozen or
+            non-finite one by the model's dead reckoning; False gives the tree the repeated
+            state. The watchdog counts the repeats either way.
+        hold_time: how long [s] the safe mode holds the pose of the fault q_h with
+            K_hold (q_h - q) - D_safe dq and the last command as feed-forward (0: no hold).
+        settle_time: over how long [s] it then ramps the feed-forward to the hold torque and
+            K_hold to zero (> 0).
+        hold_stiffness: K_hold per joint [N m/rad]; default the torque limits / 0.5 rad.
+        interface_compensates_gravity: the torque interface adds g(q) itself (libfranka, KUKA
+            FRI; the hardware plant). False (the papers' plant, a Kinova Gen3 in torque mode):
+            the safe mode holds with the model's g(q), whatever the tree does.
+        reckoning_time: the longest [s] the safe mode holds on the dead-reckoned state (no
+            measurement: a frozen or lost stream) before it releases the arm to the interface's
+            brakes (``SafePhase.released``); an estimate drifts from the arm, fastest where
+            gravity pulls it away.
     """
 
     def __init__(self, rate_hz: float, torque_limits=None, max_torque_rate: float = 1000.0,
                  stale_ticks: Optional[int] = None, safe_damping=None, soft_start: bool = True,
                  stall_error: float = 0.01, stall_speed: float = 5e-3, stall_time: float = 0.5,
                  sustained_limit_time: float = 0.25, sustained_limit_share: float = 0.5,
-                 predict_lost_states: bool = True):
+                 predict_lost_states: bool = True, hold_time: float = 2.0, settle_time: float = 1.0,
+                 hold_stiffness=None, interface_compensates_gravity: bool = True, reckoning_time: float = 0.05):
         owner = "OutputStage"
         self.rate_hz = positive(owner, "rate_hz", rate_hz, "Hz")
         self.stale_ticks = None if stale_ticks is None else whole(owner, "stale_ticks", stale_ticks, 1)
@@ -82,9 +98,18 @@ class OutputStage:
         if not isinstance(predict_lost_states, bool):
             raise ConfigError(f"{owner}: predict_lost_states must be True or False, got {predict_lost_states!r}")
         self.predict_lost_states = predict_lost_states
+        self.hold_time = number(owner, "hold_time [s]", hold_time)
+        self.settle_time = number(owner, "settle_time [s]", settle_time)
+        self.hold_stiffness = self._array(hold_stiffness, "hold_stiffness [N m/rad]")
+        if not isinstance(interface_compensates_gravity, bool):
+            raise ConfigError(f"{owner}: interface_compensates_gravity must be True or False, "
+                              f"got {interface_compensates_gravity!r}")
+        self.interface_compensates_gravity = interface_compensates_gravity
+        self.reckoning_time = number(owner, "reckoning_time [s]", reckoning_time)
         # The C++ stage checks every field: build one now, on placeholder limits when the robot's
         # are not known yet, so a bad value is refused here rather than by the Controller.
-        placeholder = np.ones(1 if self.safe_damping is None else self.safe_damping.size)
+        sizes = [values.size for values in (self.safe_damping, self.hold_stiffness) if values is not None]
+        placeholder = np.ones(sizes[0] if sizes else 1)
         self._build(placeholder if self.torque_limits is None else self.torque_limits)
 
     @staticmethod
@@ -114,7 +139,8 @@ class OutputStage:
         return _core.OutputStage(self.period, limits, self.max_torque_rate, 0 if self.stale_ticks is None else
                                  int(self.stale_ticks), self.safe_damping, self.soft_start, self.stall_error,
                                  self.stall_speed, self.stall_time, self.sustained_limit_time,
-                                 self.sustained_limit_share)
+                                 self.sustained_limit_share, self.hold_time, self.settle_time, self.hold_stiffness,
+                                 self.interface_compensates_gravity, self.reckoning_time)
 
     def __repr__(self) -> str:
         return (f"OutputStage(rate_hz={self.rate_hz:g}, max_torque_rate={self.max_torque_rate:g}, "

@@ -9,7 +9,9 @@ measured q, dq; the commanded torque (what leaves the controller), the actuators
 compensation where the world has it); the world's force reading; obstacle contact force
 and point; the push force; the energy monitor (kinetic, gravity potential, the controller's
 storage, the work done on the robot by external and constraint forces up to t_k); and the controller's
-telemetry (each task's target, pose, error, FIC phase and storage), when it has one.
+telemetry (each task's target, pose, error, FIC phase and storage), when it has one. From the
+tick an output stage releases the arm (``SafePhase.released``: it left torque mode) the joints
+stay where they were, as a real arm's brakes hold them.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import mujoco
 import numpy as np
 
 from agonist import _sim
+from agonist._core import SafePhase
 from agonist.errors import ConfigError
 from agonist.sim.perturbations import Push, PushSchedule
 from agonist.sim.sensors import SensorModel
@@ -246,6 +249,8 @@ class _PythonRun:
         with_force = world.has_force_sensor
         telemetry = None if layout is not None else getattr(controller, "telemetry", None)
         numbers_readings = getattr(controller, "output_stage", None) is not None  # its watchdog reads the sequence
+        brakes = numbers_readings and hasattr(controller, "safe_phase")
+        locked_q = None  # the brakes: the joints where the output stage released the arm
         put = self.recorder.put
         external_work = 0.0
         for k in range(self.ticks):
@@ -263,6 +268,8 @@ class _PythonRun:
                 extra["force"] = readings.force
             torque = controller.torque(readings.q, readings.dq, **extra)
             data.ctrl[:] = torque
+            if brakes and locked_q is None and controller.safe_phase == SafePhase.released:
+                locked_q = data.qpos.copy()
             row = k // self.record_every if k % self.record_every == 0 else None
             if row is not None:
                 put(row, "time", time)
@@ -302,6 +309,9 @@ class _PythonRun:
                     if applies_forces:
                         power += data.qfrc_applied @ velocity_before
                     external_work += 0.5 * model.opt.timestep * float(power)
+                if locked_q is not None:  # the interface's brakes hold the joints
+                    data.qpos[:] = locked_q
+                    data.qvel[:] = 0.0
                 if step == 0 and row is not None:  # the forward pass of this step saw the state at t_k
                     put(row, "energy_kinetic", data.energy[1])
                     put(row, "energy_potential", data.energy[0])

@@ -66,6 +66,11 @@ void bind_controller(nb::module_& m) {
              if (c.output_stage() == nullptr) return std::nullopt;
              return c.output_stage()->status();
            }, "The output stage's warnings of the last tick (None without one).")
+      .def_prop_ro("safe_phase", [](const Controller& c) {
+             return c.output_stage() == nullptr ? SafePhase::none : c.output_stage()->safe_phase();
+           }, "The output stage's safe-mode phase (none without one or while healthy).")
+      .def("stop", &Controller::stop,
+           "The stop button: latches stop_requested; the output stage holds the pose, then settles.")
       .def("restart_output_stage", &Controller::restart_output_stage,
            "A new soft start and counts from zero (no effect without an output stage).")
       .def("reset", &Controller::reset, "Clears the fault and resets every law.")

@@ -4,8 +4,10 @@ written back as run (every summary records both)."""
 
 from __future__ import annotations
 
+import math
 from typing import Optional
 
+from agonist.control import OutputStage
 from agonist.design.sampled_data import SampledDataLaw
 from agonist.errors import ConfigError
 from agonist.sim.plant import Plant
@@ -22,6 +24,18 @@ def plant_from(table: dict) -> Plant:
         return Plant.preset_named(table["preset"], **changes)
     except TypeError as error:
         raise ConfigError(f"plant: {error}") from error
+
+
+def output_stage_from(table: dict, rate: float, plant: Plant, **options) -> OutputStage:
+    """The output stage of an ``[output_stage]`` table at ``rate`` [Hz] in front of ``plant`` (whose
+    own gravity compensation the safe mode relies on or replaces); ``options`` are further
+    OutputStage arguments. The watchdog waits ``stale_ms``, at least 10 ticks; ``hold_s`` and
+    ``settle_s``, where the table has them, time the safe mode's hold and settle."""
+    stale_ticks = max(10, math.ceil(table["stale_ms"] * 1e-3 * rate - 1e-9))
+    timing = {name: table[key] for name, key in (("hold_time", "hold_s"), ("settle_time", "settle_s")) if key in table}
+    return OutputStage(rate_hz=rate, max_torque_rate=table["max_torque_rate_nm_per_s"], stale_ticks=stale_ticks,
+                       soft_start=table["soft_start"], interface_compensates_gravity=plant.robot_gravity_compensation,
+                       **timing, **options)
 
 
 def law_kind(table: dict) -> str:

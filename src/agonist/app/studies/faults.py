@@ -36,12 +36,13 @@ from agonist._core import LinearImpedance, Sigmoid
 from agonist.app.analysis import first_limiter_event
 from agonist.app.experiment import RunResult, merge_overrides, register
 from agonist.app.harness import arm_on_path, baselines
+from agonist.app.harness.plant_law import output_stage_from, plant_from
 from agonist.app.outputs import write_text
 from agonist.app.progress import RUNS, ProgressBar
 from agonist.app.reports import figures
 from agonist.app.runs import write_run
 from agonist.arm.robot import Robot
-from agonist.control import Controller, OutputStage
+from agonist.control import Controller
 from agonist.design.sampled_data import apply_sampled_data_law
 from agonist.errors import ConfigError, UnreachableTargetError
 from agonist.sim import Obstacle, Trace, World
@@ -153,19 +154,14 @@ def folder(fault: dict, controller: dict) -> str:
     return f"{_slug(fault['name'])}/{_slug(controller['name'])}"
 
 
-def output_stage(config: dict, rate: float) -> OutputStage:
-    """The output stage of the ``[output_stage]`` table at ``rate`` [Hz]."""
-    table = config["output_stage"]
-    stale_ticks = max(10, math.ceil(table["stale_ms"] * 1e-3 * rate - 1e-9))
-    return OutputStage(rate_hz=rate, max_torque_rate=table["max_torque_rate_nm_per_s"], stale_ticks=stale_ticks,
-                       soft_start=table["soft_start"])
-
-
 def apply_faults(config: dict, setup: arm_on_path.RuleSetup, plan_: arm_on_path.Plan) -> arm_on_path.RuleSetup:
     """The ``[fault]`` table's faults and the output stage, on a prepared run."""
     fault = config["fault"]
     rate = plan_.rate
-    setup.controller = Controller(setup.controller, output_stage=output_stage(config, rate))
+    stage = output_stage_from(config["output_stage"], rate, plant_from(config["plant"]))
+    setup.controller = Controller(setup.controller, output_stage=stage)
+    if fault["stop_s"] > 0:
+        setup.events.append((fault["stop_s"], setup.controller.stop))
     if fault["retune_factor"] != 1.0:
         laws = [task.law for task in setup.tasks.values()]
         tree, report = setup.controller.root, setup.law_report
@@ -254,6 +250,7 @@ def onset_s(config: dict) -> Optional[float]:
     """When the run's fault begins [s] (None for faults present all along)."""
     fault = config["fault"]
     for key, active in (("frozen_s", fault["frozen_s"] > 0), ("nan_burst_s", fault["nan_burst_s"] > 0),
+                        ("stop_s", fault["stop_s"] > 0),
                         ("target_step_s", fault["target_step_m"] != 0), ("retune_s", fault["retune_factor"] != 1.0)):
         if active:
             return float(fault[key])

@@ -20,7 +20,7 @@ import numpy as np
 from agonist.app.analysis import energy_balance, torque_rate_summary
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness import arm_on_path
-from agonist.app.harness.plant_law import plant_from, tables_as_run
+from agonist.app.harness.plant_law import output_stage_from, plant_from, tables_as_run
 from agonist.app.outputs import write_text
 from agonist.app.runs import write_run
 from agonist.app.studies.faults import STRETCHED_OFFSET_RAD
@@ -31,7 +31,6 @@ from agonist.control import (
     CartesianImpedance,
     Controller,
     NullspaceProjection,
-    OutputStage,
     Superposition,
     critical_damping,
 )
@@ -129,11 +128,9 @@ class RunSpec:
 def compose(config: dict, name: str, rule: str, robot: Robot, plan_: arm_on_path.Plan, plant) -> Composed:
     """The controller ``name`` of the study (see LABELS) on ``robot``, behind the output stage."""
     table = config["output_stage"]
-    stage = OutputStage(rate_hz=plan_.rate, max_torque_rate=table["max_torque_rate_nm_per_s"],
-                        stale_ticks=max(10, int(np.ceil(table["stale_ms"] * 1e-3 * plan_.rate - 1e-9))),
-                        soft_start=table["soft_start"], stall_error=table["stall_error"],
-                        stall_speed=table["stall_speed"], stall_time=table["stall_time"],
-                        sustained_limit_share=table["sustained_limit_share"])
+    stage = output_stage_from(table, plan_.rate, plant, stall_error=table["stall_error"],
+                              stall_speed=table["stall_speed"], stall_time=table["stall_time"],
+                              sustained_limit_share=table["sustained_limit_share"])
     if name.startswith("franka"):
         root = franka(config, name, robot, plan_)
         return Composed(Controller(root, output_stage=stage), {"end_effector": root.task}, root.posture)
