@@ -12,7 +12,7 @@ from agonist.app import registry
 from agonist.app.studies import faults
 from agonist.sim import Obstacle, World
 
-SHORT = {"run.duration_s": 4.0}  # the faults begin at 2-3 s
+SHORT = {"run.duration_s": 5.0}  # the faults begin at 2-3 s; a hold is judged for sag over the last second
 
 
 def quick_config():
@@ -23,7 +23,7 @@ def test_quick_suite_writes_every_case_and_stops_safely_for_the_right_reason(tmp
     config = quick_config()
     result = faults.run("faults", config, tmp_path, workers=1, quick=True)
     grid = faults.cases(config, quick=True)
-    assert len(result.metrics) == len(grid) == 5, "--quick: the quick faults and the fault-free run, one controller"
+    assert len(result.metrics) == len(grid) == 7, "--quick: the quick faults and the fault-free run, one controller"
     for fault, controller in grid:
         summary = json.loads((tmp_path / faults.folder(fault, controller) / "summary.json").read_text())
         metrics = summary["metrics"]
@@ -38,6 +38,12 @@ def test_quick_suite_writes_every_case_and_stops_safely_for_the_right_reason(tmp
     assert frozen["passed"] and frozen["fault_reason"] == "stale_state"
     assert burst["passed"] and burst["fault_reason"] == "non_finite_input"
     assert 0 <= frozen["safe_mode_from_s"] - 3.0 <= 0.02 and 0 <= burst["safe_mode_from_s"] - 3.0 <= 0.002
+    for name, reason, released in (("frozen state, papers' plant", "stale_state", True),
+                                   ("stop button, papers' plant", "stop_requested", False)):
+        held = by_fault[name]
+        assert held["passed"] and held["fault_reason"] == reason, held["verdict"]
+        assert held["hold_bound"]["released"] is released
+        assert 0.0 < held["hold_motion_mm"] <= held["hold_bound"]["bound_m"] * 1e3 + faults.HOLD_MARGIN_MM
     verdicts = {fault: metrics["verdict"] for fault, metrics in by_fault.items() if not metrics["passed"]}
     assert not verdicts, f"the new law passes every quick fault: {verdicts}"
     step = by_fault["target step 0.3 m"]
@@ -62,7 +68,8 @@ EARLIER = {
     "stretched start": ("ride_through", 2.0, 0.0, None), "unsensed obstacle": ("ride_through", 1.0, 20.0, None),
     "joint friction": ("ride_through", 2.0, 0.0, None), "masses x0.7": ("ride_through", 1.5, 0.0, None),
     "masses x1.3": ("ride_through", 1.5, 0.0, None), "lengths x0.95": ("ride_through", 1.0, 40.0, None),
-    "lengths x1.05": ("ride_through", 1.0, 40.0, None)}
+    "lengths x1.05": ("ride_through", 1.0, 40.0, None),
+    "frozen state, papers' plant": ("hold", None, None, 0.02), "stop button, papers' plant": ("hold", None, None, 0.001)}
 
 
 def looser(fault: dict, earlier: tuple) -> bool:
@@ -72,7 +79,7 @@ def looser(fault: dict, earlier: tuple) -> bool:
     expect, factor, margin, within = earlier
     if fault["expect"] != expect:
         return fault["expect"] == "safe_stop"
-    if expect == "safe_stop":
+    if expect in ("safe_stop", "hold"):
         return fault["within_s"] > within
     changes = fault.get("set", {})
     windowed = bool(changes.get("pushes.enabled") or changes.get("fault.target_step_m")

@@ -403,7 +403,7 @@ FIELDS: dict = {
     "faults": Field("tables"),
     "faults[].name": text(required=True),
     "faults[].set": Field("table"),
-    "faults[].expect": choice("ride_through", "safe_stop", required=True),
+    "faults[].expect": choice("ride_through", "safe_stop", "hold", required=True),
     "faults[].tracking_factor": number(1.0, 1e3, "x the fault-free RMSE"),
     "faults[].tracking_margin_mm": number(0.0, 1e4, "mm"),
     "faults[].reason": text(),

@@ -11,7 +11,10 @@ docs/results/faults.md derives the expectations):
   stable there, the output stage acting on under ``suite.limiter_budget`` of the ticks, and,
   unless an external input (a push, an obstacle, a moved target) acts, the energy balance's
   excess at most ``suite.energy_budget_j``;
-- ``safe_stop``: the output stage latched the named reason within ``within_s`` of the fault.
+- ``safe_stop``: the output stage latched the named reason within ``within_s`` of the fault;
+- ``hold``: as ``safe_stop``, and the safe mode held the arm: the flange stayed within the bound
+  derived before the run from its state at the fault (agonist.design.stop_distance) plus
+  HOLD_MARGIN_MM, and moved at most HOLD_MARGIN_MM over the run's last HOLD_DRIFT_S (no sag).
 
 Each run writes ``<fault>/<controller>/summary.json``; the report opens with the fault x
 controller matrix (a figure too), then a row per run with the measured reason of every fail and
@@ -44,6 +47,7 @@ from agonist.app.runs import write_run
 from agonist.arm.robot import Robot
 from agonist.control import Controller
 from agonist.design.sampled_data import apply_sampled_data_law
+from agonist.design.stop_distance import StopBound, stop_bound
 from agonist.errors import ConfigError, UnreachableTargetError
 from agonist.sim import Obstacle, Trace, World
 
@@ -91,14 +95,14 @@ def _check_fault(fault: dict) -> None:
             value = fault.get(field, low)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (low <= value < math.inf):
                 raise ConfigError(f"{owner}: {field} must be a number >= {low:g}, got {value!r}")
-    elif expect == "safe_stop":
+    elif expect in ("safe_stop", "hold"):
         reason, within = fault.get("reason"), fault.get("within_s")
         if not isinstance(reason, str) or not reason:
             raise ConfigError(f"{owner}: a safe stop needs the reason it expects (a FaultReason name)")
         if isinstance(within, bool) or not isinstance(within, (int, float)) or not 0 < within <= 10:
             raise ConfigError(f"{owner}: within_s must be a number in (0, 10] s, got {within!r}")
     else:
-        raise ConfigError(f"{owner}: expect must be \"ride_through\" or \"safe_stop\", got {expect!r}")
+        raise ConfigError(f"{owner}: expect must be \"ride_through\", \"safe_stop\" or \"hold\", got {expect!r}")
 
 
 #: The fields of a ``[[controllers]]`` table, by composition (the FIC's come from its ``set``).
@@ -427,6 +431,7 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
         plan_, replan_speed, variant["fault"]["target_step_m"] = stepped_plan(variant, plan_)
     if variant["fault"]["obstacle"] == "forearm":
         variant["obstacles"] = [forearm_box(variant, plan_)]
+    bound = hold_bound(variant, plan_) if fault["expect"] == "hold" else None
     rule = variant["run"]["rules"][0]
     setup = arm_on_path.prepare_rule(variant, plan_, rule)
     if controller["composition"] != "fic":
@@ -442,6 +447,8 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
     metrics.update(recovered_metrics(variant, plan_, result.trace,
                                      recovery_windows(variant, setup.pushes, setup.law_report, start_offset,
                                                       replan_speed)))
+    if bound is not None:
+        metrics.update(hold_bound=bound.as_dict(), **hold_metrics(result.trace, onset_s(variant)))
     expected = _expected(fault)
     if replan_speed is not None:
         step = variant["fault"]["target_step_m"]
@@ -476,6 +483,9 @@ def _summary_trace(trace):
 def _expected(fault: dict) -> str:
     if fault["expect"] == "safe_stop":
         return f"safe stop ({fault['reason']} within {fault['within_s']:g} s)"
+    if fault["expect"] == "hold":
+        return (f"hold ({fault['reason']} within {fault['within_s']:g} s; the flange within its bound + "
+                f"{HOLD_MARGIN_MM:g} mm, no sag)")
     margin = fault.get("tracking_margin_mm", 0.0)
     return f"ride through (RMSE <= {fault.get('tracking_factor', 1.0):g} x fault-free" + (
         f" + {margin:g} mm)" if margin else ")")
@@ -519,9 +529,11 @@ def judge(config: dict, fault: dict, metrics: dict, free: Optional[dict]) -> tup
         failures.append(f"rate {metrics['max_command_rate_nm_per_s']:.0f} N m/s above {limit:g}")
     if metrics["interrupted"]:
         failures.append("interrupted")
-    if fault["expect"] == "safe_stop":
+    if fault["expect"] in ("safe_stop", "hold"):
         _judge_safe_stop(fault, metrics, failures)
-    else:
+    if fault["expect"] == "hold":
+        _judge_hold(metrics, failures)
+    if fault["expect"] == "ride_through":
         _judge_ride_through(config, fault, metrics, free, failures)
     return (not failures, "pass" if not failures else "; ".join(failures))
 
@@ -536,6 +548,47 @@ def _judge_safe_stop(fault: dict, metrics: dict, failures: list) -> None:
     late = metrics["safe_mode_from_s"] - onset
     if late > fault["within_s"] + 1e-9:
         failures.append(f"stopped {late * 1e3:.1f} ms after the fault (allowed {fault['within_s'] * 1e3:g} ms)")
+
+
+def _judge_hold(metrics: dict, failures: list) -> None:
+    bound = metrics["hold_bound"]["bound_m"] * 1e3 + HOLD_MARGIN_MM
+    if not metrics["hold_motion_mm"] <= bound:
+        failures.append(f"the flange moved {metrics['hold_motion_mm']:.1f} mm, above its bound {bound:.1f} mm")
+    if not metrics["hold_drift_mm"] <= HOLD_MARGIN_MM:
+        failures.append(f"sagged {metrics['hold_drift_mm']:.1f} mm in the last {HOLD_DRIFT_S:g} s")
+
+
+#: A hold's allowance [mm] beyond its derived bound, and the most it may drift at the end (sag) ...
+HOLD_MARGIN_MM = 2.0
+#: ... over the run's last this long [s].
+HOLD_DRIFT_S = 1.0
+
+
+def hold_bound(config: dict, plan_: arm_on_path.Plan) -> StopBound:
+    """The bound on the flange's motion after a stop or a frozen state (agonist.design.stop_distance),
+    from the plan's state at the fault's onset, before the run: released to the brakes when no
+    state arrives (a frozen one), else held."""
+    fault = config["fault"]
+    onset = onset_s(config)
+    if onset is None or not (fault["stop_s"] > 0 or fault["frozen_s"] > 0):
+        raise ConfigError("expect = \"hold\" needs a stop (fault.stop_s) or a frozen state (fault.frozen_s)")
+    robot = Robot.load(plan_.arm.path)
+    stage = output_stage_from(config["output_stage"], plan_.rate, plant_from(config["plant"])).build(robot)
+    track, k = plan_.track, int(round(onset * plan_.rate))
+    ddq = (track.dq[k + 1] - track.dq[k - 1]) * plan_.rate / 2.0
+    frozen = fault["frozen_s"] > 0
+    return stop_bound(robot, stage, config["end_effector"]["frame"], track.q[k], track.dq[k], ddq,
+                      stage.stale_ticks / plan_.rate if frozen else 0.0, released=frozen)
+
+
+def hold_metrics(trace, onset: float) -> dict:
+    """The flange's largest distance [mm] from where it was at ``onset`` [s], on the true state, and
+    how far it moved over the last HOLD_DRIFT_S."""
+    times = np.asarray(trace["time"])
+    position = np.asarray(trace["truth.end_effector.position"])
+    start, last = int(np.searchsorted(times, onset)), int(np.searchsorted(times, times[-1] - HOLD_DRIFT_S))
+    return {"hold_motion_mm": float(np.max(np.linalg.norm(position[start:] - position[start], axis=1)) * 1e3),
+            "hold_drift_mm": float(np.linalg.norm(position[-1] - position[last]) * 1e3)}
 
 
 def _judge_ride_through(config: dict, fault: dict, metrics: dict, free: Optional[dict], failures: list) -> None:
