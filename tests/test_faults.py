@@ -69,7 +69,8 @@ EARLIER = {
     "joint friction": ("ride_through", 2.0, 0.0, None), "masses x0.7": ("ride_through", 1.5, 0.0, None),
     "masses x1.3": ("ride_through", 1.5, 0.0, None), "lengths x0.95": ("ride_through", 1.0, 40.0, None),
     "lengths x1.05": ("ride_through", 1.0, 40.0, None),
-    "frozen state, papers' plant": ("hold", None, None, 0.02), "stop button, papers' plant": ("hold", None, None, 0.001)}
+    "frozen state, papers' plant": ("hold", None, None, 0.02),
+    "stop button, papers' plant": ("hold", None, None, 0.001)}
 
 
 def looser(fault: dict, earlier: tuple) -> bool:

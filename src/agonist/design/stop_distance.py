@@ -104,7 +104,8 @@ def stop_bound(robot: Robot, stage, frame: str, q, dq, ddq, detection_s: float, 
     energy = 0.5 * float(dq @ mass @ dq)
     lag = float(np.max(stage.safe_damping * np.abs(dq)) / stage.max_torque_rate)
     rest = float(np.linalg.norm(jacobian @ compliance @ excess))
-    swing = float(np.linalg.norm(jacobian @ root_compliance, 2)) * math.sqrt(2.0 * energy + excess @ compliance @ excess)
+    swing = float(np.linalg.norm(jacobian @ root_compliance, 2)) * math.sqrt(2.0 * energy
+                                                                             + excess @ compliance @ excess)
     return StopBound(speed * (detection_s + lag) + rest + swing, False, speed, acceleration, detection_s, lag, energy,
                      float(np.linalg.norm(excess)), rest)
 
