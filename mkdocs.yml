@@ -70,6 +70,7 @@ nav:
       - FIC vs linear impedance: guide/fic-vs-linear.md
       - Superposition vs projection: guide/composition.md
       - Force feedback: guide/force-feedback.md
+      - The stop button and the safe mode: guide/stop-and-hold.md
       - Simulation and faults: guide/simulation.md
       - On a real robot's loop: guide/real-robot.md
       - The reproduction app: guide/reproduce.md

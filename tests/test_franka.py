@@ -204,16 +204,23 @@ def test_a_controller_without_franka_rules_is_refused_before_connecting():
         FrankaLoop(held, "127.0.0.1", realtime="ignore", collision_torque_nm=80.0)
 
 
-def test_ctrl_c_ramps_the_command_to_zero_at_the_rate_limit_and_finishes_the_motion(server):
-    loop = Held(server, offset=(0.0, 0.0, 0.05)).loop  # the target 50 mm away: a force to ramp
+def test_ctrl_c_presses_the_stop_the_arm_holds_its_pose_then_settles_and_the_motion_finishes(server):
+    held = Held(server, offset=(0.0, 0.0, 0.05))  # the target 50 mm away: the arm moves towards it
+    stage = franka_output_stage(held.robot, hold_time=0.5, settle_time=0.3)
+    controller = Controller(Superposition([held.task]), output_stage=stage)
+    loop = held.loop
 
     def interrupt(elapsed):
         if elapsed > 0.1:
             raise KeyboardInterrupt
 
-    record = loop.run(5.0, before_tick=interrupt)
-    torque = np.asarray(record.torque)
-    assert record.interrupted and record.error is None and record.time[-1] < 1.0
-    assert np.abs(torque[-1]).max() == 0.0 and np.abs(torque).max() > 2.0, "ramped down from a real force"
+    record = loop.run(5.0, before_tick=interrupt, controller=controller)
+    torque, times = np.asarray(record.torque), np.asarray(record.time)
+    flange = np.array([np.reshape(pose, (4, 4)).T[:3, 3] for pose in record.end_effector_pose])
+    stopped = int(np.argmax(times > 0.1))
+    assert record.interrupted and record.error is None and controller.fault_reason.name == "stop_requested"
+    assert 0.1 + 0.5 + 0.3 <= times[-1] < 1.2, "held for hold_time, settled over settle_time, then finished"
+    assert np.linalg.norm(flange[-1] - flange[stopped]) < 0.01, "held where it was, not at the target 50 mm away"
+    assert np.abs(torque).max() > 2.0
     assert np.all(np.abs(np.diff(torque, axis=0)) <= FRANKA_TORQUE_RATE / FRANKA_RATE_HZ + 1e-9)
     assert str(loop.state().robot_mode).endswith("Idle")

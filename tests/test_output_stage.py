@@ -129,14 +129,15 @@ def test_a_non_finite_state_is_held_on_the_dead_reckoning_then_released_and_latc
 def test_the_stop_button_holds_the_pose_until_reset(robot):
     controller = ag.Controller(pose_tree(robot), output_stage=ag.OutputStage(rate_hz=RATE_HZ))
     for k in range(1, 200):
-        held = controller.torque(Q0, np.zeros(7), sequence=k)
+        controller.torque(Q0, np.zeros(7), sequence=k)
     controller.stop()
     assert controller.fault_reason == ag.FaultReason.stop_requested
     q = Q0 + 0.01
     for k in range(200, 220):  # the rate limit lets the hold's torque rise by 1 N m a tick
         tau = controller.torque(q, np.zeros(7), sequence=k)
     stage = ag.OutputStage(rate_hz=RATE_HZ).build(robot)
-    np.testing.assert_allclose(tau, held + stage.hold_stiffness * (Q0 - q), atol=1e-9)
+    robot.update(q)
+    np.testing.assert_allclose(tau, robot.gravity() + stage.hold_stiffness * (Q0 - q), atol=1e-9)
     assert controller.safe_phase == ag.SafePhase.hold
     controller.reset()
     controller.torque(Q0, np.zeros(7), sequence=221)

@@ -73,9 +73,10 @@ def test_the_flange_stays_within_its_bound_and_does_not_sag(fault):
     assert controller.safe_phase == phase
 
 
-def test_a_hold_too_soft_for_gravity_is_refused():
+def test_a_hold_without_a_spring_on_a_joint_has_no_bound():
     robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
-    stage = ag.OutputStage(rate_hz=RATE, hold_stiffness=np.full(7, 1e-3)).build(robot)
+    stage = ag.OutputStage(rate_hz=RATE, hold_stiffness=[100.0, 100.0, 0.0, 100.0, 100.0, 100.0, 100.0]).build(robot)
     q, dq, ddq = reference(FAULT_S)
-    with pytest.raises(ag.ConfigError, match="K_hold \\+ dg/dq is not positive definite"):
+    with pytest.raises(ag.ConfigError, match="hold_stiffness > 0 on every joint"):
         stop_bound(robot, stage, "flange", q, dq, ddq, 0.0, released=False)
+    assert stop_bound(robot, stage, "flange", q, dq, ddq, 0.01, released=True).bound_m > 0.0, "the brakes need none"

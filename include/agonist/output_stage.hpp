@@ -54,11 +54,11 @@ struct OutputStageOptions {
   double sustained_limit_share = 0.5;
   /// The safe mode's hold (docs/theory.md, "The safe mode: hold, then settle"): for this long [s]
   /// after the fault the stage holds the pose q_h of the fault with the joint impedance
-  /// K_hold (q_h - q) - D_safe dq and the last command before the fault as feed-forward...
+  /// K_hold (q_h - q) - D_safe dq on top of the hold torque (g(q), or zero on an interface that
+  /// compensates gravity itself)...
   double hold_time = 2.0;
-  /// ...then over this long [s] it ramps the feed-forward to the hold torque (g(q), or zero on an
-  /// interface that compensates gravity itself) and K_hold to zero; from then on it commands the
-  /// hold torque - D_safe dq (> 0).
+  /// ...then over this long [s] it ramps K_hold to zero; from then on it commands the hold torque
+  /// - D_safe dq (> 0).
   double settle_time = 1.0;
   /// K_hold per joint [N m/rad], >= 0; empty selects default_hold_stiffness(torque_limits).
   Eigen::VectorXd hold_stiffness;
@@ -77,9 +77,9 @@ struct OutputStageOptions {
 enum class SafePhase : std::uint8_t {
   /// Healthy: no fault latched.
   none = 0,
-  /// Holding the pose of the fault with K_hold and the feed-forward.
+  /// Holding the pose of the fault with K_hold on the hold torque.
   hold,
-  /// Ramping the feed-forward to the hold torque and K_hold to zero.
+  /// Ramping K_hold to zero.
   settle,
   /// The hold torque - D_safe dq.
   settled,
@@ -123,14 +123,14 @@ struct OutputStatus {
 /// 4. the torque rate limiter |tau_k - tau_{k-1}| <= r_max T, the first command ramped from zero;
 ///    sustained rate limiting (see OutputStageOptions) is a fault.
 /// Safe mode, latched with its reason until reset() (a fault, or stop()), holds and then settles
-/// (docs/theory.md, "The safe mode: hold, then settle"). With the last command before the fault
-/// tau_ff, the pose of the fault q_h, the hold torque g (g(q), or zero on an interface that
-/// compensates gravity itself) and s ramping from 0 to 1 over settle_time after hold_time:
-///   tau = (1 - s) (tau_ff + K_hold (q_h - q)) + s g - D_safe dq.
+/// (docs/theory.md, "The safe mode: hold, then settle"). With the pose of the fault q_h, the hold
+/// torque g (g(q), or zero on an interface that compensates gravity itself) and s ramping from 0
+/// to 1 over settle_time after hold_time:
+///   tau = g + (1 - s) K_hold (q_h - q) - D_safe dq.
 /// It needs a usable state, fresh or an estimate the caller vouches for (apply's `estimated`);
 /// on a tick without one (a stale or non-finite state and no estimate) there is nothing to hold
-/// against or to damp: it commands (1 - s) tau_ff + s g with the last finite g, and a hold that
-/// meets such a tick settles from then on. A caller that gives no position holds with the
+/// against or to damp: it commands the last finite g, and a hold that meets such a tick settles
+/// from then on. After reckoning_time of estimates it releases the arm to its brakes. A caller that gives no position holds with the
 /// damping alone. The command goes through stages 3 and 4. apply() is noexcept, allocates
 /// nothing and always returns a finite torque within the limits.
 class OutputStage {
@@ -199,7 +199,7 @@ class OutputStage {
     hold_ticks_ = static_cast<std::uint64_t>(std::ceil(options_.hold_time / options_.period - 1e-9));
     settle_ticks_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(options_.settle_time / options_.period - 1e-9)));
     reckoning_ticks_ = static_cast<std::uint64_t>(std::ceil(options_.reckoning_time / options_.period - 1e-9));
-    command_ = target_ = feed_forward_ = hold_position_ = last_position_ = last_hold_torque_ = Eigen::VectorXd::Zero(n);
+    command_ = target_ = hold_position_ = last_position_ = last_hold_torque_ = Eigen::VectorXd::Zero(n);
   }
 
   /// One tick: the command [N m] for the composed `torque` [N m], this tick's measured
@@ -325,8 +325,6 @@ class OutputStage {
   /// The pose the safe mode holds [rad] (valid while has_hold_position()).
   const Eigen::VectorXd& hold_position() const noexcept { return hold_position_; }
   bool has_hold_position() const noexcept { return has_hold_position_; }
-  /// tau_ff [N m]: the last command before the fault.
-  const Eigen::VectorXd& feed_forward() const noexcept { return feed_forward_; }
   const OutputStatus& status() const noexcept { return status_; }
   const OutputStageCounts& counts() const noexcept { return counts_; }
   /// The last command [N m].
@@ -345,15 +343,14 @@ class OutputStage {
     if (found == FaultReason::none) found = reason;
   }
 
-  /// Enters the safe mode for `reason` (none: stays healthy): the last command becomes the
-  /// feed-forward and the last usable position the held pose.
+  /// Enters the safe mode for `reason` (none: stays healthy): the last usable position becomes the
+  /// held pose.
   void latch(FaultReason reason) noexcept {
     if (reason == FaultReason::none) return;
     fault_ = reason;
     phase_ = options_.hold_time > 0.0 ? SafePhase::hold : SafePhase::settle;
     safe_ticks_ = 0;
     estimated_run_ = 0;
-    feed_forward_ = command_;
     hold_position_ = last_position_;
     has_hold_position_ = has_last_position_;
   }
@@ -378,7 +375,7 @@ class OutputStage {
     const std::uint64_t settled = safe_ticks_ > hold_ticks_ ? safe_ticks_ - hold_ticks_ : 0;
     const double s = std::min(1.0, static_cast<double>(settled) / static_cast<double>(settle_ticks_));
     if (phase_ != SafePhase::hold) phase_ = s < 1.0 ? SafePhase::settle : SafePhase::settled;
-    target_ = (1.0 - s) * feed_forward_ + s * last_hold_torque_;
+    target_ = last_hold_torque_;
     if (position != nullptr && has_hold_position_)
       target_ += (1.0 - s) * options_.hold_stiffness.cwiseProduct(hold_position_ - *position);
     if (velocity != nullptr) target_ -= options_.safe_damping.cwiseProduct(*velocity);
@@ -450,13 +447,13 @@ class OutputStage {
   Eigen::VectorXd command_, target_;
   FaultReason fault_ = FaultReason::none;
   // The safe mode: its phase, the ticks since the fault, the hold's and the settle's lengths,
-  // tau_ff, q_h, the position of the last healthy tick with a usable one, the last finite g.
+  // q_h, the position of the last healthy tick with a usable one, the last finite g.
   SafePhase phase_ = SafePhase::none;
   bool stop_requested_ = false;
   std::uint64_t safe_ticks_ = 0, hold_ticks_ = 0, settle_ticks_ = 1;
   /// Consecutive safe-mode ticks on an estimated state, and how many release the arm.
   std::uint64_t estimated_run_ = 0, reckoning_ticks_ = 0;
-  Eigen::VectorXd feed_forward_, hold_position_, last_position_, last_hold_torque_;
+  Eigen::VectorXd hold_position_, last_position_, last_hold_torque_;
   bool has_hold_position_ = false, has_last_position_ = false;
   OutputStatus status_;
   OutputStageCounts counts_;

@@ -702,10 +702,6 @@ class OutputStage:
         """
 
     @property
-    def feed_forward(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """tau_ff [N m], the last command before the fault."""
-
-    @property
     def hold_time(self) -> float:
         """[s]."""
 

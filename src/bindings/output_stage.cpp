@@ -86,8 +86,6 @@ void bind_output_stage(nb::module_& m) {
              if (!s.has_hold_position()) return std::nullopt;
              return s.hold_position();
            }, "q_h [rad], the pose the safe mode holds (None while healthy or without one).")
-      .def_prop_ro("feed_forward", [](const OutputStage& s) { return VectorX(s.feed_forward()); },
-                   "tau_ff [N m], the last command before the fault.")
       .def_prop_ro("hold_time", [](const OutputStage& s) { return s.options().hold_time; }, "[s].")
       .def_prop_ro("settle_time", [](const OutputStage& s) { return s.options().settle_time; }, "[s].")
       .def_prop_ro("hold_stiffness", [](const OutputStage& s) { return s.options().hold_stiffness; }, "K_hold [N m/rad].")

@@ -215,7 +215,7 @@ OutputStageOptions hold_options(int hold_ticks, int settle_ticks) {
   return options;
 }
 
-TEST(OutputStage, SafeModeHoldsThePoseWithTheFeedForwardThenSettlesToTheHoldTorque) {
+TEST(OutputStage, SafeModeHoldsThePoseOnTheHoldTorqueThenLetsTheSpringGo) {
   constexpr int kHold = 40, kSettle = 20;
   OutputStage stage(hold_options(kHold, kSettle));
   const VectorXd command = (VectorXd(7) << 3, -30, 1, 12, 0, 0.5, 0).finished();
@@ -230,17 +230,15 @@ TEST(OutputStage, SafeModeHoldsThePoseWithTheFeedForwardThenSettlesToTheHoldTorq
   const VectorXd moved = q_fault + VectorXd::Constant(7, 0.01);
   stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::projection_fault, kNan);
   ASSERT_EQ(stage.safe_phase(), agonist::SafePhase::hold);
-  EXPECT_TRUE(stage.feed_forward().isApprox(command)) << "the last command before the fault";
   EXPECT_TRUE(stage.hold_position().isApprox(q_fault)) << "the pose of the last healthy tick";
-  const VectorXd held = command + stiffness.cwiseProduct(q_fault - moved) - damping.cwiseProduct(velocity);
+  const VectorXd held = gravity + stiffness.cwiseProduct(q_fault - moved) - damping.cwiseProduct(velocity);
   EXPECT_TRUE(stage.command().isApprox(held));
   for (int k = 1; k < kHold; ++k) stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::none, kNan);
   EXPECT_TRUE(stage.command().isApprox(held)) << "the whole hold_time";
   EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::settle);
   for (int k = 0; k <= kSettle / 2; ++k)
     stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::none, kNan);
-  const VectorXd halfway = 0.5 * (command + stiffness.cwiseProduct(q_fault - moved)) + 0.5 * gravity -
-                           damping.cwiseProduct(velocity);
+  const VectorXd halfway = gravity + 0.5 * stiffness.cwiseProduct(q_fault - moved) - damping.cwiseProduct(velocity);
   EXPECT_TRUE(stage.command().isApprox(halfway, 1e-12)) << "s = 1/2";
   for (int k = 0; k < kSettle; ++k) stage.apply(VectorXd::Zero(7), moved, velocity, ++sequence, gravity, FaultReason::none, kNan);
   EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::settled);
@@ -257,7 +255,7 @@ TEST(OutputStage, TheStopButtonLatchesUntilReset) {
   EXPECT_EQ(stage.fault(), FaultReason::stop_requested);
   EXPECT_TRUE(stage.stop_requested());
   for (int k = 0; k < 50; ++k) stage.apply(VectorXd::Constant(7, -9.0), q, zero, ++sequence, zero, FaultReason::none, kNan);
-  EXPECT_TRUE(stage.command().isApprox(command)) << "held at the pose with the feed-forward, the new torque ignored";
+  EXPECT_TRUE(stage.command().isZero()) << "held at the pose on the hold torque (zero here), the new torque ignored";
   EXPECT_EQ(stage.fault(), FaultReason::stop_requested) << "healthy ticks do not clear it";
   stage.reset();
   EXPECT_FALSE(stage.safe_mode());
@@ -292,10 +290,9 @@ TEST(OutputStage, AnEstimatedStateIsHeldForReckoningTimeThenReleasedToTheBrakes)
   EXPECT_EQ(stage.safe_phase(), agonist::SafePhase::none);
 }
 
-TEST(OutputStage, AStateThatCannotBeHeldSettlesFromTheLastCommand) {
-  constexpr int kSettle = 50;
+TEST(OutputStage, AStateThatCannotBeHeldGoesToTheHoldTorqueAtTheRateLimit) {
   for (const char* cause : {"non-finite dq", "frozen state", "wrong size"}) {
-    OutputStage stage(hold_options(1000, kSettle));
+    OutputStage stage(options_at(1000.0));
     const VectorXd target = (VectorXd(7) << 30, -20, 10, 5, -2, 1, 0).finished();
     std::uint64_t sequence = 0;
     feed(stage, target, 100, sequence);
@@ -309,15 +306,16 @@ TEST(OutputStage, AStateThatCannotBeHeldSettlesFromTheLastCommand) {
                                         : what == "frozen state" ? FaultReason::stale_state
                                                                  : FaultReason::size_mismatch;
     VectorXd previous = stage.command();
-    for (int k = 1; k <= kSettle + 2; ++k) {
+    const double start = previous.cwiseAbs().maxCoeff();
+    const int ramp = ticks_for(start, stage.max_step());
+    for (int k = 1; k <= ramp + 3; ++k) {  // the hold torque is zero here: nothing to hold against or to damp
       const VectorXd& command = what == "wrong size" ? stage.apply(target, short_velocity, ++sequence, velocity)
                                                      : stage.apply(target, velocity, sequence, velocity);
       EXPECT_TRUE((command.cwiseAbs().array() <= previous.cwiseAbs().array() + 1e-12).all()) << cause << " " << k;
-      EXPECT_LE((previous - command).cwiseAbs().maxCoeff(), target.cwiseAbs().maxCoeff() / kSettle * (1 + 1e-9))
-          << "a linear ramp over settle_time: " << cause << " " << k;
+      EXPECT_NEAR(command.cwiseAbs().maxCoeff(), std::max(0.0, start - k * stage.max_step()), 1e-9) << cause << k;
       previous = command;
     }
-    EXPECT_TRUE(stage.command().isZero()) << "settled to the hold torque: " << cause;
+    EXPECT_TRUE(stage.command().isZero()) << cause;
     EXPECT_EQ(stage.fault(), expected_reason) << cause;
   }
 }

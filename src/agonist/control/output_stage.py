@@ -5,9 +5,9 @@ change faster than it allows (libfranka: 1000 N m/s per joint), and it stops whe
 stops answering. The :class:`OutputStage` runs after the composition, in C++, in this order: the
 non-finite guard, the stale-state watchdog, saturation at the torque limits, and the torque rate
 limiter with a soft start. Any fault, or the stop button, puts it in a latched safe mode until
-``reset()``: it holds the pose of the fault with a joint impedance and the last command as
-feed-forward, then settles to the hold torque (g(q), or zero on an interface that compensates
-gravity itself) with joint damping. See docs/theory.md, "The output stage" and "The safe mode:
+``reset()``: on the hold torque (g(q), or zero on an interface that compensates gravity itself)
+it holds the pose of the fault with a joint impedance, then lets the spring go, with joint
+damping throughout. See docs/theory.md, "The output stage" and "The safe mode:
 hold, then settle".
 """
 
@@ -64,9 +64,8 @@ class OutputStage:
             non-finite one by the model's dead reckoning; False gives the tree the repeated
             state. The watchdog counts the repeats either way.
         hold_time: how long [s] the safe mode holds the pose of the fault q_h with
-            K_hold (q_h - q) - D_safe dq and the last command as feed-forward (0: no hold).
-        settle_time: over how long [s] it then ramps the feed-forward to the hold torque and
-            K_hold to zero (> 0).
+            K_hold (q_h - q) - D_safe dq on the hold torque (0: no hold).
+        settle_time: over how long [s] it then ramps K_hold to zero (> 0).
         hold_stiffness: K_hold per joint [N m/rad]; default the torque limits / 0.5 rad.
         interface_compensates_gravity: the torque interface adds g(q) itself (libfranka, KUKA
             FRI; the hardware plant). False (the papers' plant, a Kinova Gen3 in torque mode):

@@ -8,20 +8,15 @@ Two cases, by what the safe mode can see:
   then the interface's brakes hold the arm. Until then the frame at most keeps its speed v_0
   and its acceleration a_0 (the law follows its prediction of the path, then the hold only
   brakes): ``d <= (v_0 + a_0 t) t`` with ``t = detection + reckoning + T``.
-- **Held** (a measured state: the stop button, a fault of the law). The hold is a joint spring
-  K_hold about the pose of the fault with damping and the last command as feed-forward; that
-  command exceeds g(q) by ``dtau = M ddq + C dq`` (what moved the arm along its path). With
-  gravity's own stiffness G = dg/dq, the spring the arm feels is ``K_e = K_hold + sym(G)``
-  (positive definite, or the hold cannot hold the pose), the feed-forward moves its rest to
-  ``dq_e = K_e^-1 dtau``, and the damping only takes energy out, so
-  ``1/2 |K_e^1/2 (dq - dq_e)|^2 <= E_0 + 1/2 dtau^T K_e^-1 dtau`` with E_0 the kinetic energy at
-  the fault. Through the frame's Jacobian J:
-  ``d <= v_0 t_lag + |J K_e^-1 dtau| + |J K_e^-1/2| sqrt(2 E_0 + dtau^T K_e^-1 dtau)``,
-  where t_lag = max_i D_i |dq_i| / r_max is the rate limit's delay in building the damping
-  torque (the frame keeps at most v_0 meanwhile). The settle ramps the feed-forward's excess and
-  K_hold down together, so the rest ``dq_e`` holds through it: no sag, on an exact model.
+- **Held** (a measured state: the stop button, a fault of the law). On the hold torque, which
+  carries the arm's weight, the hold is a joint spring K_hold about the pose of the fault with
+  damping that only takes energy out, so ``1/2 |K_hold^1/2 (q - q_h)|^2 <= E_0``, the kinetic
+  energy at the fault. Through the frame's Jacobian J:
+  ``d <= v_0 t_lag + |J K_hold^-1/2| sqrt(2 E_0)``, where t_lag = max_i D_i |dq_i| / r_max is
+  the rate limit's delay in building the damping torque (the frame keeps at most v_0 meanwhile).
+  The settle then only lets the spring go, on the same hold torque: no sag on an exact model.
 
-Linear in the motion about the fault's pose (J, M, G and dtau taken there). Units: SI.
+Linear in the motion about the fault's pose (J and M taken there). Units: SI.
 """
 
 from __future__ import annotations
@@ -35,7 +30,7 @@ from agonist.arm.robot import Robot
 from agonist.errors import ConfigError
 from agonist.validation import non_negative, vector
 
-#: The step [rad] of the central differences of g(q) and of the Jacobian.
+#: The step [rad] of the Jacobian's difference quotient along dq.
 _DIFFERENCE_STEP = 1e-6
 
 
@@ -50,8 +45,6 @@ class StopBound:
         detection_s: how long the fault took to be found (N_stale T for a frozen state, 0 for a stop).
         time_s: released: t, the time until the brakes; held: t_lag.
         kinetic_energy_j: E_0 (held).
-        feed_forward_excess_nm: |dtau| (held).
-        rest_offset_m: |J K_e^-1 dtau| (held), where the hold rests from the fault's pose.
     """
 
     bound_m: float
@@ -61,8 +54,6 @@ class StopBound:
     detection_s: float
     time_s: float
     kinetic_energy_j: float = 0.0
-    feed_forward_excess_nm: float = 0.0
-    rest_offset_m: float = 0.0
 
     def as_dict(self) -> dict:
         return {name: (round(value, 9) if isinstance(value, float) else value) for name, value in asdict(self).items()}
@@ -78,47 +69,24 @@ def stop_bound(robot: Robot, stage, frame: str, q, dq, ddq, detection_s: float, 
     dq = vector(owner, "dq", dq, robot.nv, "rad/s")
     ddq = vector(owner, "ddq", ddq, robot.nv, "rad/s^2")
     detection_s = non_negative(owner, "detection_s", detection_s, "s")
+    stiffness = np.asarray(stage.hold_stiffness, float)
+    if not released and not np.all(stiffness > 0.0):
+        raise ConfigError(f"{owner}: a hold needs hold_stiffness > 0 on every joint to bound the motion, got "
+                          f"{np.round(stiffness, 6).tolist()} N m/rad")
     q_before, dq_before = robot.q.copy(), robot.dq.copy()
     try:
-        robot.update(q, dq)
-        jacobian = robot.frame_jacobian(frame)[:3]
-        speed = float(np.linalg.norm(jacobian @ dq))
         robot.update(q + _DIFFERENCE_STEP * dq)
-        jacobian_rate = (robot.frame_jacobian(frame)[:3] - jacobian) / _DIFFERENCE_STEP
-        acceleration = float(np.linalg.norm(jacobian @ ddq + jacobian_rate @ dq))
-        if released:
-            time = detection_s + stage.reckoning_time + stage.period
-            return StopBound((speed + acceleration * time) * time, True, speed, acceleration, detection_s, time)
+        ahead = robot.frame_jacobian(frame)[:3]
         robot.update(q, dq)
-        mass, gravity = robot.mass_matrix(), robot.gravity()
-        excess = mass @ ddq + robot.nonlinear_effects() - gravity
-        stiffness = np.diag(stage.hold_stiffness) + _gravity_stiffness(robot, q)
+        jacobian, mass = robot.frame_jacobian(frame)[:3], robot.mass_matrix()
     finally:
         robot.update(q_before, dq_before)
-    eigenvalues, eigenvectors = np.linalg.eigh(stiffness)
-    if eigenvalues.min() <= 0.0:
-        raise ConfigError(f"{owner}: K_hold + dg/dq is not positive definite at this pose (smallest eigenvalue "
-                          f"{eigenvalues.min():.3g} N m/rad): the hold cannot hold it; raise hold_stiffness")
-    compliance = eigenvectors @ np.diag(1.0 / eigenvalues) @ eigenvectors.T
-    root_compliance = eigenvectors @ np.diag(eigenvalues ** -0.5) @ eigenvectors.T
+    speed = float(np.linalg.norm(jacobian @ dq))
+    acceleration = float(np.linalg.norm(jacobian @ ddq + (ahead - jacobian) / _DIFFERENCE_STEP @ dq))
+    if released:
+        time = detection_s + stage.reckoning_time + stage.period
+        return StopBound((speed + acceleration * time) * time, True, speed, acceleration, detection_s, time)
     energy = 0.5 * float(dq @ mass @ dq)
     lag = float(np.max(stage.safe_damping * np.abs(dq)) / stage.max_torque_rate)
-    rest = float(np.linalg.norm(jacobian @ compliance @ excess))
-    swing = float(np.linalg.norm(jacobian @ root_compliance, 2)) * math.sqrt(2.0 * energy
-                                                                             + excess @ compliance @ excess)
-    return StopBound(speed * (detection_s + lag) + rest + swing, False, speed, acceleration, detection_s, lag, energy,
-                     float(np.linalg.norm(excess)), rest)
-
-
-def _gravity_stiffness(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """sym(dg/dq) [N m/rad] at q by central differences (g the torque that holds the arm)."""
-    columns = []
-    for i in range(robot.nv):
-        step = np.zeros(robot.nv)
-        step[i] = _DIFFERENCE_STEP
-        robot.update(q + step)
-        upper = robot.gravity()
-        robot.update(q - step)
-        columns.append((upper - robot.gravity()) / (2.0 * _DIFFERENCE_STEP))
-    derivative = np.array(columns).T
-    return 0.5 * (derivative + derivative.T)
+    swing = float(np.linalg.norm(jacobian / np.sqrt(stiffness), 2)) * math.sqrt(2.0 * energy)
+    return StopBound(speed * (detection_s + lag) + swing, False, speed, acceleration, detection_s, lag, energy)

@@ -16,9 +16,12 @@ What the loop does each tick of libfranka's torque control:
 
 A libfranka exception (a reflex, a communication violation, the network) ends the run: the
 record so far is kept, and :attr:`FrankaRun.error` names libfranka's message. Outside a run
-(connecting, reading the state, loading the model) it raises :class:`agonist.RobotError`. Ctrl-C ramps the
-command to zero at the rate limit, then finishes the motion; a second Ctrl-C calls libfranka's
-``stop()``. This software stop is not a safety-rated stop: the user stop is.
+(connecting, reading the state, loading the model) it raises :class:`agonist.RobotError`. Ctrl-C presses
+the controller's stop button (:meth:`agonist.Controller.stop`): its safe mode holds the pose, then
+settles (docs/guide/stop-and-hold.md), and the motion finishes once it has settled; a second Ctrl-C
+calls libfranka's ``stop()``. The arm's own user stop, as libfranka reports it (``robot_mode`` =
+``UserStopped``), presses the same button. This software stop is not a safety-rated stop: the user
+stop is.
 
 ``realtime="enforce"`` (libfranka's ``RealtimeConfig.kEnforce``) is for a real arm on a PREEMPT_RT
 kernel with a real-time priority for the process; ``"ignore"`` is for a simulator such as
@@ -35,7 +38,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from agonist._core import LinearImpedance
+from agonist._core import LinearImpedance, SafePhase
 from agonist.arm.robot import Robot
 from agonist.control import Controller, JointTask, OutputStage
 from agonist.errors import ConfigError, RobotError
@@ -74,7 +77,8 @@ class FrankaRun:
     (readOnce returned to writeOnce called [s]), ``success_rate`` (libfranka's
     control_command_success_rate), ``telemetry`` (the controller's telemetry vector, split by
     :meth:`columns`); ``error``: libfranka's message if an exception ended the run, else None;
-    ``interrupted``: Ctrl-C ended it; ``telemetry_layout``: the controller's."""
+    ``interrupted``: Ctrl-C ended it; ``user_stopped``: the arm reported its user stop;
+    ``telemetry_layout``: the controller's."""
 
     time: list = field(default_factory=list)
     q: list = field(default_factory=list)
@@ -88,6 +92,7 @@ class FrankaRun:
     telemetry: list = field(default_factory=list)
     error: Optional[str] = None
     interrupted: bool = False
+    user_stopped: bool = False
     telemetry_layout: list = field(default_factory=list)
 
     def arrays(self) -> dict:
@@ -229,7 +234,7 @@ class FrankaLoop:
         record = FrankaRun(telemetry_layout=controller.telemetry_layout)
         with _libfranka("starting torque control"):
             control = self.robot.start_torque_control()
-        start, last, stopping = None, np.zeros(7), False
+        start, stopping = None, False
         try:
             while True:
                 state, _ = control.readOnce()
@@ -238,16 +243,25 @@ class FrankaLoop:
                 start = now if start is None else start
                 elapsed = now - start
                 try:
+                    if state.robot_mode == self._franka.RobotMode.UserStopped and not record.user_stopped:
+                        record.user_stopped = True
+                        controller.stop()
                     if not stopping and before_tick is not None:
                         before_tick(elapsed)
-                    computed = _ramped(last) if stopping else controller.torque(q, dq, sequence=_sequence(now))
+                except KeyboardInterrupt:
+                    stopping, record.interrupted = True, True
+                    controller.stop()
+                try:
+                    computed = controller.torque(q, dq, sequence=_sequence(now))
                 except KeyboardInterrupt:
                     if stopping:  # a second Ctrl-C: libfranka's stop()
                         raise
                     stopping, record.interrupted = True, True
-                    computed = _ramped(last)
-                command = computed if stopping or not dry_run else np.zeros(7)
-                finished = (elapsed >= duration_s and not stopping) or (stopping and not command.any())
+                    controller.stop()
+                    computed = controller.torque(q, dq, sequence=_sequence(now))
+                command = np.zeros(7) if dry_run else computed
+                settled = controller.safe_phase in (SafePhase.settled, SafePhase.released)
+                finished = (elapsed >= duration_s and not stopping) or (stopping and settled)
                 torques = self._franka.Torques(command.tolist())
                 torques.motion_finished = finished
                 compute_s = time.perf_counter() - returned
@@ -262,7 +276,6 @@ class FrankaLoop:
                 record.end_effector_pose.append(np.array(state.O_T_EE))
                 record.telemetry.append(controller.telemetry_vector.copy())
                 record.success_rate.append(state.control_command_success_rate)
-                last = command
                 if finished:
                     return record
         except KeyboardInterrupt:
@@ -286,8 +299,3 @@ def _sequence(now: float) -> int:
     """The watchdog's sequence number of a state at the robot's time ``now`` [s]: its tick."""
     return int(round(now * FRANKA_RATE_HZ))
 
-
-def _ramped(last: np.ndarray) -> np.ndarray:
-    """The last command one tick further towards zero at libfranka's rate limit."""
-    step = FRANKA_TORQUE_RATE / FRANKA_RATE_HZ
-    return np.sign(last) * np.maximum(np.abs(last) - step, 0.0)
