@@ -13,8 +13,9 @@ docs/results/faults.md derives the expectations):
   excess at most ``suite.energy_budget_j``;
 - ``safe_stop``: the output stage latched the named reason within ``within_s`` of the fault;
 - ``hold``: as ``safe_stop``, and the safe mode held the arm: the flange stayed within the bound
-  derived before the run from its state at the fault (agonist.design.stop_distance) plus
-  HOLD_MARGIN_MM, and moved at most HOLD_MARGIN_MM over the run's last HOLD_DRIFT_S (no sag).
+  of agonist.design.stop_distance (derived before the run, evaluated at the arm's state at the
+  fault) plus HOLD_MARGIN_MM, and moved at most HOLD_MARGIN_MM over the run's last HOLD_DRIFT_S
+  (no sag).
 
 Each run writes ``<fault>/<controller>/summary.json``; the report opens with the fault x
 controller matrix (a figure too), then a row per run with the measured reason of every fail and
@@ -431,7 +432,6 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
         plan_, replan_speed, variant["fault"]["target_step_m"] = stepped_plan(variant, plan_)
     if variant["fault"]["obstacle"] == "forearm":
         variant["obstacles"] = [forearm_box(variant, plan_)]
-    bound = hold_bound(variant, plan_) if fault["expect"] == "hold" else None
     rule = variant["run"]["rules"][0]
     setup = arm_on_path.prepare_rule(variant, plan_, rule)
     if controller["composition"] != "fic":
@@ -447,7 +447,8 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
     metrics.update(recovered_metrics(variant, plan_, result.trace,
                                      recovery_windows(variant, setup.pushes, setup.law_report, start_offset,
                                                       replan_speed)))
-    if bound is not None:
+    if fault["expect"] == "hold":
+        bound = hold_bound(variant, plan_, result.trace)
         metrics.update(hold_bound=bound.as_dict(), **hold_metrics(result.trace, onset_s(variant)))
     expected = _expected(fault)
     if replan_speed is not None:
@@ -564,20 +565,21 @@ HOLD_MARGIN_MM = 2.0
 HOLD_DRIFT_S = 1.0
 
 
-def hold_bound(config: dict, plan_: arm_on_path.Plan) -> StopBound:
-    """The bound on the flange's motion after a stop or a frozen state (agonist.design.stop_distance),
-    from the plan's state at the fault's onset, before the run: released to the brakes when no
-    state arrives (a frozen one), else held."""
+def hold_bound(config: dict, plan_: arm_on_path.Plan, trace) -> StopBound:
+    """The bound on the flange's motion after a stop or a frozen state (agonist.design.stop_distance,
+    whose formula is fixed before the run), at the arm's true state at the fault's onset in
+    ``trace`` (q, dq, and ddq by central differences): released to the brakes when no state
+    arrives (a frozen one), else held."""
     fault = config["fault"]
     onset = onset_s(config)
     if onset is None or not (fault["stop_s"] > 0 or fault["frozen_s"] > 0):
         raise ConfigError("expect = \"hold\" needs a stop (fault.stop_s) or a frozen state (fault.frozen_s)")
     robot = Robot.load(plan_.arm.path)
     stage = output_stage_from(config["output_stage"], plan_.rate, plant_from(config["plant"])).build(robot)
-    track, k = plan_.track, int(round(onset * plan_.rate))
-    ddq = (track.dq[k + 1] - track.dq[k - 1]) * plan_.rate / 2.0
+    q, dq, k = np.asarray(trace["q"]), np.asarray(trace["dq"]), int(round(onset * plan_.rate))
+    ddq = (dq[k + 1] - dq[k - 1]) * plan_.rate / 2.0
     frozen = fault["frozen_s"] > 0
-    return stop_bound(robot, stage, config["end_effector"]["frame"], track.q[k], track.dq[k], ddq,
+    return stop_bound(robot, stage, config["end_effector"]["frame"], q[k], dq[k], ddq,
                       stage.stale_ticks / plan_.rate if frozen else 0.0, released=frozen)
 
 
@@ -719,10 +721,11 @@ def describe(controller: dict) -> str:
 def short_reason(verdict: str) -> str:
     """The first failure of a verdict in a word or two (for the matrix)."""
     first = verdict.split(";")[0].strip()
-    for prefix, word in (("safe stop (", "stop: "), ("unstable", "unstable"), ("RMSE", "RMSE"),
-                         ("the limiter", "limiter"), ("energy", "energy"), ("rate", "rate"), ("|tau|", "torque")):
+    for prefix, word in (("safe stop (", "stop: "), ("stopped for ", "stop: "), ("unstable", "unstable"),
+                         ("RMSE", "RMSE"), ("the limiter", "limiter"), ("energy", "energy"), ("rate", "rate"),
+                         ("|tau|", "torque"), ("the flange moved", "moved"), ("sagged", "sag")):
         if first.startswith(prefix):
-            return word + (first[len(prefix):].split(" ")[0] if word.startswith("stop") else "")
+            return word + (first[len(prefix):].split(" ")[0].rstrip(",") if word.startswith("stop") else "")
     return first[:20]
 
 
