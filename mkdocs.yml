@@ -139,4 +139,5 @@ nav:
           - "arm/cartesian_impedance.hpp": api/cpp/arm/cartesian_impedance.md
           - "arm/controller.hpp": api/cpp/arm/controller.md
           - "arm/joint_limit_barrier.hpp": api/cpp/arm/joint_limit_barrier.md
+          - "arm/zones.hpp": api/cpp/arm/zones.md
           - "planning/posture.hpp": api/cpp/planning/posture.md

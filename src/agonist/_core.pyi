@@ -1131,6 +1131,119 @@ class JointLimitBarrier(Task):
     def default_stiffness(torque_limits: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], margin: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """k = 0.2 tau_max / delta [N m/rad]."""
 
+class LinkCapsule:
+    """
+    A link as a capsule: a segment [m] in a frame's coordinates and a radius [m].
+    """
+
+    def __init__(self, frame: str, start: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], end: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], radius: float) -> None: ...
+
+    @property
+    def frame(self) -> str: ...
+
+    @property
+    def start(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[m], in the frame."""
+
+    @property
+    def end(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[m], in the frame."""
+
+    @property
+    def radius(self) -> float:
+        """[m]."""
+
+class ZoneShape(enum.Enum):
+    """A zone's shape."""
+
+    box = 0
+
+    sphere = 1
+
+    cylinder = 2
+
+class Zone:
+    """
+    A zone in the world: shape, centre [m], rotation (zone axes in world coordinates), size [m]
+    (a box's half-extents; a sphere's radius in size[0]; a cylinder's radius and half-length along
+    its z in size[0], size[1]), keep_in (else keep-out) and a name.
+    """
+
+    def __init__(self, shape: ZoneShape, centre: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')], size: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], keep_in: bool = False, name: str = 'zone') -> None: ...
+
+    @property
+    def shape(self) -> ZoneShape: ...
+
+    @property
+    def centre(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[m]."""
+
+    @property
+    def rotation(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')]: ...
+
+    @property
+    def size(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[m]."""
+
+    @property
+    def keep_in(self) -> bool: ...
+
+    @property
+    def name(self) -> str: ...
+
+    def signed_distance(self, point: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple:
+        """
+        (signed distance [m] of a world point to the surface, negative inside; its gradient).
+        """
+
+class ZoneBarrier(Task):
+    """
+    Keep-out and keep-in zones against link capsules: a passive, bounded barrier on the
+    nearest points of every (capsule, zone) pair (docs/theory.md, "Zones").
+    """
+
+    def __init__(self, model: RobotModel, capsules: Sequence[LinkCapsule], zones: Sequence[Zone], margin: float = 0.05, max_force: float = 50.0, stiffness: float = 0.0, damping: float = -1.0, name: str = 'zones') -> None:
+        """
+        margin delta [m], max_force F_max [N], stiffness k [N/m] (0: F_max / delta), damping b [N s/m]
+        (negative: 0.05 s x k).
+        """
+
+    @property
+    def capsules(self) -> list[LinkCapsule]: ...
+
+    @property
+    def zones(self) -> list[Zone]: ...
+
+    @property
+    def margin(self) -> float:
+        """delta [m]."""
+
+    @property
+    def max_force(self) -> float:
+        """F_max [N]."""
+
+    @property
+    def stiffness(self) -> float:
+        """k [N/m]."""
+
+    @property
+    def damping(self) -> float:
+        """b [N s/m]."""
+
+    def clearance(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Each pair's clearance at the last tick [m] (capsule i, zone j at i * zones + j).
+        """
+
+    def force(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """Each pair's force along its normal at the last tick [N]."""
+
+    def spring_force(self, clearance: float) -> float:
+        """f(d) [N] for a clearance d [m]."""
+
+    def potential(self, clearance: float) -> float:
+        """V(d) [J] for a clearance d [m]."""
+
 class Weighting(enum.Enum):
     """The weighting W of a nullspace projection (paper 002 Table I)."""
 

@@ -17,6 +17,7 @@ void bind_robot_model(nb::module_& m);
 void bind_posture(nb::module_& m);
 void bind_tasks(nb::module_& m);
 void bind_joint_limit_barrier(nb::module_& m);
+void bind_zones(nb::module_& m);
 void bind_compositions(nb::module_& m);
 void bind_cartesian_impedance(nb::module_& m);
 void bind_controller(nb::module_& m);
@@ -52,6 +53,7 @@ NB_MODULE(_core, m) {
   bind_posture(m);
   bind_tasks(m);
   bind_joint_limit_barrier(m);
+  bind_zones(m);
   bind_compositions(m);
   bind_cartesian_impedance(m);
   bind_controller(m);

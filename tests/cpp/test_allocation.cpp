@@ -15,6 +15,7 @@
 #include "agonist/agonist.hpp"
 #include "agonist/arm/cartesian_impedance.hpp"
 #include "agonist/arm/joint_limit_barrier.hpp"
+#include "agonist/arm/zones.hpp"
 #include "allocation_counter.hpp"
 #include "tree_fixture.hpp"
 
@@ -246,7 +247,17 @@ TEST(Allocation, TheOutputStageDoesNotAllocate) {
   options.torque_limits = Eigen::VectorXd::Constant(7, 50.0);
   auto superposition = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints}, true);
   auto barrier = std::make_shared<agonist::JointLimitBarrier>(*f.model, 0.1, Eigen::VectorXd::Constant(7, 100.0));
-  auto with_barrier = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, barrier}, false);
+  agonist::Zone box;  // a keep-out box against the elbow's capsule, within the margin at q0
+  box.centre = f.model->frame_position(f.model->frame_id("link4")) + Eigen::Vector3d(0.0, 0.15, 0.0);
+  box.size = Eigen::Vector3d(0.3, 0.1, 0.3);
+  agonist::Zone cell = box;  // and a keep-in sphere about it
+  cell.shape = agonist::ZoneShape::sphere;
+  cell.size = Eigen::Vector3d::Constant(0.5);
+  cell.keep_in = true;
+  auto zones = std::make_shared<agonist::ZoneBarrier>(
+      *f.model, std::vector<agonist::LinkCapsule>{{"link4", Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 0.2), 0.05}},
+      std::vector<agonist::Zone>{box, cell});
+  auto with_barrier = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, barrier, zones}, false);
   agonist::Controller controller(f.model, superposition, options), barrier_controller(f.model, with_barrier, options);
   agonist::OutputStage stage(options);
   agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7)), bad = state, short_state = state;

@@ -16,8 +16,9 @@ from agonist.control.force import ForceFeedback
 from agonist.control.joint_limits import JointLimitBarrier
 from agonist.control.output_stage import OutputStage
 from agonist.control.tasks import FRAME_AXES, FrameTask, JointTask, Task
+from agonist.control.zones import ZoneBarrier
 from agonist.design.gain_design import GainDesign, design_gains
 
 __all__ = ["CartesianImpedance", "Controller", "FRAME_AXES", "ForceFeedback", "FrameTask", "GainDesign",
            "GravityCompensation", "Hierarchy", "JointLimitBarrier", "JointTask", "NullspaceProjection", "OutputStage",
-           "Superposition", "Task", "WEIGHTINGS", "critical_damping", "design_gains", "effective_masses"]
+           "Superposition", "Task", "WEIGHTINGS", "ZoneBarrier", "critical_damping", "design_gains", "effective_masses"]

@@ -1,0 +1,160 @@
+// Zones (include/agonist/arm/zones.hpp): the shapes' signed distances and their gradients
+// against finite differences, the barrier's torque as the negative gradient of its stored energy
+// on the LWR 4+, its bound, the damper's sign, keep-in zones, and bad input named.
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "agonist/arm/zones.hpp"
+#include "test_support.hpp"
+#include "tree_fixture.hpp"
+
+namespace {
+
+using agonist::LinkCapsule;
+using agonist::Zone;
+using agonist::ZoneBarrier;
+using agonist::ZoneBarrierOptions;
+using agonist::ZoneShape;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+
+Zone zone(ZoneShape shape, const Vector3d& centre, const Vector3d& size, bool keep_in = false) {
+  Zone z;
+  z.shape = shape;
+  z.centre = centre;
+  z.size = size;
+  z.keep_in = keep_in;
+  z.rotation = Eigen::AngleAxisd(0.4, Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  return z;
+}
+
+TEST(Zones, SignedDistancesAndTheirGradientsAgreeWithFiniteDifferences) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Vector3d centre(0.3, -0.1, 0.5);
+  for (const Zone& z : {zone(ZoneShape::box, centre, Vector3d(0.1, 0.2, 0.15)),
+                        zone(ZoneShape::sphere, centre, Vector3d(0.2, 0, 0)),
+                        zone(ZoneShape::cylinder, centre, Vector3d(0.12, 0.25, 0))}) {
+    int checked = 0;
+    for (int k = 0; k < 400; ++k) {
+      const Vector3d point = centre + 0.5 * Vector3d(unit(rng), unit(rng), unit(rng));
+      Vector3d gradient, ignored;
+      const double distance = z.signed_distance(point, gradient);
+      EXPECT_NEAR(gradient.norm(), 1.0, 1e-12);
+      Vector3d numeric;
+      const double h = 1e-7;
+      for (int i = 0; i < 3; ++i)
+        numeric[i] = (z.signed_distance(point + h * Vector3d::Unit(i), ignored) -
+                      z.signed_distance(point - h * Vector3d::Unit(i), ignored)) / (2 * h);
+      if ((numeric - gradient).norm() > 1e-5) {
+        // only on the medial axis inside (where two faces are equally near) may they differ
+        EXPECT_LT(distance, 0.0) << "outside, the signed distance is smooth";
+        continue;
+      }
+      ++checked;
+    }
+    EXPECT_GT(checked, 350) << "the gradient is the signed distance's almost everywhere";
+  }
+  const Zone sphere = zone(ZoneShape::sphere, centre, Vector3d(0.2, 0, 0));
+  Vector3d gradient;
+  EXPECT_NEAR(sphere.signed_distance(centre + Vector3d(0, 0, 0.5), gradient), 0.3, 1e-12);
+  EXPECT_NEAR(sphere.signed_distance(centre, gradient), -0.2, 1e-12);
+}
+
+struct ZoneTree : ::testing::Test {
+  agonist::testing::TreeFixture f;
+  Vector3d elbow;  ///< link4's origin at q0 [m]
+  ZoneTree() { elbow = f.model->frame_position(f.model->frame_id("link4")); }
+  /// Link 4 and link 5 as capsules along their frames' z, 5 cm thick.
+  std::vector<LinkCapsule> capsules() const {
+    return {{"link4", Vector3d::Zero(), Vector3d(0, 0, 0.2), 0.05}, {"link5", Vector3d::Zero(), Vector3d(0, 0, 0.2), 0.05}};
+  }
+  /// A box whose near face is `gap` [m] from the elbow along +x of the world.
+  Zone box_beside(double gap) const {
+    Zone z = zone(ZoneShape::box, elbow + Vector3d(gap + 0.1, 0, 0), Vector3d(0.1, 0.3, 0.3));
+    z.rotation.setIdentity();
+    return z;
+  }
+  double energy(ZoneBarrier& barrier, const VectorXd& q) {
+    f.model->update(q, VectorXd::Zero(7));
+    barrier.update(agonist::TickContext{*f.model, 0.0, false});
+    return barrier.stored_energy();
+  }
+};
+
+TEST_F(ZoneTree, TheTorqueIsTheNegativeGradientOfTheStoredEnergy) {
+  ZoneBarrierOptions options;
+  options.margin = 0.1;
+  ZoneBarrier barrier(*f.model, capsules(), {box_beside(0.08)}, options);
+  const double at_q0 = energy(barrier, f.q0);
+  ASSERT_GT(at_q0, 0.0) << "within the margin";
+  const VectorXd torque = barrier.torque();
+  VectorXd numeric(7);
+  const double h = 1e-6;
+  for (int i = 0; i < 7; ++i) {
+    VectorXd step = VectorXd::Zero(7);
+    step[i] = h;
+    numeric[i] = -(energy(barrier, f.q0 + step) - energy(barrier, f.q0 - step)) / (2 * h);
+  }
+  EXPECT_LT((numeric - torque).norm(), 1e-5 * (1.0 + torque.norm())) << numeric.transpose() << "\n" << torque.transpose();
+  EXPECT_GT(torque.norm(), 0.0);
+}
+
+TEST_F(ZoneTree, TheForceIsBoundedInsideTheZoneAndTheDamperTakesEnergyOut) {
+  ZoneBarrierOptions options;
+  options.margin = 0.05;
+  options.max_force = 30.0;
+  ZoneBarrier barrier(*f.model, capsules(), {box_beside(-0.03)}, options);  // the capsules reach into the box
+  const VectorXd dq = (VectorXd(7) << 0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.1).finished();
+  f.model->update(f.q0, VectorXd::Zero(7));
+  barrier.update(agonist::TickContext{*f.model, 0.0, false});
+  const VectorXd spring = barrier.torque();
+  EXPECT_LT(barrier.clearance().minCoeff(), 0.0);
+  EXPECT_LE(barrier.force().cwiseAbs().maxCoeff(), options.max_force * (1 + 1e-12));
+  EXPECT_DOUBLE_EQ(barrier.spring_force(-1.0), options.max_force);
+  f.model->update(f.q0, dq);
+  barrier.update(agonist::TickContext{*f.model, 0.0, false});
+  EXPECT_LE((barrier.torque() - spring).dot(dq), 1e-12) << "the damper's power";
+}
+
+TEST_F(ZoneTree, FarZonesGiveNothingAndAKeepInZonePushesInwards) {
+  ZoneBarrier far(*f.model, capsules(), {box_beside(0.5)});
+  f.model->update(f.q0, VectorXd::Zero(7));
+  far.update(agonist::TickContext{*f.model, 0.0, false});
+  EXPECT_TRUE(far.torque().isZero());
+  EXPECT_EQ(far.stored_energy(), 0.0);
+  // A sphere about the elbow whose boundary passes 2 cm beyond the capsules' far ends.
+  const Vector3d tip = f.model->frame_position(f.model->frame_id("link5"), Vector3d(0, 0, 0.2));
+  Zone cell = zone(ZoneShape::sphere, elbow, Vector3d((tip - elbow).norm() + 0.05 + 0.02, 0, 0), true);
+  ZoneBarrier inside(*f.model, capsules(), {cell});
+  inside.update(agonist::TickContext{*f.model, 0.0, false});
+  EXPECT_NEAR(inside.clearance().minCoeff(), 0.02, 1e-3);
+  // The torque moves the capsules' far end towards the sphere's centre: -grad V along it is positive.
+  const double before = energy(inside, f.q0);
+  const VectorXd q = f.q0 + 1e-4 * inside.torque().normalized();
+  EXPECT_LT(energy(inside, q), before);
+}
+
+TEST_F(ZoneTree, BadInputIsRefusedNamingTheField) {
+  using agonist_test::expect_config_error;
+  expect_config_error([&] { ZoneBarrier(*f.model, {}, {box_beside(0.1)}); }, "capsules must name at least one link");
+  expect_config_error([&] { ZoneBarrier(*f.model, {{"no_such_frame", Vector3d::Zero(), Vector3d::Zero(), 0.1}}, {}); },
+                      "no_such_frame");
+  expect_config_error([&] { ZoneBarrier(*f.model, {{"link4", Vector3d::Zero(), Vector3d::Zero(), -0.1}}, {}); },
+                      "capsules[0].radius [m]");
+  Zone flat = box_beside(0.1);
+  flat.size.y() = 0.0;
+  expect_config_error([&] { ZoneBarrier(*f.model, capsules(), {flat}); }, "zones[0] ('zone').size[1] [m]");
+  Zone skew = box_beside(0.1);
+  skew.rotation(0, 1) = 0.5;
+  expect_config_error([&] { ZoneBarrier(*f.model, capsules(), {skew}); }, "rotation must be a rotation matrix");
+  ZoneBarrierOptions options;
+  options.margin = 0.0;
+  expect_config_error([&] { ZoneBarrier(*f.model, capsules(), {}, options); }, "margin [m]");
+}
+
+}  // namespace

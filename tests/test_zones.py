@@ -1,0 +1,81 @@
+"""Zones through the Python API, on the LWR 4+ in MuJoCo: a joint task that drives the elbow
+through a keep-out box stops short of it with the barrier superimposed (and goes through without),
+the barrier's force stays bounded, and bad zones and capsules are refused naming the field."""
+
+import numpy as np
+import pytest
+
+import agonist as ag
+from agonist import sim
+from agonist.control import zones
+
+Q0 = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.7, 0.0])
+CAPSULES = [zones.capsule("link4", [0, 0, 0], [0, 0, 0.2], 0.05), zones.capsule("link5", [0, 0, 0], [0, 0, 0.2], 0.05)]
+
+
+def lwr():
+    return ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+
+
+def box_beside_the_elbow(clearance: float):
+    """A keep-out box along +y of the elbow, ``clearance`` [m] from its capsule at Q0."""
+    robot = lwr()
+    robot.update(Q0)
+    elbow = robot.frame_placement("link4").translation
+    return zones.box(elbow + np.array([0.0, 0.05 + clearance + 0.1, 0.0]), [0.3, 0.1, 0.3], name="box")
+
+
+def clearances(trace, zone):
+    probe = ag.ZoneBarrier(lwr(), CAPSULES, [zone])
+    found = []
+    for q in trace["q"][::5]:
+        probe.robot.update(q)
+        probe.torque()
+        found.append(probe.clearance().min())
+    return np.array(found)
+
+
+@pytest.mark.parametrize("with_barrier", [False, True])
+def test_a_task_that_drives_the_elbow_into_a_box_stops_short_of_it_with_the_barrier(with_barrier):
+    zone = box_beside_the_elbow(0.03)
+    target = Q0 + np.array([-0.5, 0, 0, 0, 0, 0, 0])  # joint 1 swings the elbow 11 cm along +y
+    robot = lwr()
+    joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 200.0), np.full(7, 20.0)), target=target)
+    barrier = ag.ZoneBarrier(robot, CAPSULES, [zone], margin=0.03, max_force=200.0)
+    tree = ag.Superposition([joints, barrier] if with_barrier else [joints])
+    trace = sim.simulate(sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True), tree, 1000.0, 2.0,
+                         Q0)
+    found = clearances(trace, zone)
+    if not with_barrier:
+        assert found.min() < -0.05, "the task alone drives the elbow deep into the box"
+        return
+    assert found.min() > 0.0, "with the barrier the capsules never enter the box"
+    forces = trace["task.zones.force"]
+    assert np.abs(forces).max() <= 200.0 * 1.5, "the spring is bounded by F_max (and the damper by the speed)"
+    assert trace["task.zones.energy"].max() > 0.0
+
+
+def test_the_potential_is_the_integral_of_the_force():
+    barrier = ag.ZoneBarrier(lwr(), CAPSULES, [box_beside_the_elbow(0.1)], margin=0.04, max_force=30.0)
+    distances = np.linspace(-0.05, 0.06, 1101)
+    potential = np.array([barrier.potential(d) for d in distances])
+    force = np.array([barrier.spring_force(d) for d in distances])
+    np.testing.assert_allclose(-np.gradient(potential, distances)[1:-1], force[1:-1], atol=30.0 * 2e-3)
+    assert force.max() == 30.0 and barrier.potential(0.04) == 0.0 and barrier.stiffness == pytest.approx(30.0 / 0.04)
+
+
+def test_bad_zones_and_capsules_are_refused_naming_the_field():
+    with pytest.raises(ag.ConfigError, match="radius"):
+        zones.sphere([0, 0, 0], -1.0)
+    with pytest.raises(ag.ConfigError, match="half_size"):
+        zones.box([0, 0, 0], [0.1, 0.1])
+    with pytest.raises(ag.ConfigError, match="rotation must be a 3 x 3"):
+        zones.cylinder([0, 0, 0], 0.1, 0.2, rotation=np.eye(2))
+    with pytest.raises(ag.ConfigError, match="rotation must be a rotation matrix"):
+        ag.ZoneBarrier(lwr(), CAPSULES, [zones.box([0, 0, 0], [0.1, 0.1, 0.1], rotation=2 * np.eye(3))])
+    with pytest.raises(ag.ConfigError, match="zones must be Zones"):
+        ag.ZoneBarrier(lwr(), CAPSULES, ["a box"])
+    with pytest.raises(ag.ConfigError, match="no_such_link"):
+        ag.ZoneBarrier(lwr(), [zones.capsule("no_such_link", [0, 0, 0], [0, 0, 1], 0.1)], [])
+    with pytest.raises(ag.ConfigError, match="margin"):
+        ag.ZoneBarrier(lwr(), CAPSULES, [], margin=0.0)
