@@ -14,7 +14,8 @@ def test_an_arm_runs_both_experiments_and_a_bad_one_is_refused_with_its_reason(t
     result = any_arm.run("any-arm", config, tmp_path, workers=1)
     good, bad = result.metrics["kuka_lwr4"], result.metrics["kuka_iiwa7"]
     assert good["figure8"]["law"] == "sampled-data" and good["figure8"]["rule"] == "continuous"
-    assert good["faults"]["total"] == 5 and good["faults"]["passed"] >= 4
+    quick = len(registry.resolve("faults", {})["suite"]["quick"]) + 1  # the quick faults and the fault-free run
+    assert good["faults"]["total"] == quick and good["faults"]["passed"] >= quick - 1
     assert "refused" in bad and "reach" in bad["refused"], bad
     text = (tmp_path / "report.md").read_text()
     assert "| kuka_iiwa7 | refused:" in text and "| kuka_lwr4 | " in text
