@@ -3,6 +3,7 @@ and its traces, held in memory. It never imports the control layer: the loop tak
 with a ``torque(q, dq)`` method, and runs compiled (agonist._sim) when that object hands it a C++
 tick."""
 
+from agonist.sim.capsules import fit_capsules
 from agonist.sim.loop import physics_steps_per_tick, simulate, tick_times
 from agonist.sim.perturbations import Push, random_pushes
 from agonist.sim.sensors import Readings, SensorModel, SensorSchedule
@@ -11,5 +12,5 @@ from agonist.sim.trace import Trace
 from agonist.sim.world import Environment, JointSpringDamper, Obstacle, RadialSpringDamper, World
 
 __all__ = ["Environment", "JointSpringDamper", "Obstacle", "Push", "RadialSpringDamper", "Readings", "SensorModel",
-           "SensorSchedule", "TargetSchedule", "Trace", "World", "physics_steps_per_tick", "random_pushes",
-           "simulate", "tick_times"]
+           "SensorSchedule", "TargetSchedule", "Trace", "World", "fit_capsules", "physics_steps_per_tick",
+           "random_pushes", "simulate", "tick_times"]
