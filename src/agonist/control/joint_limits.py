@@ -12,13 +12,14 @@ import numpy as np
 
 from agonist import _core
 from agonist.arm.robot import Robot
+from agonist.control.tasks import _TaskProtocol
 from agonist.errors import ConfigError
-from agonist.telemetry import split_telemetry
 from agonist.validation import number, positive, vector
 
 
-class JointLimitBarrier(_core.JointLimitBarrier):
-    """A barrier on every joint of ``robot`` that has finite position limits.
+class JointLimitBarrier(_TaskProtocol, _core.JointLimitBarrier):
+    """A barrier on every joint of ``robot`` that has finite position limits; its telemetry:
+    distance (to the nearer limit [rad]), active (inside the margin) and energy [J].
 
     Args:
         robot: the controller's model (its position limits and torque limits).
@@ -48,19 +49,6 @@ class JointLimitBarrier(_core.JointLimitBarrier):
         if np.ndim(values) == 0:
             return np.full(nv, number("JointLimitBarrier", field, values))
         return vector("JointLimitBarrier", field, values, nv, require_finite=False)
-
-    @property
-    def fault(self) -> bool:
-        return self.fault_reason != _core.FaultReason.none
-
-    def torque(self) -> np.ndarray:
-        """The barrier's torque [N m] at the robot's current state (after robot.update)."""
-        return self.tick(self.robot.model)
-
-    def telemetry(self) -> dict:
-        """distance (to the nearer limit [rad]), active (inside the margin) and energy [J]."""
-        layout, values = self.own_telemetry()
-        return split_telemetry(values, layout)
 
     def __repr__(self) -> str:
         return f"JointLimitBarrier(margin={self.margin:g}, name='{self.name}')"

@@ -17,8 +17,8 @@ import numpy as np
 
 from agonist import _core
 from agonist.arm.robot import Robot
+from agonist.control.tasks import _TaskProtocol
 from agonist.errors import ConfigError
-from agonist.telemetry import split_telemetry
 from agonist.validation import number, positive, vector
 
 _OWNER = "Zone"
@@ -61,8 +61,9 @@ def capsule(frame: str, start, end, radius: float) -> _core.LinkCapsule:
                              number(owner, "radius", radius))
 
 
-class ZoneBarrier(_core.ZoneBarrier):
-    """Zones against capsules on ``robot``'s links.
+class ZoneBarrier(_TaskProtocol, _core.ZoneBarrier):
+    """Zones against capsules on ``robot``'s links; its telemetry: clearance [m] and force [N] per
+    (capsule, zone) pair, capsule-major, and energy [J].
 
     Args:
         robot: the controller's model.
@@ -88,19 +89,6 @@ class ZoneBarrier(_core.ZoneBarrier):
                          0.0 if stiffness is None else number(owner, "stiffness [N/m]", stiffness),
                          -1.0 if damping is None else number(owner, "damping [N s/m]", damping), name)
         self.robot = robot
-
-    @property
-    def fault(self) -> bool:
-        return self.fault_reason != _core.FaultReason.none
-
-    def torque(self) -> np.ndarray:
-        """The barrier's torque [N m] at the robot's current state (after robot.update)."""
-        return self.tick(self.robot.model)
-
-    def telemetry(self) -> dict:
-        """clearance [m] and force [N] per (capsule, zone) pair, and energy [J]."""
-        layout, values = self.own_telemetry()
-        return split_telemetry(values, layout)
 
     def __repr__(self) -> str:
         return f"ZoneBarrier({len(self.capsules)} capsules, {len(self.zones)} zones, margin={self.margin:g})"
