@@ -130,9 +130,10 @@ struct OutputStatus {
 /// It needs a usable state, fresh or an estimate the caller vouches for (apply's `estimated`);
 /// on a tick without one (a stale or non-finite state and no estimate) there is nothing to hold
 /// against or to damp: it commands the last finite g, and a hold that meets such a tick settles
-/// from then on. After reckoning_time of estimates it releases the arm to its brakes. A caller that gives no position holds with the
-/// damping alone. The command goes through stages 3 and 4. apply() is noexcept, allocates
-/// nothing and always returns a finite torque within the limits.
+/// from then on. After reckoning_time of estimates in a row it releases the arm to its brakes. A
+/// caller that gives no position holds with the damping alone. The command goes through stages 3
+/// and 4. apply() is noexcept, allocates nothing and always returns a finite torque within the
+/// limits.
 class OutputStage {
  public:
   /// The fewest ticks the default watchdog waits: a 20 % random packet loss repeats a state n
