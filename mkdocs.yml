@@ -127,6 +127,7 @@ nav:
           - "haptic.hpp": api/cpp/haptic.md
           - "sampled_data.hpp": api/cpp/sampled_data.md
           - "governor.hpp": api/cpp/governor.md
+          - "zone.hpp": api/cpp/zone.md
           - "output_stage.hpp": api/cpp/output_stage.md
           - "fault.hpp": api/cpp/fault.md
           - "errors.hpp": api/cpp/errors.md

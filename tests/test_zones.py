@@ -79,3 +79,22 @@ def test_bad_zones_and_capsules_are_refused_naming_the_field():
         ag.ZoneBarrier(lwr(), [zones.capsule("no_such_link", [0, 0, 0], [0, 0, 1], 0.1)], [])
     with pytest.raises(ag.ConfigError, match="margin"):
         ag.ZoneBarrier(lwr(), CAPSULES, [], margin=0.0)
+
+
+def test_a_frame_tasks_target_inside_a_keep_out_box_is_held_at_the_margin_in_mujoco():
+    robot = lwr()
+    robot.update(Q0)
+    flange = robot.frame_placement("flange").translation
+    zone = zones.box(flange + np.array([0.0, 0.0, 0.08]), [0.2, 0.2, 0.05], name="shelf")
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.position(ag.Sigmoid(2000, 0.01, 0.012, 60), damping=40))
+    ee.set_target(flange + np.array([0.0, 0.0, 0.1]))  # 2 cm inside the box, 3 cm below its top
+    ee.set_target_zones([zone], 0.02, 0.01)
+    posture = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 5.0), np.full(7, 1.0)), target=Q0)
+    trace = sim.simulate(sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True),
+                         ag.Superposition([ee, posture]), 1000.0, 2.0, Q0)
+    law_target = trace["task.flange.governed_position"][-1]
+    np.testing.assert_allclose(trace["task.flange.target_position"][-1], flange + [0, 0, 0.1])
+    assert zone.signed_distance(law_target)[0] == pytest.approx(0.02, abs=1e-12), "the law's target on the margin"
+    final = trace["task.flange.position"][-1]
+    assert np.linalg.norm(final - law_target) < 0.005, "the flange went there, not into the box"
+    assert zone.signed_distance(final)[0] > 0.0

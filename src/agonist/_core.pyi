@@ -583,6 +583,78 @@ def orientation_error(desired: Annotated[NDArray[numpy.float64], dict(shape=(3, 
 def pose_error(desired_position: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], desired_rotation: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')], position: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')], mode: object = 'rotation_vector') -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
     """[p_d - p; orientation_error(R_d, R)] in [m; rad]."""
 
+class ZoneShape(enum.Enum):
+    """A zone's shape."""
+
+    box = 0
+
+    sphere = 1
+
+    cylinder = 2
+
+class Zone:
+    """
+    A zone in the world: shape, centre [m], rotation (zone axes in world coordinates), size [m]
+    (a box's half-extents; a sphere's radius in size[0]; a cylinder's radius and half-length along
+    its z in size[0], size[1]), keep_in (else keep-out) and a name.
+    """
+
+    def __init__(self, shape: ZoneShape, centre: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')], size: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], keep_in: bool = False, name: str = 'zone') -> None: ...
+
+    @property
+    def shape(self) -> ZoneShape: ...
+
+    @property
+    def centre(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[m]."""
+
+    @property
+    def rotation(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')]: ...
+
+    @property
+    def size(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[m]."""
+
+    @property
+    def keep_in(self) -> bool: ...
+
+    @property
+    def name(self) -> str: ...
+
+    def signed_distance(self, point: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple:
+        """
+        (signed distance [m] of a world point to the surface, negative inside; its gradient).
+        """
+
+class TargetProjection:
+    """
+    A target moved out of keep-out zones and into keep-in ones by a margin, a face held with
+    hysteresis (docs/theory.md, "Zones").
+    """
+
+    def __init__(self, zones: Sequence[Zone], margin: float, hysteresis: float) -> None: ...
+
+    def project(self, target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple:
+        """(the projected target [m], its velocity [m/s])."""
+
+    @property
+    def active(self) -> bool:
+        """Whether the last project() moved the target."""
+
+    @property
+    def margin(self) -> float:
+        """[m]."""
+
+    @property
+    def hysteresis(self) -> float:
+        """[m]."""
+
+    @property
+    def zones(self) -> list[Zone]: ...
+
+    def reset(self) -> None:
+        """Forgets the held faces."""
+
 class FaultReason(enum.Enum):
     """Why a tick fell back to its safe output (latched until reset)."""
 
@@ -1067,12 +1139,23 @@ class FrameTask(LawTask):
     @property
     def governed_position(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
         """
-        The target position the law saw at the last tick [m] (the commanded one without a governor).
+        The target position the law saw at the last tick [m] (the commanded one, projected out of
+        the target's zones, without a governor).
         """
 
     @property
     def governor_active(self) -> bool:
         """Whether the governor held the target back at the last tick."""
+
+    def set_target_zones(self, zones: Sequence[Zone], margin: float, hysteresis: float) -> None:
+        """
+        Projects the target out of keep-out zones and into keep-in ones by margin [m], a face held
+        with hysteresis [m], before the governor; an empty list turns it off.
+        """
+
+    @property
+    def target_projection_active(self) -> bool:
+        """Whether the zones moved the target at the last tick."""
 
     @property
     def frame_index(self) -> int: ...
@@ -1152,49 +1235,6 @@ class LinkCapsule:
     @property
     def radius(self) -> float:
         """[m]."""
-
-class ZoneShape(enum.Enum):
-    """A zone's shape."""
-
-    box = 0
-
-    sphere = 1
-
-    cylinder = 2
-
-class Zone:
-    """
-    A zone in the world: shape, centre [m], rotation (zone axes in world coordinates), size [m]
-    (a box's half-extents; a sphere's radius in size[0]; a cylinder's radius and half-length along
-    its z in size[0], size[1]), keep_in (else keep-out) and a name.
-    """
-
-    def __init__(self, shape: ZoneShape, centre: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')], size: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], keep_in: bool = False, name: str = 'zone') -> None: ...
-
-    @property
-    def shape(self) -> ZoneShape: ...
-
-    @property
-    def centre(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
-        """[m]."""
-
-    @property
-    def rotation(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3, 3), order='F')]: ...
-
-    @property
-    def size(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
-        """[m]."""
-
-    @property
-    def keep_in(self) -> bool: ...
-
-    @property
-    def name(self) -> str: ...
-
-    def signed_distance(self, point: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple:
-        """
-        (signed distance [m] of a world point to the surface, negative inside; its gradient).
-        """
 
 class ZoneBarrier(Task):
     """

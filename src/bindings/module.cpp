@@ -11,6 +11,7 @@ void bind_projection(nb::module_& m);
 void bind_damped_projection(nb::module_& m);
 void bind_haptic(nb::module_& m);
 void bind_pose(nb::module_& m);
+void bind_zone(nb::module_& m);
 void bind_fault(nb::module_& m);
 void bind_output_stage(nb::module_& m);
 void bind_robot_model(nb::module_& m);
@@ -47,6 +48,7 @@ NB_MODULE(_core, m) {
   bind_damped_projection(m);
   bind_haptic(m);
   bind_pose(m);
+  bind_zone(m);
   bind_fault(m);
   bind_output_stage(m);
   bind_robot_model(m);

@@ -15,6 +15,7 @@
 namespace {
 
 using agonist::LinkCapsule;
+using agonist::TargetProjection;
 using agonist::Zone;
 using agonist::ZoneBarrier;
 using agonist::ZoneBarrierOptions;
@@ -63,6 +64,77 @@ TEST(Zones, SignedDistancesAndTheirGradientsAgreeWithFiniteDifferences) {
   Vector3d gradient;
   EXPECT_NEAR(sphere.signed_distance(centre + Vector3d(0, 0, 0.5), gradient), 0.3, 1e-12);
   EXPECT_NEAR(sphere.signed_distance(centre, gradient), -0.2, 1e-12);
+}
+
+TEST(TargetProjection, KeepOutTargetsEndAtTheMarginAndTargetsAwayFromZonesPass) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Vector3d centre(0.3, -0.1, 0.5);
+  const double margin = 0.03;
+  for (const Zone& z : {zone(ZoneShape::box, centre, Vector3d(0.1, 0.2, 0.15)),
+                        zone(ZoneShape::sphere, centre, Vector3d(0.2, 0, 0)),
+                        zone(ZoneShape::cylinder, centre, Vector3d(0.12, 0.25, 0))}) {
+    TargetProjection projection({z}, margin, 0.01);
+    for (int k = 0; k < 500; ++k) {
+      const Vector3d target = centre + 0.4 * Vector3d(unit(rng), unit(rng), unit(rng));
+      Vector3d velocity(unit(rng), unit(rng), unit(rng)), gradient;
+      const Vector3d projected = projection.project(target, velocity);
+      const double before = z.signed_distance(target, gradient);
+      if (before >= margin) {
+        EXPECT_EQ(projected, target);
+        EXPECT_FALSE(projection.active());
+        continue;
+      }
+      EXPECT_TRUE(projection.active());
+      EXPECT_NEAR(z.signed_distance(projected, gradient), margin, 1e-9) << "on the surface at the margin";
+      if (before > 0.0) {
+        EXPECT_NEAR(velocity.dot(gradient), 0.0, 1e-9) << "the velocity slides along it";
+      }
+      projection.reset();
+    }
+  }
+}
+
+TEST(TargetProjection, AFaceIsHeldAcrossTheMedialAxisWithHysteresis) {
+  Zone cube = zone(ZoneShape::box, Vector3d::Zero(), Vector3d::Constant(0.1));
+  cube.rotation.setIdentity();
+  const double margin = 0.02, hysteresis = 0.02;
+  TargetProjection projection({cube}, margin, hysteresis);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> noise(-0.004, 0.004);
+  int switches = 0;
+  double last_side = 0.0;
+  for (int k = 0; k <= 400; ++k) {
+    const double x = -0.09 + 0.18 * k / 400.0 + (k % 2 ? noise(rng) : 0.0);
+    Vector3d velocity(0.2, 0, 0);
+    const Vector3d projected = projection.project(Vector3d(x, 0.0, 0.0), velocity);
+    EXPECT_NEAR(std::abs(projected.x()), 0.1 + margin, 1e-12);
+    EXPECT_EQ(velocity.x(), 0.0) << "the normal component is gone";
+    const double side = projected.x() > 0.0 ? 1.0 : -1.0;
+    if (last_side != 0.0 && side != last_side) {
+      ++switches;
+      EXPECT_GT(x, hysteresis / 2 - 1e-12) << "held until the other face is nearer by the hysteresis";
+    }
+    last_side = side;
+  }
+  EXPECT_EQ(switches, 1) << "the medial axis's noise does not make it jump back and forth";
+}
+
+TEST(TargetProjection, KeepInTargetsAreClampedInsideByTheMargin) {
+  const Vector3d centre(0.1, 0.2, 0.3);
+  Zone cell = zone(ZoneShape::sphere, centre, Vector3d(0.5, 0, 0), true);
+  Zone room = zone(ZoneShape::box, centre, Vector3d(0.4, 0.5, 0.6), true);
+  TargetProjection projection({cell, room}, 0.05, 0.0);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < 300; ++k) {
+    Vector3d velocity = Vector3d::Zero(), gradient;
+    const Vector3d projected = projection.project(centre + Vector3d(unit(rng), unit(rng), unit(rng)), velocity);
+    EXPECT_LE(room.signed_distance(projected, gradient), -0.05 + 1e-12);
+    EXPECT_LE(cell.signed_distance(projected, gradient), -0.05 + 1e-9);
+  }
+  agonist_test::expect_config_error([&] { TargetProjection({cell}, 0.6, 0.0); }, "below keep-in zone");
+  agonist_test::expect_config_error([&] { TargetProjection({cell}, 0.1, -1.0); }, "hysteresis [m]");
 }
 
 struct ZoneTree : ::testing::Test {
@@ -137,6 +209,26 @@ TEST_F(ZoneTree, FarZonesGiveNothingAndAKeepInZonePushesInwards) {
   const double before = energy(inside, f.q0);
   const VectorXd q = f.q0 + 1e-4 * inside.torque().normalized();
   EXPECT_LT(energy(inside, q), before);
+}
+
+TEST_F(ZoneTree, AFrameTasksLawSeesItsTargetProjectedOutOfItsZones) {
+  const Vector3d flange = f.model->frame_position(f.model->frame_id("flange"));
+  Zone box = box_beside(0.0);
+  box.centre = flange + Vector3d(0.0, 0.0, 0.05);  // the target 5 cm inside it, 5 cm below its top
+  box.size = Vector3d(0.2, 0.2, 0.1);
+  f.ee->set_target_position(box.centre);
+  f.ee->set_target_zones({box}, 0.02, 0.01);
+  f.model->update(f.q0, VectorXd::Zero(7));
+  f.ee->update(agonist::TickContext{*f.model, 0.0, false});
+  ASSERT_NE(f.ee->target_projection(), nullptr);
+  EXPECT_TRUE(f.ee->target_projection()->active());
+  EXPECT_TRUE(f.ee->target_position().isApprox(box.centre)) << "the commanded target is kept";
+  Vector3d gradient;
+  EXPECT_NEAR(box.signed_distance(f.ee->governed_position(), gradient), 0.02, 1e-12) << "the law's is projected";
+  f.ee->set_target_zones({}, 0.02, 0.01);
+  f.ee->update(agonist::TickContext{*f.model, 0.0, false});
+  EXPECT_EQ(f.ee->target_projection(), nullptr);
+  EXPECT_TRUE(f.ee->governed_position().isApprox(box.centre));
 }
 
 TEST_F(ZoneTree, BadInputIsRefusedNamingTheField) {

@@ -20,6 +20,7 @@
 #include "agonist/impedance.hpp"
 #include "agonist/arm/robot_model.hpp"
 #include "agonist/pose.hpp"
+#include "agonist/zone.hpp"
 
 namespace agonist {
 
@@ -300,8 +301,8 @@ class FrameTask : public detail::LawTask {
   const Eigen::Vector3d& target_position() const noexcept { return target_position_; }
   const Eigen::Matrix3d& target_rotation() const noexcept { return target_rotation_; }
   /// The target the law saw at the last tick: the governed one while a governor is on, else the
-  /// commanded one [m; world].
-  const Eigen::Vector3d& governed_position() const noexcept { return governing_ ? governed_position_ : target_position_; }
+  /// commanded one, projected out of the target's zones where it has some [m; world].
+  const Eigen::Vector3d& governed_position() const noexcept { return governing_ ? governed_position_ : reference_position_; }
   const Eigen::Matrix3d& governed_rotation() const noexcept { return governing_ ? governed_rotation_ : target_rotation_; }
   /// Whether the governor held the target back at the last tick.
   bool governor_active() const noexcept { return governor_active_; }
@@ -320,8 +321,20 @@ class FrameTask : public detail::LawTask {
     governor_seeded_ = false;
   }
 
+  /// Zones for the target position (docs/theory.md, "Zones"): from the next tick the commanded
+  /// target is projected out of the keep-out zones and into the keep-in ones by `margin` [m], a
+  /// face held with `hysteresis` [m] (TargetProjection), before the governor and the law. No
+  /// zones: no projection. Throws ConfigError naming a bad field.
+  void set_target_zones(std::vector<Zone> zones, double margin, double hysteresis) {
+    projecting_ = !zones.empty();
+    projection_ = projecting_ ? TargetProjection(std::move(zones), margin, hysteresis) : TargetProjection();
+  }
+  /// The projection of the target, or nullptr without zones.
+  const TargetProjection* target_projection() const noexcept { return projecting_ ? &projection_ : nullptr; }
+
   void reset() noexcept override {
     LawTask::reset();
+    projection_.reset();
     position_governor_.reset();
     governor_seeded_ = false;
     governor_active_ = false;
@@ -346,8 +359,15 @@ class FrameTask : public detail::LawTask {
     model.frame_jacobian(frame_, offset_, full_jacobian_);
     Eigen::Matrix3d rotation;
     model.frame_pose(frame_, offset_, position_, rotation);
+    reference_position_ = target_position_;
+    reference_twist_ = target_twist_;
+    if (projecting_) {
+      Eigen::Vector3d linear = target_twist_.head<3>();
+      reference_position_ = projection_.project(target_position_, linear);
+      reference_twist_.head<3>() = linear;
+    }
     if (governing_) govern(rotation);
-    const Vector6d& twist = governing_ ? governed_twist_ : target_twist_;
+    const Vector6d& twist = governing_ ? governed_twist_ : reference_twist_;
     Vector6d full_error = Vector6d::Zero();
     full_error.head<3>() = governed_position() - position_;
     if (controls_rotation_) full_error.tail<3>() = orientation_error(governed_rotation(), rotation, orientation_);
@@ -394,7 +414,7 @@ class FrameTask : public detail::LawTask {
       governed_rotation_ = rotation;
       governor_seeded_ = true;
     }
-    governed_position_ = position_governor_.update(target_position_, target_twist_.head<3>(), position_);
+    governed_position_ = position_governor_.update(reference_position_, reference_twist_.head<3>(), position_);
     governed_twist_.head<3>() = position_governor_.velocity();
     governor_active_ = position_governor_.active();
     if (!controls_rotation_) return;
@@ -427,6 +447,11 @@ class FrameTask : public detail::LawTask {
   Eigen::Vector3d target_position_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d target_rotation_ = Eigen::Matrix3d::Identity();
   Vector6d target_twist_ = Vector6d::Zero();
+  // The commanded target after the zones' projection (the commanded one without zones).
+  bool projecting_ = false;
+  TargetProjection projection_;
+  Eigen::Vector3d reference_position_ = Eigen::Vector3d::Zero();
+  Vector6d reference_twist_ = Vector6d::Zero();
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   RobotModel::Matrix6X full_jacobian_;
   // The reference governor (off until set_governor).

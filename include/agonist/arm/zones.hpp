@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "agonist/validation.hpp"
+#include "agonist/zone.hpp"
 #include "agonist/arm/tasks.hpp"
 
 namespace agonist {
@@ -24,63 +25,6 @@ struct LinkCapsule {
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
   Eigen::Vector3d end = Eigen::Vector3d::Zero();
   double radius = 0.0;
-};
-
-enum class ZoneShape : std::uint8_t { box, sphere, cylinder };
-
-/// A zone in the world: its shape, centre [m] and orientation (zone axes in world coordinates),
-/// and its size [m]: a box's half-extents (x, y, z); a sphere's radius (size.x); a cylinder's
-/// radius (size.x) and half-length along its own z (size.y). A keep-out zone keeps the capsules
-/// outside it; a keep-in zone keeps them inside.
-struct Zone {
-  ZoneShape shape = ZoneShape::box;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d size = Eigen::Vector3d::Ones();
-  bool keep_in = false;
-  std::string name = "zone";
-
-  /// The signed distance [m] of a world point to the zone's surface (negative inside) and its
-  /// gradient (the outward unit normal; inside a box or a cylinder, that of the nearest face).
-  double signed_distance(const Eigen::Vector3d& point, Eigen::Vector3d& gradient) const noexcept {
-    const Eigen::Vector3d local = rotation.transpose() * (point - centre);
-    Eigen::Vector3d local_gradient = Eigen::Vector3d::UnitZ();
-    double distance = 0.0;
-    if (shape == ZoneShape::sphere) {
-      const double norm = local.norm();
-      if (norm > 0.0) local_gradient = local / norm;
-      distance = norm - size.x();
-    } else if (shape == ZoneShape::box) {
-      const Eigen::Vector3d excess = local.cwiseAbs() - size;
-      const Eigen::Vector3d outside = excess.cwiseMax(0.0);
-      const double outside_norm = outside.norm();
-      if (outside_norm > 0.0) {
-        local_gradient = outside.cwiseProduct(local.cwiseSign()) / outside_norm;
-        distance = outside_norm;
-      } else {
-        Eigen::Index axis = 0;
-        distance = excess.maxCoeff(&axis);
-        local_gradient = Eigen::Vector3d::Unit(axis) * (local[axis] < 0.0 ? -1.0 : 1.0);
-      }
-    } else {
-      const double radial = std::hypot(local.x(), local.y());
-      const Eigen::Vector2d excess(radial - size.x(), std::abs(local.z()) - size.y());
-      const Eigen::Vector3d across = radial > 0.0 ? Eigen::Vector3d(local.x() / radial, local.y() / radial, 0.0)
-                                                  : Eigen::Vector3d::UnitX();
-      const Eigen::Vector3d along = Eigen::Vector3d::UnitZ() * (local.z() < 0.0 ? -1.0 : 1.0);
-      const Eigen::Vector2d outside = excess.cwiseMax(0.0);
-      const double outside_norm = outside.norm();
-      if (outside_norm > 0.0) {
-        local_gradient = (outside.x() * across + outside.y() * along) / outside_norm;
-        distance = outside_norm;
-      } else {
-        distance = excess.maxCoeff();
-        local_gradient = excess.x() >= excess.y() ? across : along;
-      }
-    }
-    gradient = rotation * local_gradient;
-    return distance;
-  }
 };
 
 /// The barrier's law on a clearance d [m] (capsule surface to zone surface, positive where the

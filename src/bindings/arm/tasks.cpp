@@ -95,9 +95,16 @@ void bind_tasks(nb::module_& m) {
       .def("measured_position", [](const FrameTask& t) { return Vector3d(t.position()); },
            "The controlled point's position at the last tick [m].")
       .def_prop_ro("governed_position", [](const FrameTask& t) { return Vector3d(t.governed_position()); },
-                   "The target position the law saw at the last tick [m] (the commanded one without a governor).")
+                   "The target position the law saw at the last tick [m] (the commanded one, projected out of\n"
+                   "the target's zones, without a governor).")
       .def_prop_ro("governor_active", &FrameTask::governor_active,
                    "Whether the governor held the target back at the last tick.")
+      .def("set_target_zones", &FrameTask::set_target_zones, "zones"_a, "margin"_a, "hysteresis"_a,
+           "Projects the target out of keep-out zones and into keep-in ones by margin [m], a face held\n"
+           "with hysteresis [m], before the governor; an empty list turns it off.")
+      .def_prop_ro("target_projection_active", [](const FrameTask& t) {
+             return t.target_projection() != nullptr && t.target_projection()->active();
+           }, "Whether the zones moved the target at the last tick.")
       .def_prop_ro("frame_index", &FrameTask::frame);
 
   nb::class_<JointTask, detail::LawTask>(m, "JointTask", "A law on joint coordinates.")

@@ -1,5 +1,4 @@
-// agonist._core: the bindings of include/agonist/arm/zones.hpp: link capsules, zones and the
-// zone barrier.
+// agonist._core: the bindings of include/agonist/arm/zones.hpp: link capsules and the zone barrier.
 #include "agonist/arm/zones.hpp"
 #include "common.hpp"
 
@@ -14,31 +13,6 @@ void bind_zones(nb::module_& m) {
       .def_prop_ro("start", [](const LinkCapsule& c) { return Eigen::Vector3d(c.start); }, "[m], in the frame.")
       .def_prop_ro("end", [](const LinkCapsule& c) { return Eigen::Vector3d(c.end); }, "[m], in the frame.")
       .def_ro("radius", &LinkCapsule::radius, "[m].");
-
-  nb::enum_<ZoneShape>(m, "ZoneShape", "A zone's shape.")
-      .value("box", ZoneShape::box)
-      .value("sphere", ZoneShape::sphere)
-      .value("cylinder", ZoneShape::cylinder);
-
-  nb::class_<Zone>(m, "Zone",
-                   "A zone in the world: shape, centre [m], rotation (zone axes in world coordinates), size [m]\n"
-                   "(a box's half-extents; a sphere's radius in size[0]; a cylinder's radius and half-length along\n"
-                   "its z in size[0], size[1]), keep_in (else keep-out) and a name.")
-      .def("__init__", [](Zone* self, ZoneShape shape, const Eigen::Vector3d& centre, const Eigen::Matrix3d& rotation,
-                          const Eigen::Vector3d& size, bool keep_in, std::string name) {
-             new (self) Zone{shape, centre, rotation, size, keep_in, std::move(name)};
-           }, "shape"_a, "centre"_a, "rotation"_a, "size"_a, "keep_in"_a = false, "name"_a = "zone")
-      .def_ro("shape", &Zone::shape)
-      .def_prop_ro("centre", [](const Zone& z) { return Eigen::Vector3d(z.centre); }, "[m].")
-      .def_prop_ro("rotation", [](const Zone& z) { return Eigen::Matrix3d(z.rotation); })
-      .def_prop_ro("size", [](const Zone& z) { return Eigen::Vector3d(z.size); }, "[m].")
-      .def_ro("keep_in", &Zone::keep_in)
-      .def_ro("name", &Zone::name)
-      .def("signed_distance", [](const Zone& z, const Eigen::Vector3d& point) {
-             Eigen::Vector3d gradient;
-             const double distance = z.signed_distance(point, gradient);
-             return nb::make_tuple(distance, gradient);
-           }, "point"_a, "(signed distance [m] of a world point to the surface, negative inside; its gradient).");
 
   nb::class_<ZoneBarrier, Task>(m, "ZoneBarrier",
                                 "Keep-out and keep-in zones against link capsules: a passive, bounded barrier on the\n"
