@@ -2,6 +2,8 @@
 through a keep-out box stops short of it with the barrier superimposed (and goes through without),
 the barrier's force stays bounded, and bad zones and capsules are refused naming the field."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -98,3 +100,26 @@ def test_a_frame_tasks_target_inside_a_keep_out_box_is_held_at_the_margin_in_muj
     final = trace["task.flange.position"][-1]
     assert np.linalg.norm(final - law_target) < 0.005, "the flange went there, not into the box"
     assert zone.signed_distance(final)[0] > 0.0
+
+
+def test_agonist_check_refuses_a_zone_that_holds_the_start_posture(tmp_path, capsys):
+    from agonist.app import registry
+    from agonist.app.cli import main
+    from agonist.app.harness import arm_on_path
+
+    config, plan_ = arm_on_path.plan_arm(registry.resolve("figure8", {}))
+    robot = lwr()
+    robot.update(plan_.track.q[0])
+    elbow = robot.frame_placement("link4").translation
+    inside = tmp_path / "inside.toml"
+    inside.write_text('experiment = "figure8"\n[[zones]]\nshape = "sphere"\nsize = [0.05]\n'
+                      f'position = [{elbow[0]:.6f}, {elbow[1]:.6f}, {elbow[2]:.6f}]\nname = "at_the_elbow"\n')
+    assert main(["check", str(inside)]) == 2
+    error = capsys.readouterr().err
+    assert re.search(r"zones\[0\] \('at_the_elbow'\): the start posture holds link 'link[345]' inside keep-out zone",
+                     error)
+    away = tmp_path / "away.toml"
+    away.write_text('experiment = "figure8"\n[[zones]]\nshape = "box"\nsize = [0.1, 0.1, 0.1]\n'
+                    'position = [2.0, 2.0, 2.0]\n')
+    assert main(["check", str(away)]) == 0
+    assert "configuration is valid" in capsys.readouterr().out

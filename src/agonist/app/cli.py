@@ -145,6 +145,19 @@ def _page_name(experiment, config: dict) -> str:
     return "-".join([experiment.name, *robot, *designed])
 
 
+def _check_zones(config: dict) -> None:
+    """A configuration with zones: its arm planned, and ConfigError when the start posture is
+    inside a keep-out zone or outside a keep-in one (docs/theory.md, "Zones")."""
+    if not config.get("zones"):
+        return
+    from agonist.app.harness import arm_on_path
+    from agonist.app.harness import zones as zone_config
+    from agonist.arm.robot import Robot
+
+    planned, plan_ = arm_on_path.plan_arm(config)
+    zone_config.check_start(planned, Robot.load(plan_.arm.path), plan_.arm.path, plan_.track.q[0])
+
+
 def _overrides(args) -> dict:
     from agonist.app.config import parse_value
 
@@ -237,6 +250,7 @@ def main(argv=None) -> int:
             filmed = sorted(name for name, known in registry.experiments().items() if known.videos)
             raise ValueError(f"--video: {experiment.name} makes no video; those that do: {', '.join(filmed)}")
         if args.command == "check":
+            _check_zones(config)
             print(f"agonist: OK: {experiment.name} configuration is valid")
             return 0
         out = claim_folder(args.out or Path("runs") / experiment.name,

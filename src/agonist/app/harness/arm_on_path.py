@@ -21,6 +21,7 @@ import numpy as np
 
 from agonist._core import FractalImpedance, Sigmoid, orientation_error
 from agonist.app.analysis import energy_balance, fic_state, fic_storage, phase_statistics, rmse, torque_rate_summary
+from agonist.app.harness import zones as zone_config
 from agonist.app.harness.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
 from agonist.app.progress import TICKS, ProgressBar
 from agonist.arm import models
@@ -359,7 +360,9 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
             _sigmoid(config, elbow_config["translation"], "elbow.translation"), rule=rule,
             **papers_options(law_table, ["translation"] * 3)), name="elbow")
     posture = posture_keeper(config, robot, rule)
-    controller = Superposition([task for task in (ee, elbow, posture) if task is not None],
+    barrier = zone_config.zone_barrier(config, robot, plan_.arm.path)
+    zone_config.project_targets(config, ee)
+    controller = Superposition([task for task in (ee, elbow, posture, barrier) if task is not None],
                                gravity_compensation=config["run"]["gravity_compensation"])
     law = sampled_data_law(law_table, plant, 1.0 / plan_.rate)
     report = None if law is None else apply_sampled_data_law(controller, law, plan_.track.q[::LAW_POSTURE_STRIDE])
@@ -425,6 +428,7 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     path = plan_.arm.path
     believed = Robot.load(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
     ee, elbow, controller, law_report, posture = build_controller(config, believed, rule, plan_, plant)
+    zone_config.check_start(config, believed, path, plan_.track.q[0])
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     targets, tasks = rule_targets(config, plan_, ee, elbow, posture)
     pushes = []
