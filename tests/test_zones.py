@@ -123,3 +123,22 @@ def test_agonist_check_refuses_a_zone_that_holds_the_start_posture(tmp_path, cap
                     'position = [2.0, 2.0, 2.0]\n')
     assert main(["check", str(away)]) == 0
     assert "configuration is valid" in capsys.readouterr().out
+
+
+def test_the_figure8_with_a_box_under_its_lowest_point_keeps_every_capsule_out_of_it():
+    from agonist.app import registry
+    from agonist.app.harness import arm_on_path
+
+    config, plan_ = arm_on_path.plan_arm(registry.resolve("figure8-hardware", {"run.duration_s": 6.0}))
+    path = plan_.references["flange"].positions
+    lowest = path[np.argmin(path[:, 2])]
+    top = lowest[2] + 0.02  # the path dips 2 cm into the box
+    config["zones"] = [{"shape": "box", "size": [0.05, 0.05, 0.05], "position": [*lowest[:2], top - 0.05],
+                        "name": "block"}]
+    result = arm_on_path.run_setup(arm_on_path.prepare_rule(config, plan_, config["run"]["rules"][0]), plan_)
+    trace = result.trace
+    governed = trace["task.end_effector.governed_position"]
+    block = arm_on_path.zone_config.zones_from(config)[0]
+    assert min(block.signed_distance(p)[0] for p in governed) >= 0.07 + 0.05 - 1e-9, "the target kept out (auto)"
+    assert trace["task.zones.clearance"].min() > 0.0, "no capsule enters the box"
+    assert np.asarray(trace["task.end_effector.target_position"])[:, 2].min() < top, "the commanded path does"

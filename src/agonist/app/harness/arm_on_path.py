@@ -361,7 +361,9 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
             **papers_options(law_table, ["translation"] * 3)), name="elbow")
     posture = posture_keeper(config, robot, rule)
     barrier = zone_config.zone_barrier(config, robot, plan_.arm.path)
-    zone_config.project_targets(config, ee)
+    for task in (ee, elbow):
+        if task is not None:
+            zone_config.project_targets(config, task, barrier)
     controller = Superposition([task for task in (ee, elbow, posture, barrier) if task is not None],
                                gravity_compensation=config["run"]["gravity_compensation"])
     law = sampled_data_law(law_table, plant, 1.0 / plan_.rate)

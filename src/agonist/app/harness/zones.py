@@ -53,12 +53,19 @@ def zone_barrier(config: dict, robot: Robot, path: str) -> Optional[ZoneBarrier]
                        max_force=table["max_force_n"])
 
 
-def project_targets(config: dict, task: FrameTask) -> None:
-    """The end-effector's target projected out of the zones (none without zones)."""
-    zones = zones_from(config)
-    if zones:
-        table = config["zone_barrier"]
-        task.set_target_zones(zones, table["target_margin_m"], table["hysteresis_m"])
+def project_targets(config: dict, task: FrameTask, barrier: Optional[ZoneBarrier]) -> None:
+    """A frame task's target projected out of the zones of ``barrier`` (none without one), by
+    ``target_margin_m``; "auto": the fattest capsule's radius + the barrier's margin, so that a
+    capsule whose frame tracks the projected target stays clear of the barrier (on the LWR 4+,
+    0.07 + 0.05 m: with a 2 cm margin the wrist's 4 cm capsule went 20 mm into a box the target
+    was kept out of)."""
+    if barrier is None:
+        return
+    table = config["zone_barrier"]
+    margin = table["target_margin_m"]
+    if margin == "auto":
+        margin = max(capsule.radius for capsule in barrier.capsules) + barrier.margin
+    task.set_target_zones(list(barrier.zones), float(margin), table["hysteresis_m"])
 
 
 def check_start(config: dict, robot: Robot, path: str, q) -> None:
