@@ -71,6 +71,7 @@ nav:
       - Superposition vs projection: guide/composition.md
       - Force feedback: guide/force-feedback.md
       - The stop button and the safe mode: guide/stop-and-hold.md
+      - Keep-out and keep-in zones: guide/zones.md
       - Simulation and faults: guide/simulation.md
       - On a real robot's loop: guide/real-robot.md
       - The reproduction app: guide/reproduce.md
