@@ -252,8 +252,10 @@ class OutputStage {
     const bool hold_usable = finite_state && (state_usable || estimated);
     const bool positioned = hold_usable && position.size() == n;
     if (fault_ == FaultReason::none) latch(found);
-    if (positioned && phase_ == SafePhase::none) last_position_ = position;
-    has_last_position_ = has_last_position_ || (positioned && phase_ == SafePhase::none);
+    if (positioned && phase_ == SafePhase::none) {
+      last_position_ = position;
+      has_last_position_ = true;
+    }
     if (sizes_match && hold_torque.allFinite()) last_hold_torque_ = hold_torque;
 
     if (phase_ == SafePhase::none) {

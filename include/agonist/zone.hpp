@@ -32,11 +32,32 @@ struct Zone {
   bool keep_in = false;
   std::string name = "zone";
 
+  /// How many entries of `size` the shape reads: a box 3, a sphere 1, a cylinder 2.
+  int sizes() const noexcept { return shape == ZoneShape::box ? 3 : shape == ZoneShape::sphere ? 1 : 2; }
+
+  /// Throws ConfigError for `owner` naming `field` (e.g. "zones[0] ('box')") unless the centre is
+  /// finite, the rotation a rotation matrix and every size the shape reads > 0.
+  void validate(const std::string& owner, const std::string& field) const {
+    if (!centre.allFinite()) throw ConfigError(owner + ": " + field + ": centre [m] must be finite");
+    const double orthogonality = (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).norm();
+    if (!(orthogonality < 1e-9) || !(rotation.determinant() > 0.0))
+      throw ConfigError(owner + ": " + field + ": rotation must be a rotation matrix");
+    for (int k = 0; k < sizes(); ++k)
+      detail::require_positive(owner, field + ".size[" + std::to_string(k) + "] [m]", size[k]);
+  }
+
   /// The signed distance [m] of a world point to the zone's surface (negative inside) and its
   /// gradient (the outward unit normal; inside a box or a cylinder, that of the nearest face).
   double signed_distance(const Eigen::Vector3d& point, Eigen::Vector3d& gradient) const noexcept {
-    const Eigen::Vector3d local = rotation.transpose() * (point - centre);
-    Eigen::Vector3d local_gradient = Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d local_gradient;
+    const double distance = local_signed_distance(rotation.transpose() * (point - centre), local_gradient);
+    gradient = rotation * local_gradient;
+    return distance;
+  }
+
+  /// The same for a point and its gradient in the zone's own coordinates (about its centre).
+  double local_signed_distance(const Eigen::Vector3d& local, Eigen::Vector3d& local_gradient) const noexcept {
+    local_gradient = Eigen::Vector3d::UnitZ();
     double distance = 0.0;
     if (shape == ZoneShape::sphere) {
       const double norm = local.norm();
@@ -70,7 +91,6 @@ struct Zone {
         local_gradient = excess.x() >= excess.y() ? across : along;
       }
     }
-    gradient = rotation * local_gradient;
     return distance;
   }
 };
@@ -100,8 +120,8 @@ class TargetProjection {
     detail::require_non_negative(owner, "hysteresis [m]", hysteresis_);
     for (std::size_t j = 0; j < zones_.size(); ++j) {
       const Zone& zone = zones_[j];
-      const int sizes = zone.shape == ZoneShape::box ? 3 : zone.shape == ZoneShape::sphere ? 1 : 2;
-      const double smallest = zone.size.head(sizes).minCoeff();
+      zone.validate(owner, "zones[" + std::to_string(j) + "] ('" + zone.name + "')");
+      const double smallest = zone.size.head(zone.sizes()).minCoeff();
       if (zone.keep_in && !(margin_ < smallest))
         detail::throw_config_error(owner, "margin [m]", "below keep-in zone '" + zone.name + "''s smallest size " +
                                                              detail::format_value(smallest) + " m", margin_);
@@ -168,26 +188,22 @@ class TargetProjection {
 
   bool keep_outside(const Zone& zone, std::size_t j, Eigen::Vector3d& local, Eigen::Vector3d& velocity) noexcept {
     const double m = margin_;
-    if (zone.shape == ZoneShape::sphere) {
-      if (local.norm() >= zone.size.x() + m) return forget(j);
-      const Eigen::Vector3d out = direction(j, local);
-      local = (zone.size.x() + m) * out;
-      slide(velocity, out);
+    Eigen::Vector3d normal;
+    const double distance = zone.local_signed_distance(local, normal);
+    if (distance >= m) return forget(j);
+    // the direction from the centre (a sphere) or the axis (a cylinder), held where it is zero
+    const Eigen::Vector3d across =
+        zone.shape == ZoneShape::box ? Eigen::Vector3d::Zero()
+        : direction(j, zone.shape == ZoneShape::sphere ? local : Eigen::Vector3d(local.x(), local.y(), 0.0));
+    if (zone.shape == ZoneShape::sphere) normal = across;
+    if (distance > 0.0 || zone.shape == ZoneShape::sphere) {
+      // along the gradient onto the surface at distance m (rounded at a box's or cylinder's edges)
+      local += (m - distance) * normal;
+      slide(velocity, normal);
+      held_face_[j] = face_of(zone, normal);
       return true;
     }
     if (zone.shape == ZoneShape::box) {
-      const Eigen::Vector3d excess = local.cwiseAbs() - zone.size;
-      if (excess.maxCoeff() >= m || excess.cwiseMax(0.0).norm() >= m) return forget(j);
-      if (excess.maxCoeff() > 0.0) {  // outside, within the margin: onto the rounded offset surface
-        const Eigen::Vector3d outside = excess.cwiseMax(0.0);
-        const Eigen::Vector3d normal = outside.cwiseProduct(local.cwiseSign()) / outside.norm();
-        local += (m - outside.norm()) * normal;
-        slide(velocity, normal);
-        Eigen::Index axis = 0;
-        excess.maxCoeff(&axis);
-        held_face_[j] = static_cast<int>(2 * axis + (local[axis] < 0.0 ? 1 : 0));
-        return true;
-      }
       std::array<double, 6> depths{};
       for (int axis = 0; axis < 3; ++axis) {
         depths[static_cast<std::size_t>(2 * axis)] = zone.size[axis] - local[axis];      // out through +axis
@@ -195,24 +211,11 @@ class TargetProjection {
       }
       const int face = choose_face<6>(j, depths);
       const int axis = face / 2;
-      const double side = face % 2 == 0 ? 1.0 : -1.0;
-      local[axis] = side * (zone.size[axis] + m);
+      local[axis] = (face % 2 == 0 ? 1.0 : -1.0) * (zone.size[axis] + m);
       velocity[axis] = 0.0;
       return true;
     }
     const double radial = std::hypot(local.x(), local.y());
-    const Eigen::Vector2d excess(radial - zone.size.x(), std::abs(local.z()) - zone.size.y());
-    if (excess.maxCoeff() >= m || excess.cwiseMax(0.0).norm() >= m) return forget(j);
-    const Eigen::Vector3d across = direction(j, Eigen::Vector3d(local.x(), local.y(), 0.0));
-    if (excess.maxCoeff() > 0.0) {
-      const Eigen::Vector2d outside = excess.cwiseMax(0.0);
-      const Eigen::Vector3d along = Eigen::Vector3d::UnitZ() * (local.z() < 0.0 ? -1.0 : 1.0);
-      const Eigen::Vector3d normal = (outside.x() * across + outside.y() * along) / outside.norm();
-      local += (m - outside.norm()) * normal;
-      slide(velocity, normal);
-      held_face_[j] = excess.x() >= excess.y() ? 0 : (local.z() < 0.0 ? 2 : 1);
-      return true;
-    }
     const std::array<double, 3> depths{zone.size.x() - radial, zone.size.y() - local.z(), zone.size.y() + local.z()};
     const int face = choose_face<3>(j, depths);
     if (face == 0) {
@@ -225,6 +228,19 @@ class TargetProjection {
       velocity.z() = 0.0;
     }
     return true;
+  }
+
+  /// The face an outward `normal` (zone coordinates) points through: a box's 2 axis + (0 for +,
+  /// 1 for -); a cylinder's mantle 0, top 1, bottom 2 (choose_face's numbering); a sphere's 0.
+  static int face_of(const Zone& zone, const Eigen::Vector3d& normal) noexcept {
+    if (zone.shape == ZoneShape::box) {
+      Eigen::Index axis = 0;
+      normal.cwiseAbs().maxCoeff(&axis);
+      return static_cast<int>(2 * axis + (normal[axis] < 0.0 ? 1 : 0));
+    }
+    if (zone.shape == ZoneShape::cylinder)
+      return std::hypot(normal.x(), normal.y()) >= std::abs(normal.z()) ? 0 : (normal.z() < 0.0 ? 2 : 1);
+    return 0;
   }
 
   bool keep_inside(const Zone& zone, Eigen::Vector3d& local, Eigen::Vector3d& velocity) const noexcept {

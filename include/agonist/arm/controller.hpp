@@ -101,7 +101,6 @@ class Controller {
     dynamics_ = Eigen::LLT<Eigen::MatrixXd>(model_->nv());
     // A tree that compensates gravity runs on an interface that does not (else g twice).
     interface_gravity_ = output_stage.interface_compensates_gravity && !compensates_gravity_;
-    holds_gravity_ = !interface_gravity_;
     if (stage_->joints() != model_->nv())
       detail::throw_size_error("Controller", "output_stage torque_limits", model_->nv(), stage_->joints());
     std::vector<const Node*> nodes;
@@ -245,7 +244,7 @@ class Controller {
     if (!state.q.allFinite() || !state.dq.allFinite() || (state.has_force && !std::isfinite(state.force)))
       return FaultReason::non_finite_input;
     model_->update(state.q, state.dq);
-    if (stage_ && holds_gravity_) safe_torque_ = model_->gravity();
+    if (stage_ && !interface_gravity_) safe_torque_ = model_->gravity();  // the safe mode holds on g(q)
     const TickContext context{*model_, state.force, state.has_force};
     root_->update(context);
     write_telemetry();
@@ -274,10 +273,8 @@ class Controller {
   std::shared_ptr<RobotModel> model_;
   NodePtr root_;
   bool compensates_gravity_ = false;
-  /// The safe mode's hold torque is the model's g(q) (the tree or the interface lacks it).
-  bool holds_gravity_ = false;
   /// The interface adds g(q) to every command (OutputStageOptions::interface_compensates_gravity,
-  /// unless the tree compensates gravity).
+  /// unless the tree compensates gravity); where it does not, the safe mode holds on the model's.
   bool interface_gravity_ = true;
   FaultReason fault_ = FaultReason::none;
   /// non_finite_input when this tick's state was, before any prediction replaced it.

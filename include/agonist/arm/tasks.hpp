@@ -302,7 +302,7 @@ class FrameTask : public detail::LawTask {
   const Eigen::Matrix3d& target_rotation() const noexcept { return target_rotation_; }
   /// The target the law saw at the last tick: the governed one while a governor is on, else the
   /// commanded one, projected out of the target's zones where it has some [m; world].
-  const Eigen::Vector3d& governed_position() const noexcept { return governing_ ? governed_position_ : reference_position_; }
+  const Eigen::Vector3d& governed_position() const noexcept { return governing_ ? governed_position_ : reference_position(); }
   const Eigen::Matrix3d& governed_rotation() const noexcept { return governing_ ? governed_rotation_ : target_rotation_; }
   /// Whether the governor held the target back at the last tick.
   bool governor_active() const noexcept { return governor_active_; }
@@ -328,6 +328,8 @@ class FrameTask : public detail::LawTask {
   void set_target_zones(std::vector<Zone> zones, double margin, double hysteresis) {
     projecting_ = !zones.empty();
     projection_ = projecting_ ? TargetProjection(std::move(zones), margin, hysteresis) : TargetProjection();
+    projected_position_ = target_position_;  // until the next tick projects it
+    projected_twist_ = target_twist_;
   }
   /// The projection of the target, or nullptr without zones.
   const TargetProjection* target_projection() const noexcept { return projecting_ ? &projection_ : nullptr; }
@@ -359,15 +361,14 @@ class FrameTask : public detail::LawTask {
     model.frame_jacobian(frame_, offset_, full_jacobian_);
     Eigen::Matrix3d rotation;
     model.frame_pose(frame_, offset_, position_, rotation);
-    reference_position_ = target_position_;
-    reference_twist_ = target_twist_;
     if (projecting_) {
+      projected_twist_ = target_twist_;
       Eigen::Vector3d linear = target_twist_.head<3>();
-      reference_position_ = projection_.project(target_position_, linear);
-      reference_twist_.head<3>() = linear;
+      projected_position_ = projection_.project(target_position_, linear);
+      projected_twist_.head<3>() = linear;
     }
     if (governing_) govern(rotation);
-    const Vector6d& twist = governing_ ? governed_twist_ : reference_twist_;
+    const Vector6d& twist = governing_ ? governed_twist_ : reference_twist();
     Vector6d full_error = Vector6d::Zero();
     full_error.head<3>() = governed_position() - position_;
     if (controls_rotation_) full_error.tail<3>() = orientation_error(governed_rotation(), rotation, orientation_);
@@ -408,13 +409,19 @@ class FrameTask : public detail::LawTask {
   }
 
  private:
+  /// The target the governor and the law start from: the projected one, where the task has zones.
+  const Eigen::Vector3d& reference_position() const noexcept {
+    return projecting_ ? projected_position_ : target_position_;
+  }
+  const Vector6d& reference_twist() const noexcept { return projecting_ ? projected_twist_ : target_twist_; }
+
   /// One tick of the governor: seeded from the measured pose on its first tick.
   void govern(const Eigen::Matrix3d& rotation) noexcept {
     if (!governor_seeded_) {
       governed_rotation_ = rotation;
       governor_seeded_ = true;
     }
-    governed_position_ = position_governor_.update(reference_position_, reference_twist_.head<3>(), position_);
+    governed_position_ = position_governor_.update(reference_position(), reference_twist().head<3>(), position_);
     governed_twist_.head<3>() = position_governor_.velocity();
     governor_active_ = position_governor_.active();
     if (!controls_rotation_) return;
@@ -447,11 +454,11 @@ class FrameTask : public detail::LawTask {
   Eigen::Vector3d target_position_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d target_rotation_ = Eigen::Matrix3d::Identity();
   Vector6d target_twist_ = Vector6d::Zero();
-  // The commanded target after the zones' projection (the commanded one without zones).
+  // The commanded target after the zones' projection, where the task has zones.
   bool projecting_ = false;
   TargetProjection projection_;
-  Eigen::Vector3d reference_position_ = Eigen::Vector3d::Zero();
-  Vector6d reference_twist_ = Vector6d::Zero();
+  Eigen::Vector3d projected_position_ = Eigen::Vector3d::Zero();
+  Vector6d projected_twist_ = Vector6d::Zero();
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   RobotModel::Matrix6X full_jacobian_;
   // The reference governor (off until set_governor).

@@ -74,17 +74,8 @@ class ZoneBarrier : public Task {
         throw ConfigError(owner + ": " + field + " ('" + capsule.frame + "'): start and end [m] must be finite");
       detail::require_non_negative(owner, field + ".radius [m]", capsule.radius);
     }
-    for (std::size_t j = 0; j < zones_.size(); ++j) {
-      const Zone& zone = zones_[j];
-      const std::string field = "zones[" + std::to_string(j) + "] ('" + zone.name + "')";
-      if (!zone.centre.allFinite()) throw ConfigError(owner + ": " + field + ": centre [m] must be finite");
-      const double orthogonality = (zone.rotation.transpose() * zone.rotation - Eigen::Matrix3d::Identity()).norm();
-      if (!(orthogonality < 1e-9) || !(zone.rotation.determinant() > 0.0))
-        throw ConfigError(owner + ": " + field + ": rotation must be a rotation matrix");
-      const int sizes = zone.shape == ZoneShape::box ? 3 : zone.shape == ZoneShape::sphere ? 1 : 2;
-      for (int k = 0; k < sizes; ++k)
-        detail::require_positive(owner, field + ".size[" + std::to_string(k) + "] [m]", zone.size[k]);
-    }
+    for (std::size_t j = 0; j < zones_.size(); ++j)
+      zones_[j].validate(owner, "zones[" + std::to_string(j) + "] ('" + zones_[j].name + "')");
     const Eigen::Index pairs = static_cast<Eigen::Index>(capsules_.size() * zones_.size());
     clearance_ = Eigen::VectorXd::Constant(pairs, std::numeric_limits<double>::infinity());
     force_ = Eigen::VectorXd::Zero(pairs);
