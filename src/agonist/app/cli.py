@@ -155,7 +155,8 @@ def _check_zones(config: dict) -> None:
     from agonist.arm.robot import Robot
 
     planned, plan_ = arm_on_path.plan_arm(config)
-    zone_config.check_start(planned, Robot.load(plan_.arm.path), plan_.arm.path, plan_.track.q[0])
+    robot = Robot.load(plan_.arm.path)
+    zone_config.check_start(zone_config.zone_barrier(planned, robot, plan_.arm.path), robot, plan_.track.q[0])
 
 
 def _overrides(args) -> dict:

@@ -248,10 +248,6 @@ class FrankaLoop:
                         controller.stop()
                     if not stopping and before_tick is not None:
                         before_tick(elapsed)
-                except KeyboardInterrupt:
-                    stopping, record.interrupted = True, True
-                    controller.stop()
-                try:
                     computed = controller.torque(q, dq, sequence=_sequence(now))
                 except KeyboardInterrupt:
                     if stopping:  # a second Ctrl-C: libfranka's stop()

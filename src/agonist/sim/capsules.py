@@ -32,7 +32,8 @@ def fit_capsules(world: World, bodies: Optional[Sequence[str]] = None) -> list:
     geoms, in the model's order) enclosing its collision geoms (those with contype or conaffinity
     set). A named body without one is an error naming it."""
     model = world.model
-    with_geometry = [i for i in range(1, model.nbody) if _collision_geoms(model, i)]
+    geoms = {i: _collision_geoms(model, i) for i in range(1, model.nbody)}
+    with_geometry = [i for i, found in geoms.items() if found]
     if bodies is None:
         chosen = with_geometry
     else:
@@ -41,7 +42,7 @@ def fit_capsules(world: World, bodies: Optional[Sequence[str]] = None) -> list:
         if bare:
             raise ConfigError(f"fit_capsules: bodies {bare} have no collision geometry; those with some: "
                               f"{', '.join(model.body(i).name for i in with_geometry)}")
-    return [_fit(model.body(i).name, _balls(model, _collision_geoms(model, i))) for i in chosen]
+    return [_fit(model.body(i).name, _balls(model, geoms[i])) for i in chosen]
 
 
 def _collision_geoms(model: mujoco.MjModel, body: int) -> list:

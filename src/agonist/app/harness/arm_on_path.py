@@ -344,9 +344,11 @@ def posture_keeper(config: dict, robot: Robot, rule: str) -> Optional[JointTask]
 
 
 def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
-    """The end-effector and elbow FICs superimposed (and the posture keeper where enabled), with
-    the papers' law or sized by the sampled-data law over the planned postures; returns (ee, elbow
-    or None, controller, law report, posture keeper or None)."""
+    """The end-effector and elbow FICs superimposed (and the posture keeper where enabled, and the
+    zones' barrier with both targets projected out of the zones where the configuration has
+    zones, refused if they hold the start posture), with the papers' law or sized by the
+    sampled-data law over the planned postures; returns (ee, elbow or None, controller, law
+    report, posture keeper or None)."""
     law_table = config["law"]
     ee_config, elbow_config = config["end_effector"], config["elbow"]
     ee = FrameTask(robot, ee_config["frame"], FractalImpedance.pose(
@@ -361,6 +363,7 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
             **papers_options(law_table, ["translation"] * 3)), name="elbow")
     posture = posture_keeper(config, robot, rule)
     barrier = zone_config.zone_barrier(config, robot, plan_.arm.path)
+    zone_config.check_start(barrier, robot, plan_.track.q[0])
     for task in (ee, elbow):
         if task is not None:
             zone_config.project_targets(config, task, barrier)
@@ -430,7 +433,6 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     path = plan_.arm.path
     believed = Robot.load(path).scaled(config["model_error"]["lengths"], config["model_error"]["masses"])
     ee, elbow, controller, law_report, posture = build_controller(config, believed, rule, plan_, plant)
-    zone_config.check_start(config, believed, path, plan_.track.q[0])
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     targets, tasks = rule_targets(config, plan_, ee, elbow, posture)
     pushes = []

@@ -68,10 +68,9 @@ def project_targets(config: dict, task: FrameTask, barrier: Optional[ZoneBarrier
     task.set_target_zones(list(barrier.zones), float(margin), table["hysteresis_m"])
 
 
-def check_start(config: dict, robot: Robot, path: str, q) -> None:
-    """ConfigError naming the link and the zone when a capsule of the arm at the start posture
-    ``q`` [rad] is inside a keep-out zone or outside a keep-in one."""
-    barrier = zone_barrier(config, robot, path)
+def check_start(barrier: Optional[ZoneBarrier], robot: Robot, q) -> None:
+    """ConfigError naming the link and the zone when a capsule of ``barrier`` (None: no zones) on
+    ``robot`` at the start posture ``q`` [rad] is inside a keep-out zone or outside a keep-in one."""
     if barrier is None:
         return
     robot.update(q)

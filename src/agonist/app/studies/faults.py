@@ -46,7 +46,7 @@ from agonist.app.progress import RUNS, ProgressBar
 from agonist.app.reports import figures
 from agonist.app.runs import write_run
 from agonist.arm.robot import Robot
-from agonist.control import Controller
+from agonist.control import Controller, OutputStage
 from agonist.design.sampled_data import apply_sampled_data_law
 from agonist.design.stop_distance import StopBound, stop_bound
 from agonist.errors import ConfigError, UnreachableTargetError
@@ -448,7 +448,7 @@ def simulate_case(config: dict, fault: dict, controller: dict, build: Optional[C
                                      recovery_windows(variant, setup.pushes, setup.law_report, start_offset,
                                                       replan_speed)))
     if fault["expect"] == "hold":
-        bound = hold_bound(variant, plan_, result.trace)
+        bound = hold_bound(variant, plan_, result.trace, setup.controller.output_stage)
         metrics.update(hold_bound=bound.as_dict(), **hold_metrics(result.trace, onset_s(variant)))
     expected = _expected(fault)
     if replan_speed is not None:
@@ -565,17 +565,17 @@ HOLD_MARGIN_MM = 2.0
 HOLD_DRIFT_S = 1.0
 
 
-def hold_bound(config: dict, plan_: arm_on_path.Plan, trace) -> StopBound:
+def hold_bound(config: dict, plan_: arm_on_path.Plan, trace, output_stage: OutputStage) -> StopBound:
     """The bound on the flange's motion after a stop or a frozen state (agonist.design.stop_distance,
-    whose formula is fixed before the run), at the arm's true state at the fault's onset in
-    ``trace`` (q, dq, and ddq by central differences): released to the brakes when no state
-    arrives (a frozen one), else held."""
+    whose formula is fixed before the run) behind the run's ``output_stage``, at the arm's true
+    state at the fault's onset in ``trace`` (q, dq, and ddq by central differences): released to
+    the brakes when no state arrives (a frozen one), else held."""
     fault = config["fault"]
     onset = onset_s(config)
     if onset is None or not (fault["stop_s"] > 0 or fault["frozen_s"] > 0):
         raise ConfigError("expect = \"hold\" needs a stop (fault.stop_s) or a frozen state (fault.frozen_s)")
     robot = Robot.load(plan_.arm.path)
-    stage = output_stage_from(config["output_stage"], plan_.rate, plant_from(config["plant"])).build(robot)
+    stage = output_stage.build(robot)
     q, dq, k = np.asarray(trace["q"]), np.asarray(trace["dq"]), int(round(onset * plan_.rate))
     ddq = (dq[k + 1] - dq[k - 1]) * plan_.rate / 2.0
     frozen = fault["frozen_s"] > 0
