@@ -226,6 +226,42 @@ def test_same_seed_same_trace():
     assert np.abs(first["push_force"]).max() > 0
 
 
+def test_pushes_along_a_fixed_direction_keep_the_random_times_and_magnitudes():
+    drawn = sim.random_pushes("link7", duration=5.0, seed=2, mean_interval=0.3, start=0.0)
+    down = sim.random_pushes("link7", duration=5.0, seed=2, mean_interval=0.3, start=0.0, direction=[0, 0, -2.0])
+    assert len(down) == len(drawn) > 5
+    for random, fixed in zip(drawn, down):
+        assert (fixed.start, fixed.duration) == (random.start, random.duration)
+        assert np.linalg.norm(fixed.force) == pytest.approx(np.linalg.norm(random.force))
+        np.testing.assert_allclose(np.asarray(fixed.force) / np.linalg.norm(fixed.force), [0.0, 0.0, -1.0])
+    with pytest.raises(ag.ConfigError, match="direction must not be zero"):
+        sim.random_pushes("link7", duration=1.0, seed=0, direction=[0, 0, 0])
+
+
+def test_a_marker_obstacle_is_passed_through_and_its_distance_measured():
+    """A box the arm's geometry starts inside of: as an obstacle it pushes the arm out; as a marker
+    (collides=False) it makes no contact, and mj_geomDistance reads the links' depth in it."""
+    path = ag.models.path("kuka_lwr4")
+    robot = ag.Robot.from_mjcf(path)
+    robot.update(Q0)
+    elbow = robot.frame_placement("link4").translation
+    box = {"shape": "box", "size": (0.05, 0.05, 0.05), "position": tuple(elbow), "name": "box"}
+    runs = {}
+    for collides in (True, False):
+        world = sim.World(path, obstacles=[sim.Obstacle(**box, collides=collides)], robot_gravity_compensation=True)
+        runs[collides] = world, sim.simulate(world, hold_still_controller_for(robot, Q0), 1000.0, 0.2, Q0)
+    world, trace = runs[False]
+    assert trace["contact_force"].max() == 0.0
+    assert runs[True][1]["contact_force"].max() > 0.0
+    distances = world.geom_distances("box", trace["q"])
+    names = [world.model.body(world.model.geom_bodyid[g]).name for g in world.arm_collision_geoms()]
+    assert distances.shape == (len(trace), len(names)) and "link4" in names
+    assert distances[:, names.index("link4")].max() < 0.0, "the elbow's geometry stays inside the marker"
+    assert distances[:, names.index("link0")].min() > 0.3, "the base is far from it"
+    with pytest.raises(ag.ConfigError, match="unknown geom 'nose'"):
+        world.geom_distances("nose", Q0)
+
+
 def test_interrupted_run_keeps_what_it_finished():
     class Interrupting(Counting):
         def torque(self, q, dq, force=None):

@@ -21,7 +21,7 @@ import numpy as np
 
 from agonist import _core
 from agonist.errors import ConfigError
-from agonist.sim.world import World
+from agonist.sim.world import World, collision_geom
 
 #: Sides of the polygon that stands for a cylinder's rim (circumscribed, so it encloses the rim).
 RIM_SIDES = 32
@@ -46,9 +46,7 @@ def fit_capsules(world: World, bodies: Optional[Sequence[str]] = None) -> list:
 
 
 def _collision_geoms(model: mujoco.MjModel, body: int) -> list:
-    return [g for g in range(model.ngeom) if model.geom_bodyid[g] == body
-            and (model.geom_contype[g] or model.geom_conaffinity[g])
-            and model.geom_type[g] not in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD)]
+    return [g for g in range(model.ngeom) if model.geom_bodyid[g] == body and collision_geom(model, g)]
 
 
 def _balls(model: mujoco.MjModel, geoms: list) -> tuple:

@@ -42,16 +42,23 @@ class Push:
 
 def random_pushes(body: str, duration: float, seed: int, mean_interval: float = 2.0,
                   magnitude: tuple = (20.0, 60.0), push_duration: tuple = (0.1, 0.4),
-                  start: float = 0.5, horizontal: bool = True) -> list[Push]:
+                  start: float = 0.5, horizontal: bool = True, direction=None) -> list[Push]:
     """Pushes at Poisson times (mean interval [s]) over [start, duration) on ``body``, each with a
     uniform magnitude [N] in ``magnitude``, a uniform length [s] in ``push_duration`` and a
-    uniformly random direction (in the horizontal plane when ``horizontal``). Deterministic for a
-    given seed."""
+    uniformly random direction (in the horizontal plane when ``horizontal``), or every one along
+    ``direction`` (a world-frame vector, normalised; ``horizontal`` is then unused). Deterministic
+    for a given seed."""
     positive("random_pushes", "mean_interval", mean_interval, "s")
     if not (0 <= magnitude[0] <= magnitude[1]):
         raise ConfigError(f"random_pushes: magnitude must be (low, high) with 0 <= low <= high, got {magnitude}")
     if not (0 < push_duration[0] <= push_duration[1]):
         raise ConfigError(f"random_pushes: push_duration must be (low, high) with 0 < low <= high, got {push_duration}")
+    fixed = None
+    if direction is not None:
+        fixed = np.array(vector("random_pushes", "direction", direction, 3))
+        if not np.linalg.norm(fixed) > 0:
+            raise ConfigError(f"random_pushes: direction must not be zero, got {fixed.tolist()}")
+        fixed /= np.linalg.norm(fixed)
     rng = np.random.default_rng(seed)
     pushes: list[Push] = []
     time = start
@@ -59,11 +66,10 @@ def random_pushes(body: str, duration: float, seed: int, mean_interval: float = 
         time += rng.exponential(mean_interval)
         if time >= duration:
             return pushes
-        direction = rng.normal(size=3)
+        drawn = rng.normal(size=3)
         if horizontal:
-            direction[2] = 0.0
-        direction /= np.linalg.norm(direction)
-        force = rng.uniform(*magnitude) * direction
+            drawn[2] = 0.0
+        force = rng.uniform(*magnitude) * (drawn / np.linalg.norm(drawn) if fixed is None else fixed)
         pushes.append(Push(body, float(time), float(rng.uniform(*push_duration)), tuple(force)))
 
 

@@ -37,6 +37,9 @@ class Obstacle:
         quaternion: orientation (w, x, y, z), normalised by MuJoCo.
         name: the geom's name (unique in the world).
         friction: sliding friction coefficient [-] (MuJoCo's default is 1).
+        collides: False makes it a marker the arm passes through (contype = conaffinity = 0, drawn
+            translucent): a keep-out zone shown in a video, whose distance to the links
+            ``mujoco.mj_geomDistance`` still measures.
     """
 
     shape: str
@@ -45,6 +48,7 @@ class Obstacle:
     quaternion: Sequence[float] = (1.0, 0.0, 0.0, 0.0)
     name: str = "obstacle"
     friction: float = 1.0
+    collides: bool = True
 
     def __post_init__(self):
         owner = f"Obstacle '{self.name}'"
@@ -210,7 +214,7 @@ def named_id(model: mujoco.MjModel, kind, name: str, what: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
         count, plural = {"body": (model.nbody, "bodies"), "joint": (model.njnt, "joints"),
-                         "site": (model.nsite, "sites")}[what]
+                         "site": (model.nsite, "sites"), "geom": (model.ngeom, "geoms")}[what]
         names = [mujoco.mj_id2name(model, kind, i) for i in range(count)]
         raise ConfigError(f"unknown {what} '{name}'; {plural}: {', '.join(n for n in names if n)}")
     return index
@@ -264,7 +268,8 @@ class World:
             size[:len(obstacle.size)] = obstacle.size
             spec.worldbody.add_geom(name=obstacle.name, type=geom_type, size=size, pos=list(obstacle.position),
                                     quat=list(obstacle.quaternion), friction=[obstacle.friction, 0.005, 0.0001],
-                                    rgba=[0.8, 0.3, 0.2, 0.6])
+                                    rgba=[0.8, 0.3, 0.2, 0.6] if obstacle.collides else [0.9, 0.6, 0.1, 0.25],
+                                    contype=int(obstacle.collides), conaffinity=int(obstacle.collides))
         if robot_gravity_compensation:
             _compensate_gravity(spec)
         joint_friction = np.array(vector("World", "friction (viscous, Coulomb)", friction, 2))
@@ -381,3 +386,32 @@ class World:
             rotations[k] = rotation
             positions[k] = origin + rotation @ lever
         return positions, rotations
+
+    def arm_collision_geoms(self) -> list[int]:
+        """The ids of the arm's collision geoms: on a body other than the world, with contype or
+        conaffinity set (neither a plane nor a height field)."""
+        return [g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] > 0 and collision_geom(self.model, g)]
+
+    def geom_distances(self, name: str, q: np.ndarray, farthest: float = 10.0) -> np.ndarray:
+        """The true signed distance [m] from each of :meth:`arm_collision_geoms` to the geom
+        ``name`` (negative: they overlap by that much; capped at ``farthest`` [m]) for each
+        configuration in ``q`` (N x nq [rad]): N x geoms, MuJoCo's own ``mj_geomDistance`` on the
+        collision geometry, whether ``name`` collides or not (a marker, ``Obstacle(collides=False)``)."""
+        other = named_id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name, "geom")
+        geoms = self.arm_collision_geoms()
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        scratch = mujoco.MjData(self.model)
+        distances = np.zeros((len(q), len(geoms)))
+        for k, configuration in enumerate(q):
+            scratch.qpos[:] = configuration
+            mujoco.mj_kinematics(self.model, scratch)
+            for i, geom in enumerate(geoms):
+                distances[k, i] = mujoco.mj_geomDistance(self.model, scratch, geom, other, farthest, None)
+        return distances
+
+
+def collision_geom(model: mujoco.MjModel, geom: int) -> bool:
+    """Whether ``geom`` takes part in collisions (contype or conaffinity set; neither a plane nor a
+    height field, which bound no link)."""
+    return bool((model.geom_contype[geom] or model.geom_conaffinity[geom])
+                and model.geom_type[geom] not in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD))
