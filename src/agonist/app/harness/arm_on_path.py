@@ -425,6 +425,13 @@ def rule_targets(config: dict, plan_: Plan, ee, elbow, posture) -> tuple:
     return targets, tasks
 
 
+def push_direction(pushes: dict):
+    """The ``[pushes]`` table's fixed direction (a world-frame vector), None for random ones
+    (``direction = "random"``, or a table without the field)."""
+    direction = pushes.get("direction", "random")
+    return None if direction == "random" else direction
+
+
 def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     """The world, the controller, the targets along the plan, the pushes and the sensors of one
     run of the configured experiment with one convergence rule."""
@@ -435,16 +442,26 @@ def prepare_rule(config: dict, plan_: Plan, rule: str) -> RuleSetup:
     ee, elbow, controller, law_report, posture = build_controller(config, believed, rule, plan_, plant)
     world = plant.world(path, plan_.rate, obstacles=_obstacles(config))
     targets, tasks = rule_targets(config, plan_, ee, elbow, posture)
-    pushes = []
-    if config["pushes"]["enabled"]:
-        p = config["pushes"]
-        body = (elbow_frame(config) or config["end_effector"]["frame"]) if p["body"] == "auto" else p["body"]
-        pushes = random_pushes(body, plan_.times[-1], seed=run["seed"], mean_interval=p["mean_interval_s"],
-                               magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
-                               start=run["ramp_s"])
     tables = tables_as_run(plant, run["rate_hz"], config["law"], law_report)
-    return RuleSetup(world, tasks, controller, law_report, targets, pushes,
+    return RuleSetup(world, tasks, controller, law_report, targets, pushes_from(config, plan_),
                      plant.sensors(run["seed"]), plan_.track.q[0], tables)
+
+
+def pushes_from(config: dict, plan_: Plan) -> list:
+    """The ``[pushes]`` table's pushes over the plan after the ramp (none when it is off)."""
+    p, run = config["pushes"], config["run"]
+    if not p["enabled"]:
+        return []
+    body = pushed_body(config)
+    return random_pushes(body, plan_.times[-1], seed=run["seed"], mean_interval=p["mean_interval_s"],
+                         magnitude=tuple(p["magnitude_n"]), push_duration=tuple(p["duration_s"]),
+                         start=run["ramp_s"], direction=push_direction(p))
+
+
+def pushed_body(config: dict) -> str:
+    """The body the pushes act on: ``pushes.body``, "auto" the elbow task's (else the end-effector's)."""
+    body = config["pushes"]["body"]
+    return (elbow_frame(config) or config["end_effector"]["frame"]) if body == "auto" else body
 
 
 def run_setup(setup: RuleSetup, plan_: Plan, progress: bool = False) -> RuleRun:
@@ -487,6 +504,20 @@ def true_errors(config: dict, plan_: Plan, result: RuleRun) -> dict:
     return errors
 
 
+def law_errors(errors: dict, trace) -> dict:
+    """The true errors of :func:`true_errors` against the targets the laws saw: a frame task's
+    position rows against the target its telemetry records as governed (projected out of the
+    zones, held back by the governor), e = x_g - x; the other rows and tasks as they are."""
+    seen = {}
+    for name, error in errors.items():
+        governed, truth = f"task.{name}.governed_position", f"truth.{name}.position"
+        if governed in trace and truth in trace:
+            error = error.copy()
+            error[:, :3] = trace[governed] - trace[truth]
+        seen[name] = error
+    return seen
+
+
 def task_storage(task, error: np.ndarray, trace, name: str) -> np.ndarray:
     """A task's storage [J per tick] at ``error`` (its true error): an FIC's storage function with
     the controller's state, a linear impedance's 0.5 e^T K e."""
@@ -502,6 +533,10 @@ def fic_phases(tasks: dict, trace, rate: float, window) -> dict:
     return {name: phase_statistics(task.law.profiles, trace[f"task.{name}.error"], fic_state(trace, name), rate,
                                    window)
             for name, task in tasks.items() if isinstance(task.law, FractalImpedance)}
+
+
+#: The trace column of the zones' barrier's stored energy [J].
+BARRIER_ENERGY = "task.zones.energy"
 
 
 def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
@@ -531,8 +566,11 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
     finite = bool(np.all(np.isfinite(trace["q"])))
     stability = config["stability"]
     compensated = config["run"]["gravity_compensation"] or world.robot_gravity_compensation
-    storage = sum((task_storage(task, errors[name], trace, name) for name, task in result.tasks.items()),
+    seen = law_errors(errors, trace)
+    storage = sum((task_storage(task, seen[name], trace, name) for name, task in result.tasks.items()),
                   np.zeros(ticks))
+    if BARRIER_ENERGY in trace:  # the zones' barrier stores V(d) of the clearances (as the controller saw them)
+        storage = storage + trace[BARRIER_ENERGY]
     balance = energy_balance(trace, gravity_compensated=compensated, storage=storage)
     belief = energy_balance(trace, gravity_compensated=compensated)
     rates = torque_rate_summary(trace["torque_command"], trace["time"], rate, config["run"]["ramp_s"],
@@ -542,7 +580,7 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "law": config["law"]["kind"],
         "rule": getattr(result.tasks["end_effector"].law, "rule", None) if "end_effector" in result.tasks else None,
         "robot_gravity_compensation": world.robot_gravity_compensation,
-        "obstacle": bool(config["obstacles"]),
+        "obstacle": any(entry.get("collides", True) for entry in config["obstacles"]),
         "control_rate_hz": round(rate, 4),
         "ee_rmse_mm": dict(zip("xyz", ee_rmse.round(3).tolist())),
         "ee_rmse_belief_mm": dict(zip("xyz", belief_rmse.round(3).tolist())),

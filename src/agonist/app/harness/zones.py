@@ -61,11 +61,16 @@ def project_targets(config: dict, task: FrameTask, barrier: Optional[ZoneBarrier
     was kept out of)."""
     if barrier is None:
         return
-    table = config["zone_barrier"]
-    margin = table["target_margin_m"]
+    task.set_target_zones(list(barrier.zones), target_margin(config, barrier), config["zone_barrier"]["hysteresis_m"])
+
+
+def target_margin(config: dict, barrier: ZoneBarrier) -> float:
+    """How far out of a keep-out zone the targets are kept [m]: ``target_margin_m``, or with
+    "auto" the fattest capsule's radius + the barrier's margin."""
+    margin = config["zone_barrier"]["target_margin_m"]
     if margin == "auto":
-        margin = max(capsule.radius for capsule in barrier.capsules) + barrier.margin
-    task.set_target_zones(list(barrier.zones), float(margin), table["hysteresis_m"])
+        return float(max(capsule.radius for capsule in barrier.capsules) + barrier.margin)
+    return float(margin)
 
 
 def check_start(barrier: Optional[ZoneBarrier], robot: Robot, q) -> None:
