@@ -391,6 +391,8 @@ FIELDS: dict = {
     "fault.stop_s": number(0.0, LONGEST_S, "s"),
     "fault.start": choice("planned", "stretched"),
     "fault.obstacle": choice("none", "forearm"),
+    "shadow.settle_s": number(0.0, 10.0, "s"),
+    "shadow.rmse_factor": number(1.0, 100.0),
     "suite.controllers": text(items="any", unique=True),
     "suite.limiter_budget": number(0.0, 1.0),
     "suite.energy_budget_j": number(0.0, 1e3, "J"),
@@ -454,6 +456,9 @@ SPECIFIC: dict = {
     "singularity": {"run.robot": choice("kuka_lwr4", why="the line to the boundary starts at the LWR 4+'s "
                                         "figure-of-8 posture and is measured on its shoulder, elbow and wrist")},
     "planar": {"case.nullspace": choice(0, 1)},
+    "zones": {"run.robot": choice("kuka_lwr4", why="the keep-out box is placed across the LWR 4+'s figure-of-8"),
+              "zones[].shape": choice("box", required=True, why="the zones experiment's keep-out zone is a box, "
+                                      "drawn and measured in MuJoCo")},
 }
 
 #: Sigmoid tables whose band must be ordered: 0 < linear_limit < saturation.

@@ -369,3 +369,24 @@ def fault_matrix(path: Path, matrix: dict) -> Path:
     _save(figure, path, dpi=110)
     plt.close(figure)
     return Path(path)
+
+
+def zone_distance_figure(path: Path, times: np.ndarray, nearest: dict, shadow: np.ndarray, margin: float) -> Path:
+    """The smallest distance [mm] between the arm's collision geometry and a keep-out zone over
+    time, one line per run (``nearest``: label -> per-tick distance [m]), with the zone's surface,
+    the barrier's margin and the zone's shadow (shaded)."""
+    plt = _pyplot()
+    figure, ax = plt.subplots(figsize=(11, 4))
+    for label, distance in nearest.items():
+        ax.plot(times[:len(distance)], np.asarray(distance) * 1e3, lw=0.9, label=label)
+    ax.axhline(0.0, color="black", lw=1.0, label="the zone's surface")
+    ax.axhline(margin * 1e3, color="grey", lw=0.8, ls="--", label="the barrier's margin")
+    ax.fill_between(times, 0, 1, where=shadow[:len(times)], transform=ax.get_xaxis_transform(), color="orange",
+                    alpha=0.15, label="the zone's shadow")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("smallest distance to the zone [mm]")
+    ax.legend(fontsize=8, ncol=3)
+    path = Path(path)
+    _save(figure, path, dpi=110, bbox_inches="tight")
+    plt.close(figure)
+    return path
