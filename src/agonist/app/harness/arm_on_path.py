@@ -381,6 +381,11 @@ def size_law(config: dict, plan_: Plan):
     return build_controller(config, robot, config["run"]["rules"][0], plan_, plant_from(config["plant"]))[3]
 
 
+def has_obstacle(config: dict) -> bool:
+    """Whether the configuration has an obstacle the arm meets (a marker, ``collides = false``, is none)."""
+    return any(entry.get("collides", True) for entry in config["obstacles"])
+
+
 def _obstacles(config: dict) -> list:
     obstacles = []
     for index, entry in enumerate(config["obstacles"]):
@@ -580,7 +585,7 @@ def measure(config: dict, plan_: Plan, result: RuleRun) -> dict:
         "law": config["law"]["kind"],
         "rule": getattr(result.tasks["end_effector"].law, "rule", None) if "end_effector" in result.tasks else None,
         "robot_gravity_compensation": world.robot_gravity_compensation,
-        "obstacle": any(entry.get("collides", True) for entry in config["obstacles"]),
+        "obstacle": has_obstacle(config),
         "control_rate_hz": round(rate, 4),
         "ee_rmse_mm": dict(zip("xyz", ee_rmse.round(3).tolist())),
         "ee_rmse_belief_mm": dict(zip("xyz", belief_rmse.round(3).tolist())),

@@ -28,6 +28,8 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     """Paper 000 Figs. 6-7: end-effector and elbow reference vs executed per axis and the path
     in 3-D, joint torques with their limits, and for an obstacle the contact force and where on
     the surface the arm slid. Returns the files written."""
+    from agonist.app.harness.arm_on_path import has_obstacle
+
     plt = _pyplot()
     directory = Path(directory)
     ticks = len(trace)
@@ -71,7 +73,7 @@ def arm_figures(directory: Path, trace, plan, config: dict) -> list:
     files.append(directory / "torques.png")
     _save(figure, files[-1], dpi=110)
     plt.close(figure)
-    if config["obstacles"]:
+    if has_obstacle(config):
         figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
         left.plot(time, trace["contact_force"], lw=0.8)
         left.set_xlabel("t [s]"), left.set_ylabel("obstacle contact force [N]")

@@ -219,14 +219,15 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
 
 def goals(config: dict, metrics: dict) -> str:
     """Which of the experiment's goals a run with zones meets: no tick with a link inside the box,
-    the RMSE outside the shadow within ``shadow.rmse_factor`` x the zone-free run's (same pushes)."""
+    the RMSE outside the shadow within ``shadow.rmse_factor`` x the zone-free run's (same pushes);
+    an interrupted run meets none."""
     if not metrics["zones"]:
         return "reference"
+    if metrics.get("interrupted"):
+        return "misses all (interrupted)"
     factor = config["shadow"]["rmse_factor"]
     failed = [goal for goal, ok in (("0 ticks inside", metrics["ticks_inside"] == 0),
-                                    ("RMSE ratio", metrics.get("rmse_ratio", np.inf) <= factor),
-                                    ("stable", metrics["stable_outside_shadow"] and not metrics.get("interrupted")))
-              if not ok]
+                                    ("RMSE ratio", metrics.get("rmse_ratio", np.inf) <= factor)) if not ok]
     return "all met" if not failed else "misses " + ", ".join(failed)
 
 
@@ -291,7 +292,8 @@ def report(name: str, config: dict, plan_, results: dict, margin: BarrierMargin,
                      f"({metrics['max_error_outside_shadow_mm']:.1f}) | {goals(config, metrics)} |")
     lines += ["", f"Goals (the runs with zones): 0 ticks with a link inside the box, with and without pushes; the RMSE "
               f"outside the shadow at most {config['shadow']['rmse_factor']:g} x the zone-free run's with the same "
-              f"pushes; stable. The zone-free runs pass through the box: they show that it is across the path.", ""]
+              f"pushes. The zone-free runs pass through the box: they show that it is across the path. Stability "
+              f"is reported, not a goal: the pushes move the flange as far in the zone-free reference.", ""]
     return "\n".join(lines) + "\n" + arm_on_path.interruption_note(results)
 
 
