@@ -103,6 +103,7 @@ nav:
           - any arm: results/any-arm.md
           - singularity: results/singularity.md
           - model-error: results/model-error.md
+          - zones: results/zones.md
           - "figure8-franka (libfranka)": results/figure8-franka.md
       - "Any arm, designed gains":
           - Franka Panda: results/figure8-hardware-panda-designed.md
