@@ -4,11 +4,13 @@ the zone-free runs pass through it, tracking compared outside the box's shadow o
 and a barrier that the derivation says cannot hold the pushes refused before anything runs."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from agonist.app import registry
+from agonist.app.cli import main
 from agonist.app.harness import arm_on_path
 from agonist.app.runs import read_trace
 from agonist.app.studies import zones as study
@@ -74,10 +76,17 @@ def test_the_shadow_holds_the_ticks_where_the_projection_moves_the_target():
     assert hidden[max(first - widen, 0)] and not hidden[first - widen - 1], "widened by settle_s"
 
 
-def test_a_barrier_that_cannot_hold_the_pushes_is_refused_before_the_runs(tmp_path):
+def test_a_barrier_that_cannot_hold_the_pushes_is_refused_before_the_runs(tmp_path, capsys):
     config = registry.resolve("zones", {**SHORT, "zone_barrier.max_force_n": 50.0})
-    with pytest.raises(ConfigError, match=r"zone_barrier \(margin_m = 0.05, max_force_n = 50\).*needs delta >= inf"):
+    refusal = r"zone_barrier \(margin_m = 0.05, max_force_n = 50\).*needs F_max > 2 P = 60 N"
+    with pytest.raises(ConfigError, match=refusal):
         registry.get("zones").run(config, tmp_path, False, workers=1)
     assert not list(tmp_path.iterdir()), "nothing ran"
+    assert main(["check", "zones", "--set", "zone_barrier.max_force_n=50"]) == 2
+    assert re.search(refusal, capsys.readouterr().err)
+    assert main(["check", "zones", "--set", "zone_barrier.margin_m=0.03"]) == 2
+    needed = re.search(r"beyond delta = 30.0 mm: it needs delta >= ([0-9.]+) mm", capsys.readouterr().err)
+    assert needed and float(needed.group(1)) > 30.0
+    assert main(["check", "zones"]) == 0
     with pytest.raises(ConfigError, match="exactly one keep-out box"):
         study.keep_out_box({"zones": []})

@@ -252,6 +252,8 @@ def main(argv=None) -> int:
             raise ValueError(f"--video: {experiment.name} makes no video; those that do: {', '.join(filmed)}")
         if args.command == "check":
             _check_zones(config)
+            if experiment.check is not None:
+                experiment.check(config)
             print(f"agonist: OK: {experiment.name} configuration is valid")
             return 0
         out = claim_folder(args.out or Path("runs") / experiment.name,

@@ -34,7 +34,9 @@ class Experiment:
     """An experiment: ``run(config, out_dir, progress, **options) -> RunResult`` (options are the
     command line's sweep settings: workers, backend, address, quick); a sweepable one also has
     ``point(config) -> dict``, one run's flat metrics (numbers, strings, bools) and nothing
-    written, which the sweep engine calls for each point of a grid."""
+    written, which the sweep engine calls for each point of a grid; one that can refuse a
+    configuration before it runs has ``check(config)``, which ``agonist check`` calls too (a
+    ConfigError with the reason)."""
 
     name: str
     description: str
@@ -42,6 +44,7 @@ class Experiment:
     config_name: str
     point: Optional[Callable[[dict], dict]] = None
     videos: bool = False  # its run takes video=True (--video) and writes an MP4 per run
+    check: Optional[Callable[[dict], None]] = None
 
     def defaults(self) -> dict:
         return packaged(self.config_name)
@@ -96,13 +99,14 @@ class SweepPoint:
 _EXPERIMENTS: dict = {}
 
 
-def register(name: str, description: str, config_name: Optional[str] = None, point=None, videos: bool = False):
+def register(name: str, description: str, config_name: Optional[str] = None, point=None, videos: bool = False,
+             check=None):
     """Decorator registering ``run`` under ``name`` with the packaged ``<config_name>.toml``
     (and, for a sweepable experiment, its ``point`` function; ``videos`` for one whose run
-    takes ``video=True``)."""
+    takes ``video=True``; ``check`` for one that refuses some configurations before running)."""
 
     def decorate(run):
-        _EXPERIMENTS[name] = Experiment(name, description, run, config_name or name, point, videos)
+        _EXPERIMENTS[name] = Experiment(name, description, run, config_name or name, point, videos, check)
         return run
 
     return decorate

@@ -81,9 +81,12 @@ class BarrierMargin:
             return (f"F_max = {self.max_force_n:g} N does not exceed the push's P = {self.push_force_n:g} N: "
                     f"the push holds the link inside the zone")
         if not self.holds:
+            needed = (f"it needs delta >= {self.required_margin_m * 1e3:.1f} mm at F_max = {self.max_force_n:g} N"
+                      if math.isfinite(self.required_margin_m) else
+                      f"no delta holds it at F_max = {self.max_force_n:g} N (with k = F_max / delta the barrier "
+                      f"needs F_max > 2 P = {2 * self.push_force_n:g} N)")
             return (f"the link enters with E = {self.entry_energy_j:.3g} J and stops {self.stopping_depth_m * 1e3:.1f} "
-                    f"mm into the margin, beyond delta = {self.margin_m * 1e3:.1f} mm: it needs delta >= "
-                    f"{self.required_margin_m * 1e3:.1f} mm at F_max = {self.max_force_n:g} N")
+                    f"mm into the margin, beyond delta = {self.margin_m * 1e3:.1f} mm: {needed}")
         return None
 
     def lines(self) -> list:
@@ -99,8 +102,8 @@ class BarrierMargin:
                 f"the push's whole impulse, unresisted); E = m_u v_0^2 / 2 = {self.entry_energy_j:.3g} J.",
                 f"- The barrier: f = min(k s, F_max) with delta = {self.margin_m * 1e3:.1f} mm, F_max = "
                 f"{self.max_force_n:g} N, k = {k:.4g} N/m. The net work W(s) = integral_0^s (f - P) ds reaches E at "
-                f"s* = {self.stopping_depth_m * 1e3:.1f} mm into the margin (required: delta >= "
-                f"{self.required_margin_m * 1e3:.1f} mm); the push then holds the link at P / k = "
+                f"s* = {self.stopping_depth_m * 1e3:.1f} mm into the margin (the smallest delta that holds at this "
+                f"F_max: {self.required_margin_m * 1e3:.1f} mm); the push then holds the link at P / k = "
                 f"{self.rest_depth_m * 1e3:.1f} mm into it.",
                 f"- Verdict: {'holds' if self.holds else 'does not hold: ' + str(self.problem())}."]
 

@@ -89,6 +89,20 @@ def derivation(config: dict, plan_: arm_on_path.Plan) -> BarrierMargin:
                           pushes["duration_s"][1], table["margin_m"], table["max_force_n"])
 
 
+def checked(config: dict) -> tuple:
+    """The configuration planned on its arm, with its margin derivation: (config as run, Plan,
+    BarrierMargin); a ConfigError when it has no single keep-out box or when the barrier does not
+    hold the pushes (what ``agonist check zones`` says too)."""
+    keep_out_box(config)
+    config, plan_ = arm_on_path.plan_arm(config)
+    margin = derivation(config, plan_)
+    if margin.problem():
+        raise ConfigError(f"zone_barrier (margin_m = {config['zone_barrier']['margin_m']:g}, max_force_n = "
+                          f"{config['zone_barrier']['max_force_n']:g}) against pushes up to "
+                          f"{margin.push_force_n:g} N for {margin.push_duration_s:g} s: {margin.problem()}")
+    return config, plan_, margin
+
+
 def shadow(config: dict, plan_: arm_on_path.Plan, margin: float) -> np.ndarray:
     """The box's shadow: the ticks whose planned flange target is within ``margin`` [m] (the
     target margin) of the box, widened by ``shadow.settle_s`` on both sides."""
@@ -166,13 +180,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
 
     if workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {workers}")
-    keep_out_box(config)
-    config, plan_ = arm_on_path.plan_arm(config)
-    margin = derivation(config, plan_)
-    if margin.problem():
-        raise ConfigError(f"zone_barrier (margin_m = {config['zone_barrier']['margin_m']:g}, max_force_n = "
-                          f"{config['zone_barrier']['max_force_n']:g}) against pushes up to "
-                          f"{margin.push_force_n:g} N for {margin.push_duration_s:g} s: {margin.problem()}")
+    config, plan_, margin = checked(config)
     robot = Robot.load(plan_.arm.path)
     barrier = zone_config.zone_barrier(config, robot, plan_.arm.path)
     target_margin = zone_config.target_margin(config, barrier)
@@ -298,6 +306,7 @@ def report(name: str, config: dict, plan_, results: dict, margin: BarrierMargin,
 
 
 register("zones", "the figure-of-8 on the hardware plant with a keep-out box across its path, with and without pushes "
-         "towards it: the links' true geometry against the box, tracking outside its shadow", "zones", videos=True)(
+         "towards it: the links' true geometry against the box, tracking outside its shadow", "zones", videos=True,
+         check=checked)(
     lambda config, out_dir, progress=False, workers=2, video=False, **_options: run(
         "zones", config, out_dir, progress, workers, video))
