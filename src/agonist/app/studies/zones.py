@@ -302,6 +302,16 @@ def report(name: str, config: dict, plan_, results: dict, margin: BarrierMargin,
               f"outside the shadow at most {config['shadow']['rmse_factor']:g} x the zone-free run's with the same "
               f"pushes. The zone-free runs pass through the box: they show that it is across the path. Stability "
               f"is reported, not a goal: the pushes move the flange as far in the zone-free reference.", ""]
+    for label, metrics in results.items():
+        inside, outside_rate = metrics["max_torque_rate_after_ramp_nm_per_s"], \
+            metrics["max_torque_rate_outside_shadow_nm_per_s"]
+        if metrics["zones"] and inside > outside_rate:
+            lines += [f"{label}: the command changes fastest in the shadow ({inside:.0f} N m/s against "
+                      f"{outside_rate:.0f} outside it; {metrics['refused_ticks_after_ramp']} ticks above a real "
+                      f"interface's {metrics['tables']['plant']['refused_torque_rate']:g} N m/s): where the projected "
+                      f"target meets the surface it is kept on, its velocity turns a corner (docs/theory.md, "
+                      f"\"Zones\")" + (", and the barrier meets the pushed link there" if metrics["max_barrier_force_n"]
+                                        > 0 else "") + ".", ""]
     return "\n".join(lines) + "\n" + arm_on_path.interruption_note(results)
 
 
