@@ -168,6 +168,7 @@ if(AGONIST_BUILD_TESTS)
     tests/cpp/test_output_stage.cpp
     tests/cpp/test_joint_limit_barrier.cpp
     tests/cpp/test_zones.cpp
+    tests/cpp/test_hand_guiding.cpp
     tests/cpp/test_validation.cpp
     tests/cpp/test_moved_headers.cpp
     tests/cpp/source_paths.cpp)

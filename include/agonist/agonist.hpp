@@ -4,6 +4,7 @@
 #include "agonist/projection.hpp"
 #include "agonist/damped_projection.hpp"
 #include "agonist/errors.hpp"
+#include "agonist/admittance.hpp"
 #include "agonist/fic.hpp"
 #include "agonist/haptic.hpp"
 #include "agonist/impedance.hpp"

@@ -259,6 +259,10 @@ TEST(Allocation, TheOutputStageDoesNotAllocate) {
       std::vector<agonist::Zone>{box, cell});
   auto with_barrier = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, barrier, zones}, false);
   agonist::Controller controller(f.model, superposition, options), barrier_controller(f.model, with_barrier, options);
+  f.elbow->set_admittance(agonist::AdmittanceOptions{});  // hand guiding on the observer's estimate
+  auto guided = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.elbow}, false);
+  agonist::Controller guided_controller(f.model, guided, options);
+  guided_controller.set_force_observer(f.elbow);
   agonist::OutputStage stage(options);
   agonist::RobotState state = f.state(f.q0, Eigen::VectorXd::Zero(7)), bad = state, short_state = state;
   bad.q[1] = std::nan("");
@@ -274,11 +278,13 @@ TEST(Allocation, TheOutputStageDoesNotAllocate) {
     state.sequence = k % 40 < 25 ? static_cast<std::uint64_t>(k) : 0;  // fresh, then frozen
     torque[2] = k % 7 == 0 ? std::nan("") : 10.0 * std::sin(0.3 * k);
     sink += controller.torque(state).sum() + controller.telemetry().sum() + barrier_controller.torque(state).sum();
-    sink += controller.torque(bad).sum() + controller.torque(short_state).sum();
+    sink += controller.torque(bad).sum() + controller.torque(short_state).sum() + guided_controller.torque(state).sum();
+    f.elbow->set_interaction_force(Eigen::Vector3d(20.0 * std::sin(0.2 * k), 0.0, 5.0));
     sink += stage.apply(torque, state.q, state.dq, state.sequence, hold, agonist::FaultReason::none, 0.2, k % 3 == 0).sum();
     sink += stage.apply(short_torque, state.dq, state.sequence, hold).sum();
     if (k % 50 == 20) controller.stop();  // the hold, the dead reckoning on the frozen ticks, the release
     if (k % 50 == 49) controller.reset();
+    if (k % 50 == 49) guided_controller.reset();
     if (k == 99) stage.restart();
     if (k == 120) stage.stop();
   }

@@ -15,6 +15,7 @@
 #include <Eigen/Cholesky>
 
 #include "agonist/arm/compositions.hpp"
+#include "agonist/arm/force_observer.hpp"
 #include "agonist/output_stage.hpp"
 
 namespace agonist {
@@ -136,6 +137,7 @@ class Controller {
   void reset() noexcept {
     clear_fault();
     root_->reset();
+    if (observer_) observer_->reset();
     has_fresh_ = false;
   }
   /// Clears the latched reason only (the laws keep their state).
@@ -155,6 +157,25 @@ class Controller {
   void restart_output_stage() noexcept {
     if (stage_) stage_->restart();
   }
+  /// Hand guiding on a model's estimate (docs/theory.md, "Hand guiding"): from the next tick a
+  /// ForceObserver at `task`'s controlled point estimates the external force from the commands
+  /// this controller sent and the measured state, and sets it as the task's interaction force
+  /// before the tree ticks. `task` must be in the tree and have its admittance set. Throws
+  /// ConfigError otherwise or for bad options.
+  void set_force_observer(const std::shared_ptr<FrameTask>& task, const ForceObserverOptions& options = {}) {
+    if (!task || task->admittance() == nullptr)
+      throw ConfigError("Controller: the force observer's task must be a frame task with its admittance set");
+    std::vector<const Node*> nodes;
+    root_->telemetry_nodes(nodes);
+    if (std::find(nodes.begin(), nodes.end(), task.get()) == nodes.end())
+      throw ConfigError("Controller: the force observer's task '" + task->name() + "' is not in the tree");
+    observer_.emplace(*model_, task->frame(), task->offset(), options);
+    observed_ = task;
+    motor_torque_ = Eigen::VectorXd::Zero(model_->nv());
+  }
+  /// The force observer, or nullptr without one.
+  const ForceObserver* force_observer() const noexcept { return observer_ ? &*observer_ : nullptr; }
+
   /// The torque of the last tick.
   const Eigen::VectorXd& last_torque() const noexcept { return torque_; }
   double stored_energy() const noexcept { return root_->stored_energy(); }
@@ -245,6 +266,10 @@ class Controller {
       return FaultReason::non_finite_input;
     model_->update(state.q, state.dq);
     if (stage_ && !interface_gravity_) safe_torque_ = model_->gravity();  // the safe mode holds on g(q)
+    if (observer_) {
+      observer_->applied_torque(*model_, torque_, compensates_gravity_, motor_torque_);
+      observed_->set_interaction_force(observer_->update(*model_, motor_torque_).head<3>());
+    }
     const TickContext context{*model_, state.force, state.has_force};
     root_->update(context);
     write_telemetry();
@@ -292,6 +317,10 @@ class Controller {
   // The dead reckoning's workspace: the torque beyond C dq + g, ddq, and M's factorization.
   Eigen::VectorXd applied_, acceleration_;
   Eigen::LLT<Eigen::MatrixXd> dynamics_;
+  // Hand guiding on the model's estimate: the observer, its task, the motors' torque.
+  std::optional<ForceObserver> observer_;
+  std::shared_ptr<FrameTask> observed_;
+  Eigen::VectorXd motor_torque_;
 };
 
 }  // namespace agonist

@@ -16,6 +16,7 @@
 #include "agonist/validation.hpp"
 #include "agonist/fault.hpp"
 #include "agonist/fic.hpp"
+#include "agonist/admittance.hpp"
 #include "agonist/governor.hpp"
 #include "agonist/impedance.hpp"
 #include "agonist/arm/robot_model.hpp"
@@ -334,9 +335,34 @@ class FrameTask : public detail::LawTask {
   /// The projection of the target, or nullptr without zones.
   const TargetProjection* target_projection() const noexcept { return projecting_ ? &projection_ : nullptr; }
 
+  /// Hand guiding (docs/theory.md, "Hand guiding"): from the next tick the interaction force
+  /// (set_interaction_force) moves the target position through an Admittance, whose offset and
+  /// velocity are added after the zones' projection and before the governor (the order of what
+  /// moves a target). Its storage joins stored_energy(), and its telemetry (interaction_force,
+  /// admittance_offset, admittance_engaged, admittance_energy, admittance_work) the controller's
+  /// when it is set before the controller is built. Throws ConfigError for a task that controls
+  /// no position or for bad options.
+  void set_admittance(const AdmittanceOptions& options) {
+    if (!controls_position_) throw ConfigError("FrameTask '" + name() + "': hand guiding needs a position axis");
+    admittance_ = Admittance(options);
+    admitting_ = true;
+    admitted_position_ = projected_target();  // until the next tick moves it
+    admitted_twist_ = projected_target_twist();
+  }
+  /// The interaction force [N] (world) that the hand applies to the controlled point, read by the
+  /// admittance at the next tick: an arm's estimate (a Franka's O_F_ext_hat_K) or ForceObserver's.
+  void set_interaction_force(const Eigen::Vector3d& force) noexcept { interaction_force_ = force; }
+  const Eigen::Vector3d& interaction_force() const noexcept { return interaction_force_; }
+  /// The admittance of hand guiding, or nullptr without it.
+  const Admittance* admittance() const noexcept { return admitting_ ? &admittance_ : nullptr; }
+  double stored_energy() const noexcept override {
+    return LawTask::stored_energy() + (admitting_ ? admittance_.stored_energy() : 0.0);
+  }
+
   void reset() noexcept override {
     LawTask::reset();
     projection_.reset();
+    admittance_.reset();
     position_governor_.reset();
     governor_seeded_ = false;
     governor_active_ = false;
@@ -367,6 +393,7 @@ class FrameTask : public detail::LawTask {
       projected_position_ = projection_.project(target_position_, linear);
       projected_twist_.head<3>() = linear;
     }
+    if (admitting_) admit();
     if (governing_) govern(rotation);
     const Vector6d& twist = governing_ ? governed_twist_ : reference_twist();
     Vector6d full_error = Vector6d::Zero();
@@ -398,6 +425,13 @@ class FrameTask : public detail::LawTask {
     std::vector<TelemetryField> fields{
         {"position", 3}, {"target_position", 3}, {"governed_position", 3}, {"governor_active", 1, true, true}};
     law_fields(fields);
+    if (admitting_) {
+      fields.insert(fields.end(), {{"interaction_force", 3},
+                                   {"admittance_offset", 3},
+                                   {"admittance_engaged", 1, true, true},
+                                   {"admittance_energy", 1, false, true},
+                                   {"admittance_work", 1, false, true}});
+    }
     return fields;
   }
   void write_telemetry(double* out) const noexcept override {
@@ -405,15 +439,35 @@ class FrameTask : public detail::LawTask {
     Eigen::Vector3d::Map(out + 3) = target_position_;
     Eigen::Vector3d::Map(out + 6) = governed_position();
     out[9] = governor_active_ ? 1.0 : 0.0;
-    write_law(out + 10);
+    out = write_law(out + 10);
+    if (!admitting_) return;
+    Eigen::Vector3d::Map(out) = interaction_force_;
+    Eigen::Vector3d::Map(out + 3) = admittance_.offset();
+    out[6] = admittance_.engaged() ? 1.0 : 0.0;
+    out[7] = admittance_.stored_energy();
+    out[8] = admittance_.input_work();
   }
 
  private:
-  /// The target the governor and the law start from: the projected one, where the task has zones.
+  /// The target the governor and the law start from: the commanded one, projected out of the
+  /// zones where the task has some, plus the admittance's offset where it guides by hand.
   const Eigen::Vector3d& reference_position() const noexcept {
+    return admitting_ ? admitted_position_ : projected_target();
+  }
+  const Vector6d& reference_twist() const noexcept { return admitting_ ? admitted_twist_ : projected_target_twist(); }
+  /// The commanded target, projected out of the zones where the task has some.
+  const Eigen::Vector3d& projected_target() const noexcept {
     return projecting_ ? projected_position_ : target_position_;
   }
-  const Vector6d& reference_twist() const noexcept { return projecting_ ? projected_twist_ : target_twist_; }
+  const Vector6d& projected_target_twist() const noexcept { return projecting_ ? projected_twist_ : target_twist_; }
+
+  /// One tick of the admittance on the projected target.
+  void admit() noexcept {
+    admittance_.update(interaction_force_);
+    admitted_position_ = projected_target() + admittance_.offset();
+    admitted_twist_ = projected_target_twist();
+    admitted_twist_.head<3>() += admittance_.velocity();
+  }
 
   /// One tick of the governor: seeded from the measured pose on its first tick.
   void govern(const Eigen::Matrix3d& rotation) noexcept {
@@ -459,6 +513,12 @@ class FrameTask : public detail::LawTask {
   TargetProjection projection_;
   Eigen::Vector3d projected_position_ = Eigen::Vector3d::Zero();
   Vector6d projected_twist_ = Vector6d::Zero();
+  // Hand guiding: the admittance, its force, and the target with its offset.
+  bool admitting_ = false;
+  Admittance admittance_;
+  Eigen::Vector3d interaction_force_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d admitted_position_ = Eigen::Vector3d::Zero();
+  Vector6d admitted_twist_ = Vector6d::Zero();
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   RobotModel::Matrix6X full_jacobian_;
   // The reference governor (off until set_governor).
