@@ -31,10 +31,12 @@ _check_pinocchio()
 
 from agonist import _moved, control, planning, sim
 from agonist._core import (
+    Admittance,
     ConvergenceRule,
     DampedNullspaceProjector,
     FaultReason,
     FicOptions,
+    ForceObserver,
     FractalImpedance,
     HapticExploration,
     Linear,
@@ -69,6 +71,7 @@ _sys.modules.setdefault("agonist.models", models)  # ``agonist.models`` stays th
 _moved.install()  # the import paths before 0.2 (agonist.experiments, agonist.cli, agonist.robot, ...), deprecated
 
 __all__ = [
+    "Admittance",
     "AgonistError",
     "ArmDescription",
     "describe_arm",
@@ -78,6 +81,7 @@ __all__ = [
     "FaultReason",
     "SafePhase",
     "FicOptions",
+    "ForceObserver",
     "OrientationError",
     "RestPhase",
     "RobotModel",

@@ -655,6 +655,79 @@ class TargetProjection:
     def reset(self) -> None:
         """Forgets the held faces."""
 
+class Admittance:
+    """
+    A 3-D virtual mass-damper-spring moved by a force past a deadband with hysteresis: the
+    offset hand guiding adds to a frame task's target (docs/theory.md, "Hand guiding").
+    """
+
+    def __init__(self, mass: float = 2.0, damping: float = 60.0, stiffness: float = 0.0, engage_force: float = 6.0, release_force: float = 3.0, max_speed: float = 0.25, max_offset: float = 0.5, period: float = 0.001) -> None:
+        """
+        mass M_a [kg], damping D_a [N s/m] (> 0 and >= K_a T / 2), stiffness K_a [N/m] (0: push and stay),
+        engage_force F_on > release_force F_off [N], max_speed v_cap [m/s], max_offset r_max [m], period T [s].
+        """
+
+    def update(self, force: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """One period under the interaction force [N]; returns the offset [m]."""
+
+    def reset(self) -> None:
+        """Back to rest at a zero offset."""
+
+    @property
+    def offset(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """x [m]."""
+
+    @property
+    def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """v [m/s]."""
+
+    @property
+    def effective_force(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """F_eff [N] of the last update (zero while not engaged)."""
+
+    @property
+    def engaged(self) -> bool: ...
+
+    @property
+    def stored_energy(self) -> float:
+        """S_a = M_a |v|^2 / 2 + K_a |x|^2 / 2 [J]."""
+
+    @property
+    def input_work(self) -> float:
+        """W_a [J], the work F_eff did on it."""
+
+    @property
+    def mass(self) -> float:
+        """[kg]."""
+
+    @property
+    def damping(self) -> float:
+        """[N s/m]."""
+
+    @property
+    def stiffness(self) -> float:
+        """[N/m]."""
+
+    @property
+    def engage_force(self) -> float:
+        """[N]."""
+
+    @property
+    def release_force(self) -> float:
+        """[N]."""
+
+    @property
+    def max_speed(self) -> float:
+        """[m/s]."""
+
+    @property
+    def max_offset(self) -> float:
+        """[m]."""
+
+    @property
+    def period(self) -> float:
+        """[s]."""
+
 class FaultReason(enum.Enum):
     """Why a tick fell back to its safe output (latched until reset)."""
 
@@ -1020,6 +1093,46 @@ def frame_references(model: RobotModel, frames: Sequence[int], offsets: Sequence
     of each frame's point at its offset [m] along q, dq (N x nv); updates the model.
     """
 
+class ForceObserver:
+    """
+    The external force on a point of the arm estimated from the torques the motors applied
+    and the model (a generalized-momentum observer; docs/theory.md, "Hand guiding").
+    """
+
+    def __init__(self, model: RobotModel, frame: str, offset: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] = ..., gain: float = 40.0, bias_time: float = 0.2, damping: float = 0.01, period: float = 0.001, interface_compensates_gravity: bool = True) -> None:
+        """
+        gain K_O [1/s], bias_time [s] (averaged at the start, then subtracted), damping lambda of the
+        least squares, period T [s]; offset [m] in the frame's axes.
+        """
+
+    def update(self, model: RobotModel, applied: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
+        """
+        One tick after model.update(q, dq), with the torque [N m] the motors applied over the last period;
+        returns the wrench [N; N m] (world-aligned).
+        """
+
+    def reset(self) -> None: ...
+
+    @property
+    def ready(self) -> bool:
+        """True once the bias is known."""
+
+    @property
+    def external_torque(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """tau_ext [N m], bias removed."""
+
+    @property
+    def wrench(self) -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
+        """[N; N m]."""
+
+    @property
+    def bias(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """[N m]."""
+
+    @property
+    def gain(self) -> float:
+        """K_O [1/s]."""
+
 class FrameAxis(enum.Enum):
     """A coordinate of a frame task, world-aligned."""
 
@@ -1159,6 +1272,28 @@ class FrameTask(LawTask):
 
     @property
     def frame_index(self) -> int: ...
+
+    def set_admittance(self, admittance: Admittance) -> None:
+        """
+        Hand guiding: the interaction force moves the target position through a copy of `admittance`
+        (its options), after the zones' projection and before the governor. Set it before the controller
+        is built, for its telemetry.
+        """
+
+    def set_interaction_force(self, force: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> None:
+        """
+        The force [N] (world) the hand applies to the controlled point, read at the next tick.
+        """
+
+    @property
+    def interaction_force(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """[N]."""
+
+    @property
+    def admittance(self) -> Admittance | None:
+        """
+        A copy of the task's admittance (its state at the last tick), or None without hand guiding.
+        """
 
 class JointTask(LawTask):
     """A law on joint coordinates."""
@@ -1430,6 +1565,16 @@ class Controller:
         reading (None when the world has none) and the state's sequence number. Returns the joint
         torque [N m]; always finite.
         """
+
+    def set_force_observer(self, task: FrameTask, gain: float = 40.0, bias_time: float = 0.2, damping: float = 0.01, period: float = 0.001, interface_compensates_gravity: bool = True) -> None:
+        """
+        Hand guiding on the model's estimate: a ForceObserver at the frame task's point (its admittance
+        set) sets the task's interaction force every tick from the commands sent and the state.
+        """
+
+    @property
+    def force_observer(self) -> ForceObserver | None:
+        """A copy of the force observer (its state at the last tick), or None."""
 
     @property
     def fault_reason(self) -> FaultReason: ...

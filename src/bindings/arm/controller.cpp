@@ -56,6 +56,19 @@ void bind_controller(nb::module_& m) {
            "One tick: q [rad], dq [rad/s] (array-likes; a wrong size raises ConfigError), the force\n"
            "reading (None when the world has none) and the state's sequence number. Returns the joint\n"
            "torque [N m]; always finite.")
+      .def("set_force_observer", [](Controller& c, std::shared_ptr<FrameTask> task, double gain, double bias_time,
+                                    double damping, double period, bool interface_compensates_gravity) {
+             c.set_force_observer(task, ForceObserverOptions{gain, bias_time, damping, period,
+                                                             interface_compensates_gravity});
+           }, "task"_a, "gain"_a = ForceObserverOptions{}.gain, "bias_time"_a = ForceObserverOptions{}.bias_time,
+           "damping"_a = ForceObserverOptions{}.damping, "period"_a = ForceObserverOptions{}.period,
+           "interface_compensates_gravity"_a = ForceObserverOptions{}.interface_compensates_gravity,
+           "Hand guiding on the model's estimate: a ForceObserver at the frame task's point (its admittance\n"
+           "set) sets the task's interaction force every tick from the commands sent and the state.")
+      .def_prop_ro("force_observer", [](const Controller& c) -> std::optional<ForceObserver> {
+             if (c.force_observer() == nullptr) return std::nullopt;
+             return *c.force_observer();
+           }, "A copy of the force observer (its state at the last tick), or None.")
       .def_prop_ro("fault_reason", &Controller::fault)
       .def_prop_ro("has_output_stage", [](const Controller& c) { return c.output_stage() != nullptr; })
       .def_prop_ro("output_stage_counts", [](const Controller& c) -> std::optional<OutputStageCounts> {

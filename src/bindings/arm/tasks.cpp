@@ -105,7 +105,20 @@ void bind_tasks(nb::module_& m) {
       .def_prop_ro("target_projection_active", [](const FrameTask& t) {
              return t.target_projection() != nullptr && t.target_projection()->active();
            }, "Whether the zones moved the target at the last tick.")
-      .def_prop_ro("frame_index", &FrameTask::frame);
+      .def_prop_ro("frame_index", &FrameTask::frame)
+      .def("set_admittance", [](FrameTask& t, const Admittance& admittance) { t.set_admittance(admittance.options()); },
+           "admittance"_a,
+           "Hand guiding: the interaction force moves the target position through a copy of `admittance`\n"
+           "(its options), after the zones' projection and before the governor. Set it before the controller\n"
+           "is built, for its telemetry.")
+      .def("set_interaction_force", [](FrameTask& t, const Eigen::Vector3d& force) { t.set_interaction_force(force); },
+           "force"_a, "The force [N] (world) the hand applies to the controlled point, read at the next tick.")
+      .def_prop_ro("interaction_force", [](const FrameTask& t) { return Eigen::Vector3d(t.interaction_force()); },
+                   "[N].")
+      .def_prop_ro("admittance", [](const FrameTask& t) -> std::optional<Admittance> {
+             if (t.admittance() == nullptr) return std::nullopt;
+             return *t.admittance();
+           }, "A copy of the task's admittance (its state at the last tick), or None without hand guiding.");
 
   nb::class_<JointTask, detail::LawTask>(m, "JointTask", "A law on joint coordinates.")
       .def(nb::init<const RobotModel&, std::shared_ptr<Fic>, const std::vector<Eigen::Index>&, std::string>(),
