@@ -224,3 +224,23 @@ def test_ctrl_c_presses_the_stop_the_arm_holds_its_pose_then_settles_and_the_mot
     assert np.abs(torque).max() > 2.0
     assert np.all(np.abs(np.diff(torque, axis=0)) <= FRANKA_TORQUE_RATE / FRANKA_RATE_HZ + 1e-9)
     assert str(loop.state().robot_mode).endswith("Idle")
+
+
+def test_a_guided_task_reads_the_robots_own_force_estimate_every_tick(server):
+    from agonist import Admittance
+
+    arm, robot = _fr3()
+    task = FrameTask(robot, arm.end_effector, FractalImpedance.pose(
+        translation=Sigmoid(stiffness=1000.0, linear_limit=0.01, saturation=0.05, max_force=20.0),
+        rotation=Sigmoid(stiffness=20.0, linear_limit=0.1, saturation=0.5, max_force=5.0)), name="hand")
+    task.set_admittance(Admittance(period=1.0 / FRANKA_RATE_HZ))
+    unguided, _ = _holding_controller(robot, arm.end_effector)
+    loop = FrankaLoop(Controller(Superposition([task]), output_stage=franka_output_stage(robot)), server.address,
+                      realtime="ignore")
+    robot.update(np.array(loop.state().q))
+    task.set_target(robot.frame_position(arm.end_effector), robot.frame_rotation(arm.end_effector).copy())
+    with pytest.raises(ConfigError, match="admittance"):
+        loop.run(0.1, guided=unguided)
+    columns = loop.run(0.4, guided=task).columns()
+    assert len(columns["external_force"]) == len(columns["time"]) and columns["external_force"].shape[1] == 6
+    np.testing.assert_array_equal(columns["task.hand.interaction_force"], columns["external_force"][:, :3])

@@ -13,12 +13,13 @@ from agonist.planning.posture import (
     TaskReference,
     task_references,
 )
-from agonist.planning.trajectories import Circle, Cosine, FigureEight, Line, Trajectory
+from agonist.planning.trajectories import Circle, Cosine, FigureEight, Hold, Line, Trajectory
 
 __all__ = [
     "Circle",
     "Cosine",
     "FigureEight",
+    "Hold",
     "LWR4_FIGURE_EIGHT_POSTURE",
     "LWR4_FIGURE_EIGHT_ROTATION",
     "Line",

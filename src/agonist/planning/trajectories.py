@@ -101,6 +101,34 @@ class Trajectory:
 
 
 @dataclass(frozen=True, eq=False)
+class Hold(Trajectory):
+    """A point held still at ``centre`` (a target that stays where it is put, e.g. while a hand
+    guides the arm).
+
+    Args:
+        centre: [m].  hold_period: the time [s] one period of the hold counts (> 0).
+        rotation: constant target orientation, or None (keep the start's).
+    """
+
+    centre: ArrayLike = (0.6, 0.0, 0.5)
+    hold_period: float = 1.0
+    rotation: Optional[np.ndarray] = None
+    ramp: float = 0.0
+
+    def _check(self, owner: str) -> None:
+        self._set("centre", _point(owner, "centre", self.centre))
+        self._set("hold_period", positive(owner, "hold_period", self.hold_period))
+
+    @property
+    def period(self) -> float:
+        """hold_period [s]."""
+        return self.hold_period
+
+    def _path(self, tau):
+        return np.tile(self.centre, (len(tau), 1)), np.zeros((len(tau), 3))
+
+
+@dataclass(frozen=True, eq=False)
 class FigureEight(Trajectory):
     """The figure-of-8 of paper 000's public implementation, in a plane x = const:
 

@@ -73,7 +73,9 @@ class FrankaRun:
     [rad/s], ``torque`` [N m] (what was sent), ``computed`` [N m] (the controller's: what was sent
     but in a dry run and while stopping), ``echoed`` [N m] (the robot's tau_J_d in that
     tick's state: the last command it received), ``end_effector_pose`` (the robot's O_T_EE, 16
-    values column-major as libfranka gives it: ``.reshape(4, 4).T`` is the 4 x 4), ``compute_s``
+    values column-major as libfranka gives it: ``.reshape(4, 4).T`` is the 4 x 4),
+    ``external_force`` (the robot's O_F_ext_hat_K, its estimate of the external wrench on the
+    stiffness frame, base frame [N, N m]), ``compute_s``
     (readOnce returned to writeOnce called [s]), ``success_rate`` (libfranka's
     control_command_success_rate), ``telemetry`` (the controller's telemetry vector, split by
     :meth:`columns`); ``error``: libfranka's message if an exception ended the run, else None;
@@ -87,6 +89,7 @@ class FrankaRun:
     computed: list = field(default_factory=list)
     echoed: list = field(default_factory=list)
     end_effector_pose: list = field(default_factory=list)
+    external_force: list = field(default_factory=list)
     compute_s: list = field(default_factory=list)
     success_rate: list = field(default_factory=list)
     telemetry: list = field(default_factory=list)
@@ -98,8 +101,8 @@ class FrankaRun:
     def arrays(self) -> dict:
         """The record as numpy arrays (the telemetry as one ticks x size array)."""
         return {name: np.asarray(getattr(self, name), dtype=float)
-                for name in ("time", "q", "dq", "torque", "computed", "echoed", "end_effector_pose", "compute_s",
-                             "success_rate", "telemetry")}
+                for name in ("time", "q", "dq", "torque", "computed", "echoed", "end_effector_pose", "external_force",
+                             "compute_s", "success_rate", "telemetry")}
 
     def columns(self) -> dict:
         """The record as a trace's columns: :meth:`arrays` with the telemetry split into the
@@ -220,12 +223,16 @@ class FrankaLoop:
         return self.run(duration + settle_s, along, controller=mover)
 
     def run(self, duration_s: float, before_tick: Optional[Callable[[float], None]] = None,
-            controller: Optional[Controller] = None, dry_run: bool = False) -> FrankaRun:
+            controller: Optional[Controller] = None, dry_run: bool = False, guided=None) -> FrankaRun:
         """Torque control for ``duration_s`` [s] of the robot's time; ``before_tick(t)`` is called
         before each command with the time since the start [s] (to move targets). ``controller``
         replaces the loop's own for this run (it needs an output stage too); ``dry_run`` computes
-        and records every command but sends zero torque. Returns the record; an exception of
-        libfranka ends the run early with ``error`` set."""
+        and records every command but sends zero torque. ``guided``: a FrameTask of the controller
+        with its admittance set (hand guiding): every tick its interaction force is the robot's
+        own estimate, the force part of O_F_ext_hat_K (docs/guide/hand-guiding.md). Returns the
+        record; an exception of libfranka ends the run early with ``error`` set."""
+        if guided is not None and getattr(guided, "admittance", None) is None:
+            raise ConfigError("FrankaLoop.run: guided must be a FrameTask with its admittance set")
         if not duration_s > 0:
             raise ConfigError(f"FrankaLoop.run: duration_s must be > 0 s, got {duration_s}")
         controller = self.controller if controller is None else controller
@@ -242,12 +249,15 @@ class FrankaLoop:
                 q, dq, now = np.array(state.q), np.array(state.dq), state.time.to_sec()
                 start = now if start is None else start
                 elapsed = now - start
+                external = np.array(state.O_F_ext_hat_K)
                 try:
                     if state.robot_mode == self._franka.RobotMode.UserStopped and not record.user_stopped:
                         record.user_stopped = True
                         controller.stop()
                     if not stopping and before_tick is not None:
                         before_tick(elapsed)
+                    if guided is not None:
+                        guided.set_interaction_force(external[:3])
                     computed = controller.torque(q, dq, sequence=_sequence(now))
                 except KeyboardInterrupt:
                     if stopping:  # a second Ctrl-C: libfranka's stop()
@@ -270,6 +280,7 @@ class FrankaLoop:
                 record.computed.append(computed)
                 record.echoed.append(np.array(state.tau_J_d))
                 record.end_effector_pose.append(np.array(state.O_T_EE))
+                record.external_force.append(external)
                 record.telemetry.append(controller.telemetry_vector.copy())
                 record.success_rate.append(state.control_command_success_rate)
                 if finished:

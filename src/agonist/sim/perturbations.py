@@ -8,9 +8,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from agonist.errors import ConfigError
-from agonist.sim.world import named_id
+from agonist.sim.world import Environment, named_id
 from agonist.validation import non_negative, positive, vector
 
 
@@ -90,3 +91,91 @@ class PushSchedule:
         """Hands the pushes to a compiled loop (agonist._sim.Loop), which applies them as apply() does."""
         for push, body, (force, torque) in zip(self.pushes, self._bodies, self._wrenches):
             loop.add_push(body, push.start, push.duration, force, torque)
+
+
+@dataclass
+class Hand(Environment):
+    """A simulated hand guiding the arm: a spring-damper between a hand point that moves through
+    ``waypoints`` and a point fixed on the site or body ``frame`` (a site first, as
+    ``World.frame_poses`` reads it), from ``times[0]`` until ``release`` (then it lets go).
+    Between waypoints the hand moves on a minimum-jerk profile (at rest at each waypoint).
+    The force on the body's point is F = K (h - p) + D (dh/dt - dp/dt) [N]; ``force(model, data)``
+    gives it (zero outside the grip).
+
+    Args:
+        frame: the site or body gripped.  offset: the grip point in its frame [m].
+        waypoints: K x 3 [m], where the hand is at ``times`` (K,) [s], increasing.
+        release: [s] >= times[-1], when the hand lets go.
+        stiffness: K [N/m] > 0.  damping: D [N s/m] >= 0.
+    """
+
+    frame: str
+    waypoints: ArrayLike
+    times: ArrayLike
+    release: float
+    stiffness: float = 400.0
+    damping: float = 30.0
+    offset: ArrayLike = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        owner = f"Hand on '{self.frame}'"
+        points = np.asarray(self.waypoints, dtype=float)
+        times = np.asarray(self.times, dtype=float).reshape(-1)
+        if points.ndim != 2 or points.shape[1] != 3 or len(points) != len(times) or len(times) < 1:
+            raise ConfigError(f"{owner}: waypoints must be K x 3 [m] with one time each, got {points.shape} "
+                              f"and {times.shape[0]} times")
+        if not (np.isfinite(points).all() and np.isfinite(times).all() and np.all(np.diff(times) > 0)):
+            raise ConfigError(f"{owner}: waypoints and times must be finite and times increasing, got {times}")
+        self.waypoints, self.times = points, times
+        self._points, self._times = points, times
+        if not self.release >= times[-1]:
+            raise ConfigError(f"{owner}: release must be >= the last waypoint's time {times[-1]} s, got {self.release}")
+        self.stiffness = positive(owner, "stiffness (K)", self.stiffness, "N/m")
+        self.damping = non_negative(owner, "damping (D)", self.damping, "N s/m")
+        self.offset = np.array(vector(owner, "offset", self.offset, 3, "m"))
+
+    def bind(self, model):
+        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, self.frame)
+        if site >= 0:
+            rotation = np.zeros(9)
+            mujoco.mju_quat2Mat(rotation, model.site_quat[site])
+            self._body = int(model.site_bodyid[site])
+            self._lever = model.site_pos[site] + rotation.reshape(3, 3) @ np.asarray(self.offset, dtype=float)
+        else:
+            self._body = named_id(model, mujoco.mjtObj.mjOBJ_BODY, self.frame, "site or body")
+            self._lever = np.array(self.offset)
+        self._jacobian = np.zeros((3, model.nv))
+
+    def hand(self, time: float) -> tuple:
+        """The hand's position [m] and velocity [m/s] at ``time`` [s]."""
+        points, times = self._points, self._times
+        if time <= times[0] or len(times) == 1:
+            return points[0].copy(), np.zeros(3)
+        if time >= times[-1]:
+            return points[-1].copy(), np.zeros(3)
+        i = int(np.searchsorted(times, time)) - 1
+        span = times[i + 1] - times[i]
+        s = (time - times[i]) / span
+        shape, rate = 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / span
+        step = points[i + 1] - points[i]
+        return points[i] + shape * step, rate * step
+
+    def _grip(self, model, data) -> tuple:
+        rotation = data.xmat[self._body].reshape(3, 3)
+        point = data.xpos[self._body] + rotation @ self._lever
+        mujoco.mj_jac(model, data, self._jacobian, None, point, self._body)
+        return point, self._jacobian @ data.qvel
+
+    def force(self, model, data) -> np.ndarray:
+        """F [N] the hand applies to the grip point now (zero before times[0] and after release)."""
+        if not self._times[0] <= data.time < self.release:
+            return np.zeros(3)
+        point, velocity = self._grip(model, data)
+        target, target_velocity = self.hand(data.time)
+        return self.stiffness * (target - point) + self.damping * (target_velocity - velocity)
+
+    def apply(self, model, data):
+        force = self.force(model, data)
+        if force.any():
+            point, _ = self._grip(model, data)
+            mujoco.mj_applyFT(model, data, force, np.zeros(3), point, self._body, data.qfrc_applied)

@@ -6,7 +6,12 @@ A task's storage S changes at dS/dt = h . (v_d - v): the robot receives h . v th
 torque J^T h, and a moving target injects h . v_d, which the control layer records as each
 task's ``reference_power``. So with kinetic energy T, gravity potential V and the external
 power P_ext, d(T + V + S)/dt = P_ext + sum over tasks of h . v_d, and a passive controller keeps
-T + V + S <= start + W_ext + W_ref (less whatever its phase switches dissipate)."""
+T + V + S <= start + W_ext + W_ref (less whatever its phase switches dissipate).
+
+Hand guiding's admittance (docs/theory.md, "Hand guiding") is a storage of its own, S_a, which
+the task's storage includes; its port is the force past the deadband, whose work W_a the task
+records (``admittance_work``). W_a joins W_ref: the admittance moves the target, and the target's
+motion works on the law's storage (h . v_a is in the reference power)."""
 
 from __future__ import annotations
 
@@ -63,11 +68,14 @@ def energy_balance(trace, gravity_compensated: bool = False, relative_tolerance:
 
 def reference_work(trace) -> np.ndarray:
     """W_ref [J] at each tick: the work the moving targets did on the tasks' storage before it,
-    sum_j<k P_ref,j (t_j+1 - t_j), with P_ref the tasks' recorded reference power held per tick."""
+    sum_j<k P_ref,j (t_j+1 - t_j), with P_ref the tasks' recorded reference power held per tick;
+    plus the work the interaction force did on the hand-guiding admittances (recorded per tick)."""
     power = sum((trace[name] for name in trace.columns if name.endswith(".reference_power")),
                 np.zeros(len(trace)))
     steps = np.diff(trace["time"], append=trace["time"][-1])
-    return np.concatenate([[0.0], np.cumsum(power * steps)[:-1]])
+    admittance = sum((np.asarray(trace[name], float) for name in trace.columns if name.endswith(".admittance_work")),
+                     np.zeros(len(trace)))
+    return np.concatenate([[0.0], np.cumsum(power * steps)[:-1]]) + admittance
 
 
 #: The per-axis FIC state a task's telemetry records (``task.<name>.<column>``, N x axes each).

@@ -19,7 +19,7 @@ from typing import Optional
 
 import numpy as np
 
-from agonist._core import FractalImpedance, Sigmoid, orientation_error
+from agonist._core import Admittance, FractalImpedance, Sigmoid, orientation_error
 from agonist.app.analysis import energy_balance, fic_state, fic_storage, phase_statistics, rmse, torque_rate_summary
 from agonist.app.harness import zones as zone_config
 from agonist.app.harness.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
@@ -362,6 +362,7 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
             _sigmoid(config, elbow_config["translation"], "elbow.translation"), rule=rule,
             **papers_options(law_table, ["translation"] * 3)), name="elbow")
     posture = posture_keeper(config, robot, rule)
+    guide_by_hand(config, ee, 1.0 / plan_.rate)
     barrier = zone_config.zone_barrier(config, robot, plan_.arm.path)
     zone_config.check_start(barrier, robot, plan_.track.q[0])
     for task in (ee, elbow):
@@ -372,6 +373,19 @@ def build_controller(config: dict, robot: Robot, rule: str, plan_: Plan, plant):
     law = sampled_data_law(law_table, plant, 1.0 / plan_.rate)
     report = None if law is None else apply_sampled_data_law(controller, law, plan_.track.q[::LAW_POSTURE_STRIDE])
     return ee, elbow, controller, report, posture
+
+
+def guide_by_hand(config: dict, task: FrameTask, period: float) -> None:
+    """The ``[hand_guiding]`` table's admittance on ``task`` (the end-effector) where it is
+    enabled (docs/theory.md, "Hand guiding"); the force it reads is set by the run (the
+    controller's force observer, or an arm's own estimate)."""
+    table = config.get("hand_guiding", {})
+    if not table.get("enabled", False):
+        return
+    task.set_admittance(Admittance(mass=table["mass_kg"], damping=table["damping_n_s_per_m"],
+                                   stiffness=table["stiffness_n_per_m"], engage_force=table["engage_force_n"],
+                                   release_force=table["release_force_n"], max_speed=table["max_speed_m_per_s"],
+                                   max_offset=table["max_offset_m"], period=period))
 
 
 def size_law(config: dict, plan_: Plan):
