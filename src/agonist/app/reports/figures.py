@@ -369,3 +369,28 @@ def fault_matrix(path: Path, matrix: dict) -> Path:
     _save(figure, path, dpi=110)
     plt.close(figure)
     return Path(path)
+
+
+def teach_figure(path: Path, series: dict, release: float) -> Path:
+    """Hand guiding: the hand's point and the flange per axis from where the flange started, and
+    the hand's true force against the observer's estimate, with the release marked."""
+    plt = _pyplot()
+    figure, (motion, force) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    time, start = series["time"], series["flange"][0]
+    for axis, colour in zip(range(3), ("C0", "C1", "C2")):
+        label = "xyz"[axis]
+        motion.plot(time, (series["hand"][:, axis] - start[axis]) * 1e3, "--", color=colour, lw=0.8,
+                    label=f"hand {label}")
+        motion.plot(time, (series["flange"][:, axis] - start[axis]) * 1e3, color=colour, lw=1.0,
+                    label=f"flange {label}")
+        force.plot(time, series["force"][:, axis], "--", color=colour, lw=0.8, label=f"true {label}")
+        force.plot(time, series["estimate"][:, axis], color=colour, lw=1.0, label=f"estimated {label}")
+    for axes in (motion, force):
+        axes.axvline(release, color="k", lw=0.6, ls=":")
+        axes.legend(fontsize=7, ncol=3)
+    motion.set_ylabel("from the start [mm]")
+    force.set_ylabel("hand force [N]"), force.set_xlabel("time [s] (dotted: the release)")
+    figure.tight_layout()
+    _save(figure, path, dpi=110)
+    plt.close(figure)
+    return Path(path)
