@@ -72,6 +72,7 @@ nav:
       - Force feedback: guide/force-feedback.md
       - The stop button and the safe mode: guide/stop-and-hold.md
       - Keep-out and keep-in zones: guide/zones.md
+      - Hand guiding: guide/hand-guiding.md
       - Simulation and faults: guide/simulation.md
       - On a real robot's loop: guide/real-robot.md
       - The reproduction app: guide/reproduce.md
@@ -104,6 +105,7 @@ nav:
           - singularity: results/singularity.md
           - model-error: results/model-error.md
           - "figure8-franka (libfranka)": results/figure8-franka.md
+          - teach (hand guiding): results/teach.md
       - "Any arm, designed gains":
           - Franka Panda: results/figure8-hardware-panda-designed.md
           - UR5: results/figure8-hardware-ur5-designed.md
@@ -129,6 +131,7 @@ nav:
           - "sampled_data.hpp": api/cpp/sampled_data.md
           - "governor.hpp": api/cpp/governor.md
           - "zone.hpp": api/cpp/zone.md
+          - "admittance.hpp": api/cpp/admittance.md
           - "output_stage.hpp": api/cpp/output_stage.md
           - "fault.hpp": api/cpp/fault.md
           - "errors.hpp": api/cpp/errors.md
@@ -142,4 +145,5 @@ nav:
           - "arm/controller.hpp": api/cpp/arm/controller.md
           - "arm/joint_limit_barrier.hpp": api/cpp/arm/joint_limit_barrier.md
           - "arm/zones.hpp": api/cpp/arm/zones.md
+          - "arm/force_observer.hpp": api/cpp/arm/force_observer.md
           - "planning/posture.hpp": api/cpp/planning/posture.md
