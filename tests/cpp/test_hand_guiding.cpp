@@ -51,7 +51,7 @@ TEST(Admittance, TheDeadbandHasHysteresisAndStops) {
   admittance.update(direction * (options.engage_force * 1.01));
   EXPECT_TRUE(admittance.engaged());
   const double between = 0.5 * (options.engage_force + options.release_force);
-  for (int k = 0; k < 500; ++k) admittance.update(direction * between);  // between F_off and F_on: still guided
+  for (int k = 0; k < 2000; ++k) admittance.update(direction * between);  // between F_off and F_on: still guided
   EXPECT_TRUE(admittance.engaged());
   // held, the target moves at (F - F_off) / D_a along the force
   EXPECT_NEAR(admittance.velocity().dot(direction), (between - options.release_force) / options.damping, 1e-9);
@@ -86,7 +86,7 @@ TEST(Admittance, BadOptionsAreNamed) {
   agonist_test::expect_config_error([&] { Admittance a(options); }, "mass (M_a)");
 }
 
-/// The LWR 4+ moved by the model's own forward dynamics under a PD torque about q0 plus g(q), an
+/// The LWR 4+ moved by the model's own forward dynamics under a PD about q0 plus g(q), an
 /// unknown constant joint-torque bias, and from `push_at` on a constant wrench at the flange; the
 /// observer sees the commands (without the bias) and the state once per period.
 struct ObservedArm {
@@ -107,8 +107,11 @@ struct ObservedArm {
     const int ticks = static_cast<int>(std::round(duration / period));
     for (int k = 0; k < ticks; ++k) {
       model.update(q, dq);
-      const double wobble = 0.5 * std::sin(4.0 * k * period);  // keeps the arm moving: C(q, dq) and dM/dt act
-      command = model.gravity() + 30.0 * (f.q0 - q) - 3.0 * dq + VectorXd::Constant(7, wobble);
+      // a PD through M(q) (15 rad/s, damping ratio 0.7: after a push it settles within 0.4 s, so
+      // the estimate is judged where tau_ext = J(q)^T F changes slower than its lag) with a
+      // wobble of 5 rad/s^2 at 4 rad/s that keeps the arm moving, so that C(q, dq) and dM/dt act
+      const VectorXd pd = 225.0 * (f.q0 - q) - 21.0 * dq + VectorXd::Constant(7, 5.0 * std::sin(4.0 * k * period));
+      command = model.gravity() + model.mass_matrix() * pd;
       observer.update(model, command);  // the torque applied over the coming period is this tick's command
       for (int s = 0; s < substeps; ++s) {
         const double time = (k + static_cast<double>(s) / substeps) * period;
@@ -137,6 +140,11 @@ TEST(ForceObserver, RecoversAnExternalWrenchAfterZeroingTheBias) {
   EXPECT_LT(before.head<3>().norm(), 0.3) << before.transpose();
   const Eigen::Matrix<double, 6, 1> after = arm.run(wrench, bias, 0.6, 1.2);  // 15 time constants after the push
   EXPECT_LT((after.head<3>() - wrench.head<3>()).norm(), 0.02 * wrench.head<3>().norm()) << after.transpose();
+  agonist::ForceObserverOptions early;
+  early.bias_time = 0.1;  // the estimate has not settled by then (6 / 40 s)
+  agonist_test::expect_config_error(
+      [&] { agonist::ForceObserver(*arm.f.model, arm.f.model->frame_id("flange"), Vector3d::Zero(), early); },
+      "bias_time [s]");
 }
 
 TEST(ForceObserver, FollowsAStepWithItsTimeConstant) {

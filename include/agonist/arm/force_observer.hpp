@@ -17,7 +17,9 @@ namespace agonist {
 /// The settings of a ForceObserver. Units: SI.
 struct ForceObserverOptions {
   double gain = 40.0;        ///< K_O [1/s]: the estimate follows a step of the external torque in 1 / K_O
-  double bias_time = 0.2;    ///< [s] at the start over which the estimate is averaged, and then subtracted as its bias
+  /// [s] at the start: after the estimate has settled (kSettleTimeConstants / K_O) it is averaged
+  /// over the rest of this time and then subtracted as its bias; 0: no bias
+  double bias_time = 0.3;
   double damping = 0.01;     ///< lambda of the damped least squares that maps the joint torque to a wrench
   double period = 1e-3;      ///< T [s], the control period
   /// The interface adds its own g(q) to every command (libfranka, FRI): the motors then applied
@@ -31,15 +33,19 @@ struct ForceObserverOptions {
 ///   dp/dt = tau + tau_ext + C(q, dq)^T dq - g(q) = tau + tau_ext - (C dq + g) + dM/dt dq,
 ///   r_k = K_O (p_k - p_0 - sum_i [T (tau_i - n_i + r_i-1) + (M_i - M_i-1) dq_i]),
 /// so r follows tau_ext through the first-order lag K_O / (s + K_O), without joint accelerations.
-/// The mean of r over the first bias_time is its bias (the model's and the sensors' offsets at
-/// rest: the arm must be left alone then) and is subtracted from then on; until then the estimate
-/// is zero. The wrench is the damped least-squares solution of J^T F = tau_ext:
+/// r starts at zero and rises to a constant tau_ext as 1 - (1 - K_O T)^k, so the bias (the model's
+/// and the sensors' offsets at rest: the arm must be left alone then) is the mean of r over the
+/// first bias_time after the first kSettleTimeConstants / K_O (where that rise is within 0.25 % of
+/// its end; a mean over the rise itself would keep a part 1 / (K_O bias_time) of the bias), and is
+/// subtracted from then on; until then the estimate is zero. The wrench is the damped least-squares solution of J^T F = tau_ext:
 ///   F = (J J^T + lambda^2 I)^-1 J tau_ext,  J the 6 x nv Jacobian of the point [linear; angular].
 /// Its noise is that of the measured dq through K_O M (docs/theory.md). Every per-tick call is
 /// noexcept and allocation-free.
 class ForceObserver {
  public:
   using Vector6d = Eigen::Matrix<double, 6, 1>;
+  /// The time constants 1 / K_O the estimate settles for before its bias is averaged.
+  static constexpr double kSettleTimeConstants = 6.0;
 
   /// `frame` an index from RobotModel::frame_id, `offset` [m] in the frame's axes.
   ForceObserver(const RobotModel& model, Eigen::Index frame, const Eigen::Vector3d& offset,
@@ -51,7 +57,14 @@ class ForceObserver {
     detail::require_non_negative(owner, "damping (lambda)", options.damping);
     detail::require_positive(owner, "period (T) [s]", options.period);
     detail::require_finite_entries(owner, "offset [m]", offset);
+    const double settle = kSettleTimeConstants / options.gain;
+    if (options.bias_time > 0.0 && !(options.bias_time > settle + options.period))
+      detail::throw_config_error(owner, "bias_time [s]",
+                                 "0, or more than the estimate's settling 6 / gain (K_O) + period (T) = " +
+                                     detail::format_value(settle + options.period) + " s",
+                                 options.bias_time);
     bias_ticks_ = static_cast<long>(std::ceil(options.bias_time / options.period));
+    settle_ticks_ = options.bias_time > 0.0 ? static_cast<long>(std::ceil(settle / options.period)) : 0;
     const Eigen::Index n = model.nv();
     momentum_start_ = integral_ = residual_ = bias_ = torque_ = Eigen::VectorXd::Zero(n);
     mass_before_ = Eigen::MatrixXd::Zero(n, n);
@@ -78,7 +91,7 @@ class ForceObserver {
     mass_before_ = mass;
     ++ticks_;
     if (ticks_ <= bias_ticks_) {
-      bias_ += residual_ / static_cast<double>(bias_ticks_);
+      if (ticks_ > settle_ticks_) bias_ += residual_ / static_cast<double>(bias_ticks_ - settle_ticks_);
       torque_.setZero();
       wrench_.setZero();
       return wrench_;
@@ -127,6 +140,7 @@ class ForceObserver {
   Eigen::Vector3d offset_;
   RobotModel::Matrix6X jacobian_;
   long bias_ticks_ = 0;
+  long settle_ticks_ = 0;
   long ticks_ = 0;
   Eigen::VectorXd momentum_start_, integral_, residual_, bias_, torque_;
   Eigen::MatrixXd mass_before_;

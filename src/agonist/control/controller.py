@@ -133,17 +133,18 @@ class Controller:
         hold torque (see :class:`~agonist.OutputStage`); cleared only by :meth:`reset`."""
         self._tick.stop()
 
-    def set_force_observer(self, task, gain: float = 40.0, bias_time: float = 0.2, damping: float = 0.01,
+    def set_force_observer(self, task, gain: float = 40.0, bias_time: float = 0.3, damping: float = 0.01,
                            period: Optional[float] = None,
                            interface_compensates_gravity: Optional[bool] = None) -> None:
         """Hand guiding on the model's estimate (docs/theory.md, "Hand guiding"): every tick a
         momentum observer estimates the external force at ``task``'s controlled point from the
         commands this controller sent and the measured state, and sets it as the task's
         interaction force (its admittance must be set: ``task.set_admittance``). ``gain`` K_O
-        [1/s]; the first ``bias_time`` [s] is averaged as the estimate's bias (leave the arm
-        alone then); ``damping`` is the least squares' lambda; ``period`` [s] defaults to the
-        output stage's, ``interface_compensates_gravity`` to its setting (True without one).
-        On a Franka, set the task's interaction force from ``O_F_ext_hat_K`` instead."""
+        [1/s]; over the first ``bias_time`` [s], after the estimate has settled (6 / K_O), it is
+        averaged as its bias (leave the arm alone then; more than 6 / K_O + the period, or 0);
+        ``damping`` is the least squares' lambda; ``period`` [s] defaults to the output stage's,
+        ``interface_compensates_gravity`` to its setting (True without one). On a Franka, set
+        the task's interaction force from ``O_F_ext_hat_K`` instead."""
         stage = self.output_stage
         if period is None:
             if stage is None:

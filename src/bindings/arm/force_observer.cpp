@@ -19,8 +19,8 @@ void bind_force_observer(nb::module_& m) {
            "bias_time"_a = ForceObserverOptions{}.bias_time, "damping"_a = ForceObserverOptions{}.damping,
            "period"_a = ForceObserverOptions{}.period,
            "interface_compensates_gravity"_a = ForceObserverOptions{}.interface_compensates_gravity,
-           "gain K_O [1/s], bias_time [s] (averaged at the start, then subtracted), damping lambda of the\n"
-           "least squares, period T [s]; offset [m] in the frame's axes.")
+           "gain K_O [1/s], bias_time [s] (0, or > 6 / K_O + T: averaged after the first 6 / K_O, then\n"
+           "subtracted), damping lambda of the least squares, period T [s]; offset [m] in the frame's axes.")
       .def("update", [](ForceObserver& o, const RobotModel& model, const Eigen::VectorXd& applied) {
              detail::require_size("ForceObserver.update", "applied [N m]", model.nv(), applied.size());
              return ForceObserver::Vector6d(o.update(model, applied));
