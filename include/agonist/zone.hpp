@@ -98,26 +98,36 @@ struct Zone {
 /// Moves a target [m] out of keep-out zones and into keep-in zones by a margin m, zone after zone
 /// in their order (docs/theory.md, "Zones"):
 /// - keep-out, the target within m of the zone (outside it): along the signed distance's gradient
-///   onto the surface at distance m, continuous (the offset surface has rounded edges);
+///   onto the surface at distance m, continuous (the offset surface has rounded edges); with a
+///   blend w > 0 (w <= m), a target at distance d within w of m is moved to
+///   m + (d - m + w)^2 / (4 w) instead, which meets d and m with equal slopes, so that the
+///   projected target's velocity is continuous where the target enters and leaves the blend (a
+///   hard projection turns it a corner there: its normal component drops to zero in one tick);
 /// - keep-out, the target inside: out through a face to distance m from it, the face held with
 ///   hysteresis: the nearest face is taken only when it is nearer than the held one by more than
 ///   `hysteresis` (so a target crossing the medial axis, where two faces are equally near, moves to
 ///   the other face once, and noise there does not make it jump back and forth); a sphere's, and
 ///   a cylinder's mantle, direction from the axis is held likewise where the target is on it;
 /// - keep-in: clamped to at least m inside the surface (continuous).
-/// The target's velocity loses its component along the normal of every face it was moved onto.
+/// The target's velocity loses its component along the normal of every face it was moved onto
+/// (within the blend, the part 1 - (d - m + w) / (2 w) of it, the blend's slope).
 /// project() is noexcept and allocates nothing.
 class TargetProjection {
  public:
   TargetProjection() = default;
 
-  /// `zones`, the margin m [m] (> 0; below every keep-in zone's smallest size) and the hysteresis
-  /// [m] (>= 0). Throws ConfigError naming the field.
-  TargetProjection(std::vector<Zone> zones, double margin, double hysteresis)
-      : zones_(std::move(zones)), margin_(margin), hysteresis_(hysteresis) {
+  /// `zones`, the margin m [m] (> 0; below every keep-in zone's smallest size), the hysteresis
+  /// [m] (>= 0) and the blend w [m] (0 <= w <= m; 0: the hard projection). Throws ConfigError
+  /// naming the field.
+  TargetProjection(std::vector<Zone> zones, double margin, double hysteresis, double blend = 0.0)
+      : zones_(std::move(zones)), margin_(margin), hysteresis_(hysteresis), blend_(blend) {
     const std::string owner = "TargetProjection";
     detail::require_positive(owner, "margin [m]", margin_);
     detail::require_non_negative(owner, "hysteresis [m]", hysteresis_);
+    detail::require_non_negative(owner, "blend [m]", blend_);
+    if (!(blend_ <= margin_))
+      detail::throw_config_error(owner, "blend [m]", "at most the margin " + detail::format_value(margin_) + " m",
+                                 blend_);
     for (std::size_t j = 0; j < zones_.size(); ++j) {
       const Zone& zone = zones_[j];
       zone.validate(owner, "zones[" + std::to_string(j) + "] ('" + zone.name + "')");
@@ -153,6 +163,7 @@ class TargetProjection {
   const std::vector<Zone>& zones() const noexcept { return zones_; }
   double margin() const noexcept { return margin_; }
   double hysteresis() const noexcept { return hysteresis_; }
+  double blend() const noexcept { return blend_; }
   /// Forgets the held faces and directions.
   void reset() noexcept {
     std::fill(held_face_.begin(), held_face_.end(), -1);
@@ -190,12 +201,21 @@ class TargetProjection {
     const double m = margin_;
     Eigen::Vector3d normal;
     const double distance = zone.local_signed_distance(local, normal);
-    if (distance >= m) return forget(j);
+    if (distance >= m + blend_) return forget(j);
     // the direction from the centre (a sphere) or the axis (a cylinder), held where it is zero
     const Eigen::Vector3d across =
         zone.shape == ZoneShape::box ? Eigen::Vector3d::Zero()
         : direction(j, zone.shape == ZoneShape::sphere ? local : Eigen::Vector3d(local.x(), local.y(), 0.0));
     if (zone.shape == ZoneShape::sphere) normal = across;
+    if (distance > m - blend_) {
+      // within the blend: along the gradient to m + (d - m + w)^2 / (4 w), the normal velocity
+      // scaled by that curve's slope
+      const double reach = distance - m + blend_;
+      local += (m + reach * reach / (4.0 * blend_) - distance) * normal;
+      velocity -= (1.0 - reach / (2.0 * blend_)) * velocity.dot(normal) * normal;
+      held_face_[j] = face_of(zone, normal);
+      return true;
+    }
     if (distance > 0.0 || zone.shape == ZoneShape::sphere) {
       // along the gradient onto the surface at distance m (rounded at a box's or cylinder's edges)
       local += (m - distance) * normal;
@@ -287,6 +307,7 @@ class TargetProjection {
   std::vector<Zone> zones_;
   double margin_ = 0.0;
   double hysteresis_ = 0.0;
+  double blend_ = 0.0;  ///< w [m]
   std::vector<int> held_face_;
   std::vector<Eigen::Vector3d> held_direction_;
   bool active_ = false;

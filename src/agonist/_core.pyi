@@ -632,7 +632,11 @@ class TargetProjection:
     hysteresis (docs/theory.md, "Zones").
     """
 
-    def __init__(self, zones: Sequence[Zone], margin: float, hysteresis: float) -> None: ...
+    def __init__(self, zones: Sequence[Zone], margin: float, hysteresis: float, blend: float = 0.0) -> None:
+        """
+        margin m [m] > 0, hysteresis [m] >= 0, blend w [m] in [0, m]: a target within w of the margin is
+        moved onto a curve that meets it with a continuous velocity (0: the hard projection).
+        """
 
     def project(self, target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]) -> tuple:
         """(the projected target [m], its velocity [m/s])."""
@@ -648,6 +652,10 @@ class TargetProjection:
     @property
     def hysteresis(self) -> float:
         """[m]."""
+
+    @property
+    def blend(self) -> float:
+        """w [m]."""
 
     @property
     def zones(self) -> list[Zone]: ...
@@ -1260,10 +1268,12 @@ class FrameTask(LawTask):
     def governor_active(self) -> bool:
         """Whether the governor held the target back at the last tick."""
 
-    def set_target_zones(self, zones: Sequence[Zone], margin: float, hysteresis: float) -> None:
+    def set_target_zones(self, zones: Sequence[Zone], margin: float, hysteresis: float, blend: float = 0.0) -> None:
         """
         Projects the target out of keep-out zones and into keep-in ones by margin [m], a face held
-        with hysteresis [m], before the governor; an empty list turns it off.
+        with hysteresis [m], the margin met over blend [m] (0 <= blend <= margin; 0: a hard
+        projection, whose velocity turns a corner at the margin), before the governor; an empty
+        list turns it off.
         """
 
     @property

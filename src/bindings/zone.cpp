@@ -33,7 +33,10 @@ void bind_zone(nb::module_& m) {
   nb::class_<TargetProjection>(m, "TargetProjection",
                                "A target moved out of keep-out zones and into keep-in ones by a margin, a face held with\n"
                                "hysteresis (docs/theory.md, \"Zones\").")
-      .def(nb::init<std::vector<Zone>, double, double>(), "zones"_a, "margin"_a, "hysteresis"_a)
+      .def(nb::init<std::vector<Zone>, double, double, double>(), "zones"_a, "margin"_a, "hysteresis"_a,
+           "blend"_a = 0.0,
+           "margin m [m] > 0, hysteresis [m] >= 0, blend w [m] in [0, m]: a target within w of the margin is\n"
+           "moved onto a curve that meets it with a continuous velocity (0: the hard projection).")
       .def("project", [](TargetProjection& p, const Eigen::Vector3d& target, const Eigen::Vector3d& velocity) {
              Eigen::Vector3d projected_velocity = velocity;
              const Eigen::Vector3d projected = p.project(target, projected_velocity);
@@ -42,6 +45,7 @@ void bind_zone(nb::module_& m) {
       .def_prop_ro("active", &TargetProjection::active, "Whether the last project() moved the target.")
       .def_prop_ro("margin", &TargetProjection::margin, "[m].")
       .def_prop_ro("hysteresis", &TargetProjection::hysteresis, "[m].")
+      .def_prop_ro("blend", &TargetProjection::blend, "w [m].")
       .def_prop_ro("zones", &TargetProjection::zones)
       .def("reset", &TargetProjection::reset, "Forgets the held faces.");
 }

@@ -95,6 +95,59 @@ TEST(TargetProjection, KeepOutTargetsEndAtTheMarginAndTargetsAwayFromZonesPass) 
   }
 }
 
+/// A target moving at 0.3 m/s from 1 m off a zone's centre straight towards it, until it reaches
+/// the surface: the projected target's velocity as the projection gives it, and by finite
+/// differences.
+struct Crossing {
+  double largest_velocity_step = 0.0;  ///< the largest change of the given velocity between ticks [m/s]
+  double largest_mismatch = 0.0;       ///< the largest |given - finite-difference| velocity [m/s]
+  double closest = 1.0;                ///< the smallest signed distance of the projected target [m]
+};
+
+Crossing approach(const Zone& z, double margin, double blend) {
+  TargetProjection projection({z}, margin, 0.01, blend);
+  const double dt = 1e-4;
+  const Vector3d direction = Vector3d(-1.0, -0.3, -0.2).normalized(), speed = 0.3 * direction;
+  Vector3d gradient;
+  Vector3d previous_point = Vector3d::Zero(), previous_velocity = Vector3d::Zero();
+  Crossing result;
+  for (int k = 0; k < 100000; ++k) {
+    const Vector3d target = z.centre - direction + speed * (k * dt);  // from 1 m out
+    if (z.signed_distance(target, gradient) <= 0.0) break;
+    Vector3d velocity = speed;
+    const Vector3d point = projection.project(target, velocity);
+    result.closest = std::min(result.closest, z.signed_distance(point, gradient));
+    if (k > 0) {
+      result.largest_velocity_step = std::max(result.largest_velocity_step, (velocity - previous_velocity).norm());
+      result.largest_mismatch = std::max(
+          result.largest_mismatch, ((point - previous_point) / dt - 0.5 * (velocity + previous_velocity)).norm());
+    }
+    previous_point = point;
+    previous_velocity = velocity;
+  }
+  return result;
+}
+
+TEST(TargetProjection, ABlendMeetsTheMarginWithAContinuousVelocity) {
+  const Vector3d centre(0.3, -0.1, 0.5);
+  const double margin = 0.06, blend = 0.04;
+  for (const Zone& z : {zone(ZoneShape::box, centre, Vector3d(0.1, 0.2, 0.15)),
+                        zone(ZoneShape::sphere, centre, Vector3d(0.2, 0, 0)),
+                        zone(ZoneShape::cylinder, centre, Vector3d(0.12, 0.25, 0))}) {
+    const Crossing hard = approach(z, margin, 0.0), blended = approach(z, margin, blend);
+    // hard: the velocity's normal part (0.3 m/s here, or a good part of it) drops in one tick where
+    // the target meets the margin; blended: over the blend's 2 w, about 0.3 x 0.03 mm / 80 mm per
+    // tick
+    EXPECT_GT(hard.largest_velocity_step, 0.05) << "the hard projection turns a corner";
+    EXPECT_LT(blended.largest_velocity_step, 0.005) << "the blend turns none";
+    EXPECT_LT(blended.largest_mismatch, 0.005) << "the given velocity is the projected target's";
+    EXPECT_GE(blended.closest, margin - 1e-9) << "the blend keeps the target at the margin or beyond";
+  }
+  const Zone box = zone(ZoneShape::box, centre, Vector3d(0.1, 0.2, 0.15));
+  agonist_test::expect_config_error([&] { TargetProjection({box}, margin, 0.01, 0.07); }, "blend [m]");
+  agonist_test::expect_config_error([&] { TargetProjection({box}, margin, 0.01, -0.01); }, "blend [m]");
+}
+
 TEST(TargetProjection, AFaceIsHeldAcrossTheMedialAxisWithHysteresis) {
   Zone cube = zone(ZoneShape::box, Vector3d::Zero(), Vector3d::Constant(0.1));
   cube.rotation.setIdentity();

@@ -324,11 +324,11 @@ class FrameTask : public detail::LawTask {
 
   /// Zones for the target position (docs/theory.md, "Zones"): from the next tick the commanded
   /// target is projected out of the keep-out zones and into the keep-in ones by `margin` [m], a
-  /// face held with `hysteresis` [m] (TargetProjection), before the governor and the law. No
-  /// zones: no projection. Throws ConfigError naming a bad field.
-  void set_target_zones(std::vector<Zone> zones, double margin, double hysteresis) {
+  /// face held with `hysteresis` [m] and the margin met over a `blend` [m] (TargetProjection),
+  /// before the governor and the law. No zones: no projection. Throws ConfigError naming a bad field.
+  void set_target_zones(std::vector<Zone> zones, double margin, double hysteresis, double blend = 0.0) {
     projecting_ = !zones.empty();
-    projection_ = projecting_ ? TargetProjection(std::move(zones), margin, hysteresis) : TargetProjection();
+    projection_ = projecting_ ? TargetProjection(std::move(zones), margin, hysteresis, blend) : TargetProjection();
     projected_position_ = target_position_;  // until the next tick projects it
     projected_twist_ = target_twist_;
   }

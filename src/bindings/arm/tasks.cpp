@@ -100,8 +100,11 @@ void bind_tasks(nb::module_& m) {
       .def_prop_ro("governor_active", &FrameTask::governor_active,
                    "Whether the governor held the target back at the last tick.")
       .def("set_target_zones", &FrameTask::set_target_zones, "zones"_a, "margin"_a, "hysteresis"_a,
+           "blend"_a = 0.0,
            "Projects the target out of keep-out zones and into keep-in ones by margin [m], a face held\n"
-           "with hysteresis [m], before the governor; an empty list turns it off.")
+           "with hysteresis [m], the margin met over blend [m] (0 <= blend <= margin; 0: a hard\n"
+           "projection, whose velocity turns a corner at the margin), before the governor; an empty\n"
+           "list turns it off.")
       .def_prop_ro("target_projection_active", [](const FrameTask& t) {
              return t.target_projection() != nullptr && t.target_projection()->active();
            }, "Whether the zones moved the target at the last tick.")

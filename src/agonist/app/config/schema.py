@@ -237,6 +237,7 @@ FIELDS: dict = {
     "zone_barrier.max_force_n": positive(1e4, "N"),
     "zone_barrier.target_margin_m": positive(1.0, "m", words=("auto",)),
     "zone_barrier.hysteresis_m": number(0.0, 1.0, "m"),
+    "zone_barrier.target_blend_m": number(0.0, 1.0, "m"),
     "trajectory.kind": choice("figure8", "line"),
     "trajectory.speed": positive(10.0, "x the paper's speed"),
     "trajectory.peak_speed": positive(5.0, "m/s"),

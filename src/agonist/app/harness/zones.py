@@ -61,7 +61,9 @@ def project_targets(config: dict, task: FrameTask, barrier: Optional[ZoneBarrier
     was kept out of)."""
     if barrier is None:
         return
-    task.set_target_zones(list(barrier.zones), target_margin(config, barrier), config["zone_barrier"]["hysteresis_m"])
+    table = config["zone_barrier"]
+    task.set_target_zones(list(barrier.zones), target_margin(config, barrier), table["hysteresis_m"],
+                          table["target_blend_m"])
 
 
 def target_margin(config: dict, barrier: ZoneBarrier) -> float:

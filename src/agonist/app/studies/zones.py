@@ -7,8 +7,8 @@ Before the runs, the barrier's margin is derived against the pushes' largest for
 every run's world as a marker the arm passes through (``Obstacle(collides=False)``), so that the
 links' true collision geometry in MuJoCo is measured against it at every tick (``mj_geomDistance``
 on the true state, not the capsules the controller knows). Tracking is compared outside the
-box's shadow: the ticks whose planned flange target is within the target margin of the box (where
-the projection moves the target), widened by ``shadow.settle_s`` on both sides."""
+box's shadow: the ticks whose planned flange target is within the target margin and its blend of
+the box (where the projection moves the target), widened by ``shadow.settle_s`` on both sides."""
 
 from __future__ import annotations
 
@@ -105,7 +105,8 @@ def checked(config: dict) -> tuple:
 
 def shadow(config: dict, plan_: arm_on_path.Plan, margin: float) -> np.ndarray:
     """The box's shadow: the ticks whose planned flange target is within ``margin`` [m] (the
-    target margin) of the box, widened by ``shadow.settle_s`` on both sides."""
+    target margin and its blend: where the projection moves the target) of the box, widened by
+    ``shadow.settle_s`` on both sides."""
     box = zone_config.zones_from({"zones": [keep_out_box(config)]})[0]
     targets = plan_.references[config["end_effector"]["frame"]].positions
     near = np.array([box.signed_distance(point)[0] < margin for point in targets])
@@ -184,7 +185,7 @@ def run(name: str, config: dict, out_dir: Path, progress: bool = False, workers:
     robot = Robot.load(plan_.arm.path)
     barrier = zone_config.zone_barrier(config, robot, plan_.arm.path)
     target_margin = zone_config.target_margin(config, barrier)
-    hidden = shadow(config, plan_, target_margin)
+    hidden = shadow(config, plan_, target_margin + config["zone_barrier"]["target_blend_m"])
     outside = plan_.measured & ~hidden
     if not outside.any():
         raise ConfigError("zones: the box's shadow covers every measured tick of the path; move or shrink the box, "
@@ -258,7 +259,9 @@ def report(name: str, config: dict, plan_, results: dict, margin: BarrierMargin,
              f"The barrier: every link's capsule (fitted to its collision geometry) within delta = "
              f"{table['margin_m'] * 1e3:g} mm of the box is pushed out with f = min(k (delta - d), F_max), F_max = "
              f"{table['max_force_n']:g} N, k = F_max / delta; the flange's and the elbow's targets are kept "
-             f"{target_margin * 1e3:.0f} mm out of the box (target_margin_m = {table['target_margin_m']}).", "",
+             f"{target_margin * 1e3:.0f} mm out of the box (target_margin_m = {table['target_margin_m']}), met "
+             f"over a blend of {table['target_blend_m'] * 1e3:g} mm (target_blend_m) in which the target starts to "
+             f"give way.", "",
              f"The pushes (the runs with pushes): on '{pushes['body']}' along {list(pushes['direction'])} (towards "
              f"the box), {pushes['magnitude_n'][0]:g}-{pushes['magnitude_n'][1]:g} N for "
              f"{pushes['duration_s'][0]:g}-{pushes['duration_s'][1]:g} s, every {pushes['mean_interval_s']:g} s on "
@@ -268,7 +271,8 @@ def report(name: str, config: dict, plan_, results: dict, margin: BarrierMargin,
              "out; they are left out of the bound (agonist.design.zone_margin).", "",
              "### The box's shadow", "",
              f"The shadow is the part of the path the box hides: the ticks whose planned flange target is within the "
-             f"target margin ({target_margin * 1e3:.0f} mm) of the box, where the projection moves the target, widened "
+             f"target margin and its blend ({(target_margin + table['target_blend_m']) * 1e3:.0f} mm) of the box, "
+             f"where the projection moves the target, widened "
              f"by {config['shadow']['settle_s']:g} s on both sides for the arm to settle back. It holds "
              f"{hidden[measured].mean() * 100:.0f}% of the measured ticks (after the ramp and the first period); "
              f"tracking is the true flange's RMSE against the planned path on the other "
