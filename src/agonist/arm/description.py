@@ -316,6 +316,15 @@ def _named_limits(torque_limits, names: list) -> dict:
     return dict(zip(names, values.tolist()))
 
 
+class UnknownFrame(ConfigError):
+    """A frame asked of describe_arm that the arm's file does not have; ``parameter`` is the
+    argument that named it ("end_effector" or "elbow"), for a caller that names its own field."""
+
+    def __init__(self, parameter: str, message: str):
+        super().__init__(message)
+        self.parameter = parameter
+
+
 def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, elbow: Optional[str] = "auto", *,
                  torque_limits=None, package_paths: Sequence = (), lock: Optional[Mapping] = None,
                  cache_dir: Optional[Union[str, Path]] = None) -> ArmDescription:
@@ -353,8 +362,8 @@ def describe_arm(source: Union[str, Path], end_effector: Optional[str] = None, e
     links = [link.get("name", "") for link in root.findall("link")]
     for name, frame in (("end_effector", end_effector), ("elbow", elbow)):
         if frame not in (None, "auto") and frame not in links:
-            raise ConfigError(f"describe_arm: {name} = '{frame}' is not a link of '{source}'; links: "
-                              f"{', '.join(links)}")
+            raise UnknownFrame(name, f"describe_arm: {name} = '{frame}' is not a link of '{source}'; links: "
+                                     f"{', '.join(links)}")
     end_effector = end_effector or default_end_effector(by_child, links)
     chain = _chain(by_child, end_effector)
     elbow = default_elbow(chain) if elbow == "auto" else elbow
@@ -418,8 +427,9 @@ def _describe_mjcf(source: Path, end_effector: Optional[str], elbow: Optional[st
     frames = set(robot.frame_names)
     end_effector = end_effector or ("flange" if "flange" in frames else robot.frame_names[-1])
     elbow = ("elbow" if "elbow" in frames and robot.nv > 6 else None) if elbow == "auto" else elbow
-    for frame in (end_effector, elbow):
-        if frame is not None:
-            robot.frame_id(frame)
+    for name, frame in (("end_effector", end_effector), ("elbow", elbow)):
+        if frame is not None and frame not in frames:
+            raise UnknownFrame(name, f"describe_arm: {name} = '{frame}' is not a frame of '{source}'; frames: "
+                                     f"{', '.join(robot.frame_names)}")
     return ArmDescription(source, source, tuple(robot.joint_names), {}, robot.torque_limits.copy(), end_effector,
                           elbow, ())

@@ -25,7 +25,7 @@ from agonist.app.harness import zones as zone_config
 from agonist.app.harness.plant_law import chosen_rate, papers_options, plant_from, sampled_data_law, tables_as_run
 from agonist.app.progress import TICKS, ProgressBar
 from agonist.arm import models
-from agonist.arm.description import ArmDescription, describe_arm
+from agonist.arm.description import ArmDescription, UnknownFrame, describe_arm
 from agonist.arm.robot import Robot
 from agonist.control import FrameTask, JointTask, Superposition
 from agonist.design.gain_design import design_gains, profile_parameters
@@ -106,7 +106,11 @@ def arm(config: dict) -> ArmDescription:
     except ValueError as error:
         raise ConfigError(f"run.robot: {error}") from None
     end_effector, elbow = config["end_effector"]["frame"], config["elbow"]["frame"]
-    return describe_arm(source, None if end_effector == "auto" else end_effector, None if elbow == "none" else elbow)
+    try:
+        return describe_arm(source, None if end_effector == "auto" else end_effector,
+                            None if elbow == "none" else elbow)
+    except UnknownFrame as error:
+        raise ConfigError(f"{error.parameter}.frame: {error}") from None
 
 
 def _on_paper_arm(config: dict) -> bool:
