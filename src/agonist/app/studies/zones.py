@@ -307,16 +307,29 @@ def report(name: str, config: dict, plan_, results: dict, margin: BarrierMargin,
               f"pushes. The zone-free runs pass through the box: they show that it is across the path. Stability "
               f"is reported, not a goal: the pushes move the flange as far in the zone-free reference.", ""]
     for label, metrics in results.items():
-        inside, outside_rate = metrics["max_torque_rate_after_ramp_nm_per_s"], \
-            metrics["max_torque_rate_outside_shadow_nm_per_s"]
-        if metrics["zones"] and inside > outside_rate:
-            lines += [f"{label}: the command changes fastest in the shadow ({inside:.0f} N m/s against "
-                      f"{outside_rate:.0f} outside it; {metrics['refused_ticks_after_ramp']} ticks above a real "
-                      f"interface's {metrics['tables']['plant']['refused_torque_rate']:g} N m/s): where the projected "
-                      f"target meets the surface it is kept on, its velocity turns a corner (docs/theory.md, "
-                      f"\"Zones\")" + (", and the barrier meets the pushed link there" if metrics["max_barrier_force_n"]
-                                        > 0 else "") + ".", ""]
+        lines += rate_note(label, metrics, config["zone_barrier"])
     return "\n".join(lines) + "\n" + arm_on_path.interruption_note(results)
+
+
+def rate_note(label: str, metrics: dict, table: dict) -> list:
+    """Where a run with zones changed its command fastest, when that was in the shadow, and what
+    did it there: the barrier meeting a pushed link, or (without a blend) the projected target's
+    velocity turning a corner at the margin."""
+    inside, outside_rate = metrics["max_torque_rate_after_ramp_nm_per_s"], \
+        metrics["max_torque_rate_outside_shadow_nm_per_s"]
+    if not metrics["zones"] or inside <= outside_rate:
+        return []
+    causes = []
+    if table["target_blend_m"] == 0.0:
+        causes.append("where the projected target meets the margin its velocity turns a corner (target_blend_m = 0; "
+                      "docs/theory.md, \"Zones\")")
+    if metrics["max_barrier_force_n"] > 0:
+        causes.append(f"the barrier meets the pushed link there (its stiffness F_max / delta = "
+                      f"{table['max_force_n'] / table['margin_m']:.0f} N/m on the link's speed)")
+    because = (": " + ", and ".join(causes)) if causes else ""
+    return [f"{label}: the command changes fastest in the shadow ({inside:.0f} N m/s against {outside_rate:.0f} "
+            f"outside it; {metrics['refused_ticks_after_ramp']} ticks above a real interface's "
+            f"{metrics['tables']['plant']['refused_torque_rate']:g} N m/s){because}.", ""]
 
 
 register("zones", "the figure-of-8 on the hardware plant with a keep-out box across its path, with and without pushes "
