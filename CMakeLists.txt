@@ -152,6 +152,7 @@ if(AGONIST_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_executable(agonist_tests
     tests/cpp/test_profile.cpp
+    tests/cpp/test_bands.cpp
     tests/cpp/test_fic.cpp
     tests/cpp/test_fic_bound.cpp
     tests/cpp/test_fic_continuous.cpp

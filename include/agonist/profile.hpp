@@ -6,16 +6,20 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 
 #include <Eigen/Core>
 
+#include "agonist/band_table.hpp"
 #include "agonist/errors.hpp"
 
 namespace agonist {
 
-enum class ProfileKind { sigmoid, linear };
+enum class ProfileKind { sigmoid, linear, bands };
 
-/// The numbers that define a profile. For a linear profile only `stiffness` is used.
+/// The numbers that define a profile. For a linear profile only `stiffness` is used. A bands
+/// profile is not described by them (it is built by `Bands` from its bands); its `parameters()`
+/// give K_0, the smaller x~_0 of its sides, the larger last breakpoint, sup |F| and S.
 struct ProfileParameters {
   ProfileKind kind = ProfileKind::linear;
   double stiffness = 0.0;     ///< K_0 [N/m or N m/rad], slope of F for |e| < x0
@@ -37,8 +41,18 @@ struct ProfileParameters {
 ///
 /// Linear: F(e) = K_0 e, E(e) = K_0 e^2 / 2, no saturation (the baseline law).
 ///
-/// A Profile is always valid: it is built by `Sigmoid`, `Linear` or `Profile(parameters)`, which
-/// throw ConfigError, or checked without throwing by `Profile::check`.
+/// Bands (docs/theory.md, "Multi-band profiles"): on each side (e > 0 and e < 0, which may
+/// differ) K_0 e up to that side's x~_0, then up to kMaxBands bands j = 1..n, each holding the
+/// previous level F_{j-1} (F_0 = K_0 x~_0) from the previous breakpoint x_{j-1} (x_0 = x~_0) up to
+/// its rise start r_j, then rising in its last part, with dF_j = F_j - F_{j-1} and
+/// b_j = (x_j - r_j)/S:
+///   |F| = F_{j-1} + dF_j (1 - exp(-(|e| - r_j)/b_j))   for r_j <= |e| < x_j,
+/// and |F| = F_n beyond x_n. Each band is the sigmoid's branch, so F jumps by dF_j exp(-S) at each
+/// x_j; E sums each band's exact integral from the breakpoints' energies (detail::BandTable).
+/// One band with r_1 = x~_0 on both sides is the sigmoid.
+///
+/// A Profile is always valid: it is built by `Sigmoid`, `Linear`, `Bands` or
+/// `Profile(parameters)`, which throw ConfigError, or checked without throwing by `Profile::check`.
 class Profile {
  public:
   explicit Profile(const ProfileParameters& parameters) : parameters_(parameters) {
@@ -51,7 +65,9 @@ class Profile {
 
   /// The name of the first invalid field of `parameters` (as used in error messages), or nullptr
   /// when they are valid. Never throws, never allocates: usable to retune inside a control loop.
+  /// The bands kind is never valid here ("kind"): its bands are not in ProfileParameters.
   static const char* check(const ProfileParameters& p) noexcept {
+    if (p.kind == ProfileKind::bands) return "kind";
     if (!std::isfinite(p.stiffness) || p.stiffness < 0.0) return "stiffness (K0)";
     if (p.kind == ProfileKind::linear) return nullptr;
     if (!std::isfinite(p.linear_limit) || p.linear_limit <= 0.0) return "linear_limit (x0)";
@@ -81,7 +97,7 @@ class Profile {
   /// saturated value is then selected: on inputs that jump between branches from tick to tick each
   /// mispredicted branch costs about as much as the arithmetic. A NaN takes K0 e (NaN).
   double force(double e) const noexcept {
-    if (parameters_.kind == ProfileKind::linear) return k0_ * e;
+    if (parameters_.kind != ProfileKind::sigmoid) return parameters_.kind == ProfileKind::linear ? k0_ * e : bands_->force(e);
     const double magnitude = std::abs(e);
     if (in_sigmoid_branch(magnitude))
       return std::copysign(df_ * (1.0 - std::exp((x0_ - magnitude) * inverse_b_)) + k0x0_, e);
@@ -96,6 +112,7 @@ class Profile {
   /// balance (differences of E over one tick) need. Beyond xb the last term is the constant
   /// b dF expm1(-(xb - x0)/b), computed once by the same operations.
   double energy(double e) const noexcept {
+    if (parameters_.kind == ProfileKind::bands) return bands_->energy(e);
     if (std::isnan(e) || parameters_.kind == ProfileKind::linear) return 0.5 * k0_ * e * e;
     const double magnitude = std::abs(e);
     if (magnitude < x0_) return 0.5 * k0_ * e * e;
@@ -118,34 +135,62 @@ class Profile {
   ProfileKind kind() const noexcept { return parameters_.kind; }
   const ProfileParameters& parameters() const noexcept { return parameters_; }
   double stiffness() const noexcept { return k0_; }
-  /// x~_0; +infinity for a linear profile.
+  /// x~_0; +infinity for a linear profile; the smaller of the sides' x~_0 for bands.
   double linear_limit() const noexcept { return x0_; }
-  /// x~_b; +infinity for a linear profile.
+  /// x~_b; +infinity for a linear profile; the larger of the sides' last breakpoints for bands.
   double saturation() const noexcept { return xb_; }
-  /// F_max; +infinity for a linear profile.
+  /// F_max; +infinity for a linear profile; sup |F| (= peak_force()) for bands.
   double max_force() const noexcept { return fmax_; }
   double shape() const noexcept { return parameters_.shape; }
-  /// sup |F(e)|: max(F_max, K_0 x_0) for a sigmoid, +infinity for a linear profile.
+  /// sup |F(e)|: max(F_max, K_0 x_0) for a sigmoid, +infinity for a linear profile, the largest of
+  /// the levels and of K_0 x~_0 over both sides for bands.
   double peak_force() const noexcept { return std::max(fmax_, k0_ * x0_); }
   /// The largest slope dF/de: max(K_0, S dF / (x_b - x_0)) for a sigmoid (k_max of docs/theory.md), K_0
-  /// for a linear profile. Under a zero-order hold of period T this slope acts like a negative
-  /// damping k_max T / 2.
+  /// for a linear profile, max(K_0, max_j dF_j / b_j) over both sides for bands. Under a
+  /// zero-order hold of period T this slope acts like a negative damping k_max T / 2.
   double max_slope() const noexcept {
     if (parameters_.kind == ProfileKind::linear) return k0_;
+    if (parameters_.kind == ProfileKind::bands) return std::max(k0_, std::max(bands_->side(false).max_band_slope(),
+                                                                              bands_->side(true).max_band_slope()));
     return std::max(k0_, df_ / b_);
   }
 
   /// The smallest and the largest slope dF/de [N/m or N m/rad] over |e| <= magnitude (magnitude
   /// >= 0): K_0 inside the linear region; beyond x_0 the band's slope (dF/b) exp(-(|e| - x_0)/b)
-  /// is steepest at x_0 (negative when K_0 x_0 > F_max), and it is 0 beyond x_b.
+  /// is steepest at x_0 (negative when K_0 x_0 > F_max), and it is 0 beyond x_b. For bands, over
+  /// both sides: K_0, 0 on the plateaus and beyond the last breakpoint, and each rise's slope from
+  /// dF_j/b_j at r_j to its value at min(magnitude, x_j).
   struct SlopeRange {
     double low, high;
   };
   SlopeRange slope_range(double magnitude) const noexcept {
+    if (parameters_.kind == ProfileKind::bands) {
+      const detail::SlopeBounds bounds = bands_->slopes_up_to(magnitude);
+      return {bounds.low, bounds.high};
+    }
     if (parameters_.kind == ProfileKind::linear || magnitude < x0_) return {k0_, k0_};
     const double band = df_ / b_;  // the band's slope at x_0; it decays towards 0 at x_b
     const double band_end = magnitude >= xb_ ? 0.0 : band * std::exp((x0_ - magnitude) * inverse_b_);
     return {std::min({k0_, band, band_end}), std::max({k0_, band, band_end})};
+  }
+
+  /// The bands' table of a bands profile, nullptr for the other kinds.
+  const detail::BandTable* band_table() const noexcept { return bands_.get(); }
+
+ protected:
+  /// A bands profile over a built table (see Bands).
+  explicit Profile(std::shared_ptr<const detail::BandTable> table) : bands_(std::move(table)) {
+    const detail::BandSideTable &positive = bands_->side(false), &negative = bands_->side(true);
+    double peak = bands_->stiffness() * std::max(positive.linear_limit(), negative.linear_limit());
+    for (const detail::BandSideTable* side : {&positive, &negative})
+      for (int j = 0; j < side->count(); ++j) peak = std::max(peak, side->segment(j).from + side->segment(j).step);
+    parameters_ = ProfileParameters{ProfileKind::bands, bands_->stiffness(),
+                                    std::min(positive.linear_limit(), negative.linear_limit()),
+                                    std::max(positive.end(), negative.end()), peak, bands_->shape()};
+    k0_ = parameters_.stiffness;
+    x0_ = parameters_.linear_limit;
+    xb_ = parameters_.saturation;
+    fmax_ = peak;
   }
 
  private:
@@ -159,10 +204,12 @@ class Profile {
   }
 
   static const char* owner_name(ProfileKind kind) noexcept {
+    if (kind == ProfileKind::bands) return "Bands";
     return kind == ProfileKind::sigmoid ? "Sigmoid" : "Linear";
   }
 
   static double field_value(const ProfileParameters& p, const char* field) {
+    if (std::strcmp(field, "kind") == 0) return static_cast<double>(static_cast<int>(p.kind));
     if (std::strcmp(field, "stiffness (K0)") == 0) return p.stiffness;
     if (std::strcmp(field, "linear_limit (x0)") == 0) return p.linear_limit;
     if (std::strcmp(field, "saturation (xb)") == 0) return p.saturation;
@@ -171,6 +218,7 @@ class Profile {
   }
 
   static const char* requirement(const char* field) {
+    if (std::strcmp(field, "kind") == 0) return "sigmoid or linear (a bands profile is built by Bands from its bands)";
     if (std::strcmp(field, "stiffness (K0)") == 0) return "finite and >= 0";
     if (std::strcmp(field, "saturation (xb)") == 0) return "finite and > linear_limit (x0)";
     return "finite and > 0";
@@ -212,6 +260,7 @@ class Profile {
   std::uint64_t sigmoid_width_bits_ = 0;  ///< bits(x_b) - bits(x_0); 0 (no sigmoid) for a linear profile
   double energy_offset_ = 0.0;
   double saturated_energy_term_ = 0.0;  ///< b dF expm1(-(x_b - x_0)/b), the last term of E beyond x_b
+  std::shared_ptr<const detail::BandTable> bands_;  ///< the bands kind's table, shared by copies
 };
 
 /// The sigmoidal profile of paper 000 eq. 6 (see Profile).
@@ -228,6 +277,16 @@ class Linear : public Profile {
  public:
   explicit Linear(double stiffness)
       : Profile(ProfileParameters{ProfileKind::linear, stiffness, 0.0, 0.0, 0.0, 20.0}) {}
+};
+
+/// A multi-band profile (see Profile): K_0 and S shared, each side its own x~_0 and bands.
+/// Throws ConfigError naming the field (e.g. "negative.bands[2].end (x)") and its value.
+class Bands : public Profile {
+ public:
+  Bands(double stiffness, const BandSide& positive, const BandSide& negative, double shape = 20.0)
+      : Profile(std::make_shared<const detail::BandTable>(stiffness, positive, negative, shape)) {}
+  /// The same bands on both sides (an odd F).
+  Bands(double stiffness, const BandSide& both, double shape = 20.0) : Bands(stiffness, both, both, shape) {}
 };
 
 }  // namespace agonist

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "band_profiles.hpp"
 #include "test_support.hpp"
 
 #include "agonist/fic.hpp"
@@ -96,8 +97,7 @@ const double kUnitMassStep = 2.0 * M_PI / std::sqrt(kUnitMassProfile.stiffness()
 
 /// A unit mass at x, target x_d = 0 (e = -x), semi-implicit Euler for `periods` periods of the
 /// linear region, starting at the origin with speed v0 (enough to reach saturation).
-EnergyRun simulate_unit_mass(const FicOptions& options, double periods) {
-  const Sigmoid& profile = kUnitMassProfile;
+EnergyRun simulate_unit_mass(const FicOptions& options, double periods, const Profile& profile = kUnitMassProfile) {
   FractalImpedance<1> fic(profile, options);
   const double dt = kUnitMassStep, period = 4000.0 * dt;
   double x = 0.0, v = 8.0;
@@ -122,17 +122,25 @@ EnergyRun simulate_unit_mass(const FicOptions& options, double periods) {
   return run;
 }
 
+/// The unit mass's multi-band profile: K_0 as the sigmoid's, two bands on one side, one on the
+/// other, saturating at 15 N and 12 N by 0.25 m.
+const agonist::Bands kUnitMassBands(100, agonist::BandSide{0.1, {{0.1, 0.15, 10}, {0.2, 0.25, 15}}},
+                                    agonist::BandSide{0.08, {{0.1, 0.25, 12}}});
+
 TEST(FractalImpedance, UndampedUnitMassKeepsEnergyBoundedFor100Oscillations) {
-  for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous}) {
-    for (double rest_band : {0.0, 1e-2}) {
-      FicOptions options = with_rule(rule);
-      options.rest_band = rest_band;
-      const EnergyRun run = simulate_unit_mass(options, 100.0);
-      EXPECT_TRUE(run.finite);
-      EXPECT_LE(run.max_total, run.initial * (1.0 + 1e-3)) << "rule " << static_cast<int>(rule);
-      // The mass starts with 32 J; the saturated force (15 N beyond 0.2 m) stops it before
-      // 15 N x (|x| - 0.2 m) exceeds 32 J.
-      EXPECT_LE(run.max_abs_position, run.initial / 15.0 + 0.2);
+  for (const Profile& profile : {static_cast<const Profile&>(kUnitMassProfile), static_cast<const Profile&>(kUnitMassBands)}) {
+    for (ConvergenceRule rule : {ConvergenceRule::original, ConvergenceRule::antagonist, ConvergenceRule::continuous}) {
+      for (double rest_band : {0.0, 1e-2}) {
+        FicOptions options = with_rule(rule);
+        options.rest_band = rest_band;
+        const EnergyRun run = simulate_unit_mass(options, 100.0, profile);
+        EXPECT_TRUE(run.finite);
+        EXPECT_LE(run.max_total, run.initial * (1.0 + 1e-3)) << "rule " << static_cast<int>(rule);
+        // The mass starts with 32 J; the saturated force (at least 12 N beyond 0.25 m; the
+        // sigmoid's 15 N beyond 0.2 m) stops it before that force x (|x| - x_b) exceeds 32 J.
+        const double saturated = profile.kind() == ProfileKind::bands ? 12.0 : 15.0;
+        EXPECT_LE(run.max_abs_position, run.initial / saturated + profile.saturation());
+      }
     }
   }
 }

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "band_profiles.hpp"
+
 #include "agonist/fic.hpp"
 #include "agonist/sampled_data.hpp"
 
@@ -25,11 +27,15 @@ using agonist::Profile;
 using agonist::Sigmoid;
 
 /// Table 1's profiles, the rotary bench's (K_0 x_0 > F_max: a falling band), widened and sized
-/// bands, and a linear profile.
+/// bands, a linear profile, and multi-band profiles (chosen and random).
 std::vector<Profile> continuous_profiles() {
-  return {Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(5000, 0.01, 0.011, 50),
-          Sigmoid(1000, 0.10, 0.11, 15),    Sigmoid(5000, 0.005, 0.0675, 150), Sigmoid(5000, 0.005, 0.2, 60),
-          Linear(800)};
+  std::vector<Profile> profiles{Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100),
+                                Sigmoid(5000, 0.01, 0.011, 50),   Sigmoid(1000, 0.10, 0.11, 15),
+                                Sigmoid(5000, 0.005, 0.0675, 150), Sigmoid(5000, 0.005, 0.2, 60),
+                                Linear(800)};
+  for (const Profile& bands : agonist_test::chosen_bands()) profiles.push_back(bands);
+  for (std::uint64_t seed : {11, 12}) profiles.push_back(agonist_test::random_bands(seed));
+  return profiles;
 }
 
 FicOptions continuous(double hold = 0.0, double delay = 0.0, double rest_band = 0.0, double restart_rate = 0.0,
@@ -286,9 +292,11 @@ TEST(ContinuousRule, SizingKnowsItsSteepestSlope) {
     }
     double scanned = 0.0;
     for (int i = 1; i <= 30000; ++i) {
-      FicAxis axis(profile, continuous());
-      axis.update(3.0 * profile.saturation() * i / 30000.0, 1.0, 0.0);
-      scanned = std::max(scanned, axis.reload_slope());
+      for (double sign : {1.0, -1.0}) {  // a multi-band profile's sides differ
+        FicAxis axis(profile, continuous());
+        axis.update(sign * 3.0 * profile.saturation() * i / 30000.0, sign, 0.0);
+        scanned = std::max(scanned, axis.reload_slope());
+      }
     }
     const double found = agonist::max_convergence_stiffness(profile, ConvergenceRule::continuous);
     EXPECT_GE(found, scanned * (1.0 - 1e-9));

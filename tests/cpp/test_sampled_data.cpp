@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "band_profiles.hpp"
 #include "test_support.hpp"
 
 #include "agonist/sampled_data.hpp"
@@ -19,11 +20,14 @@ using agonist::Profile;
 using agonist::Sigmoid;
 
 std::vector<Profile> sizing_profiles() {
-  return {Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(5000, 0.01, 0.011, 50),
-          Sigmoid(1000, 0.10, 0.11, 15), Sigmoid(5000, 0.005, 0.08, 150), Sigmoid(300, 0.01, 0.5, 20, 5.0)};
+  std::vector<Profile> profiles{Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100),
+                                Sigmoid(5000, 0.01, 0.011, 50),   Sigmoid(1000, 0.10, 0.11, 15),
+                                Sigmoid(5000, 0.005, 0.08, 150),  Sigmoid(300, 0.01, 0.5, 20, 5.0)};
+  for (const Profile& bands : agonist_test::chosen_bands()) profiles.push_back(bands);
+  return profiles;
 }
 
-/// K_c(x_max) as the FIC computes it, scanned densely over (0, 3 x_b].
+/// K_c(x_max) as the FIC computes it, scanned densely over 0 < |x_max| <= 3 x_b, both signs.
 double scanned_max_stiffness(const Profile& profile, ConvergenceRule rule) {
   FicOptions options;
   options.rule = rule;
@@ -31,7 +35,7 @@ double scanned_max_stiffness(const Profile& profile, ConvergenceRule rule) {
   double best = 0.0;
   for (int i = 1; i <= 300000; ++i) {
     const double x = 3.0 * profile.saturation() * i / 300000.0;
-    best = std::max(best, axis.convergence_stiffness_at(x));
+    best = std::max({best, axis.convergence_stiffness_at(x), axis.convergence_stiffness_at(-x)});
   }
   return best;
 }
