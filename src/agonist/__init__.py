@@ -31,6 +31,8 @@ _check_pinocchio()
 
 from agonist import _moved, control, planning, sim
 from agonist._core import (
+    Band,
+    Bands,
     ConvergenceRule,
     DampedNullspaceProjector,
     FaultReason,
@@ -71,6 +73,8 @@ _moved.install()  # the import paths before 0.2 (agonist.experiments, agonist.cl
 __all__ = [
     "AgonistError",
     "ArmDescription",
+    "Band",
+    "Bands",
     "describe_arm",
     "ConfigError",
     "ConvergenceRule",

@@ -41,7 +41,8 @@ class Profile:
         """E(e) elementwise for a NumPy array of errors."""
 
     @property
-    def kind(self) -> str: ...
+    def kind(self) -> str:
+        """'sigmoid', 'linear' or 'bands'."""
 
     @property
     def stiffness(self) -> float:
@@ -49,15 +50,17 @@ class Profile:
 
     @property
     def linear_limit(self) -> float:
-        """x~_0 [m or rad] (inf when linear)."""
+        """x~_0 [m or rad] (inf when linear; the smaller side's for bands)."""
 
     @property
     def saturation(self) -> float:
-        """x~_b [m or rad] (inf when linear)."""
+        """
+        x~_b [m or rad] (inf when linear; the larger last breakpoint for bands).
+        """
 
     @property
     def max_force(self) -> float:
-        """F_max [N or N m] (inf when linear)."""
+        """F_max [N or N m] (inf when linear; sup |F| for bands)."""
 
     @property
     def shape(self) -> float:
@@ -65,12 +68,35 @@ class Profile:
 
     @property
     def peak_force(self) -> float:
-        """sup |F| = max(F_max, K_0 x_0)."""
+        """
+        sup |F| = max(F_max, K_0 x_0); for bands the largest level or K_0 x~_0 of both sides.
+        """
 
     @property
     def max_slope(self) -> float:
         """
-        The largest slope dF/de, max(K_0, S dF/(x_b - x_0)) (k_max of docs/theory.md).
+        The largest slope dF/de, max(K_0, S dF/(x_b - x_0)) (k_max of docs/theory.md); max(K_0, max_j dF_j/b_j) for bands.
+        """
+
+    def slope_range(self, magnitude: float) -> tuple:
+        """
+        (lowest, highest) slope dF/de [N/m or N m/rad] over |e| <= magnitude [m or rad], magnitude >= 0.
+        """
+
+    @property
+    def bands(self) -> list[Band]:
+        """The positive side's bands (e > 0); empty unless kind is 'bands'."""
+
+    @property
+    def negative_bands(self) -> list[Band]:
+        """
+        The negative side's bands (e < 0, as magnitudes); empty unless kind is 'bands'.
+        """
+
+    @property
+    def side_linear_limits(self) -> tuple:
+        """
+        (x~_0 of e > 0, x~_0 of e < 0) [m or rad]; both linear_limit unless kind is 'bands'.
         """
 
     def __repr__(self) -> str: ...
@@ -92,6 +118,34 @@ class Linear(Profile):
     """The linear profile F = K_0 e (no saturation)."""
 
     def __init__(self, stiffness: float) -> None: ...
+
+class Band:
+    """
+    One band of a Bands profile: the force holds the previous level up to rise_start [m or rad], then rises to level [N or N m] by end [m or rad].
+    """
+
+    def __init__(self, rise_start: float, end: float, level: float) -> None: ...
+
+    @property
+    def rise_start(self) -> float:
+        """r_j [m or rad]."""
+
+    @property
+    def end(self) -> float:
+        """x_j [m or rad], the band's breakpoint."""
+
+    @property
+    def level(self) -> float:
+        """F_j [N or N m]."""
+
+    def __repr__(self) -> str: ...
+
+class Bands(Profile):
+    """
+    A multi-band profile (docs/theory.md, 'Multi-band profiles'): K_0 e up to linear_limit x~_0 [m or rad], then up to 16 bands, each rising in its last part (the sigmoid's branch with shape S [-]) to its level [N or N m]; F_n beyond the last breakpoint. stiffness K_0 [N/m or N m/rad]. The negative side (e < 0) has the same bands unless negative_linear_limit and negative_bands are given.
+    """
+
+    def __init__(self, *, stiffness: float, linear_limit: float, bands: Sequence[Band], shape: float = 20.0, negative_linear_limit: float | None = None, negative_bands: Sequence[Band] | None = None) -> None: ...
 
 class ConvergenceRule(enum.Enum):
     """How an FIC axis converges once its error shrinks."""
