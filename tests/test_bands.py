@@ -109,6 +109,21 @@ def test_properties_and_repr_name_both_sides():
     assert [b.level for b in p.negative_bands] == [20.0]
 
 
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("rule", ["original", "antagonist", "continuous"])
+def test_bound_holds_on_random_bands(rule, seed):
+    """|h| <= peak + D |v| on random and adversarial inputs over both sides of random bands."""
+    profile, rng = random_bands(100 + seed), np.random.default_rng(seed)
+    reach = 1.5 * profile.saturation
+    fic = ag.FractalImpedance([profile], rule=rule, rest_band=1e-2, damping=2.0, hold_period=1e-3, delay_ticks=1.0)
+    for _ in range(5000):
+        e = rng.choice([rng.uniform(-reach, reach), rng.uniform(-0.1, 0.1) * reach])
+        de = rng.choice([rng.uniform(-1, 1) * reach, 1e-2, -1e-2, -np.sign(e) * rng.uniform(0, 5) * reach])
+        v = rng.uniform(-2, 2)
+        h = fic.update([e], [de], [v])[0]
+        assert abs(h) <= (profile.peak_force + 2.0 * abs(v)) * (1 + 1e-12)
+
+
 @pytest.mark.parametrize("rule", ["original", "antagonist", "continuous"])
 def test_unit_mass_energy_bounded_with_bands(rule):
     """The FIC's storage plus the kinetic energy never exceeds the initial 32 J (eq. 2 per band)."""

@@ -79,6 +79,12 @@ TEST(Allocation, UpdatesDoNotAllocate) {
   FractalImpedance<6> fixed(profiles, options);
   FractalImpedance<> dynamic(profiles, options);
   FractalImpedance<3> elbow(Sigmoid(5000, 0.01, 0.011, 50));
+  // a multi-band axis on every band of both sides, and a retune to another bands profile built
+  // before the loop (copying a Profile shares its table)
+  const agonist::Bands bands(5000, agonist::BandSide{0.004, {{0.004, 0.005, 40}, {0.007, 0.008, 90}}},
+                             agonist::BandSide{0.003, {{0.005, 0.006, 30}}});
+  const agonist::Bands other_bands(4000, agonist::BandSide{0.005, {{0.005, 0.006, 150}}});
+  FractalImpedance<3> bands_elbow(bands, options);
   auto joints = LinearImpedance<7>::diagonal(Eigen::Matrix<double, 7, 1>::Constant(10.0),
                                             Eigen::Matrix<double, 7, 1>::Constant(1.0));
   auto joints_dynamic = LinearImpedance<>::diagonal(Eigen::VectorXd::Constant(7, 10.0), Eigen::VectorXd::Constant(7, 1.0));
@@ -121,6 +127,8 @@ TEST(Allocation, UpdatesDoNotAllocate) {
     sink += dynamic.update(e_dynamic, de_dynamic).sum() + dynamic.update(e_dynamic, de_dynamic, de_dynamic).sum();
     sink += dynamic.update(wrong, de_dynamic).sum() + dynamic.stored_energy();
     sink += elbow.update(e.head<3>(), de.head<3>()).sum();
+    sink += bands_elbow.update(e.head<3>(), de.head<3>(), -de.head<3>()).sum() + bands_elbow.stored_energy();
+    bands_elbow.axis(k % 3).retune(k % 2 == 0 ? static_cast<const Profile&>(bands) : other_bands);
     sink += joints.update(q_fixed, q_fixed).sum() + joints.stored_energy();
     sink += joints_dynamic.update(q, dq).sum() + joints_dynamic.stored_energy();
     sink += agonist::pose_error(de.head<3>(), rotation, -de.head<3>(), rotation.transpose()).sum();

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "band_profiles.hpp"
+
 #include "agonist/fic.hpp"
 
 namespace {
@@ -20,10 +22,15 @@ using agonist::Profile;
 using agonist::RestPhase;
 using agonist::Sigmoid;
 
-/// Table 1's profiles, the rotary bench's (K_0 x_0 > F_max), and a widened band.
+/// Table 1's profiles, the rotary bench's (K_0 x_0 > F_max), a widened band, and multi-band
+/// profiles (chosen, and random with different sides).
 std::vector<Profile> bound_profiles() {
-  return {Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100), Sigmoid(5000, 0.01, 0.011, 50),
-          Sigmoid(1000, 0.10, 0.11, 15), Sigmoid(5000, 0.005, 0.08, 150), Sigmoid(0.1, 0.1, 0.11, 15)};
+  std::vector<Profile> profiles{Sigmoid(5000, 0.005, 0.006, 150), Sigmoid(100, 0.057, 0.63, 100),
+                                Sigmoid(5000, 0.01, 0.011, 50),   Sigmoid(1000, 0.10, 0.11, 15),
+                                Sigmoid(5000, 0.005, 0.08, 150),  Sigmoid(0.1, 0.1, 0.11, 15)};
+  for (const Profile& bands : agonist_test::chosen_bands()) profiles.push_back(bands);
+  for (std::uint64_t seed : {31, 32, 33}) profiles.push_back(agonist_test::random_bands(seed));
+  return profiles;
 }
 
 std::vector<FicOptions> bound_option_sets() {
