@@ -120,6 +120,7 @@ nav:
           - api/cpp/index.md
           - "agonist.hpp": api/cpp/agonist.md
           - "profile.hpp": api/cpp/profile.md
+          - "band_table.hpp": api/cpp/band_table.md
           - "fic.hpp": api/cpp/fic.md
           - "impedance.hpp": api/cpp/impedance.md
           - "pose.hpp": api/cpp/pose.md
