@@ -74,6 +74,37 @@ TEST(Bands, EnergyDerivativeIsForceAwayFromTheBreakpoints) {
   }
 }
 
+/// The integral of F from 0 to e (s from 0 to e: positive on both sides) by 5-point Gauss-Legendre on 64 subintervals of every piece
+/// between the breakpoints of e's side (F is smooth inside a piece, and no node is a breakpoint).
+double quadrature_energy(const Profile& p, double e) {
+  static constexpr double kNodes[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
+                                       0.9061798459386640};
+  static constexpr double kWeights[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                         0.4786286704993665, 0.2369268850561891};
+  std::vector<double> edges{0.0};
+  for (double x : breakpoints(p.band_table()->side(e < 0.0)))
+    if (x < std::abs(e) && x > edges.back()) edges.push_back(x);
+  edges.push_back(std::abs(e));
+  const double sign = e < 0.0 ? -1.0 : 1.0;
+  double total = 0.0;
+  for (std::size_t piece = 0; piece + 1 < edges.size(); ++piece) {
+    const double width = (edges[piece + 1] - edges[piece]) / 64.0;
+    for (int k = 0; k < 64; ++k) {
+      const double middle = edges[piece] + (k + 0.5) * width;
+      for (int i = 0; i < 5; ++i) total += 0.5 * width * kWeights[i] * p.force(sign * (middle + 0.5 * width * kNodes[i]));
+    }
+  }
+  return sign * total;
+}
+
+TEST(Bands, EnergyIsTheQuadratureOfForce) {
+  for (const Profile& p : all_bands()) {
+    for (double e : grid(p, 200)) {
+      ASSERT_NEAR(p.energy(e), quadrature_energy(p, e), 1e-11 * p.peak_force() * std::abs(e)) << "e = " << e;
+    }
+  }
+}
+
 TEST(Bands, EnergyIsZeroAtZeroAndNonNegative) {
   for (const Profile& p : all_bands()) {
     EXPECT_EQ(p.energy(0.0), 0.0);
