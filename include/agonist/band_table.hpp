@@ -124,11 +124,13 @@ class BandSideTable {
     return s.slopes_before.with(segment_slopes(s, magnitude));
   }
 
-  /// The largest slope of F beyond x~_0, max_j dF_j / b_j (the steepest point of each rise).
-  double max_band_slope() const noexcept {
-    double steepest = -std::numeric_limits<double>::infinity();
-    for (int j = 0; j < count_; ++j) steepest = std::max(steepest, segment(j).step * segment(j).inverse_b);
-    return steepest;
+  /// The smallest and the largest of the rises' steepest slopes dF_j / b_j [N/m or N m/rad] (each
+  /// at its rise start r_j; negative for a falling band).
+  SlopeBounds steepest_band_slopes() const noexcept {
+    const double first = segment(0).step * segment(0).inverse_b;
+    SlopeBounds bounds{first, first};
+    for (int j = 1; j < count_; ++j) bounds = bounds.with(segment(j).step * segment(j).inverse_b);
+    return bounds;
   }
 
  private:
@@ -211,7 +213,8 @@ class BandTable {
     const char* owner = "Bands";
     if (!std::isfinite(stiffness_) || stiffness_ < 0.0)
       detail::throw_config_error(owner, "stiffness (K0)", "finite and >= 0", stiffness_);
-    if (!std::isfinite(shape_) || shape_ <= 0.0) detail::throw_config_error(owner, "shape (S)", "finite and > 0", shape_);
+    if (!std::isfinite(shape_) || shape_ <= 0.0)
+      detail::throw_config_error(owner, "shape (S)", "finite and > 0", shape_);
     validate_side(positive_side_, "positive");
     validate_side(negative_side_, "negative");
   }

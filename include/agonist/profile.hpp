@@ -97,7 +97,8 @@ class Profile {
   /// saturated value is then selected: on inputs that jump between branches from tick to tick each
   /// mispredicted branch costs about as much as the arithmetic. A NaN takes K0 e (NaN).
   double force(double e) const noexcept {
-    if (parameters_.kind != ProfileKind::sigmoid) return parameters_.kind == ProfileKind::linear ? k0_ * e : bands_->force(e);
+    if (parameters_.kind != ProfileKind::sigmoid)  // one comparison on the sigmoid's path
+      return parameters_.kind == ProfileKind::linear ? k0_ * e : bands_->force(e);
     const double magnitude = std::abs(e);
     if (in_sigmoid_branch(magnitude))
       return std::copysign(df_ * (1.0 - std::exp((x0_ - magnitude) * inverse_b_)) + k0x0_, e);
@@ -150,8 +151,10 @@ class Profile {
   /// zero-order hold of period T this slope acts like a negative damping k_max T / 2.
   double max_slope() const noexcept {
     if (parameters_.kind == ProfileKind::linear) return k0_;
-    if (parameters_.kind == ProfileKind::bands) return std::max(k0_, std::max(bands_->side(false).max_band_slope(),
-                                                                              bands_->side(true).max_band_slope()));
+    if (parameters_.kind == ProfileKind::bands) {
+      const double positive = bands_->side(false).steepest_band_slopes().high;
+      return std::max({k0_, positive, bands_->side(true).steepest_band_slopes().high});
+    }
     return std::max(k0_, df_ / b_);
   }
 

@@ -75,7 +75,10 @@ void visit_ratio_peaks(const BandSideTable& side, bool energy_ratio, Visit visit
     const double last = std::nextafter(s.end, 0.0);
     double peak = s.rise_start;
     if (s.step > 0.0) {
-      auto g = [&](double x) { return s.step * s.inverse_b * std::exp((s.rise_start - x) * s.inverse_b) * x - force(x); };
+      // g = F' x - F on the rise, F' = (dF/b) exp(-(x - r)/b)
+      auto g = [&](double x) {
+        return s.step * s.inverse_b * std::exp((s.rise_start - x) * s.inverse_b) * x - force(x);
+      };
       peak = g(s.rise_start) <= 0.0 ? s.rise_start : g(last) >= 0.0 ? last : bisect_sign_change(g, s.rise_start, last);
     }
     piece(s.rise_start, peak, last);
@@ -179,12 +182,8 @@ inline Profile widened(const Profile& profile, double lambda) {
 /// Each is lambda times lower once the bands are lambda times wider, so widen_for_sampling's
 /// closed form lambda never exceeds the smallest that meets the bound.
 inline double steepest_counted_band_slope(const BandSideTable& side, ConvergenceRule rule) noexcept {
-  double steepest = 0.0;
-  for (int j = 0; j < side.count(); ++j) {
-    const double slope = side.segment(j).step * side.segment(j).inverse_b;
-    steepest = std::max(steepest, rule == ConvergenceRule::continuous ? std::abs(slope) : slope);
-  }
-  return steepest;
+  const SlopeBounds slopes = side.steepest_band_slopes();
+  return std::max({0.0, slopes.high, rule == ConvergenceRule::continuous ? -slopes.low : 0.0});
 }
 
 }  // namespace detail
@@ -192,11 +191,10 @@ inline double steepest_counted_band_slope(const BandSideTable& side, Convergence
 /// Widens the band of a sigmoid, or every band of a bands profile, by one factor lambda >= 1 (the
 /// rises lambda times wider about each side's x~_0, detail::widened) until every slope the axis
 /// presents (profile and convergence spring, for `rule`) meets a = k T^2 / m <= max_gain for the
-/// effective mass `mass` and the period `period`: first lambda = max(1, k_j T^2 / (max_gain m)) with
-/// k_j the steepest band slope the rule counts (detail::steepest_counted_band_slope), the closed
-/// form for the profile's slope (for a rising sigmoid x_b' = max(x_b, x_0 + S dF T^2 / (max_gain m))),
-/// then by bisection until the convergence spring meets it
-/// too. K_0, x_0, the levels (F_max) and S never change, and S is never reduced (that would
+/// effective mass `mass` and the period `period`: first lambda = max(1, k_b T^2 / (max_gain m))
+/// with k_b the steepest band slope the rule counts (detail::steepest_counted_band_slope), the
+/// closed form for the profile's slope (for a rising sigmoid x_b' = max(x_b, x_0 + S dF T^2 /
+/// (max_gain m))), then by bisection until the convergence spring meets it too. K_0, x_0, the levels (F_max) and S never change, and S is never reduced (that would
 /// reopen the force step at x_b). When 2 K_0 T^2 / m >= max_gain no band helps: `feasible` is
 /// false and the profile is returned unchanged (with the continuous rule: (L + 1) K_0, see
 /// linear_region_slope). A linear profile is returned unchanged (feasible when that slope meets
