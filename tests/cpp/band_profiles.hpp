@@ -2,6 +2,8 @@
 // different sides, 16 bands) and random ones from a seed.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -51,6 +53,48 @@ inline std::vector<agonist::Profile> chosen_bands() {
                          BandSide{0.03, {{0.05, 0.2, 20}}}, 8.0),
           agonist::Bands(1000, BandSide{0.10, {{0.10, 0.11, 15}, {0.2, 0.3, 40}}}),
           agonist::Bands(5000, BandSide{0.01, sixteen}, BandSide{0.004, {{0.004, 0.05, 100}}})};
+}
+
+/// The sum of the force steps |dF_j| exp(-S) at the breakpoints x_j (a sigmoid's x_b, both signs)
+/// that lie between the errors a and b [N or N m]: what F may jump by beyond its Lipschitz part
+/// there (eq. 6's step, kept as written). 0 for a linear profile.
+inline double jumps_between(const agonist::Profile& p, double a, double b) {
+  if (p.kind() == agonist::ProfileKind::linear) return 0.0;
+  const double low = std::min(a, b), high = std::max(a, b), scale = std::exp(-p.shape());
+  double total = 0.0;
+  auto add = [&](double x, double step) {
+    if (low <= x && x <= high) total += std::abs(step) * scale;
+  };
+  if (const agonist::detail::BandTable* table = p.band_table()) {
+    for (bool negative : {false, true}) {
+      const agonist::detail::BandSideTable& side = table->side(negative);
+      for (int j = 0; j < side.count(); ++j) add(negative ? -side.segment(j).end : side.segment(j).end, side.segment(j).step);
+    }
+  } else {
+    const double step = p.max_force() - p.stiffness() * p.linear_limit();
+    add(p.saturation(), step);
+    add(-p.saturation(), step);
+  }
+  return total;
+}
+
+/// The largest |F''| of a profile [N/m^2 or N m/rad^2]: |dF_j| / b_j^2 at each rise start (a
+/// sigmoid's |dF| / b^2 at x_0); 0 for a linear profile.
+inline double max_curvature(const agonist::Profile& p) {
+  if (p.kind() == agonist::ProfileKind::linear) return 0.0;
+  double largest = 0.0;
+  if (const agonist::detail::BandTable* table = p.band_table()) {
+    for (bool negative : {false, true}) {
+      const agonist::detail::BandSideTable& side = table->side(negative);
+      for (int j = 0; j < side.count(); ++j) {
+        const agonist::detail::BandSegment& s = side.segment(j);
+        largest = std::max(largest, std::abs(s.step) * s.inverse_b * s.inverse_b);
+      }
+    }
+    return largest;
+  }
+  const double b = (p.saturation() - p.linear_limit()) / p.shape();
+  return std::abs(p.max_force() - p.stiffness() * p.linear_limit()) / (b * b);
 }
 
 }  // namespace agonist_test

@@ -34,7 +34,7 @@ std::vector<Profile> continuous_profiles() {
                                 Sigmoid(5000, 0.005, 0.0675, 150), Sigmoid(5000, 0.005, 0.2, 60),
                                 Linear(800)};
   for (const Profile& bands : agonist_test::chosen_bands()) profiles.push_back(bands);
-  for (std::uint64_t seed : {11, 12}) profiles.push_back(agonist_test::random_bands(seed));
+  for (std::uint64_t seed = 200; seed < 216; ++seed) profiles.push_back(agonist_test::random_bands(seed));
   return profiles;
 }
 
@@ -89,7 +89,8 @@ TEST(ContinuousRule, ForceIsLipschitzOnTheErrorPathOverAMillionTicks) {
   std::uint64_t seed = 20261223;
   for (const Profile& profile : continuous_profiles()) {
     const double slope = agonist::max_convergence_stiffness(profile, ConvergenceRule::continuous);
-    // eq. 6's step of dF exp(-S) at x_b (about 1e-7 N for Table 1) and rounding
+    // rounding; eq. 6's steps of dF exp(-S) at x_b or at each x_j (about 1e-7 N for Table 1, but
+    // 14 % of dF at S = 2) are added where the force point crosses them
     const double tolerance = 1e-6 * (std::isfinite(profile.peak_force()) ? profile.peak_force() : 1.0);
     for (const FicOptions& options : continuous_option_sets()) {
       FicAxis axis(profile, options);
@@ -103,7 +104,8 @@ TEST(ContinuousRule, ForceIsLipschitzOnTheErrorPathOverAMillionTicks) {
         const double h = axis.update(tick.error, tick.error_rate, tick.velocity);
         const double bound = slope * std::abs(axis.force_point() - point) +
                              options.damping * std::abs(tick.velocity - last.velocity) +
-                             options.restart_rate * options.hold_period + tolerance;
+                             options.restart_rate * options.hold_period + tolerance +
+                             agonist_test::jumps_between(profile, point, axis.force_point());
         ASSERT_TRUE(std::isfinite(h));
         ASSERT_LE(std::abs(h - force), bound)
             << "K0 " << profile.stiffness() << " e " << tick.error << " from " << point << " to "
@@ -124,7 +126,9 @@ TEST(ContinuousRule, ForceIsLipschitzOnTheErrorPathOverAMillionTicks) {
 
 TEST(ContinuousRule, StorageGrowsByNoMoreThanTheWorkDoneOnTheAxis) {
   // dS <= h de along every branch (docs/theory.md): on fine random walks the storage S_k - S_0
-  // never exceeds the trapezoidal work sum of h de, and it is never negative.
+  // never exceeds the trapezoidal work sum of h de, and it is never negative. The trapezoid
+  // misstates the work of a step by at most |de|^3 max|F''| / 12, and by J |de| / 2 more across a
+  // force step J of the profile (eq. 6's dF exp(-S)).
   std::uint64_t seed = 7;
   for (const Profile& profile : continuous_profiles()) {
     const double scale = std::isfinite(profile.saturation()) ? 2.0 * profile.saturation() : 0.05;
@@ -133,18 +137,21 @@ TEST(ContinuousRule, StorageGrowsByNoMoreThanTheWorkDoneOnTheAxis) {
     std::uniform_real_distribution<double> jitter(-1.0, 1.0);
     double e = 0.0, rate = 0.0, work = 0.0;
     axis.update(e, 0.0, 0.0);
-    double h = axis.force(), start = axis.stored_energy(), dissipated_share = 0.0;
+    double h = axis.force(), start = axis.stored_energy(), dissipated_share = 0.0, trapezoid_slack = 0.0;
+    const double curvature = agonist_test::max_curvature(profile);
     for (int k = 0; k < 400000; ++k) {
       rate = std::clamp(rate + 0.05 * jitter(random), -1.0, 1.0);
       if (k % 5000 == 0) rate = -rate;
       const double next = std::clamp(e + 1e-4 * scale * rate, -2.0 * scale, 2.0 * scale);
       const double h_next = axis.update(next, next - e, 0.0);
       work += 0.5 * (h + h_next) * (next - e);
+      const double de = std::abs(next - e);
+      trapezoid_slack += de * de * de * curvature / 12.0 + 0.5 * agonist_test::jumps_between(profile, e, next) * de;
       e = next;
       h = h_next;
       const double storage = axis.stored_energy();
       ASSERT_GE(storage, 0.0);
-      ASSERT_LE(storage - start, work + 1e-9 * profile.peak_force() * scale + 1e-6 * std::abs(work))
+      ASSERT_LE(storage - start, work + 1e-9 * profile.peak_force() * scale + 1e-6 * std::abs(work) + trapezoid_slack)
           << "K0 " << profile.stiffness() << " at e = " << e;
       dissipated_share = (work - (storage - start)) / std::max(1e-12, std::abs(work) + storage);
     }

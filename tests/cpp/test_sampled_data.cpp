@@ -24,6 +24,7 @@ std::vector<Profile> sizing_profiles() {
                                 Sigmoid(5000, 0.01, 0.011, 50),   Sigmoid(1000, 0.10, 0.11, 15),
                                 Sigmoid(5000, 0.005, 0.08, 150),  Sigmoid(300, 0.01, 0.5, 20, 5.0)};
   for (const Profile& bands : agonist_test::chosen_bands()) profiles.push_back(bands);
+  for (std::uint64_t seed : {41, 42, 43, 44}) profiles.push_back(agonist_test::random_bands(seed));
   return profiles;
 }
 
