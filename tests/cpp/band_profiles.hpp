@@ -55,46 +55,51 @@ inline std::vector<agonist::Profile> chosen_bands() {
           agonist::Bands(5000, BandSide{0.01, sixteen}, BandSide{0.004, {{0.004, 0.05, 100}}})};
 }
 
-/// The sum of the force steps |dF_j| exp(-S) at the breakpoints x_j (a sigmoid's x_b, both signs)
-/// that lie between the errors a and b [N or N m]: what F may jump by beyond its Lipschitz part
-/// there (eq. 6's step, kept as written). 0 for a linear profile.
+/// The rises of a sigmoid (one band from x_0 to x_b) or of a bands profile, per side.
+inline agonist::detail::BandSideTable side_table(const agonist::Profile& p, bool negative) {
+  if (const agonist::detail::BandTable* table = p.band_table()) return table->side(negative);
+  const agonist::Band band{p.linear_limit(), p.saturation(), p.max_force()};
+  return agonist::detail::BandSideTable(p.stiffness(), p.linear_limit(), &band, 1, p.shape());
+}
+
+/// Calls visit(side, low, high) with the magnitudes [low, high] that the errors between a and b
+/// cover on each side they reach (a profile that is not linear).
+template <typename Visit>
+void visit_sides_between(const agonist::Profile& p, double a, double b, Visit visit) {
+  const double low = std::min(a, b), high = std::max(a, b);
+  if (high >= 0.0) visit(side_table(p, false), std::max(low, 0.0), high);
+  if (low < 0.0) visit(side_table(p, true), std::max(-high, 0.0), -low);
+}
+
+/// The sum of the force steps |dF_j| exp(-S) at the breakpoints x_j (a sigmoid's x_b) between the
+/// errors a and b [N or N m]: what F may jump by beyond its Lipschitz part there (eq. 6's step,
+/// kept as written). 0 for a linear profile.
 inline double jumps_between(const agonist::Profile& p, double a, double b) {
   if (p.kind() == agonist::ProfileKind::linear) return 0.0;
-  const double low = std::min(a, b), high = std::max(a, b), scale = std::exp(-p.shape());
   double total = 0.0;
-  auto add = [&](double x, double step) {
-    if (low <= x && x <= high) total += std::abs(step) * scale;
-  };
-  if (const agonist::detail::BandTable* table = p.band_table()) {
-    for (bool negative : {false, true}) {
-      const agonist::detail::BandSideTable& side = table->side(negative);
-      for (int j = 0; j < side.count(); ++j) add(negative ? -side.segment(j).end : side.segment(j).end, side.segment(j).step);
-    }
-  } else {
-    const double step = p.max_force() - p.stiffness() * p.linear_limit();
-    add(p.saturation(), step);
-    add(-p.saturation(), step);
-  }
+  visit_sides_between(p, a, b, [&](const agonist::detail::BandSideTable& side, double low, double high) {
+    for (int j = 0; j < side.count(); ++j)
+      if (low <= side.segment(j).end && side.segment(j).end <= high)
+        total += std::abs(side.segment(j).step) * std::exp(-p.shape());
+  });
   return total;
 }
 
-/// The largest |F''| of a profile [N/m^2 or N m/rad^2]: |dF_j| / b_j^2 at each rise start (a
-/// sigmoid's |dF| / b^2 at x_0); 0 for a linear profile.
-inline double max_curvature(const agonist::Profile& p) {
+/// The largest |F''| between the errors a and b [N/m^2 or N m/rad^2]: on a rise
+/// |F''| = |dF_j| / b_j^2 exp(-(|e| - r_j)/b_j), largest where the interval enters it; 0 elsewhere.
+inline double max_curvature_between(const agonist::Profile& p, double a, double b) {
   if (p.kind() == agonist::ProfileKind::linear) return 0.0;
   double largest = 0.0;
-  if (const agonist::detail::BandTable* table = p.band_table()) {
-    for (bool negative : {false, true}) {
-      const agonist::detail::BandSideTable& side = table->side(negative);
-      for (int j = 0; j < side.count(); ++j) {
-        const agonist::detail::BandSegment& s = side.segment(j);
-        largest = std::max(largest, std::abs(s.step) * s.inverse_b * s.inverse_b);
-      }
+  visit_sides_between(p, a, b, [&](const agonist::detail::BandSideTable& side, double low, double high) {
+    for (int j = 0; j < side.count(); ++j) {
+      const agonist::detail::BandSegment& s = side.segment(j);
+      const double entry = std::max(low, s.rise_start);
+      if (entry <= std::min(high, s.end))
+        largest = std::max(largest, std::abs(s.step) * s.inverse_b * s.inverse_b *
+                                        std::exp((s.rise_start - entry) * s.inverse_b));
     }
-    return largest;
-  }
-  const double b = (p.saturation() - p.linear_limit()) / p.shape();
-  return std::abs(p.max_force() - p.stiffness() * p.linear_limit()) / (b * b);
+  });
+  return largest;
 }
 
 }  // namespace agonist_test

@@ -127,8 +127,8 @@ TEST(ContinuousRule, ForceIsLipschitzOnTheErrorPathOverAMillionTicks) {
 TEST(ContinuousRule, StorageGrowsByNoMoreThanTheWorkDoneOnTheAxis) {
   // dS <= h de along every branch (docs/theory.md): on fine random walks the storage S_k - S_0
   // never exceeds the trapezoidal work sum of h de, and it is never negative. The trapezoid
-  // misstates the work of a step by at most |de|^3 max|F''| / 12, and by J |de| / 2 more across a
-  // force step J of the profile (eq. 6's dF exp(-S)).
+  // misstates the work of a step by at most |de|^3 max|F''| / 12 (the largest over the step),
+  // and by J |de| / 2 more across a force step J of the profile (eq. 6's dF exp(-S)).
   std::uint64_t seed = 7;
   for (const Profile& profile : continuous_profiles()) {
     const double scale = std::isfinite(profile.saturation()) ? 2.0 * profile.saturation() : 0.05;
@@ -138,7 +138,6 @@ TEST(ContinuousRule, StorageGrowsByNoMoreThanTheWorkDoneOnTheAxis) {
     double e = 0.0, rate = 0.0, work = 0.0;
     axis.update(e, 0.0, 0.0);
     double h = axis.force(), start = axis.stored_energy(), dissipated_share = 0.0, trapezoid_slack = 0.0;
-    const double curvature = agonist_test::max_curvature(profile);
     for (int k = 0; k < 400000; ++k) {
       rate = std::clamp(rate + 0.05 * jitter(random), -1.0, 1.0);
       if (k % 5000 == 0) rate = -rate;
@@ -146,7 +145,8 @@ TEST(ContinuousRule, StorageGrowsByNoMoreThanTheWorkDoneOnTheAxis) {
       const double h_next = axis.update(next, next - e, 0.0);
       work += 0.5 * (h + h_next) * (next - e);
       const double de = std::abs(next - e);
-      trapezoid_slack += de * de * de * curvature / 12.0 + 0.5 * agonist_test::jumps_between(profile, e, next) * de;
+      trapezoid_slack += de * de * de * agonist_test::max_curvature_between(profile, e, next) / 12.0 +
+                         0.5 * agonist_test::jumps_between(profile, e, next) * de;
       e = next;
       h = h_next;
       const double storage = axis.stored_energy();
