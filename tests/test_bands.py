@@ -187,22 +187,23 @@ def test_the_sampled_data_law_sizes_a_bands_elbow_on_the_lwr():
 
 @pytest.mark.parametrize(
     "kwargs, words",
-    [
+    [  # bands as (rise_start, end, level): the parameters hold no bound objects past the test
         (dict(stiffness=-1.0), "Bands: stiffness (K0) must be finite and >= 0, got -1"),
         (dict(linear_limit=0.0), "positive.linear_limit (x0) must be finite and > 0, got 0"),
         (dict(bands=[]), "positive.bands (count) must be between 1 and 16, got 0"),
-        (dict(bands=[ag.Band(0.01, 0.02, 1.0)] * 17), "positive.bands (count) must be between 1 and 16, got 17"),
-        (dict(bands=[ag.Band(0.005, 0.02, 10.0)]), "positive.bands[0].rise_start (r) must be finite and >= 0.01"),
-        (dict(negative_bands=[ag.Band(0.01, 0.02, 10.0), ag.Band(0.015625, 0.03, 1.0)]),
+        (dict(bands=[(0.01, 0.02, 1.0)] * 17), "positive.bands (count) must be between 1 and 16, got 17"),
+        (dict(bands=[(0.005, 0.02, 10.0)]), "positive.bands[0].rise_start (r) must be finite and >= 0.01"),
+        (dict(negative_bands=[(0.01, 0.02, 10.0), (0.015625, 0.03, 1.0)]),
          "negative.bands[1].rise_start (r) must be finite and >= 0.02 (the previous band's end), got 0.015625"),
-        (dict(bands=[ag.Band(0.02, 0.02, 10.0)]), "positive.bands[0].end (x) must be finite and > rise_start 0.02"),
-        (dict(negative_bands=[ag.Band(0.01, 0.02, float("nan"))]),
-         "negative.bands[0].level (F) must be finite and > 0"),
+        (dict(bands=[(0.02, 0.02, 10.0)]), "positive.bands[0].end (x) must be finite and > rise_start 0.02"),
+        (dict(negative_bands=[(0.01, 0.02, float("nan"))]), "negative.bands[0].level (F) must be finite and > 0"),
         (dict(shape=0.0), "shape (S) must be finite and > 0, got 0"),
     ],
 )
 def test_bad_bands_name_the_field_and_value(kwargs, words):
-    given = dict(stiffness=100.0, linear_limit=0.01, bands=[ag.Band(0.01, 0.02, 10.0)]) | kwargs
+    given = dict(stiffness=100.0, linear_limit=0.01, bands=[(0.01, 0.02, 10.0)]) | kwargs
+    given = {name: [ag.Band(*band) for band in value] if name.endswith("bands") else value
+             for name, value in given.items()}
     with pytest.raises(ag.ConfigError) as info:
         ag.Bands(**given)
     assert words in str(info.value)
