@@ -32,6 +32,8 @@ _check_pinocchio()
 from agonist import _moved, control, planning, sim
 from agonist._core import (
     Admittance,
+    Band,
+    Bands,
     ConvergenceRule,
     DampedNullspaceProjector,
     FaultReason,
@@ -74,6 +76,8 @@ __all__ = [
     "Admittance",
     "AgonistError",
     "ArmDescription",
+    "Band",
+    "Bands",
     "describe_arm",
     "ConfigError",
     "ConvergenceRule",
