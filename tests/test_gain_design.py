@@ -13,6 +13,7 @@ import pytest
 
 import agonist as ag
 from agonist.control import GainDesign, design_gains
+from agonist.design.gain_design import profile_parameters
 from agonist.design.sampled_data import SampledDataLaw, apply_sampled_data_law
 from agonist.planning import LWR4_FIGURE_EIGHT_POSTURE
 from extras import arm_file
@@ -151,6 +152,52 @@ def test_every_slope_meets_the_sampled_data_bound_and_the_law_keeps_the_profiles
     assert report.loop_gain_after == pytest.approx(design.loop_gain, rel=1e-6)
 
 
+@pytest.mark.parametrize("max_torque_rate", [None, 1000.0])
+def test_a_one_band_template_is_the_sigmoid(max_torque_rate):
+    robot, postures = kuka()
+    sigmoids = design_gains(robot, "flange", "link4", postures, 1000.0, max_torque_rate=max_torque_rate)
+    banded = design_gains(robot, "flange", "link4", postures, 1000.0, max_torque_rate=max_torque_rate,
+                          bands={name: ((0.0, 1.0, 1.0),) for name in ROWS})
+    errors = np.concatenate([-np.geomspace(1e-5, 2.0, 200), np.geomspace(1e-5, 2.0, 200)])
+    for sigmoid, bands in zip(sigmoids.kinds, banded.kinds):
+        assert (sigmoid.profile.kind, bands.profile.kind) == ("sigmoid", "bands")
+        np.testing.assert_allclose(bands.profile.force(errors), sigmoid.profile.force(errors), rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(bands.profile.energy(errors), sigmoid.profile.energy(errors), rtol=1e-9,
+                                   atol=1e-15)
+
+
+@pytest.mark.parametrize(("rule", "max_torque_rate"), [("antagonist", None), ("continuous", 1000.0)])
+def test_a_band_template_is_designed_within_the_budget_and_the_law_keeps_it(rule, max_torque_rate):
+    robot, postures = kuka()
+    template = ((0.0, 0.4, 0.6), (0.7, 1.0, 1.0))
+    sigmoids = design_gains(robot, "flange", "link4", postures, 1000.0, rule=rule, max_torque_rate=max_torque_rate)
+    design = design_gains(robot, "flange", "link4", postures, 1000.0, rule=rule, max_torque_rate=max_torque_rate,
+                          bands={"end_effector.translation": template, "elbow.translation": template})
+    assert [kind.profile.kind for kind in design.kinds] == ["bands", "sigmoid", "bands"]
+    budget = {kind.name: kind.max_force_alone for kind in sigmoids.kinds}
+    for kind in design.kinds:
+        assert kind.profile.peak_force <= budget[kind.name]
+        assert all(a <= bound * (1 + 1e-9) for a, bound in zip(kind.gain, kind.max_gain)), kind.name
+    assert worst_shares(robot, design, postures).max() <= design.torque_share * (1 + 1e-9)
+    for kind in (design.kinds[0], design.kinds[2]):
+        levels = [band.level for band in kind.profile.bands]
+        assert levels[0] == pytest.approx(0.6 * levels[1], rel=1e-12), "the template's levels, shares of F_max"
+        if max_torque_rate is None:  # (the rate bound then lowers K_0 and F_max, and keeps x_0)
+            assert kind.profile.linear_limit == pytest.approx(0.5 * levels[1] / kind.profile.stiffness, rel=1e-9), \
+                "x_0 from the linear force share, as for a sigmoid"
+    report = law_on_design(robot, design, rule, postures)
+    assert report.feasible
+    for axis in report.axes:
+        assert axis.saturation_after == pytest.approx(axis.saturation_before, rel=1e-12), axis
+    parameters = profile_parameters(design.end_effector_translation)
+    rebuilt = ag.Bands(**(parameters | {"bands": [ag.Band(*entry) for entry in parameters["bands"]]}))
+    errors = np.linspace(-0.3, 0.3, 601)
+    np.testing.assert_array_equal(rebuilt.force(errors), design.end_effector_translation.force(errors))
+    assert json.loads(json.dumps(design.as_dict()))["kinds"][0]["profile"]["bands"] == parameters["bands"]
+    with pytest.raises(ag.ConfigError, match="end_effector.translation, elbow.translation have multi-band"):
+        design.as_toml()
+
+
 def scanned_demand(profile, mass):
     """max over amplitudes A of F(A)^(3/2) / sqrt(A m), on a fine grid up to twice the band."""
     amplitudes = np.geomspace(1e-6, 2.0 * profile.saturation, 20000)
@@ -270,6 +317,11 @@ def test_the_panda_urdf_skips_the_fingers_and_says_it_has_no_armature():
     ({"rule": "fractal"}, ["rule", "'fractal'"]),
     ({"max_torque_rate": -1.0}, ["max_torque_rate", "-1"]),
     ({"max_torque_rate": 1000.0, "rate_share": 1.5}, ["rate_share", "1.5"]),
+    ({"bands": {"wrist.rotation": ((0, 1, 1),)}}, ["bands", "'wrist.rotation'"]),
+    ({"bands": {"elbow.translation": ()}}, ["bands['elbow.translation']", "1 to 16"]),
+    ({"bands": {"elbow.translation": ((0, 1, 1.5),)}}, ["bands['elbow.translation'][0].level", "1.5"]),
+    ({"bands": {"elbow.translation": ((0, 0.6, 0.5), (0.4, 1, 1))}}, ["bands['elbow.translation'][1]", "0.4"]),
+    ({"bands": {"elbow.translation": ((0, 1),)}}, ["bands['elbow.translation'][0]", "(rise_start, end, level)"]),
 ])
 def test_bad_input_is_refused_naming_the_field_and_the_value(arguments, words):
     robot, postures = kuka()

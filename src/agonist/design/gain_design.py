@@ -32,6 +32,10 @@ Per axis kind (end-effector translation, end-effector rotation, elbow translatio
   would end beyond it (a low rate, a soft K_0), its F_max is lowered until the band ends at
   ``ROTATION_BAND_MARGIN`` x pi (with K_0 kept, F_max, x_0 and x_b scale together and the slopes
   do not change), and the other kinds' common scale is raised to use what it leaves;
+- with a band template for the kind (``bands``), the profile is a ``Bands`` instead: each
+  template entry (rise_start, end, level) places a band at x_0 + p (F_max / K_0 - x_0) for its
+  positions p and at level x F_max (so the one-band template ((0, 1, 1),) is the sigmoid above),
+  and the sampled-data law widens the bands as it widens a sigmoid's;
 - with ``max_torque_rate`` (the interface's r_max), last the rate bound of the sampled-data law
   (``agonist.design.rate_bound``): the kinds' force-rate demands, through the Jacobians onto the
   joints, within ``rate_share`` x r_max at every posture; a kind's profile is sized on its lightest
@@ -60,7 +64,10 @@ from typing import Optional
 import numpy as np
 
 from agonist._core import (
+    Band,
+    Bands,
     ConvergenceRule,
+    Profile,
     Sigmoid,
     linear_region_slope,
     loop_gain,
@@ -77,6 +84,8 @@ from agonist.validation import postures as validated_postures
 
 #: The axis kinds, as the configs name them (``[end_effector] translation``, ...).
 KINDS = ("end_effector.translation", "end_effector.rotation", "elbow.translation")
+#: The most bands a template holds (a Bands profile's side).
+MAX_TEMPLATE_BANDS = 16
 #: A capped K_0 sits this far below the slope bound (at the bound itself the law reports infeasible).
 STIFFNESS_CAP_MARGIN = 0.99
 #: A rotation band that would end beyond pi is shrunk (with F_max) to end at this share of pi.
@@ -98,7 +107,7 @@ class KindDesign:
     name: str  #: e.g. "end_effector.translation"
     frame: str
     axes: tuple  #: the world-aligned axes that share the profile
-    profile: Sigmoid
+    profile: Profile  #: a Sigmoid, or a Bands from a band template
     effective_mass_min: list  #: m_eff per axis, smallest over the postures
     effective_mass_max: list  #: m_eff per axis, largest over the postures
     design_mass: float  #: m_min: the lightest axis over the postures, used for K_0 from a bandwidth
@@ -145,13 +154,13 @@ class GainDesign:
         """T = 1 / rate [s]."""
         return self.law.period
 
-    def profile(self, name: str) -> Optional[Sigmoid]:
+    def profile(self, name: str) -> Optional[Profile]:
         """The profile of a kind (``"end_effector.translation"``, ...), None for an elbow not designed."""
         if name not in KINDS:
             raise ConfigError(f"GainDesign: kind must be one of {', '.join(KINDS)}, got {name!r}")
         return next((kind.profile for kind in self.kinds if kind.name == name), None)
 
-    def _end_effector(self, name: str) -> Sigmoid:
+    def _end_effector(self, name: str) -> Profile:
         """The end effector's profile of a kind: every design has both of its kinds."""
         profile = self.profile(name)
         if profile is None:
@@ -159,15 +168,15 @@ class GainDesign:
         return profile
 
     @property
-    def end_effector_translation(self) -> Sigmoid:
+    def end_effector_translation(self) -> Profile:
         return self._end_effector("end_effector.translation")
 
     @property
-    def end_effector_rotation(self) -> Sigmoid:
+    def end_effector_rotation(self) -> Profile:
         return self._end_effector("end_effector.rotation")
 
     @property
-    def elbow_translation(self) -> Optional[Sigmoid]:
+    def elbow_translation(self) -> Optional[Profile]:
         return self.profile("elbow.translation")
 
     def as_dict(self) -> dict:
@@ -182,7 +191,12 @@ class GainDesign:
     def as_toml(self) -> str:
         """A TOML fragment in the experiment configs' format (``[end_effector]`` with ``frame``,
         ``translation`` and ``rotation``; ``[elbow]`` with ``frame`` and ``translation``), to paste
-        into a config; every number is written so that it reads back exactly."""
+        into a config; every number is written so that it reads back exactly. The configurations
+        take sigmoid tables: a design with a band template is refused (ConfigError)."""
+        banded = [kind.name for kind in self.kinds if kind.profile.kind == "bands"]
+        if banded:
+            raise ConfigError(f"GainDesign.as_toml: {', '.join(banded)} have multi-band profiles, and the experiment "
+                              f"configurations take sigmoid tables only; build the tasks from the design's profiles")
         lines = [f"# FIC gains from agonist.control.design_gains: {Path(self.robot.split(' (')[0]).name} at "
                  f"{self.rate_hz:g} Hz, delay {self.law.assumed_delay_ticks} tick(s), {self.rule} rule, "
                  f"torque share {self.torque_share:g}"]
@@ -217,10 +231,20 @@ class GainDesign:
         return "\n".join(lines) + "\n"
 
 
-def profile_parameters(profile: Sigmoid) -> dict:
-    """A Sigmoid's parameters as ``Sigmoid(**parameters)`` takes them (plain floats)."""
-    return {name: float(getattr(profile, name))
-            for name in ("stiffness", "linear_limit", "saturation", "max_force", "shape")}
+def profile_parameters(profile: Profile) -> dict:
+    """A Sigmoid's parameters as ``Sigmoid(**parameters)`` takes them (plain floats); a Bands
+    profile's as ``Bands`` takes them, each band as [rise_start, end, level] (``Band(*entry)``)."""
+    if profile.kind != "bands":
+        return {name: float(getattr(profile, name))
+                for name in ("stiffness", "linear_limit", "saturation", "max_force", "shape")}
+    positive_limit, negative_limit = profile.side_linear_limits
+    values = {"stiffness": float(profile.stiffness), "linear_limit": float(positive_limit),
+              "bands": [[band.rise_start, band.end, band.level] for band in profile.bands],
+              "shape": float(profile.shape)}
+    negative = [[band.rise_start, band.end, band.level] for band in profile.negative_bands]
+    if negative != values["bands"] or negative_limit != positive_limit:
+        values |= {"negative_linear_limit": float(negative_limit), "negative_bands": negative}
+    return values
 
 
 def _frame(robot: Robot, field_name: str, frame) -> str:
@@ -254,6 +278,50 @@ def _named_numbers(field_name: str, values: Optional[Mapping], names: tuple, uni
             raise ConfigError(f"design_gains: {field_name} has an unknown kind {name!r}; kinds: {', '.join(names)}")
         positive("design_gains", f"{field_name}['{name}']", value, unit)
     return {name: float(value) for name, value in values.items()}
+
+
+def _band_templates(values: Optional[Mapping], names: tuple) -> dict:
+    """The ``bands`` argument checked: kind -> a tuple of (rise_start, end, level) entries, 1 to
+    MAX_TEMPLATE_BANDS, with 0 <= rise_start < end, each rise at or after the previous end, and
+    0 < level <= 1 (a share of F_max: the torque budget bounds sup |F|)."""
+    if values is None:
+        return {}
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"design_gains: bands must map kinds ({', '.join(names)}) to band templates, got {values!r}")
+    templates = {}
+    for name, template in values.items():
+        field_name = f"bands['{name}']"
+        if name not in names:
+            raise ConfigError(f"design_gains: bands has an unknown kind {name!r}; kinds: {', '.join(names)}")
+        if isinstance(template, (str, bytes)) or not 1 <= len(template) <= MAX_TEMPLATE_BANDS:
+            raise ConfigError(f"design_gains: {field_name} must hold 1 to {MAX_TEMPLATE_BANDS} (rise_start, end, "
+                              f"level) entries, got {template!r}")
+        previous_end, entries = 0.0, []
+        for j, entry in enumerate(template):
+            if isinstance(entry, (str, bytes)) or len(entry) != 3:
+                raise ConfigError(f"design_gains: {field_name}[{j}] must be (rise_start, end, level), got {entry!r}")
+            rise, end, level = (number("design_gains", f"{field_name}[{j}].{part}", value)
+                                for part, value in zip(("rise_start", "end", "level"), entry))
+            if not previous_end <= rise < end:
+                raise ConfigError(f"design_gains: {field_name}[{j}] must have {previous_end:g} <= rise_start < end "
+                                  f"(shares of the band [x_0, F_max / K_0]), got rise_start {rise:g}, end {end:g}")
+            if not 0.0 < level <= 1.0:
+                raise ConfigError(f"design_gains: {field_name}[{j}].level must be in (0, 1] (a share of F_max), "
+                                  f"got {level:g}")
+            previous_end = end
+            entries.append((rise, end, level))
+        templates[name] = tuple(entries)
+    return templates
+
+
+def _start_profile(k0: float, x0: float, force: float, shape: float, template: Optional[tuple]) -> Profile:
+    """The kind's profile before the sampled-data law widens it: the sigmoid from x_0 to
+    F_max / K_0, or the template's bands placed on that band (see the module)."""
+    if template is None:
+        return Sigmoid._sized(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
+    width = force / k0 - x0
+    return Bands(stiffness=k0, linear_limit=x0, shape=shape,
+                 bands=[Band(x0 + rise * width, x0 + end * width, level * force) for rise, end, level in template])
 
 
 def _fraction(field_name: str, value, closed: bool) -> float:
@@ -337,9 +405,9 @@ def _gravity_notes(gravity_shares: np.ndarray, share: float, joint_names: list) 
 
 def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndarray, force: float, alone: float,
                  stiffness: Optional[float], frequency: Optional[float], law: SampledDataLaw, rule: str,
-                 linear_share: float, shape: float, notes: list) -> KindDesign:
-    """One kind's profile from its axes' m_eff and noise gains over the postures (P x 3) and its
-    F_max (see the module); appends its notes."""
+                 linear_share: float, shape: float, template: Optional[tuple], notes: list) -> KindDesign:
+    """One kind's profile from its axes' m_eff and noise gains over the postures (P x 3), its
+    F_max and its band template (None: a sigmoid; see the module); appends its notes."""
     period = law.period
     m_min, m_max = masses.min(axis=0), masses.max(axis=0)
     g_max = noise_gains.max(axis=0)
@@ -359,14 +427,15 @@ def _design_kind(name: str, frame: str, masses: np.ndarray, noise_gains: np.ndar
                      f"for the {rule} rule)")
         k0, reason = bound, f"{reason}, capped by the slope bound"
     x0 = linear_share * force / k0
-    start = Sigmoid._sized(stiffness=k0, linear_limit=x0, saturation=force / k0, max_force=force, shape=shape)
+    start = _start_profile(k0, x0, force, shape, template)
     axis_bounds = [law.axis_max_gain(float(m), float(g), loop_gain(linear_region_slope(k0, rule), period, float(m)))
                    for m, g in zip(m_min, g_max)]
     widened = [widen_for_sampling(start, rule, period, float(m), a) for m, (a, _) in zip(m_min, axis_bounds)]
     if not all(w.feasible for w in widened):  # the linear region's slope is below every axis's a_max: cannot happen
         raise RuntimeError(f"design_gains: {name}: no band meets the slope bound although K_0 does")
-    profile = Sigmoid._sized(stiffness=k0, linear_limit=x0, saturation=max(w.profile.saturation for w in widened),
-                      max_force=force, shape=shape)
+    widest = max((w.profile for w in widened), key=lambda widened_profile: widened_profile.saturation)
+    profile = widest if template is not None else Sigmoid._sized(
+        stiffness=k0, linear_limit=x0, saturation=widest.saturation, max_force=force, shape=shape)
     return KindDesign(name, frame, _AXES[name.split(".")[1]], profile, m_min.tolist(), m_max.tolist(), design_mass,
                       reason, bound, math.sqrt(k0 / design_mass) / (2.0 * math.pi), alone,
                       [a for a, _ in axis_bounds], [why for _, why in axis_bounds],
@@ -438,7 +507,8 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
                  weights: Optional[Mapping] = None, linear_force_share: float = 0.5, shape: float = 20.0,
                  rule: str = "antagonist", delay_ticks: int = 1, position_noise: float = 1e-5,
                  velocity_noise: float = 1e-3, max_gain: Optional[float] = None,
-                 max_torque_rate: Optional[float] = None, rate_share: float = RATE_SHARE) -> GainDesign:
+                 max_torque_rate: Optional[float] = None, rate_share: float = RATE_SHARE,
+                 bands: Optional[Mapping] = None) -> GainDesign:
     """Designs the FIC profiles of paper 000's superimposed tasks for ``robot`` at ``rate_hz``
     (see the module for the method and docs/guide/gains.md for the equations).
 
@@ -467,6 +537,10 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
             sized for the rate bound too (``agonist.design.rate_bound``), after the torque budget
             and the slope bound; None leaves them to those two.
         rate_share: the share of r_max the axes' force-rate demands may take together, in (0, 1].
+        bands: a band template per kind (``{"elbow.translation": ((0, 0.5, 0.6), (0.8, 1, 1))}``):
+            each (rise_start, end, level) a band of a ``Bands`` profile, its positions shares of the
+            designed band [x_0, F_max / K_0] and its level a share of F_max in (0, 1]; the kinds not
+            named are sigmoids ((0, 1, 1) is the sigmoid's one band).
 
     Returns:
         GainDesign; the robot's state is left as it was.
@@ -488,6 +562,7 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         frames["elbow"] = _frame(robot, "elbow", elbow)
     names = tuple(name for name in KINDS if name.split(".")[0] in frames)
     given_stiffness = _named_numbers("stiffness", stiffness, names, "N/m or N m/rad")
+    templates = _band_templates(bands, names)
     weight = {name: 1.0 for name in names} | _named_numbers("weights", weights, names, "")
     law = SampledDataLaw(period=1.0 / rate, assumed_delay_ticks=whole(owner, "delay_ticks", delay_ticks),
                          max_gain=None if max_gain is None else positive(owner, "max_gain (a_max)", max_gain),
@@ -523,7 +598,8 @@ def design_gains(robot: Robot, end_effector: str, elbow: Optional[str], postures
         return [_design_kind(name, frames[name.split(".")[0]], axis_masses[:, 3 * i:3 * i + 3],
                              noise_gains[:, 3 * i:3 * i + 3], float(forces[i]), float(alone[i]),
                              given_stiffness.get(name), rotation_f if name.endswith("rotation") else translation_f,
-                             law, rule, linear_share, shape, kind_notes) for i, name in enumerate(names)], kind_notes
+                             law, rule, linear_share, shape, templates.get(name), kind_notes)
+                for i, name in enumerate(names)], kind_notes
 
     kinds, kind_notes = design(max_forces)
     rotation = names.index("end_effector.rotation")
