@@ -2,17 +2,17 @@
 // this runs Controller::torque as a robot's loop does: once per 1 ms period, woken by an
 // absolute-time sleep, for N periods (1e6 by default: about 17 minutes). Each period ticks paper
 // 000's superposition (end-effector 6-D FIC, elbow 3-D FIC) and the nullspace projection
-// (W = M(q)), each behind an output stage, and runs a spin: fixed arithmetic calibrated to last
-// as long as the superposition tick's median, the machine's own jitter on work of that length, at
-// the same pace and in the same run. The three take turns in their order within a period.
-// Prints p50, p99, p99.9, p99.99 and the max of each [us], then one JSON line of the ticks'
-// percentiles over the spin's.
+// (W = M(q)), each behind an output stage, and for each tick a spin: fixed arithmetic calibrated
+// to last as long as that tick's median, the machine's own jitter on work of that length, at the
+// same pace and in the same run. The four take turns within a period (each is first after the
+// wait in a quarter of the periods). Prints p50, p99, p99.9, p99.99 and the max of each [us],
+// then one JSON line of each tick's percentiles over its own spin's.
 //   bench_tail [--smoke | --ticks N] [--realtime] [--busy-wait] [--same-state] [--records FILE]
 // --smoke runs 2000 periods (to show the bench still runs; its ratios mean nothing); --realtime
 // locks the memory and asks for SCHED_FIFO, as a robot's loop would (reported when refused);
 // --busy-wait waits for each period on the clock, not asleep; --same-state gives every tick
 // the same q and dq (a fresh sample each period), so that a tail that remains is not the data's;
-// --records FILE writes each period's three durations [ns] as CSV, to see whether a slow tick
+// --records FILE writes each period's four durations [ns] as CSV, to see whether a slow tick
 // shares its period with a slow spin (the machine) or not (the tick's own).
 #include <sched.h>
 #include <sys/mman.h>
@@ -136,20 +136,20 @@ void run_paced(const std::function<void(long)>& prepare, const std::vector<std::
 }
 
 /// Where body `which` ran in period k (0: first after the wait), as run_paced orders them.
-std::size_t position(std::size_t which, std::size_t k, std::size_t bodies = 3) {
+std::size_t position(std::size_t which, std::size_t k, std::size_t bodies = 4) {
   return (which + bodies - k % bodies) % bodies;
 }
 
-/// Every period's durations [ns], one row per period: superposition, projection, spin.
+/// Every period's durations [ns], one row per period: the two ticks, then their spins.
 void write_records(const std::string& path, const std::vector<std::vector<double>>& samples) {
   std::FILE* file = std::fopen(path.c_str(), "w");
   if (file == nullptr) {
     std::fprintf(stderr, "bench_tail: cannot write --records %s\n", path.c_str());
     std::exit(2);
   }
-  std::fprintf(file, "superposition_ns,projection_ns,spin_ns\n");
+  std::fprintf(file, "superposition_ns,projection_ns,superposition_spin_ns,projection_spin_ns\n");
   for (std::size_t k = 0; k < samples[0].size(); ++k)
-    std::fprintf(file, "%.0f,%.0f,%.0f\n", samples[0][k], samples[1][k], samples[2][k]);
+    std::fprintf(file, "%.0f,%.0f,%.0f,%.0f\n", samples[0][k], samples[1][k], samples[2][k], samples[3][k]);
   std::fclose(file);
 }
 
@@ -193,39 +193,47 @@ int main(int argc, char** argv) {
   };
   double sink = 0.0;
 
-  // Calibration at the same pace, with both ticks taking turns as they will: the superposition
-  // tick's p50, and the spin that lasts as long. A first pass of the same length warms up (the
-  // output stage's soft start, the core's clock): the first periods ran slower than the rest.
+  // Calibration at the same pace, with both ticks taking turns as they will: each tick's p50, and
+  // the spin that lasts as long. A first pass of the same length warms up (the output stage's
+  // soft start, the core's clock): the first periods ran slower than the rest.
   const std::function<void(long)> superposition_tick = [&](long) { sink += superposition.torque(state)[0]; };
   const std::function<void(long)> projection_tick = [&](long) { sink += projection.torque(state)[0]; };
   const long calibration = std::min(options.ticks, 5000L);
-  std::vector<std::vector<double>> samples(3, std::vector<double>(static_cast<std::size_t>(options.ticks), 0.0));
+  std::vector<std::vector<double>> samples(4, std::vector<double>(static_cast<std::size_t>(options.ticks), 0.0));
   std::vector<std::vector<double>> warm(2, std::vector<double>(static_cast<std::size_t>(calibration), 0.0));
   for (long pass = 0; pass < 2; ++pass)
     run_paced(advance, {superposition_tick, projection_tick}, pass * calibration, calibration, options.busy_wait, warm);
-  const double tick_median = quantiles(warm[0])[0];
-  long iterations = 1000;
-  const double per_iteration = agonist::bench::time_per_call([&](int i) { sink += spin(iterations, i); }, 2000) /
-                               static_cast<double>(iterations);
-  iterations = std::max(1L, std::lround(tick_median / per_iteration));
+  const long probe = 1000;
+  const double per_iteration = agonist::bench::time_per_call([&](int i) { sink += spin(probe, i); }, 2000) /
+                               static_cast<double>(probe);
+  std::array<double, 2> medians{};
+  std::array<long, 2> iterations{};
+  for (std::size_t which = 0; which < 2; ++which) {
+    medians[which] = quantiles(warm[which])[0];
+    iterations[which] = std::max(1L, std::lround(medians[which] / per_iteration));
+  }
 
   // The measured periods, the controllers carrying on from the calibration's state.
-  const std::function<void(long)> spin_of_p50 = [&](long k) { sink += spin(iterations, static_cast<double>(k)); };
-  run_paced(advance, {superposition_tick, projection_tick, spin_of_p50}, 2 * calibration, options.ticks,
-            options.busy_wait, samples);
+  const std::function<void(long)> superposition_spin = [&](long k) {
+    sink += spin(iterations[0], static_cast<double>(k));
+  };
+  const std::function<void(long)> projection_spin = [&](long k) { sink += spin(iterations[1], static_cast<double>(k)); };
+  run_paced(advance, {superposition_tick, projection_tick, superposition_spin, projection_spin}, 2 * calibration,
+            options.ticks, options.busy_wait, samples);
 
-  std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s%s), the spin %ld iterations "
-              "(calibrated to the superposition tick's p50 at that pace, %.2f us)\n",
+  std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s%s), each tick beside a spin calibrated to "
+              "its p50 at that pace (%.2f us: %ld iterations; %.2f us: %ld)\n",
               options.ticks, options.busy_wait ? "on the clock" : "asleep", options.same_state ? ", one state" : "",
-              iterations, tick_median / 1e3);
+              medians[0] / 1e3, iterations[0], medians[1] / 1e3, iterations[1]);
   std::printf("%-44s", "[us]");
   for (const char* name : kQuantileNames) std::printf(" %9s", name);
   std::printf("\n");
   if (!options.records.empty()) write_records(options.records, samples);
-  const std::array<const char*, 3> names{"tick: Superposition(ee, elbow) + output stage",
-                                         "tick: NullspaceProjection, W = M(q) + stage", "spin of the tick's p50"};
-  std::array<std::array<double, 5>, 3> table{};
-  for (std::size_t which = 0; which < 3; ++which) {
+  const std::array<const char*, 4> names{"tick: Superposition(ee, elbow) + output stage",
+                                         "tick: NullspaceProjection, W = M(q) + stage",
+                                         "spin of the superposition's p50", "spin of the projection's p50"};
+  std::array<std::array<double, 5>, 4> table{};
+  for (std::size_t which = 0; which < 4; ++which) {
     table[which] = quantiles(samples[which]);
     std::printf("%-44s", names[which]);
     for (double value : table[which]) std::printf(" %9.2f", value / 1e3);
@@ -250,12 +258,12 @@ int main(int argc, char** argv) {
   }
   std::vector<std::pair<std::string, double>> ratios;
   for (std::size_t k = 0; k < kQuantiles.size(); ++k) {
-    ratios.emplace_back(std::string("superposition ") + kQuantileNames[k] + " / spin", table[0][k] / table[2][k]);
-    ratios.emplace_back(std::string("projection ") + kQuantileNames[k] + " / spin", table[1][k] / table[2][k]);
+    ratios.emplace_back(std::string("superposition ") + kQuantileNames[k] + " / its spin", table[0][k] / table[2][k]);
+    ratios.emplace_back(std::string("projection ") + kQuantileNames[k] + " / its spin", table[1][k] / table[3][k]);
   }
   for (std::size_t which = 0; which < 2; ++which)
-    ratios.emplace_back(std::string(ticks[which]) + " after the other tick p99.99 / spin",
-                        warm_table[which][3] / table[2][3]);
+    ratios.emplace_back(std::string(ticks[which]) + " after the other tick p99.99 / its spin",
+                        warm_table[which][3] / table[2 + which][3]);
   agonist::bench::print_ratios_json(ratios);
   return sink == 12345.678 ? 1 : 0;
 }
