@@ -1,7 +1,9 @@
 """Soak: an hour of simulated time at 1 kHz on paper 000's figure-of-8 (hardware plant, the
 sampled-data law, the antagonist rule), one period planned and repeated, the trace decimated.
 It reports the growth of the process's resident memory from the end of the first tenth of the run
-to its end, and the drift of the end-effector RMSE (true state) from the first ten periods to the
+to its end, while the loop runs (the compiled loop allocates the whole trace at its start, so what
+grows then is the loop's), beside the memory once the trace is handed to Python (which copies its
+columns: 21 MiB for 36 000 rows, which a sample after the run had counted as growth), and the drift of the end-effector RMSE (true state) from the first ten periods to the
 last ten, both as ratios. CI runs it with --smoke (10 s simulated); the measuring run takes a few minutes. Run:
 python bench/soak.py [--hours H] [--record-every N]"""
 
@@ -76,12 +78,17 @@ def main():
     began = time.perf_counter()
     trace = simulate(world, controller, plan.rate, duration, q0, dq0, sensors=plant.sensors(config["run"]["seed"]),
                      targets=targets, record_every=args.record_every)
-    wall = time.perf_counter() - began
+    ended = time.perf_counter()
+    wall = ended - began
     sampler.running = False
     sampler.join()
-    sampler.sample()  # the end, also of a run shorter than the interval
+    sampler.sample()  # once the trace is handed to Python (its columns copied into arrays)
+    handed = sampler.samples[-1][1]
 
-    samples = np.array([rss for t, rss in sampler.samples if t >= began])
+    # the growth while the loop runs; a run shorter than two intervals ends on the handed sample
+    samples = np.array([rss for t, rss in sampler.samples[:-1] if began <= t <= ended])
+    if len(samples) < 2:
+        samples = np.append(samples, handed)
     early = samples[len(samples) // 10]
     growth = (samples[-1] - early) / early
     ticks = np.round(trace["time"] * plan.rate).astype(int)
@@ -95,7 +102,8 @@ def main():
     print(f"agonist soak: {duration / 3600:g} h simulated at {plan.rate:g} Hz ({trace.meta['ticks_completed']} ticks, "
           f"{count} periods of {plan.period:g} s) in {wall:.0f} s wall, recorded every {args.record_every} ticks")
     print(f"resident memory: {early / 2**20:.1f} MiB after the first tenth, {samples[-1] / 2**20:.1f} MiB at the end "
-          f"(growth {100 * growth:+.2f} %, goal <= 1 %)")
+          f"of the run (growth {100 * growth:+.2f} %, goal <= 1 %); {handed / 2**20:.1f} MiB once the trace is "
+          f"handed to Python")
     print(f"end-effector RMSE (3-D, true state): first ten periods {first * 1e3:.3f} mm, last ten {final * 1e3:.3f} mm "
           f"(drift {100 * drift:.2f} %, goal <= 5 %); fault: {controller.fault_reason.name}")
     print(json.dumps({"ratios": {"rss growth (end / first tenth - 1)": round(float(growth), 5),
