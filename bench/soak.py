@@ -3,8 +3,9 @@ sampled-data law, the antagonist rule), one period planned and repeated, the tra
 It reports the growth of the process's resident memory from the end of the first tenth of the run
 to its end, while the loop runs (the compiled loop allocates the whole trace at its start, so what
 grows then is the loop's), beside the memory once the trace is handed to Python (which copies its
-columns: 21 MiB for 36 000 rows, which a sample after the run had counted as growth), and the drift of the end-effector RMSE (true state) from the first ten periods to the
-last ten, both as ratios. CI runs it with --smoke (10 s simulated); the measuring run takes a few minutes. Run:
+columns: 21 MiB for 36 000 rows, which a sample after the run had counted as growth), and the
+drift of the end-effector RMSE (true state) from the first ten periods to the last ten, both as
+ratios. CI runs it with --smoke (10 s simulated); the measuring run takes a few minutes. Run:
 python bench/soak.py [--hours H] [--record-every N]"""
 
 import argparse
