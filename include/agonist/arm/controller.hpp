@@ -171,6 +171,7 @@ class Controller {
       throw ConfigError("Controller: the force observer's task '" + task->name() + "' is not in the tree");
     observer_.emplace(*model_, task->frame(), task->offset(), options);
     observed_ = task;
+    observer_adds_gravity_ = options.interface_compensates_gravity && !compensates_gravity_;
     motor_torque_ = Eigen::VectorXd::Zero(model_->nv());
   }
   /// The force observer, or nullptr without one.
@@ -267,7 +268,8 @@ class Controller {
     model_->update(state.q, state.dq);
     if (stage_ && !interface_gravity_) safe_torque_ = model_->gravity();  // the safe mode holds on g(q)
     if (observer_) {
-      observer_->applied_torque(*model_, torque_, compensates_gravity_, motor_torque_);
+      motor_torque_ = torque_;
+      if (observer_adds_gravity_) motor_torque_ += model_->gravity();
       observed_->set_interaction_force(observer_->update(*model_, motor_torque_).head<3>());
     }
     const TickContext context{*model_, state.force, state.has_force};
@@ -317,9 +319,11 @@ class Controller {
   // The dead reckoning's workspace: the torque beyond C dq + g, ddq, and M's factorization.
   Eigen::VectorXd applied_, acceleration_;
   Eigen::LLT<Eigen::MatrixXd> dynamics_;
-  // Hand guiding on the model's estimate: the observer, its task, the motors' torque.
+  // Hand guiding on the model's estimate: the observer, its task, whether the motors applied g(q)
+  // beyond the command (the interface adds it and the tree does not), and the motors' torque.
   std::optional<ForceObserver> observer_;
   std::shared_ptr<FrameTask> observed_;
+  bool observer_adds_gravity_ = false;
   Eigen::VectorXd motor_torque_;
 };
 

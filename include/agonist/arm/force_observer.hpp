@@ -71,8 +71,8 @@ class ForceObserver {
   }
 
   /// One tick, after `model.update(q, dq)`: `applied` [N m] is the torque the motors applied over
-  /// the last period (the last command, plus g(q) where the interface adds it: see
-  /// applied_torque). Returns the wrench estimate [N; N m] (world-aligned).
+  /// the last period (the last command, plus g(q) where the interface adds it and the command
+  /// does not hold it). Returns the wrench estimate [N; N m] (world-aligned).
   const Vector6d& update(const RobotModel& model, const Eigen::VectorXd& applied) noexcept {
     const Eigen::MatrixXd& mass = model.mass_matrix();
     const Eigen::VectorXd& dq = model.dq();
@@ -105,14 +105,6 @@ class ForceObserver {
     projected.noalias() = jacobian_ * torque_;
     wrench_ = normal.ldlt().solve(projected);
     return wrench_;
-  }
-
-  /// The torque the motors applied for a command `command` [N m]: plus the model's g(q) where
-  /// the interface adds its own and `tree_compensates_gravity` is false.
-  void applied_torque(const RobotModel& model, const Eigen::VectorXd& command, bool tree_compensates_gravity,
-                      Eigen::VectorXd& out) const noexcept {
-    out = command;
-    if (options_.interface_compensates_gravity && !tree_compensates_gravity) out += model.gravity();
   }
 
   /// Starts again: a new momentum reference and a new bias (the arm must be left alone).
