@@ -214,12 +214,11 @@ int main(int argc, char** argv) {
   }
 
   // The measured periods, the controllers carrying on from the calibration's state.
-  const std::function<void(long)> superposition_spin = [&](long k) {
-    sink += spin(iterations[0], static_cast<double>(k));
+  const auto spin_of = [&](std::size_t which) -> std::function<void(long)> {
+    return [&, which](long k) { sink += spin(iterations[which], static_cast<double>(k)); };
   };
-  const std::function<void(long)> projection_spin = [&](long k) { sink += spin(iterations[1], static_cast<double>(k)); };
-  run_paced(advance, {superposition_tick, projection_tick, superposition_spin, projection_spin}, 2 * calibration,
-            options.ticks, options.busy_wait, samples);
+  run_paced(advance, {superposition_tick, projection_tick, spin_of(0), spin_of(1)}, 2 * calibration, options.ticks,
+            options.busy_wait, samples);
 
   std::printf("agonist C++ tick tail: %ld periods at 1 kHz (waiting %s%s), each tick beside a spin calibrated to "
               "its p50 at that pace (%.2f us: %ld iterations; %.2f us: %ld)\n",
