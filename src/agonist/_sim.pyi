@@ -71,8 +71,18 @@ class Loop:
 
     def set_obstacle_geoms(self, geoms: Sequence[int]) -> None: ...
 
+    def continuous(self) -> None:
+        """
+        Runs without an end from now on: the columns keep the last rows as a ring (tick k's row is (k / record_every) mod the rows); before the first tick, with periodic or one-row schedules only.
+        """
+
+    def clear_targets(self) -> None:
+        """Drops every target schedule: the tasks keep their last targets."""
+
     def run(self, count: int) -> int:
-        """Runs up to count more ticks; returns the ticks completed in all."""
+        """
+        Runs up to count more ticks (without the GIL: other Python threads run meanwhile); returns the ticks completed in all.
+        """
 
     @property
     def completed(self) -> int: ...
@@ -83,6 +93,9 @@ class Loop:
 
     @property
     def ticks(self) -> int: ...
+
+    @property
+    def is_continuous(self) -> bool: ...
 
     def columns(self) -> dict:
         """

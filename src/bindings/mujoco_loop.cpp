@@ -144,10 +144,17 @@ NB_MODULE(_sim, m) {
       .def("add_environment", &Loop::add_environment, "environment"_a, "reads_force"_a,
            "A force before every physics step; the first with reads_force is the world's force sensor.")
       .def("set_obstacle_geoms", &Loop::set_obstacle_geoms, "geoms"_a)
-      .def("run", &Loop::run, "count"_a, "Runs up to count more ticks; returns the ticks completed in all.")
+      .def("continuous", &Loop::continuous,
+           "Runs without an end from now on: the columns keep the last rows as a ring (tick k's row is "
+           "(k / record_every) mod the rows); before the first tick, with periodic or one-row schedules only.")
+      .def("clear_targets", &Loop::clear_targets, "Drops every target schedule: the tasks keep their last targets.")
+      .def("run", &Loop::run, "count"_a, nb::call_guard<nb::gil_scoped_release>(),
+           "Runs up to count more ticks (without the GIL: other Python threads run meanwhile); returns the ticks "
+           "completed in all.")
       .def_prop_ro("completed", &Loop::completed)
       .def_prop_ro("recorded", &Loop::recorded, "The rows recorded so far.")
       .def_prop_ro("ticks", &Loop::ticks)
+      .def_prop_ro("is_continuous", &Loop::is_continuous)
       .def(
           "columns",
           [](nb::handle self) {

@@ -2,6 +2,7 @@
 // agonist/sim/loop.py line for line, in the same order, on the same MuJoCo functions.
 #include "loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -112,6 +113,10 @@ void Loop::set_sensors(SensorSchedule sensors) {
 void Loop::add_push(const Push& push) {
   if (push.body < 0 || push.body >= model_->nbody)
     detail::throw_config_error("sim.Loop.add_push", "body", "a body id of the world", push.body);
+  const double now = data_->time;  // a push that has ended acts no more: a long run keeps only the rest
+  pushes_.erase(std::remove_if(pushes_.begin(), pushes_.end(),
+                               [now](const Push& old) { return old.start + old.duration <= now; }),
+                pushes_.end());
   pushes_.push_back(push);
 }
 
@@ -130,6 +135,30 @@ void Loop::add_environment(std::shared_ptr<Environment> environment, bool reads_
 }
 
 void Loop::set_obstacle_geoms(std::vector<int> geoms) { obstacle_geoms_ = std::move(geoms); }
+
+void Loop::continuous() {
+  if (completed_ > 0) throw ConfigError("sim.Loop.continuous: the run has started");
+  const auto bounded = [](const Rows& rows, bool periodic) { return rows.rows() > 1 && !periodic; };
+  for (const FrameTargets& targets : frame_targets_)
+    if (bounded(targets.position, targets.periodic) || bounded(targets.rotation, targets.periodic) ||
+        bounded(targets.velocity, targets.periodic) || bounded(targets.angular_velocity, targets.periodic))
+      throw ConfigError("sim.Loop.continuous: a frame schedule of many rows must be periodic");
+  for (const JointTargets& targets : joint_targets_)
+    if (bounded(targets.position, targets.periodic) || bounded(targets.velocity, targets.periodic))
+      throw ConfigError("sim.Loop.continuous: a joint schedule of many rows must be periodic");
+  continuous_ = true;
+  ticks_ = std::numeric_limits<Eigen::Index>::max();
+}
+
+void Loop::clear_targets() noexcept {
+  frame_targets_.clear();
+  joint_targets_.clear();
+}
+
+Eigen::Index Loop::recorded() const noexcept {
+  const Eigen::Index rows = (completed_ + record_every_ - 1) / record_every_;
+  return continuous_ ? std::min(rows, columns_[time].values.rows()) : rows;
+}
 
 Eigen::Index Loop::run(Eigen::Index count) {
   Eigen::Index last = std::min(ticks_, completed_ + std::max<Eigen::Index>(count, 0));
@@ -233,7 +262,7 @@ void Loop::record_first_step(Eigen::Index r, const Eigen::Vector3d& push_total) 
 void Loop::tick(Eigen::Index k) {
   const Eigen::Index nv = model_->nv;
   const bool recorded = k % record_every_ == 0;
-  const Eigen::Index r = k / record_every_;
+  const Eigen::Index r = continuous_ ? (k / record_every_) % columns_[time].values.rows() : k / record_every_;
   if (recorded) {
     row(time, r)[0] = static_cast<double>(k) / rate_;
     row(q, r) = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);

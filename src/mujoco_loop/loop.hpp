@@ -93,6 +93,12 @@ class Loop {
   void add_environment(std::shared_ptr<Environment> environment, bool reads_force);
   /// The geoms whose contacts count as the obstacle's (contact_force, contact_point).
   void set_obstacle_geoms(std::vector<int> geoms);
+  /// Runs without an end from now on: the columns become a ring that keeps the last rows (tick
+  /// k's row is (k / record_every) mod the rows), and the time column tells them apart. Before
+  /// the first tick only; a schedule must then be periodic or of one row.
+  void continuous();
+  /// Drops every target schedule: the tasks keep the targets last set.
+  void clear_targets() noexcept;
 
   /// Runs up to `count` more ticks and returns the ticks completed in all. It stops early after
   /// a tick whose controller latched a configuration error (a task without a target, a missing
@@ -101,7 +107,8 @@ class Loop {
 
   Eigen::Index completed() const noexcept { return completed_; }
   /// The rows recorded so far.
-  Eigen::Index recorded() const noexcept { return (completed_ + record_every_ - 1) / record_every_; }
+  Eigen::Index recorded() const noexcept;
+  bool is_continuous() const noexcept { return continuous_; }
   Eigen::Index ticks() const noexcept { return ticks_; }
   const std::vector<Column>& columns() const noexcept { return columns_; }
 
@@ -144,6 +151,7 @@ class Loop {
   double external_work_ = 0.0;
   /// The interface's brakes: engaged from the tick the output stage released the arm, they hold
   /// the joints at locked_q_ after every physics step.
+  bool continuous_ = false;
   bool braked_ = false;
   Eigen::VectorXd locked_q_;
 };

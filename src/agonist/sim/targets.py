@@ -59,7 +59,7 @@ class TargetSchedule:
 
     def rows(self) -> int:
         """The ticks the schedule covers (a part of one row, or a periodic one, covers any number)."""
-        lengths = [len(part) for part in self._parts().values() if len(part) > 1]
+        lengths = [len(part) for part in self.parts().values() if len(part) > 1]
         return min(lengths) if lengths and not self.periodic else np.iinfo(np.int64).max
 
     def __call__(self, k: int, _time: float = 0.0) -> None:
@@ -84,7 +84,7 @@ class TargetSchedule:
 
     def bind(self, loop) -> None:
         """Hands the arrays to a compiled loop (agonist._sim.Loop)."""
-        parts = self._parts()
+        parts = self.parts()
         if isinstance(self.task, FrameTask):
             loop.schedule_frame(self.task, self.periodic, *(parts.get(name, np.zeros((0, width))) for name, width in
                                              (("position", 3), ("rotation", 9), ("velocity", 3),
@@ -94,7 +94,8 @@ class TargetSchedule:
             loop.schedule_joints(self.task, self.periodic, parts.get("position", np.zeros((0, width))),
                                  parts.get("velocity", np.zeros((0, width))))
 
-    def _parts(self) -> dict:
+    def parts(self) -> dict:
+        """The parts given, by name (position, rotation, velocity, angular_velocity), as checked rows."""
         names = ("position", "rotation", "velocity", "angular_velocity")
         return {name: getattr(self, name) for name in names if getattr(self, name) is not None}
 
