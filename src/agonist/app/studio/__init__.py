@@ -1,0 +1,1 @@
+"""agonist studio: the arm live in the browser (the ``studio`` extra: viser)."""
