@@ -31,18 +31,23 @@ def circle_schedules(robot, ee, elbow, radius=0.04):
             sim.TargetSchedule(elbow, robot.frame_position("link4"))]
 
 
-def arm_run(loop: str, sensors=None, pushes=(), obstacles=(), output_stage=None):
-    """A short circle on the LWR 4+ under the EE + elbow superposition, in the loop named
-    (through a root Controller with the output stage given)."""
+def circle_run(obstacles=()) -> tuple:
+    """The parts of a short circle on the LWR 4+ under the EE + elbow superposition: (world,
+    superposition, the targets' schedules)."""
     robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
     ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.pose(ag.Sigmoid(2000, 0.01, 0.012, 60),
                                                                 ag.Sigmoid(60, 0.1, 0.6, 20),
                                                                 damping=[20] * 3 + [2] * 3))
     elbow = ag.FrameTask(robot, "link4", ag.FractalImpedance.position(ag.Sigmoid(1000, 0.02, 0.022, 30), damping=10))
-    schedules = circle_schedules(robot, ee, elbow)
     world = sim.World(ag.models.path("kuka_lwr4"), obstacles=obstacles, robot_gravity_compensation=True)
+    return world, ag.Superposition([ee, elbow]), circle_schedules(robot, ee, elbow)
+
+
+def arm_run(loop: str, sensors=None, pushes=(), obstacles=(), output_stage=None):
+    """The circle of circle_run in the loop named (through a root Controller with the output
+    stage given)."""
+    world, tree, schedules = circle_run(obstacles)
     options = dict(sensors=sensors, pushes=pushes)
-    tree = ag.Superposition([ee, elbow])
     controller = tree if output_stage is None else ag.Controller(tree, output_stage=output_stage)
     if loop == "compiled":
         return sim.simulate(world, controller, RATE, DURATION, Q0, targets=schedules, **options)

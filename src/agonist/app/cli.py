@@ -14,6 +14,8 @@ APP_MODULES = ("pandas", "statsmodels", "scipy", "pyarrow", "matplotlib", "tqdm"
     ("tomli",) if sys.version_info < (3, 11) else ())
 #: The modules ``--video`` needs beyond them (also in the ``experiments`` extra).
 VIDEO_MODULES = ("imageio", "imageio_ffmpeg")
+#: The modules ``agonist studio`` needs beyond them (the ``studio`` extra).
+STUDIO_MODULES = ("viser",)
 
 EPILOG = """examples:
   agonist list                                   what can be reproduced
@@ -28,6 +30,7 @@ EPILOG = """examples:
   agonist reproduce figure8-franka               the figure-of-8 on franky-sim's FR3 through libfranka
   agonist reproduce figure8-franka --robot-ip 172.16.0.2 --dry-run   a real arm: the checks, no motion
   agonist demo                                   the force profile and a 1-DoF FIC trajectory
+  agonist studio                                 the arm live in the browser: drag targets, push, retune
 
 Results go to --out (default runs/NAME): report.md, report.html (the report, figures, videos,
 configuration and versions on one self-contained page), and per rule trace.parquet,
@@ -77,6 +80,23 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a TOML configuration file")
     run.add_argument("config", type=Path, help='a TOML file with experiment = "NAME" and the fields to change')
     _run_options(run)
+    studio = commands.add_parser("studio", help="the simulated arm live in the browser, on the hardware plant behind "
+                                                "the output stage (needs agonist[studio])")
+    studio.add_argument("--robot", metavar="NAME|PATH", help="the arm (as for reproduce; default kuka_lwr4)")
+    studio.add_argument("--gains", choices=["table", "auto"], default="table",
+                        help="table: Table 1's profiles; auto: designed for the arm and the rate")
+    studio.add_argument("--plant", choices=["hardware", "papers"], default="hardware", help="the simulated plant")
+    studio.add_argument("--law", choices=["interface", "sampled-data", "papers"], default="interface",
+                        help="interface: the continuous rule under the 1000 N m/s rate bound (default)")
+    studio.add_argument("--host", default="127.0.0.1", help="the address the page is served on (default 127.0.0.1)")
+    studio.add_argument("--port", type=int, default=8080, help="the page's port (default 8080)")
+    studio.add_argument("--out", type=_folder, default=Path("runs/studio"), metavar="DIR",
+                        help="where \"save run\" writes (default runs/studio)")
+    studio.add_argument("--robot-ip", metavar="IP",
+                        help="show a Franka's state through libfranka instead of the simulation "
+                             "(needs agonist[franka])")
+    studio.add_argument("--allow-commands", action="store_true",
+                        help="with --robot-ip: let the page move the targets and change the gains")
     check = commands.add_parser("check", help="validate a configuration (an experiment or a TOML file) without "
                                               "running it: exit 0 and OK, or 2 and the reason")
     check.add_argument("target", metavar="NAME|FILE", help="an experiment (see `agonist list`) or a TOML file")
@@ -205,6 +225,24 @@ def _write_html(argv, name: str, report: str, files: list, config: dict, options
                         elapsed_s=time.monotonic() - started)
 
 
+def _studio(args) -> int:
+    """``agonist studio``: serves the page until Ctrl-C."""
+    missing = missing_app_modules(STUDIO_MODULES)
+    if missing:
+        return _fail(f"agonist studio needs {', '.join(missing)}: pip install \"agonist[studio]\"")
+    from agonist.app.studio import franka_view, page, session
+
+    try:
+        if args.robot_ip is not None:
+            return franka_view.serve(args.robot_ip, args.host, args.port, args.allow_commands)
+        settings = session.StudioSettings(robot=args.robot or "kuka_lwr4", gains=args.gains, plant=args.plant,
+                                          law=args.law)
+        page.serve(session.Session(settings), args.host, args.port, args.out)
+    except (ValueError, OSError) as error:  # ConfigError is a ValueError; OSError: the port is taken
+        return _fail(error)
+    return 0
+
+
 def _fail(message) -> int:
     print(f"agonist: error: {message}", file=sys.stderr)
     return 2
@@ -236,6 +274,8 @@ def main(argv=None) -> int:
 
         print(demo.run())
         return 0
+    if args.command == "studio":
+        return _studio(args)
     from agonist.app import registry
     from agonist.app.folders import claim_folder
     from agonist.errors import RobotError

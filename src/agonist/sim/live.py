@@ -158,16 +158,18 @@ class LiveLoop:
 
     def follow(self, targets) -> Future:
         """Replaces the target schedules from the next chunk on: periodic ones start at their first
-        row there; no schedules leave every task at the target it was last given."""
+        row there; no schedules leave every task at the target it was last given. The Future
+        holds the tick they start at."""
         targets = list(targets)
         for schedule in targets:
             if not isinstance(schedule, TargetSchedule):
                 raise ConfigError(f"LiveLoop.follow: targets must be TargetSchedule objects, got "
                                   f"{type(schedule).__name__}")
 
-        def replace() -> None:
+        def replace() -> int:
             self._loop.clear_targets()
             self._bind(targets)
+            return int(self._loop.completed)
 
         return self.submit(replace)
 

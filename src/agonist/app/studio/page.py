@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 import viser
 
-from agonist.app.studio.session import DEFAULT_RULES, GAIN_FIELDS, LAWS, Session
+from agonist.app.studio.session import DEFAULT_RULES, LAWS, Session
 from agonist.errors import ConfigError
 
 #: How often the page redraws [Hz].
@@ -30,6 +30,8 @@ PLOT_SECONDS = 8.0
 RATE_LIMIT_LINE = 1000.0
 #: The arm's colour on the page, and an obstacle's.
 ARM_COLOUR, OBSTACLE_COLOUR = (235, 120, 20), (200, 40, 40)
+#: Where the page's camera starts, and what it looks at [m] (world frame).
+CAMERA_POSITION, CAMERA_LOOK_AT = (1.5, -1.3, 1.1), (0.2, 0.0, 0.45)
 #: Push directions offered (world frame).
 DIRECTIONS = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 #: The profiles a gain edit may change: (task, kind).
@@ -41,36 +43,47 @@ GAIN_LABELS = {"stiffness": ("K0", 1.0), "linear_limit": ("x0 [mm or mrad]", 1e3
 
 
 def geometry(model: mujoco.MjModel) -> list:
-    """(geom id, vertices [m], faces, colour) of what the page draws: the visual geoms (neither
-    contype nor conaffinity) where the model has some, else every geom but planes; meshes as
-    MuJoCo read them, primitives as triangle meshes."""
+    """(geom id, vertices [m], faces, colour) of what the page draws: the arm's visual geoms
+    (neither contype nor conaffinity) where the model has some, else every geom but planes, and
+    the world's own (an obstacle); meshes as MuJoCo read them, primitives as triangle meshes."""
     import trimesh
 
     geoms = [i for i in range(model.ngeom) if model.geom_type[i] != mujoco.mjtGeom.mjGEOM_PLANE]
     visual = [i for i in geoms if model.geom_contype[i] == 0 and model.geom_conaffinity[i] == 0]
     shapes = []
-    for i in visual or geoms:
-        kind, size = model.geom_type[i], model.geom_size[i]
-        if kind == mujoco.mjtGeom.mjGEOM_MESH:
+    world = [i for i in geoms if model.geom_bodyid[i] == 0 and i not in visual]
+    for i in (visual + world) if visual else geoms:
+        kind, size = int(model.geom_type[i]), model.geom_size[i]
+        if kind == int(mujoco.mjtGeom.mjGEOM_MESH):
             mesh = model.geom_dataid[i]
             start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
             first, faces = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
             vertices, triangles = model.mesh_vert[start:start + count], model.mesh_face[first:first + faces]
         else:
-            shape = {mujoco.mjtGeom.mjGEOM_SPHERE: lambda: trimesh.creation.icosphere(2, size[0]),
-                     mujoco.mjtGeom.mjGEOM_CAPSULE: lambda: trimesh.creation.capsule(2 * size[1], size[0]),
-                     mujoco.mjtGeom.mjGEOM_CYLINDER: lambda: trimesh.creation.cylinder(size[0], 2 * size[1]),
-                     mujoco.mjtGeom.mjGEOM_BOX: lambda: trimesh.creation.box(2 * size[:3]),
-                     mujoco.mjtGeom.mjGEOM_ELLIPSOID: lambda: trimesh.creation.icosphere(2, 1.0).apply_scale(size[:3]),
-                     }.get(kind)
-            if shape is None:
+            made = _primitive(trimesh, kind, size)
+            if made is None:
                 continue
-            made = shape()
             vertices, triangles = np.asarray(made.vertices), np.asarray(made.faces)
         name = model.geom(i).name
         colour = OBSTACLE_COLOUR if name.startswith("obstacle") or model.geom_bodyid[i] == 0 else ARM_COLOUR
         shapes.append((i, np.asarray(vertices, np.float32), np.asarray(triangles, np.uint32), colour))
     return shapes
+
+
+def _primitive(trimesh, kind: int, size: np.ndarray):
+    """A MuJoCo primitive geom of ``size`` (MuJoCo's half-sizes [m]) as a trimesh, None for a type not drawn."""
+    geom = mujoco.mjtGeom
+    if kind == int(geom.mjGEOM_SPHERE):
+        return trimesh.creation.icosphere(2, size[0])
+    if kind == int(geom.mjGEOM_CAPSULE):
+        return trimesh.creation.capsule(2 * size[1], size[0])
+    if kind == int(geom.mjGEOM_CYLINDER):
+        return trimesh.creation.cylinder(size[0], 2 * size[1])
+    if kind == int(geom.mjGEOM_BOX):
+        return trimesh.creation.box(2 * size[:3])
+    if kind == int(geom.mjGEOM_ELLIPSOID):
+        return trimesh.creation.icosphere(2, 1.0).apply_scale(size[:3])
+    return None
 
 
 class Page:
@@ -108,15 +121,17 @@ class Page:
         self._meshes = [(i, scene.add_mesh_simple(f"/arm/geom{i}", vertices, faces, color=colour))
                         for i, vertices, faces, colour in geometry(model)]
         scene.add_grid("/floor", width=2.0, height=2.0, cell_size=0.1)
+        self.server.initial_camera.position = CAMERA_POSITION
+        self.server.initial_camera.look_at = CAMERA_LOOK_AT
         ee = session.tasks["end_effector"]
-        self._ee_gizmo = scene.add_transform_controls("/targets/end_effector", scale=0.15,
+        self._ee_gizmo = scene.add_transform_controls("/targets/end_effector", scale=0.25,
                                                       position=ee.target_position,
                                                       wxyz=_quaternion(ee.target_rotation), visible=self.allow_commands)
         self._ee_gizmo.on_update(lambda event: self._moved("end_effector", event))
         self._elbow_gizmo = None
         if "elbow" in session.tasks:
             elbow = session.tasks["elbow"]
-            self._elbow_gizmo = scene.add_transform_controls("/targets/elbow", scale=0.1, disable_rotations=True,
+            self._elbow_gizmo = scene.add_transform_controls("/targets/elbow", scale=0.15, disable_rotations=True,
                                                              position=elbow.target_position,
                                                              visible=self.allow_commands)
             self._elbow_gizmo.on_update(lambda event: self._moved("elbow", event))
