@@ -1,0 +1,135 @@
+"""agonist studio end to end: the simulated arm on the hardware plant behind the output stage, its
+page served by viser, driven by a scripted client over the page's websocket as a browser drives
+it, and loaded by Debian's headless chromium.
+
+- a gain changed on the page reaches the running controller (its telemetry's storage stiffness
+  on the retuned axes, and only those) and a push pressed on the page is in the recorded trace;
+- an infeasible gain is refused on the page with the field and the value, and the run goes on;
+- "save run" writes the run folder and report.html that ``agonist reproduce`` writes;
+- the browser loads the page with no console warning or error, and its screenshot shows the arm
+  (pixels of the arm's colour) where the arm is drawn and not where it is hidden.
+"""
+
+import json
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from extras import needed
+from test_html_report import chromium
+from test_studio_remote import free_port, until
+
+viser = needed("viser")
+
+from agonist.app.studio.page import ARM_COLOUR, Page  # noqa: E402
+from agonist.app.studio.remote import StudioClient  # noqa: E402
+from agonist.app.studio.session import Session, StudioSettings  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    """A running session of the default settings and its page on a free port."""
+    session = Session(StudioSettings(history=20.0)).start()
+    page = Page(session, port=free_port(), out=tmp_path_factory.mktemp("studio"))
+    yield session, page
+    page.close()
+    session.close()
+
+
+def translation_storage(session: Session) -> np.ndarray:
+    return session.snapshot().telemetry["task.end_effector.storage_stiffness"]
+
+
+def test_a_gain_and_a_push_from_the_page_reach_the_run(studio):
+    session, page = studio
+    assert until(lambda: session.snapshot() is not None and session.time > 0.5)
+    before = translation_storage(session).copy()
+    with StudioClient(page.url) as client:
+        client.set("profile", "end-effector translation")
+        client.set("K0", 2000.0)
+        client.press("apply gains")
+        assert until(lambda: "gains applied" in page._message.content), page._message.content
+        assert [profile.stiffness for profile in session.tasks["end_effector"].law.profiles[:3]] == [2000.0] * 3
+        assert until(lambda: not np.allclose(translation_storage(session)[:3], before[:3]))
+        np.testing.assert_array_equal(translation_storage(session)[3:], before[3:])  # rotation left alone
+        client.set("push force [N]", 35.0)
+        client.set("push direction", "-y")
+        client.press("push")
+        assert until(lambda: any(event.what.startswith("push") for event in session.events))
+    time.sleep(0.5)
+    trace = session.live.trace().result(timeout=10)
+    pushed = trace["push_force"][np.linalg.norm(trace["push_force"], axis=1) > 0]
+    np.testing.assert_allclose(pushed, np.tile([0.0, -35.0, 0.0], (len(pushed), 1)))
+    assert len(pushed) == pytest.approx(0.3 * session.plan.rate, abs=2)  # the page's 0.3 s push
+    assert session.status()["fault"] == "none" and session.live.error is None
+
+
+def test_an_infeasible_gain_is_refused_on_the_page_with_the_field_and_the_run_goes_on(studio):
+    session, page = studio
+    stiffness = [profile.stiffness for profile in session.tasks["elbow"].law.profiles]
+    with StudioClient(page.url) as client:
+        client.set("profile", "elbow translation")
+        elbow_x0 = 1e3 * session.gains("elbow", "translation")["linear_limit"]
+        assert until(lambda: client.value("x0 [mm or mrad]") == pytest.approx(elbow_x0))  # the page showed it
+        client.set("x_b [mm or mrad]", 1.0)  # below x0: the band would be empty
+        client.press("apply gains")
+        assert until(lambda: "refused" in page._message.content), page._message.content
+    assert "elbow.translation.saturation" in page._message.content and "0.001" in page._message.content
+    assert [profile.stiffness for profile in session.tasks["elbow"].law.profiles] == stiffness
+    ticks = session.live.ticks
+    assert until(lambda: session.live.ticks > ticks + 100) and session.live.error is None
+
+
+def test_save_run_writes_the_run_folder_and_report(studio, tmp_path):
+    session, page = studio
+    with StudioClient(page.url) as client:
+        client.press("save run")
+        assert until(lambda: "saved:" in page._message.content, timeout=30), page._message.content
+    report = page._message.content.split("saved: ", 1)[1].strip()
+    folder = Path(report).parent
+    summary = json.loads((folder / "run" / "summary.json").read_text())
+    assert (folder / "run" / "trace.parquet").stat().st_size > 0 and (folder / "report.md").exists()
+    assert summary["metrics"]["max_torque_rate_nm_per_s"] > 0 and summary["run"]["loop"] == "live"
+    assert "studio" in (folder / "report.html").read_text()
+
+
+def arm_pixels(png) -> int:
+    """Pixels near the arm's colour (shading darkens and lightens it) in a screenshot's 3D view:
+    left of the control panel, below the browser's notice of software WebGL (orange too)."""
+    import imageio.v3 as iio
+
+    image = iio.imread(png)[160:, :1000, :3].astype(int)
+    hue = image / np.maximum(image.max(axis=2, keepdims=True), 1)
+    target = np.asarray(ARM_COLOUR) / max(ARM_COLOUR)
+    return int(np.count_nonzero((np.abs(hue - target).max(axis=2) < 0.12) & (image.max(axis=2) > 80)))
+
+
+def screenshot(url: str, png, profile) -> list:
+    """Headless chromium's screenshot of the page at ``url``, WebGL in software; its console's
+    warnings and errors."""
+    done = subprocess.run([chromium(), "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                           "--enable-unsafe-swiftshader", "--enable-logging=stderr", "--v=0",
+                           f"--user-data-dir={profile}", "--window-size=1400,900", "--virtual-time-budget=10000",
+                           f"--screenshot={png}", url], capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0 and png.exists(), done.stderr[-2000:]
+    return [line for line in done.stderr.splitlines()
+            if ("CONSOLE" in line and ":INFO:" not in line) or "Uncaught" in line]
+
+
+def test_a_headless_browser_loads_the_page_with_no_error_and_shows_the_arm(studio, tmp_path):
+    session, page = studio
+    needed("imageio")
+    console = screenshot(page.url, tmp_path / "shown.png", tmp_path / "profile")
+    assert not console, console
+    shown = arm_pixels(tmp_path / "shown.png")
+    for _geom, handle in page._meshes:
+        handle.visible = False
+    try:
+        screenshot(page.url, tmp_path / "hidden.png", tmp_path / "profile2")
+    finally:
+        for _geom, handle in page._meshes:
+            handle.visible = True
+    assert shown > 2000 and arm_pixels(tmp_path / "hidden.png") < shown / 20, (shown,)
