@@ -73,6 +73,7 @@ nav:
       - The stop button and the safe mode: guide/stop-and-hold.md
       - Keep-out and keep-in zones: guide/zones.md
       - Hand guiding: guide/hand-guiding.md
+      - agonist studio, live in the browser: guide/studio.md
       - Simulation and faults: guide/simulation.md
       - On a real robot's loop: guide/real-robot.md
       - The reproduction app: guide/reproduce.md

@@ -42,12 +42,12 @@ build_wheel() {
 }
 
 install_wheel() {
-  echo "== installing $WHEEL with the app, the arms, the test tools, the linters and the Franka loop's robot ([test,experiments,robots,ray,lint,franka])"
+  echo "== installing $WHEEL with the app, the arms, the test tools, the linters, the Franka loop's robot and the studio ([test,experiments,robots,ray,lint,franka,studio])"
   # example-robot-data is large: its wheel is downloaded once into the wheelhouse and installed from there
   if ! ls "$WHEELHOUSE"/example_robot_data-*.whl >/dev/null 2>&1; then
     "${PIP[@]}" download --quiet --no-deps --dest "$WHEELHOUSE" "example-robot-data>=4"
   fi
-  "${PIP[@]}" install --quiet --find-links "$WHEELHOUSE" "$WHEEL[test,experiments,robots,ray,lint,franka]"
+  "${PIP[@]}" install --quiet --find-links "$WHEELHOUSE" "$WHEEL[test,experiments,robots,ray,lint,franka,studio]"
   "${PIP[@]}" install --quiet --no-deps --force-reinstall "$WHEEL"  # this build, even at an installed version
 }
 

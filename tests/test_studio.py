@@ -133,3 +133,27 @@ def test_a_headless_browser_loads_the_page_with_no_error_and_shows_the_arm(studi
         for _geom, handle in page._meshes:
             handle.visible = True
     assert shown > 2000 and arm_pixels(tmp_path / "hidden.png") < shown / 20, (shown,)
+
+
+def test_agonist_studio_serves_the_page_until_ctrl_c(tmp_path):
+    import os
+    import signal
+    import sys
+
+    port = free_port()
+    command = [sys.executable, "-c", "import sys; from agonist.app.cli import main; sys.exit(main())", "studio",
+               "--port", str(port), "--out", str(tmp_path)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        lines = []
+        while not any(line.startswith("open http") for line in lines):
+            line = process.stdout.readline()
+            assert line, f"the studio ended: {process.stderr.read()[-2000:]}"
+            lines.append(line)
+        with StudioClient(f"http://127.0.0.1:{port}") as client:
+            assert {"law", "K0", "push", "stop", "save run"} <= set(client.labels())
+    finally:
+        process.send_signal(signal.SIGINT)
+        code = process.wait(30)
+    assert code == 0, process.stderr.read()[-2000:]

@@ -92,11 +92,6 @@ def build_parser() -> argparse.ArgumentParser:
     studio.add_argument("--port", type=int, default=8080, help="the page's port (default 8080)")
     studio.add_argument("--out", type=_folder, default=Path("runs/studio"), metavar="DIR",
                         help="where \"save run\" writes (default runs/studio)")
-    studio.add_argument("--robot-ip", metavar="IP",
-                        help="show a Franka's state through libfranka instead of the simulation "
-                             "(needs agonist[franka])")
-    studio.add_argument("--allow-commands", action="store_true",
-                        help="with --robot-ip: let the page move the targets and change the gains")
     check = commands.add_parser("check", help="validate a configuration (an experiment or a TOML file) without "
                                               "running it: exit 0 and OK, or 2 and the reason")
     check.add_argument("target", metavar="NAME|FILE", help="an experiment (see `agonist list`) or a TOML file")
@@ -230,11 +225,9 @@ def _studio(args) -> int:
     missing = missing_app_modules(STUDIO_MODULES)
     if missing:
         return _fail(f"agonist studio needs {', '.join(missing)}: pip install \"agonist[studio]\"")
-    from agonist.app.studio import franka_view, page, session
+    from agonist.app.studio import page, session
 
     try:
-        if args.robot_ip is not None:
-            return franka_view.serve(args.robot_ip, args.host, args.port, args.allow_commands)
         settings = session.StudioSettings(robot=args.robot or "kuka_lwr4", gains=args.gains, plant=args.plant,
                                           law=args.law)
         page.serve(session.Session(settings), args.host, args.port, args.out)

@@ -26,6 +26,8 @@ from agonist.errors import ConfigError
 FRAME_RATE = 20.0
 #: The seconds of history the plots show [s].
 PLOT_SECONDS = 8.0
+#: The points each plot's series holds at most: every so many snapshots (the torque rate: their largest).
+PLOT_POINTS = 200
 #: The interface's torque-rate limit drawn on the rate plot [N m/s] (libfranka's).
 RATE_LIMIT_LINE = 1000.0
 #: The arm's colour on the page, and an obstacle's.
@@ -301,15 +303,19 @@ class Page:
             if self._elbow_gizmo is not None and "task.elbow.target_position" in ee:
                 self._elbow_gizmo.position = ee["task.elbow.target_position"]
         self._path.visible = session.path == "path"
+        if self._path_choice.value != session.path:  # a script or a target step changed it
+            self._path_choice.value = session.path
         self._draw_plots()
         self._status.content = _status_text(session.status())
 
     def _draw_plots(self) -> None:
-        history = self._history
+        step = max(1, len(self._history) // PLOT_POINTS)
+        history = self._history[::step]
         t = np.array([s.time for s in history])
         error = 1e3 * np.array([s.telemetry["task.end_effector.error"][:3] for s in history])
         self._plots["error"].data = (t, *error.T)
-        rates = np.array([s.max_torque_rate for s in history])
+        rates = np.array([max(s.max_torque_rate for s in self._history[i:i + step])
+                          for i in range(0, len(self._history), step)])
         self._plots["rate"].data = (t, rates, np.full(len(t), RATE_LIMIT_LINE))
         stored = np.array([s.energy_kinetic + s.energy_controller for s in history])
         work = np.array([s.work_external for s in history])

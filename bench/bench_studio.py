@@ -1,0 +1,88 @@
+"""The studio's loop with and without a page client, in the same run: the live loop (paper 000's
+arm on the hardware plant behind the output stage, paced to the wall clock, 10-tick chunks) is
+timed per chunk while its page is served (a) with no client, (b) with the scripted client
+connected and reading every frame, and (c) with headless chromium rendering the page (when
+chromium is on PATH). The page never holds the loop, so a client may only cost the loop the CPU
+it takes from it: the ratios are each phase's chunk time (p50, p99) and its largest lateness
+behind the wall clock against phase (a)'s. Run: python bench/bench_studio.py (--smoke: 2 s per
+phase)"""
+
+import json
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+
+from agonist.app.studio.page import Page
+from agonist.app.studio.remote import StudioClient
+from agonist.app.studio.session import Session
+from timing import scaled
+
+#: Wall-clock seconds per phase [s].
+SECONDS = scaled(15.0, 2.0)
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def phase(session: Session, seconds: float) -> dict:
+    """The chunks' compute time [us] (p50, p99) and the largest lateness [ms] over ``seconds``."""
+    session.live.chunk_seconds.clear()
+    start = session.live.ticks
+    late: list = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        snapshot = session.snapshot()
+        late.append(snapshot.lateness)
+        time.sleep(0.05)
+    chunks = np.array(session.live.chunk_seconds) * 1e6
+    return {"p50": float(np.percentile(chunks, 50)), "p99": float(np.percentile(chunks, 99)),
+            "late_ms": 1e3 * max(late), "ticks": session.live.ticks - start}
+
+
+def main():
+    session = Session().start()
+    page = Page(session, port=free_port())
+    time.sleep(1.0)
+    phases = {"no client": phase(session, SECONDS)}
+    with StudioClient(page.url) as client:
+        phases["scripted client"] = phase(session, SECONDS)
+        frames = client.messages_received()
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is not None:
+        with tempfile.TemporaryDirectory() as profile:
+            chrome = subprocess.Popen([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                                       "--enable-unsafe-swiftshader", f"--user-data-dir={profile}",
+                                       "--remote-debugging-port=0", page.url],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                time.sleep(3.0)
+                phases["headless chromium"] = phase(session, SECONDS)
+            finally:
+                chrome.terminate()
+                chrome.wait(10)
+    page.close()
+    session.close()
+    print(f"agonist studio benchmark: {SECONDS:g} s per phase, 10-tick chunks at 1 kHz, paced "
+          f"(the scripted client read {frames} frames)")
+    print(f"{'phase':<20} {'chunk p50 [us]':>15} {'chunk p99 [us]':>15} {'max late [ms]':>14} {'ticks':>7}")
+    for name, result in phases.items():
+        print(f"{name:<20} {result['p50']:15.1f} {result['p99']:15.1f} {result['late_ms']:14.2f} {result['ticks']:7d}")
+    base = phases["no client"]
+    ratios = {}
+    for name, result in phases.items():
+        if name != "no client":
+            ratios[f"{name}: chunk p50 / no client"] = round(result["p50"] / base["p50"], 3)
+            ratios[f"{name}: chunk p99 / no client"] = round(result["p99"] / base["p99"], 3)
+            ratios[f"{name}: ticks / no client"] = round(result["ticks"] / base["ticks"], 3)
+    print(json.dumps({"ratios": ratios}))
+
+
+if __name__ == "__main__":
+    main()
