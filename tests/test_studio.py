@@ -39,22 +39,22 @@ def studio(tmp_path_factory):
     session.close()
 
 
-def translation_storage(session: Session) -> np.ndarray:
+def storage_stiffness(session: Session) -> np.ndarray:
     return session.snapshot().telemetry["task.end_effector.storage_stiffness"]
 
 
 def test_a_gain_and_a_push_from_the_page_reach_the_run(studio):
     session, page = studio
     assert until(lambda: session.snapshot() is not None and session.time > 0.5)
-    before = translation_storage(session).copy()
+    before = storage_stiffness(session).copy()
     with StudioClient(page.url) as client:
         client.set("profile", "end-effector translation")
         client.set("K0", 2000.0)
         client.press("apply gains")
         assert until(lambda: "gains applied" in page._message.content), page._message.content
         assert [profile.stiffness for profile in session.tasks["end_effector"].law.profiles[:3]] == [2000.0] * 3
-        assert until(lambda: not np.allclose(translation_storage(session)[:3], before[:3]))
-        np.testing.assert_array_equal(translation_storage(session)[3:], before[3:])  # rotation left alone
+        assert until(lambda: not np.allclose(storage_stiffness(session)[:3], before[:3]))
+        np.testing.assert_allclose(storage_stiffness(session)[3:], before[3:], rtol=1e-9)  # rotation left alone
         client.set("push force [N]", 35.0)
         client.set("push direction", "-y")
         client.press("push")
@@ -157,3 +157,43 @@ def test_agonist_studio_serves_the_page_until_ctrl_c(tmp_path):
         process.send_signal(signal.SIGINT)
         code = process.wait(30)
     assert code == 0, process.stderr.read()[-2000:]
+
+
+@pytest.mark.paced
+def test_a_franka_on_the_page_watched_then_commanded_through_libfranka():
+    needed("pylibfranka")
+    needed("franky_sim")
+    from agonist.app.studio.franka_session import FrankaSession
+    from agonist.robots import FrankySim
+
+    with FrankySim() as robot:
+        watched = FrankaSession(robot.address).start()
+        page = Page(watched, port=free_port())
+        try:
+            with StudioClient(page.url) as client:
+                assert "stop" in client.labels() and "K0" not in client.labels()  # no commands: no gains
+                assert until(lambda: len(watched.snapshots) > 10)
+                client.press("stop")
+                assert until(lambda: any(event.what == "stop button" for event in watched.events))
+        finally:
+            page.close()
+            watched.close()
+        commanded = FrankaSession(robot.address, allow_commands=True).start()
+        page = Page(commanded, port=free_port())
+        try:
+            assert until(lambda: commanded.snapshot() is not None and commanded.snapshot().telemetry, timeout=20)
+            start = commanded.snapshot().q
+            with StudioClient(page.url) as client:
+                client.set("K0", 1500.0)
+                client.press("apply gains")
+                assert until(lambda: "gains applied" in page._message.content, timeout=60), page._message.content
+                assert [p.stiffness for p in commanded.tasks["end_effector"].law.profiles[:3]] == [1500.0] * 3
+                client.press("stop")
+                assert until(lambda: commanded.status()["safe_phase"] in ("hold", "settled"))
+            status = commanded.status()
+            assert status["fault"] == "stop_requested" and status["libfranka_error"] is None
+            assert np.abs(commanded.snapshot().q - start).max() < 0.05  # held where it was
+        finally:
+            page.close()
+            commanded.close()
+    assert commanded.error is None

@@ -92,6 +92,12 @@ def build_parser() -> argparse.ArgumentParser:
     studio.add_argument("--port", type=int, default=8080, help="the page's port (default 8080)")
     studio.add_argument("--out", type=_folder, default=Path("runs/studio"), metavar="DIR",
                         help="where \"save run\" writes (default runs/studio)")
+    studio.add_argument("--robot-ip", metavar="IP",
+                        help="a Franka through libfranka instead of the simulation: its state live, with the stop "
+                             "button (needs agonist[franka]); \"simulator\" starts franky-sim")
+    studio.add_argument("--allow-commands", action="store_true",
+                        help="with --robot-ip: hold the arm with figure8-franka's controller and let the page move "
+                             "its targets and change its gains")
     check = commands.add_parser("check", help="validate a configuration (an experiment or a TOML file) without "
                                               "running it: exit 0 and OK, or 2 and the reason")
     check.add_argument("target", metavar="NAME|FILE", help="an experiment (see `agonist list`) or a TOML file")
@@ -228,11 +234,27 @@ def _studio(args) -> int:
     from agonist.app.studio import page, session
 
     try:
+        if args.robot_ip is not None:
+            return _studio_on_a_franka(args)
         settings = session.StudioSettings(robot=args.robot or "kuka_lwr4", gains=args.gains, plant=args.plant,
                                           law=args.law)
         page.serve(session.Session(settings), args.host, args.port, args.out)
     except (ValueError, OSError) as error:  # ConfigError is a ValueError; OSError: the port is taken
         return _fail(error)
+    return 0
+
+
+def _studio_on_a_franka(args) -> int:
+    """``agonist studio --robot-ip IP``: the page of a Franka (franky-sim's for "simulator")."""
+    from contextlib import nullcontext
+
+    from agonist.app.studio import page
+    from agonist.app.studio.franka_session import FrankaSession
+    from agonist.robots import FrankySim
+
+    with FrankySim() if args.robot_ip == "simulator" else nullcontext() as simulator:
+        address = simulator.address if simulator is not None else args.robot_ip
+        page.serve(FrankaSession(address, args.allow_commands), args.host, args.port, args.out)
     return 0
 
 

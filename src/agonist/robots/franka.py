@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -65,6 +66,11 @@ def franka_output_stage(robot: Robot, **options) -> OutputStage:
     override the other :class:`~agonist.OutputStage` settings."""
     return OutputStage(FRANKA_RATE_HZ, torque_limits=robot.torque_limits, max_torque_rate=FRANKA_TORQUE_RATE,
                        soft_start=True, **options)
+
+
+#: The columns a FrankaRun records, one row per tick.
+RECORDED = ("time", "q", "dq", "torque", "computed", "echoed", "end_effector_pose", "external_force", "compute_s",
+            "success_rate", "telemetry")
 
 
 @dataclass
@@ -100,9 +106,7 @@ class FrankaRun:
 
     def arrays(self) -> dict:
         """The record as numpy arrays (the telemetry as one ticks x size array)."""
-        return {name: np.asarray(getattr(self, name), dtype=float)
-                for name in ("time", "q", "dq", "torque", "computed", "echoed", "end_effector_pose", "external_force",
-                             "compute_s", "success_rate", "telemetry")}
+        return {name: np.asarray(getattr(self, name), dtype=float) for name in RECORDED}
 
     def columns(self) -> dict:
         """The record as a trace's columns: :meth:`arrays` with the telemetry split into the
@@ -167,6 +171,10 @@ class FrankaLoop:
             with _libfranka("setting the collision thresholds"):
                 self.robot.set_collision_behavior(torque.tolist(), torque.tolist(), force.tolist(), force.tolist())
 
+    def close(self) -> None:
+        """Drops libfranka's connection: the robot then accepts another (it takes one at a time)."""
+        self.robot = None
+
     def state(self):
         """The robot's current RobotState (outside a run)."""
         with _libfranka("reading the state"):
@@ -222,15 +230,20 @@ class FrankaLoop:
         mover = Controller(task, output_stage=franka_output_stage(robot))
         return self.run(duration + settle_s, along, controller=mover)
 
-    def run(self, duration_s: float, before_tick: Optional[Callable[[float], None]] = None,
-            controller: Optional[Controller] = None, dry_run: bool = False, guided=None) -> FrankaRun:
+    def run(self, duration_s: float, before_tick: Optional[Callable[[float], object]] = None,
+            controller: Optional[Controller] = None, dry_run: bool = False, guided=None,
+            after_tick: Optional[Callable[[FrankaRun], None]] = None, keep: Optional[int] = None) -> FrankaRun:
         """Torque control for ``duration_s`` [s] of the robot's time; ``before_tick(t)`` is called
-        before each command with the time since the start [s] (to move targets). ``controller``
-        replaces the loop's own for this run (it needs an output stage too); ``dry_run`` computes
-        and records every command but sends zero torque. ``guided``: a FrameTask of the controller
-        with its admittance set (hand guiding): every tick its interaction force is the robot's
-        own estimate, the force part of O_F_ext_hat_K (docs/guide/hand-guiding.md). Returns the
-        record; an exception of libfranka ends the run early with ``error`` set."""
+        before each command with the time since the start [s] (to move targets); when it returns
+        True it presses the stop button, and the run ends once the safe mode has settled (as
+        Ctrl-C does). ``controller`` replaces the loop's own for this run (it needs an output
+        stage too); ``dry_run`` computes and records every command but sends zero torque.
+        ``guided``: a FrameTask of the controller with its admittance set (hand guiding): every
+        tick its interaction force is the robot's own estimate, the force part of O_F_ext_hat_K
+        (docs/guide/hand-guiding.md). ``after_tick(record)`` is called once each tick's row is
+        recorded; ``keep``: the record holds the last this many ticks only (a long run's memory
+        stays bounded). Returns the record; an exception of libfranka ends the run early with
+        ``error`` set."""
         if guided is not None and getattr(guided, "admittance", None) is None:
             raise ConfigError("FrankaLoop.run: guided must be a FrameTask with its admittance set")
         if not duration_s > 0:
@@ -239,6 +252,11 @@ class FrankaLoop:
         if controller.output_stage is None:
             raise ConfigError("FrankaLoop.run: the controller needs an output stage with Franka's rules")
         record = FrankaRun(telemetry_layout=controller.telemetry_layout)
+        if keep is not None:
+            if int(keep) != keep or keep < 1:
+                raise ConfigError(f"FrankaLoop.run: keep must be a whole number of ticks >= 1 or None, got {keep!r}")
+            for name in RECORDED:
+                setattr(record, name, deque(maxlen=int(keep)))
         with _libfranka("starting torque control"):
             control = self.robot.start_torque_control()
         start, stopping = None, False
@@ -254,8 +272,9 @@ class FrankaLoop:
                     if state.robot_mode == self._franka.RobotMode.UserStopped and not record.user_stopped:
                         record.user_stopped = True
                         controller.stop()
-                    if not stopping and before_tick is not None:
-                        before_tick(elapsed)
+                    if not stopping and before_tick is not None and before_tick(elapsed) is True:
+                        stopping = True
+                        controller.stop()
                     if guided is not None:
                         guided.set_interaction_force(external[:3])
                     computed = controller.torque(q, dq, sequence=_sequence(now))
@@ -283,6 +302,8 @@ class FrankaLoop:
                 record.external_force.append(external)
                 record.telemetry.append(controller.telemetry_vector.copy())
                 record.success_rate.append(state.control_command_success_rate)
+                if after_tick is not None:
+                    after_tick(record)
                 if finished:
                     return record
         except KeyboardInterrupt:

@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 import viser
 
-from agonist.app.studio.session import DEFAULT_RULES, LAWS, Session
+from agonist.app.studio.session import DEFAULT_RULES, LAWS
 from agonist.errors import ConfigError
 
 #: How often the page redraws [Hz].
@@ -30,6 +30,35 @@ PLOT_SECONDS = 8.0
 PLOT_POINTS = 200
 #: The interface's torque-rate limit drawn on the rate plot [N m/s] (libfranka's).
 RATE_LIMIT_LINE = 1000.0
+
+
+def _last(groups: list, read) -> np.ndarray:
+    return np.array([read(group[-1]) for group in groups], dtype=float)
+
+
+def _energy(groups: list) -> tuple:
+    stored = _last(groups, lambda s: s.energy_kinetic + s.energy_controller)
+    work = _last(groups, lambda s: s.work_external)
+    return stored, work, stored - work - (stored[0] - work[0])
+
+
+#: The plots the page can draw: name -> (title, (series label, colour) per series, the series
+#: from the snapshots' history in groups of consecutive snapshots, one point per group).
+PLOTS = {
+    "error": ("end-effector error [mm]", (("x", "red"), ("y", "green"), ("z", "blue")),
+              lambda groups: 1e3 * _last(groups, lambda s: s.telemetry["task.end_effector.error"][:3]).T),
+    "rate": ("joint torque rate [N m/s]", (("max |dtau/dt|", "black"), ("limit", "red")),
+             lambda groups: (np.array([max(s.max_torque_rate for s in group) for group in groups]),
+                             np.full(len(groups), RATE_LIMIT_LINE))),
+    "energy": ("energy balance [J]", (("kinetic + stored", "black"), ("external work", "blue"), ("excess", "red")),
+               _energy),
+    "phase": ("FIC phase (diverging: axis + 0.8)",
+              tuple(zip(("x", "y", "z", "rx", "ry", "rz"), ("red", "green", "blue", "orange", "teal", "purple"))),
+              lambda groups: tuple(axis + 0.8 * phase for axis, phase in enumerate(
+                  _last(groups, lambda s: s.telemetry["task.end_effector.diverging"]).T))),
+    "force": ("external force, the robot's estimate [N]", (("x", "red"), ("y", "green"), ("z", "blue")),
+              lambda groups: _last(groups, lambda s: s.external_force).T),
+}
 #: The arm's colour on the page, and an obstacle's.
 ARM_COLOUR, OBSTACLE_COLOUR = (235, 120, 20), (200, 40, 40)
 #: Where the page's camera starts, and what it looks at [m] (world frame).
@@ -89,11 +118,13 @@ def _primitive(trimesh, kind: int, size: np.ndarray):
 
 
 class Page:
-    """The page of one :class:`Session` on ``host:port``; ``out`` is where "Save run" writes."""
+    """The page of a :class:`Session` (or a :class:`~agonist.app.studio.franka_session.FrankaSession`)
+    on ``host:port``, with the controls and plots the session offers (its ``controls`` and
+    ``plots``); ``out`` is where "save run" writes."""
 
-    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080, out: Path = Path("runs/studio"),
-                 allow_commands: bool = True):
-        self.session, self.out, self.allow_commands = session, Path(out), allow_commands
+    def __init__(self, session, host: str = "127.0.0.1", port: int = 8080, out: Path = Path("runs/studio")):
+        self.session, self.out = session, Path(out)
+        self.controls = session.controls
         self.server = viser.ViserServer(host=host, port=port, label="agonist studio", verbose=False)
         self._stopping = threading.Event()
         self._history: list = []
@@ -117,7 +148,7 @@ class Page:
     def _build_scene(self) -> None:
         scene, session = self.server.scene, self.session
         scene.reset()
-        model = session.setup.world.model
+        model = session.world.model
         self._data = mujoco.MjData(model)
         self._model = model
         self._meshes = [(i, scene.add_mesh_simple(f"/arm/geom{i}", vertices, faces, color=colour))
@@ -128,19 +159,22 @@ class Page:
         ee = session.tasks["end_effector"]
         self._ee_gizmo = scene.add_transform_controls("/targets/end_effector", scale=0.25,
                                                       position=ee.target_position,
-                                                      wxyz=_quaternion(ee.target_rotation), visible=self.allow_commands)
+                                                      wxyz=_quaternion(ee.target_rotation),
+                                                      visible="targets" in self.controls)
         self._ee_gizmo.on_update(lambda event: self._moved("end_effector", event))
         self._elbow_gizmo = None
         if "elbow" in session.tasks:
             elbow = session.tasks["elbow"]
             self._elbow_gizmo = scene.add_transform_controls("/targets/elbow", scale=0.15, disable_rotations=True,
                                                              position=elbow.target_position,
-                                                             visible=self.allow_commands)
+                                                             visible="targets" in self.controls)
             self._elbow_gizmo.on_update(lambda event: self._moved("elbow", event))
-        path = session.path_targets[0].position
-        self._path = scene.add_spline_catmull_rom("/path", path[:: max(1, len(path) // 200)], closed=True,
-                                                  thickness=0.004, color=(40, 90, 200), visible=False)
-        self._draw_arm(session.setup.initial_q)
+        self._path = None
+        if session.path_targets:
+            path = session.path_targets[0].position
+            self._path = scene.add_spline_catmull_rom("/path", path[:: max(1, len(path) // 200)], closed=True,
+                                                      thickness=0.004, color=(40, 90, 200), visible=False)
+        self._draw_arm(session.initial_q)
 
     def _moved(self, task: str, event) -> None:
         self._dragging = getattr(event, "phase", "") != "end"
@@ -151,7 +185,6 @@ class Page:
             mujoco.mju_quat2Mat(rotation, np.asarray(handle.wxyz, float))
             rotation = rotation.reshape(3, 3)
         self._act(lambda: self.session.move_target(task, np.asarray(handle.position, float), rotation))
-        self._path_choice.value = self.session.path
 
     def _draw_arm(self, q) -> None:
         data = self._data
@@ -167,72 +200,55 @@ class Page:
     # the controls
 
     def _build_gui(self) -> None:
-        gui, session = self.server.gui, self.session
+        gui, session, controls = self.server.gui, self.session, self.controls
         self._status = gui.add_markdown("starting")
         with gui.add_folder("Run"):
-            self._law = gui.add_dropdown("law", tuple(LAWS), initial_value=session.settings.law)
-            self._rule = gui.add_dropdown("rule", ("original", "antagonist", "continuous"),
-                                          initial_value=session.config["run"]["rules"][0])
-            self._path_choice = gui.add_dropdown("path", ("hold", "path"), initial_value=session.path)
-            gui.add_button("reset").on_click(lambda _: self._reset())
+            if "law" in controls:
+                self._law = gui.add_dropdown("law", tuple(LAWS), initial_value=session.settings.law)
+                self._rule = gui.add_dropdown("rule", ("original", "antagonist", "continuous"),
+                                              initial_value=session.config["run"]["rules"][0])
+                self._law.on_update(lambda _: self._reset(rule=DEFAULT_RULES[self._law.value]))
+                self._rule.on_update(lambda _: self._reset())
+            if "path" in controls:
+                self._path_choice = gui.add_dropdown("path", ("hold", "path"), initial_value=session.path)
+                self._path_choice.on_update(lambda _: self._act(lambda: session.follow(self._path_choice.value)))
+            if "reset" in controls:
+                gui.add_button("reset").on_click(lambda _: self._reset())
             gui.add_button("stop", color="red").on_click(lambda _: self._act(session_call(self, "stop")))
-            gui.add_button("save run").on_click(lambda _: self._act(self._save))
-        self._law.on_update(lambda _: self._reset(rule=DEFAULT_RULES[self._law.value]))
-        self._rule.on_update(lambda _: self._reset())
-        self._path_choice.on_update(lambda _: self._act(lambda: self.session.follow(self._path_choice.value)))
-        with gui.add_folder("Gains"):
-            self._profile = gui.add_dropdown("profile", tuple(PROFILES))
-            self._gain_inputs = {name: gui.add_number(label, initial_value=0.0, step=1e-3)
-                                 for name, (label, _scale) in GAIN_LABELS.items()}
-            gui.add_button("apply gains").on_click(lambda _: self._act(self._apply_gains))
-        self._profile.on_update(lambda _: self._show_gains())
-        self._show_gains()
-        with gui.add_folder("Faults"):
-            self._link = gui.add_dropdown("push link", tuple(session.links()),
-                                          initial_value=_default_link(session))
-            self._push_force = gui.add_number("push force [N]", initial_value=40.0, min=0.0, max=500.0, step=1.0)
-            self._direction = gui.add_dropdown("push direction", tuple(DIRECTIONS), initial_value="+x")
-            gui.add_button("push").on_click(lambda _: self._act(self._push))
-            gui.add_button("obstacle").on_click(lambda _: self._reset(obstacle=not self.session.settings.obstacle))
-            gui.add_button("frozen state").on_click(lambda _: self._act(session_call(self, "freeze")))
-            gui.add_button("drop packets").on_click(lambda _: self._act(lambda: self.session.drop(0.2)))
-            gui.add_button("target step").on_click(lambda _: self._act(session_call(self, "step_target")))
-        if not self.allow_commands:
-            for handle in (self._law, self._rule, self._path_choice, *self._gain_inputs.values()):
-                handle.disabled = True
+            if "save" in controls:
+                gui.add_button("save run").on_click(lambda _: self._act(self._save))
+        if "gains" in controls:
+            with gui.add_folder("Gains"):
+                self._profile = gui.add_dropdown("profile", tuple(name for name, (task, _kind) in PROFILES.items()
+                                                                  if task in session.tasks))
+                self._gain_inputs = {name: gui.add_number(label, initial_value=0.0, step=1e-3)
+                                     for name, (label, _scale) in GAIN_LABELS.items()}
+                gui.add_button("apply gains").on_click(lambda _: self._act(self._apply_gains))
+            self._profile.on_update(lambda _: self._show_gains())
+            self._show_gains()
+        if "faults" in controls:
+            with gui.add_folder("Faults"):
+                self._link = gui.add_dropdown("push link", tuple(session.links()),
+                                              initial_value=_default_link(session))
+                self._push_force = gui.add_number("push force [N]", initial_value=40.0, min=0.0, max=500.0,
+                                                  step=1.0)
+                self._direction = gui.add_dropdown("push direction", tuple(DIRECTIONS), initial_value="+x")
+                gui.add_button("push").on_click(lambda _: self._act(self._push))
+                gui.add_button("obstacle").on_click(lambda _: self._reset(obstacle=not session.settings.obstacle))
+                gui.add_button("frozen state").on_click(lambda _: self._act(session_call(self, "freeze")))
+                gui.add_button("drop packets").on_click(lambda _: self._act(lambda: session.drop(0.2)))
+                gui.add_button("target step").on_click(lambda _: self._act(session_call(self, "step_target")))
         self._message = gui.add_markdown("")
-        self._plots = self._build_plots()
-
-    def _build_plots(self) -> dict:
-        gui = self.server.gui
         empty = np.zeros(2)
         with gui.add_folder("Plots"):
-            return {
-                "error": gui.add_uplot((empty,) * 4, ({"label": "t [s]"}, {"label": "x [mm]", "stroke": "red"},
-                                                      {"label": "y [mm]", "stroke": "green"},
-                                                      {"label": "z [mm]", "stroke": "blue"}),
-                                       title="end-effector error", aspect=2.0),
-                "rate": gui.add_uplot((empty,) * 3, ({"label": "t [s]"}, {"label": "max |dtau/dt| [N m/s]",
-                                                                          "stroke": "black"},
-                                                     {"label": "limit", "stroke": "red", "dash": [6, 4]}),
-                                      title="joint torque rate", aspect=2.0),
-                "energy": gui.add_uplot((empty,) * 4, ({"label": "t [s]"}, {"label": "kinetic + stored [J]",
-                                                                            "stroke": "black"},
-                                                       {"label": "external work [J]", "stroke": "blue"},
-                                                       {"label": "excess [J]", "stroke": "red"}),
-                                        title="energy balance", aspect=2.0),
-                "phase": gui.add_uplot((empty,) * 7, ({"label": "t [s]"},
-                                                      *({"label": axis, "stroke": colour} for axis, colour in
-                                                        zip(("x", "y", "z", "rx", "ry", "rz"),
-                                                            ("red", "green", "blue", "orange", "teal", "purple")))),
-                                       title="FIC phase (diverging: axis + 0.8)", aspect=2.0),
-            }
+            self._plots = {name: gui.add_uplot((empty,) * (1 + len(PLOTS[name][1])),
+                                               ({"label": "t [s]"}, *({"label": label, "stroke": colour}
+                                                                      for label, colour in PLOTS[name][1])),
+                                               title=PLOTS[name][0], aspect=2.0)
+                           for name in session.plots}
 
     def _act(self, call) -> None:
         """Runs a control; a refusal is shown on the page with its reason."""
-        if not self.allow_commands:
-            self._message.content = "**refused:** commands are off (start the studio with --allow-commands)"
-            return
         try:
             result = call()
         except ConfigError as error:
@@ -247,7 +263,7 @@ class Page:
         def reset() -> None:
             self.session.reset(**changes)
             self._history = []
-            self._rule.value = self.session.config["run"]["rules"][0]
+            self._rule.value = self.session.config["run"]["rules"][0]  # the law's own rule
             self._path_choice.value = self.session.path
             self._build_scene()
             self._show_gains()
@@ -289,7 +305,7 @@ class Page:
 
     def _draw(self) -> None:
         session = self.session
-        snapshots = list(session.live.snapshots)
+        snapshots = list(session.snapshots)
         if not snapshots:
             return
         last = self._history[-1].tick if self._history else -1
@@ -297,32 +313,21 @@ class Page:
         newest = self._history[-1]
         self._history = [s for s in self._history if s.time >= newest.time - PLOT_SECONDS]
         self._draw_arm(newest.q)
-        if not self._dragging:
-            ee = newest.telemetry
-            self._ee_gizmo.position = ee["task.end_effector.target_position"]
-            if self._elbow_gizmo is not None and "task.elbow.target_position" in ee:
-                self._elbow_gizmo.position = ee["task.elbow.target_position"]
-        self._path.visible = session.path == "path"
-        if self._path_choice.value != session.path:  # a script or a target step changed it
+        telemetry = newest.telemetry
+        if not self._dragging and telemetry:
+            self._ee_gizmo.position = telemetry["task.end_effector.target_position"]
+            if self._elbow_gizmo is not None and "task.elbow.target_position" in telemetry:
+                self._elbow_gizmo.position = telemetry["task.elbow.target_position"]
+        if self._path is not None:
+            self._path.visible = session.path == "path"
+        if "path" in self.controls and self._path_choice.value != session.path:  # a script or a step changed it
             self._path_choice.value = session.path
-        self._draw_plots()
-        self._status.content = _status_text(session.status())
-
-    def _draw_plots(self) -> None:
         step = max(1, len(self._history) // PLOT_POINTS)
-        history = self._history[::step]
-        t = np.array([s.time for s in history])
-        error = 1e3 * np.array([s.telemetry["task.end_effector.error"][:3] for s in history])
-        self._plots["error"].data = (t, *error.T)
-        rates = np.array([max(s.max_torque_rate for s in self._history[i:i + step])
-                          for i in range(0, len(self._history), step)])
-        self._plots["rate"].data = (t, rates, np.full(len(t), RATE_LIMIT_LINE))
-        stored = np.array([s.energy_kinetic + s.energy_controller for s in history])
-        work = np.array([s.work_external for s in history])
-        excess = stored - work - (stored[0] - work[0])
-        self._plots["energy"].data = (t, stored, work, excess)
-        phases = np.array([s.telemetry["task.end_effector.diverging"] for s in history], dtype=float)
-        self._plots["phase"].data = (t, *(axis + 0.8 * phases[:, axis] for axis in range(phases.shape[1])))
+        groups = [self._history[i:i + step] for i in range(0, len(self._history), step)]
+        times = np.array([group[-1].time for group in groups])
+        for name, handle in self._plots.items():
+            handle.data = (times, *PLOTS[name][2](groups))
+        self._status.content = status_text(session.status())
 
 
 def session_call(page: Page, name: str):
@@ -330,7 +335,7 @@ def session_call(page: Page, name: str):
     return lambda: getattr(page.session, name)()
 
 
-def _default_link(session: Session) -> str:
+def _default_link(session) -> str:
     """The link a push acts on by default: the elbow task's body where there is one."""
     links = session.links()
     frame = session.config["elbow"]["frame"]
@@ -338,25 +343,34 @@ def _default_link(session: Session) -> str:
 
 
 def _quaternion(rotation) -> np.ndarray:
-    quaternion = np.zeros(4)
+    """(w, x, y, z) of a 3 x 3 rotation; the identity's for None (a task given no target yet)."""
+    quaternion = np.array([1.0, 0.0, 0.0, 0.0])
+    if rotation is None:
+        return quaternion
     mujoco.mju_mat2Quat(quaternion, np.asarray(rotation, float).reshape(9))
     return quaternion
 
 
-def _status_text(status: dict) -> str:
-    late = status["lateness_s"]
-    return (f"**t = {status['time_s']:.2f} s** · fault: `{status['fault']}` · safe phase: `{status['safe_phase']}`  \n"
-            f"limiter: {status['rate_limited_ticks']} rate-limited, {status['saturated_ticks']} saturated ticks · "
-            f"stalled: {'yes' if status['stalled'] else 'no'} · "
-            f"{'behind' if late > 0 else 'ahead of'} the wall clock by {abs(late) * 1e3:.1f} ms"
-            + (f"  \n**loop stopped:** {status['loop_error']}" if status["loop_error"] else ""))
+def status_text(status: dict) -> str:
+    """The status line: the time, the output stage's fault, safe phase, limiter ticks and
+    stall, the loop's lead on the wall clock, and whatever else the session reports."""
+    parts = [f"**t = {status['time_s']:.2f} s**"]
+    named = {"fault": "fault: `{}`", "safe_phase": "safe phase: `{}`", "robot_mode": "robot: `{}`",
+             "rate_limited_ticks": "{} rate-limited ticks", "saturated_ticks": "{} saturated ticks",
+             "stalled": "stalled: {}"}
+    parts += [label.format(status[key]) for key, label in named.items() if key in status]
+    if "lateness_s" in status:
+        late = status["lateness_s"]
+        parts.append(f"{'behind' if late > 0 else 'ahead of'} the wall clock by {abs(late) * 1e3:.1f} ms")
+    stopped = status.get("loop_error") or status.get("libfranka_error")
+    return " · ".join(parts) + (f"  \n**stopped:** {stopped}" if stopped else "")
 
 
-def serve(session: Session, host: str = "127.0.0.1", port: int = 8080, out: Path = Path("runs/studio"),
-          allow_commands: bool = True, duration: Optional[float] = None) -> None:
+def serve(session, host: str = "127.0.0.1", port: int = 8080, out: Path = Path("runs/studio"),
+          duration: Optional[float] = None) -> None:
     """Serves the page of ``session`` until Ctrl-C (or for ``duration`` [s]), the loop running."""
     session.start()
-    page = Page(session, host, port, out, allow_commands)
+    page = Page(session, host, port, out)
     print(f"agonist studio: {session.describe()}\nopen {page.url} (Ctrl-C ends)", flush=True)
     try:
         end = None if duration is None else time.monotonic() + duration

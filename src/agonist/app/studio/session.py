@@ -86,6 +86,11 @@ def studio_config(settings: StudioSettings) -> dict:
 class Session:
     """A live simulated arm and its controls (see the module docstring); :meth:`start` runs it."""
 
+    #: What the page offers on it (a Franka's session offers less).
+    controls = frozenset({"law", "path", "reset", "gains", "faults", "save", "targets", "stop"})
+    #: The plots the page draws (agonist.app.studio.page.PLOTS).
+    plots = ("error", "rate", "energy", "phase")
+
     def __init__(self, settings: Optional[StudioSettings] = None):
         self.settings = settings or StudioSettings()
         self.events: list = []
@@ -105,7 +110,7 @@ class Session:
         stage = output_stage_from(config["output_stage"], plan_.rate, plant_from(config["plant"]))
         self.config, self.plan, self.setup = config, plan_, setup
         self.controller = Controller(setup.controller, output_stage=stage)
-        self.tasks = setup.tasks
+        self.tasks, self.world, self.initial_q = setup.tasks, setup.world, setup.initial_q
         self.path_targets = [_periodic_after_ramp(schedule, plan_, config) for schedule in setup.targets]
         self.live = LiveLoop(setup.world, self.controller, plan_.rate, setup.initial_q, sensors=setup.sensors,
                              targets=[_first_row(schedule) for schedule in setup.targets],
@@ -143,6 +148,11 @@ class Session:
     def snapshot(self) -> Optional[Snapshot]:
         return self.live.latest()
 
+    @property
+    def snapshots(self):
+        """The loop's last snapshots (a deque the loop appends to; copy it with list() to read it)."""
+        return self.live.snapshots
+
     def reset(self, **changes) -> None:
         """Rebuilds the run from the start with ``changes`` to the settings (law, rule, robot,
         gains, plant, obstacle, overrides); the events log starts again."""
@@ -171,36 +181,10 @@ class Session:
         The change is checked as a configuration (ConfigError naming the field and the value),
         then sized by the run's law; an axis the law finds infeasible refuses it with the
         reason. Returns the law's verdict in words."""
-        unknown = sorted(set(fields) - set(GAIN_FIELDS))
-        if unknown:
-            raise ConfigError(f"studio: unknown gain field(s) {', '.join(unknown)}; use {', '.join(GAIN_FIELDS)}")
-        self._profile_table(self.config, task, kind)
-        overrides = {f"{task}.{kind}.{name}": float(value) for name, value in fields.items()}
-        candidate = registry.merge_overrides({**self.config, "gains": {**self.config["gains"], "design": "table"}},
-                                             overrides, source="studio", experiment=registry.get("faults"))
-        robot = Robot.load(self.plan.arm.path)
-        rule = candidate["run"]["rules"][0]
-        ee, elbow, _tree, report, _posture = arm_on_path.build_controller(candidate, robot, rule, self.plan,
-                                                                          plant_from(candidate["plant"]))
-        if report is not None and not report.feasible:
-            reasons = [f"{axis.task} {axis.axis}: {axis.saturation_reason}" for axis in report.axes
-                       if not axis.feasible]
-            raise ConfigError(f"studio: {task}.{kind} refused by the sampled-data law: {'; '.join(reasons)}")
-        sized = {"end_effector": ee, "elbow": elbow}[task]
-        live_task = self.tasks[task]
-        axes = [i for i, axis_kind in enumerate(live_task.axis_kinds) if axis_kind == kind]
-
-        def retune() -> None:
-            for axis in axes:
-                options = sized.law.options(axis)
-                live_task.law.retune(axis, sized.law.profiles[axis])
-                live_task.law.configure(axis, damping=options.damping, rest_band=options.rest_band,
-                                        restart_time=options.restart_time, restart_rate=options.restart_rate)
-
-        self.live.submit(retune).result(timeout=5.0)
+        candidate, sized, verdict = checked_gains(self.config, self.plan, "faults", task, kind, fields)
+        self.live.submit(lambda: retune(self.tasks[task], sized, kind)).result(timeout=5.0)
         self.config = candidate
         change = ", ".join(f"{name} = {value:g}" for name, value in fields.items())
-        verdict = "sized by the sampled-data law" if report is not None else "the papers' law: as given"
         self._log(f"gains: {task}.{kind} {change} ({verdict})")
         return verdict
 
@@ -306,6 +290,40 @@ class Session:
             raise ConfigError(f"studio: no {kind} profile on task '{task}' (end_effector: translation, rotation; "
                               f"elbow: translation)")
         return table
+
+
+def checked_gains(config: dict, plan_, experiment: str, task: str, kind: str, fields: dict) -> tuple:
+    """A gain change checked as ``agonist run`` checks a configuration: the fields named, the
+    schema's ranges (ConfigError with the field and the value), then the controller built and
+    sized by the configuration's law, refused where the law finds an axis infeasible. Returns
+    (the configuration with the change, the sized task, the law's verdict in words)."""
+    unknown = sorted(set(fields) - set(GAIN_FIELDS))
+    if unknown:
+        raise ConfigError(f"studio: unknown gain field(s) {', '.join(unknown)}; use {', '.join(GAIN_FIELDS)}")
+    Session._profile_table(config, task, kind)
+    overrides = {f"{task}.{kind}.{name}": float(value) for name, value in fields.items()}
+    candidate = registry.merge_overrides({**config, "gains": {**config["gains"], "design": "table"}}, overrides,
+                                         source="studio", experiment=registry.get(experiment))
+    robot = Robot.load(plan_.arm.path)
+    ee, elbow, _tree, report, _posture = arm_on_path.build_controller(candidate, robot, candidate["run"]["rules"][0],
+                                                                      plan_, plant_from(candidate["plant"]))
+    if report is not None and not report.feasible:
+        reasons = [f"{axis.task} {axis.axis}: {axis.saturation_reason}" for axis in report.axes if not axis.feasible]
+        raise ConfigError(f"studio: {task}.{kind} refused by the sampled-data law: {'; '.join(reasons)}")
+    verdict = "sized by the sampled-data law" if report is not None else "the papers' law: as given"
+    return candidate, {"end_effector": ee, "elbow": elbow}[task], verdict
+
+
+def retune(live_task, sized_task, kind: str) -> None:
+    """Every ``kind`` axis of ``live_task``'s FIC takes ``sized_task``'s profile and options (the
+    damping, rest band and restart the law chose): FractalImpedance.retune, no allocation."""
+    for axis, axis_kind in enumerate(live_task.axis_kinds):
+        if axis_kind != kind:
+            continue
+        options = sized_task.law.options(axis)
+        live_task.law.retune(axis, sized_task.law.profiles[axis])
+        live_task.law.configure(axis, damping=options.damping, rest_band=options.rest_band,
+                                restart_time=options.restart_time, restart_rate=options.restart_rate)
 
 
 def _first_row(schedule: TargetSchedule) -> TargetSchedule:
