@@ -226,6 +226,21 @@ def test_ctrl_c_presses_the_stop_the_arm_holds_its_pose_then_settles_and_the_mot
     assert str(loop.state().robot_mode).endswith("Idle")
 
 
+def test_a_before_tick_that_returns_true_stops_as_ctrl_c_does_and_keep_bounds_the_record(server):
+    held = Held(server)
+    stage = franka_output_stage(held.robot, hold_time=0.3, settle_time=0.2)
+    controller = Controller(Superposition([held.task]), output_stage=stage)
+    seen = []
+
+    record = held.loop.run(5.0, before_tick=lambda elapsed: elapsed > 0.1, controller=controller,
+                           after_tick=lambda rows: seen.append((len(rows.time), rows.time[-1])), keep=100)
+    assert not record.interrupted and record.error is None and controller.fault_reason.name == "stop_requested"
+    assert 0.1 + 0.3 + 0.2 <= record.time[-1] < 1.0, "held for hold_time, settled over settle_time, then finished"
+    assert len(record.time) == 100 and len(seen) > 500, "the record keeps the last 100 ticks of every one"
+    assert [length for length, _ in seen[:3]] == [1, 2, 3] and seen[-1][1] == record.time[-1]
+    assert np.all(np.diff(np.asarray(record.time)) > 0)
+
+
 def test_a_guided_task_reads_the_robots_own_force_estimate_every_tick(server):
     from agonist import Admittance
 
