@@ -88,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     studio.add_argument("--plant", choices=["hardware", "papers"], default="hardware", help="the simulated plant")
     studio.add_argument("--law", choices=["interface", "sampled-data", "papers"], default="interface",
                         help="interface: the continuous rule under the 1000 N m/s rate bound (default)")
+    studio.add_argument("--trajectory", choices=["figure8", "line"], default="figure8",
+                        help="the path the page's \"path\" runs (paper 000's figure-of-8 or line)")
     studio.add_argument("--host", default="127.0.0.1", help="the address the page is served on (default 127.0.0.1)")
     studio.add_argument("--port", type=int, default=8080, help="the page's port (default 8080)")
     studio.add_argument("--out", type=_folder, default=Path("runs/studio"), metavar="DIR",
@@ -237,7 +239,7 @@ def _studio(args) -> int:
         if args.robot_ip is not None:
             return _studio_on_a_franka(args)
         settings = session.StudioSettings(robot=args.robot or "kuka_lwr4", gains=args.gains, plant=args.plant,
-                                          law=args.law)
+                                          law=args.law, trajectory=args.trajectory)
         page.serve(session.Session(settings), args.host, args.port, args.out)
     except (ValueError, OSError) as error:  # ConfigError is a ValueError; OSError: the port is taken
         return _fail(error)

@@ -59,6 +59,7 @@ class StudioSettings:
     plant: str = "hardware"  #: "hardware" or "papers"
     law: str = "interface"  #: one of LAWS
     rule: Optional[str] = None  #: the convergence rule (default: the law's, DEFAULT_RULES)
+    trajectory: str = "figure8"  #: the path the tasks follow on "path": "figure8" or "line" (paper 000's)
     obstacle: bool = False  #: the fault suite's box under the forearm
     history: float = 30.0  #: seconds of the run kept for "Save run" [s]
     paced: bool = True  #: at the wall clock's speed
@@ -71,13 +72,15 @@ class StudioSettings:
             raise ConfigError(f"studio: gains must be 'table' or 'auto', got '{self.gains}'")
         if self.plant not in ("hardware", "papers"):
             raise ConfigError(f"studio: plant must be 'hardware' or 'papers', got '{self.plant}'")
+        if self.trajectory not in ("figure8", "line"):
+            raise ConfigError(f"studio: trajectory must be 'figure8' or 'line', got '{self.trajectory}'")
 
 
 def studio_config(settings: StudioSettings) -> dict:
     """The fault suite's configuration with the settings' law, rule, arm, gains and plant (checked)."""
     rule = settings.rule or DEFAULT_RULES[settings.law]
     overrides = {**LAWS[settings.law], "run.rules": [rule], "plant.preset": settings.plant,
-                 "gains.design": settings.gains}
+                 "gains.design": settings.gains, "trajectory.kind": settings.trajectory}
     if settings.robot != "kuka_lwr4":
         overrides.update({"run.robot": settings.robot, "end_effector.frame": "auto", "elbow.frame": "auto"})
     return registry.resolve("faults", {**overrides, **settings.overrides})
