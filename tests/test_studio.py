@@ -6,8 +6,9 @@ it, and loaded by Debian's headless chromium.
   on the retuned axes, and only those) and a push pressed on the page is in the recorded trace;
 - an infeasible gain is refused on the page with the field and the value, and the run goes on;
 - "save run" writes the run folder and report.html that ``agonist reproduce`` writes;
-- the browser loads the page with no console warning or error, and its screenshot shows the arm
-  (pixels of the arm's colour) where the arm is drawn and not where it is hidden.
+- the browser loads the page with no console error (warnings are allowed: the three.js that viser
+  bundles warns of its own deprecated clock), and its screenshot shows the arm (pixels of the
+  arm's colour) where the arm is drawn and not where it is hidden.
 """
 
 import json
@@ -107,32 +108,35 @@ def arm_pixels(png) -> int:
     return int(np.count_nonzero((np.abs(hue - target).max(axis=2) < 0.12) & (image.max(axis=2) > 80)))
 
 
-def screenshot(url: str, png, profile) -> list:
-    """Headless chromium's screenshot of the page at ``url``, WebGL in software; its console's
-    warnings and errors."""
-    done = subprocess.run([chromium(), "--headless", "--no-sandbox", "--use-angle=swiftshader",
-                           "--enable-unsafe-swiftshader", "--enable-logging=stderr", "--v=0",
-                           f"--user-data-dir={profile}", "--window-size=1400,900", "--virtual-time-budget=10000",
-                           f"--screenshot={png}", url], capture_output=True, text=True, timeout=180)
-    assert done.returncode == 0 and png.exists(), done.stderr[-2000:]
-    return [line for line in done.stderr.splitlines()
-            if ("CONSOLE" in line and ":INFO:" not in line) or "Uncaught" in line]
+#: The page has loaded: its control panel shows the gains' button (the scene arrives before it).
+LOADED = "document.body.innerText.includes('apply gains')"
 
 
 def test_a_headless_browser_loads_the_page_with_no_error_and_shows_the_arm(studio, tmp_path):
+    from browser import Browser
+
     session, page = studio
     needed("imageio")
-    console = screenshot(page.url, tmp_path / "shown.png", tmp_path / "profile")
-    assert not console, console
-    shown = arm_pixels(tmp_path / "shown.png")
-    for _geom, handle in page._meshes:
-        handle.visible = False
-    try:
-        screenshot(page.url, tmp_path / "hidden.png", tmp_path / "profile2")
-    finally:
+    with Browser(chromium(), tmp_path / "profile") as browser:
+        browser.open(page.url)
+        assert browser.until(LOADED), "the page did not load within 60 s"
+
+        def pixels(name: str) -> int:
+            browser.screenshot(tmp_path / name)
+            return arm_pixels(tmp_path / name)
+
+        # the scene fades in over frames, which software WebGL on a loaded machine draws slowly
+        assert until(lambda: pixels("shown.png") > 2000, timeout=60), arm_pixels(tmp_path / "shown.png")
+        shown = arm_pixels(tmp_path / "shown.png")
         for _geom, handle in page._meshes:
-            handle.visible = True
-    assert shown > 2000 and arm_pixels(tmp_path / "hidden.png") < shown / 20, (shown,)
+            handle.visible = False
+        try:
+            assert until(lambda: pixels("hidden.png") < shown / 20, timeout=60), (shown,
+                                                                                 arm_pixels(tmp_path / "hidden.png"))
+        finally:
+            for _geom, handle in page._meshes:
+                handle.visible = True
+        assert not browser.errors, browser.errors  # warnings allowed: three.js's own deprecation notice is one
 
 
 def test_agonist_studio_serves_the_page_until_ctrl_c(tmp_path):
@@ -197,3 +201,18 @@ def test_a_franka_on_the_page_watched_then_commanded_through_libfranka():
             page.close()
             commanded.close()
     assert commanded.error is None
+
+
+def test_a_reset_builds_the_run_again_and_a_refused_one_leaves_it_running():
+    session = Session(StudioSettings(paced=False, history=2.0)).start()
+    try:
+        assert until(lambda: session.live.ticks > 500)
+        session.reset(law="papers", rule="original")
+        assert session.config["law"]["kind"] == "papers" and session.config["run"]["rules"] == ["original"]
+        assert until(lambda: session.live.ticks > 500) and session.live.error is None
+        ticks = session.live.ticks
+        with pytest.raises(ValueError, match="law must be one of"):
+            session.reset(law="stiff")
+        assert session.settings.law == "papers" and until(lambda: session.live.ticks > ticks + 500)
+    finally:
+        session.close()

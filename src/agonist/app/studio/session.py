@@ -158,15 +158,22 @@ class Session:
 
     def reset(self, **changes) -> None:
         """Rebuilds the run from the start with ``changes`` to the settings (law, rule, robot,
-        gains, plant, obstacle, overrides); the events log starts again."""
-        settings = replace(self.settings, **changes)
+        gains, plant, trajectory, obstacle, overrides); the events log starts again. A change
+        that fails to build raises, and the previous settings run again from the start."""
+        settings, previous = replace(self.settings, **changes), self.settings
         config = studio_config(settings)  # a refused change leaves the running session as it was
         running = self.live is not None and self.live.running
         self.close()
         self.settings, self.events = settings, []
-        self._build(config)
-        if running:
-            self.start()
+        try:
+            self._build(config)
+        except Exception:  # one that fails to build (an arm, an obstacle): the previous run again
+            self.settings = previous
+            self._build(studio_config(previous))
+            raise
+        finally:
+            if running:
+                self.start()
 
     def _log(self, what: str) -> None:
         self.events.append(Event(self.time if self.live is not None else 0.0, what))
