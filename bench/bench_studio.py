@@ -4,8 +4,10 @@ timed per chunk while its page is served (a) with no client, (b) with the script
 connected and reading every frame, and (c) with headless chromium rendering the page (when
 chromium is on PATH). The page never holds the loop, so a client may only cost the loop the CPU
 it takes from it: the ratios are each phase's chunk time (p50, p99) and its largest lateness
-behind the wall clock against phase (a)'s. Run: python bench/bench_studio.py (--smoke: 2 s per
-phase)"""
+behind the wall clock against phase (a)'s, the phases interleaved over three rounds. The page
+shortens Python's switch interval (agonist.app.studio.page.SWITCH_INTERVAL_S) so that its threads
+hand the lock to the loop's between two chunks soon. Run: python bench/bench_studio.py
+(--smoke: 2 s per phase, one round)"""
 
 import json
 import shutil
@@ -21,8 +23,9 @@ from agonist.app.studio.remote import StudioClient
 from agonist.app.studio.session import Session
 from timing import scaled
 
-#: Wall-clock seconds per phase [s].
-SECONDS = scaled(15.0, 2.0)
+#: Wall-clock seconds per phase [s], over ROUNDS interleaved rounds.
+SECONDS = scaled(30.0, 2.0)
+ROUNDS = scaled(3, 1)
 
 
 def free_port() -> int:
@@ -32,7 +35,7 @@ def free_port() -> int:
 
 
 def phase(session: Session, seconds: float) -> dict:
-    """The chunks' compute time [us] (p50, p99) and the largest lateness [ms] over ``seconds``."""
+    """The chunks' compute times [us], the largest lateness [ms] and the ticks over ``seconds``."""
     session.live.chunk_seconds.clear()
     start = session.live.ticks
     late: list = []
@@ -41,35 +44,46 @@ def phase(session: Session, seconds: float) -> dict:
         snapshot = session.snapshot()
         late.append(snapshot.lateness)
         time.sleep(0.05)
-    chunks = np.array(session.live.chunk_seconds) * 1e6
+    return {"chunks": np.array(session.live.chunk_seconds) * 1e6, "late_ms": 1e3 * max(late),
+            "ticks": session.live.ticks - start}
+
+
+def pooled(results: list) -> dict:
+    """One phase's rounds together: chunk time p50 and p99 [us], the largest lateness, the ticks."""
+    chunks = np.concatenate([result["chunks"] for result in results])
     return {"p50": float(np.percentile(chunks, 50)), "p99": float(np.percentile(chunks, 99)),
-            "late_ms": 1e3 * max(late), "ticks": session.live.ticks - start}
+            "late_ms": max(result["late_ms"] for result in results),
+            "ticks": sum(result["ticks"] for result in results)}
 
 
 def main():
     session = Session().start()
     page = Page(session, port=free_port())
     time.sleep(1.0)
-    phases = {"no client": phase(session, SECONDS)}
-    with StudioClient(page.url) as client:
-        phases["scripted client"] = phase(session, SECONDS)
-        frames = client.messages_received()
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    if browser is not None:
-        with tempfile.TemporaryDirectory() as profile:
-            chrome = subprocess.Popen([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
-                                       "--enable-unsafe-swiftshader", f"--user-data-dir={profile}",
-                                       "--remote-debugging-port=0", page.url],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            try:
-                time.sleep(3.0)
-                phases["headless chromium"] = phase(session, SECONDS)
-            finally:
-                chrome.terminate()
-                chrome.wait(10)
+    measured: dict = {}
+    frames = 0
+    for _round in range(ROUNDS):  # interleaved, so that the machine's drift falls on every phase alike
+        measured.setdefault("no client", []).append(phase(session, SECONDS / ROUNDS))
+        with StudioClient(page.url) as client:
+            measured.setdefault("scripted client", []).append(phase(session, SECONDS / ROUNDS))
+            frames += client.messages_received()
+        if browser is not None:
+            with tempfile.TemporaryDirectory() as profile:
+                chrome = subprocess.Popen([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                                           "--enable-unsafe-swiftshader", f"--user-data-dir={profile}",
+                                           "--remote-debugging-port=0", page.url],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                try:
+                    time.sleep(3.0)
+                    measured.setdefault("headless chromium", []).append(phase(session, SECONDS / ROUNDS))
+                finally:
+                    chrome.terminate()
+                    chrome.wait(10)
+    phases = {name: pooled(results) for name, results in measured.items()}
     page.close()
     session.close()
-    print(f"agonist studio benchmark: {SECONDS:g} s per phase, 10-tick chunks at 1 kHz, paced "
+    print(f"agonist studio benchmark: {SECONDS:g} s per phase in {ROUNDS} rounds, 10-tick chunks at 1 kHz, paced "
           f"(the scripted client read {frames} frames)")
     print(f"{'phase':<20} {'chunk p50 [us]':>15} {'chunk p99 [us]':>15} {'max late [ms]':>14} {'ticks':>7}")
     for name, result in phases.items():

@@ -9,6 +9,7 @@ never holds the loop (agonist.sim.live)."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from datetime import datetime
@@ -28,6 +29,8 @@ FRAME_RATE = 20.0
 PLOT_SECONDS = 8.0
 #: The points each plot's series holds at most: every so many snapshots (the torque rate: their largest).
 PLOT_POINTS = 200
+#: How long a thread holds Python's lock before the loop's thread may take it [s] (Python's default: 5 ms).
+SWITCH_INTERVAL_S = 2e-4
 #: The interface's torque-rate limit drawn on the rate plot [N m/s] (libfranka's).
 RATE_LIMIT_LINE = 1000.0
 
@@ -125,6 +128,10 @@ class Page:
     def __init__(self, session, host: str = "127.0.0.1", port: int = 8080, out: Path = Path("runs/studio")):
         self.session, self.out = session, Path(out)
         self.controls = session.controls
+        # the loop's thread needs Python's lock between two chunks: the page's threads hand it over
+        # after SWITCH_INTERVAL_S instead of Python's 5 ms (restored by close())
+        self._switch_interval = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
         self.server = viser.ViserServer(host=host, port=port, label="agonist studio", verbose=False)
         self._stopping = threading.Event()
         self._history: list = []
@@ -142,6 +149,7 @@ class Page:
         self._stopping.set()
         self._thread.join(2.0)
         self.server.stop()
+        sys.setswitchinterval(self._switch_interval)
 
     # the scene
 
