@@ -186,6 +186,31 @@ def test_a_periodic_schedule_repeats_its_rows():
         sim.simulate(sim.World(ag.models.path("kuka_lwr4")), Idle(), RATE, 0.1, Q0, record_every=0)
 
 
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_a_lead_in_then_a_cycle_is_its_rows_written_out(loop):
+    def run(rows, **options):
+        robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+        joints = ag.JointTask(robot, ag.LinearImpedance(np.full(7, 80.0), np.full(7, 8.0)), target=Q0)
+        schedule = sim.TargetSchedule(joints, rows, **options)
+        world = sim.World(ag.models.path("kuka_lwr4"), robot_gravity_compensation=True)
+        calls = dict(targets=[schedule]) if loop == "compiled" else dict(before_tick=schedule)
+        return sim.simulate(world, ag.Superposition([joints]), RATE, 1.0, Q0, **calls)
+
+    lead = Q0 + 0.05 * np.linspace(0.0, 1.0, 100)[:, None] * np.eye(7)[3]  # a ramp into the cycle's start
+    cycle = Q0 + 0.05 * np.cos(2 * np.pi * np.arange(250) / 250)[:, None] * np.eye(7)[3]
+    looped = run(np.vstack([lead, cycle]), periodic=True, repeat_from=100)
+    written = run(np.vstack([lead, np.tile(cycle, (4, 1))]))
+    assert looped.meta["loop"] == loop
+    for name in looped.columns:
+        assert np.array_equal(looped[name], written[name], equal_nan=True), name
+    joints = ag.JointTask(ag.Robot.from_mjcf(ag.models.path("kuka_lwr4")), ag.LinearImpedance(np.ones(7), np.ones(7)),
+                          target=Q0)
+    with pytest.raises(ag.ConfigError, match="repeat_from = 350 must be a row of a periodic schedule"):
+        sim.TargetSchedule(joints, np.vstack([lead, cycle]), periodic=True, repeat_from=350)
+    with pytest.raises(ag.ConfigError, match="repeat_from = 5 must be a row of a periodic schedule"):
+        sim.TargetSchedule(joints, np.vstack([lead, cycle]), repeat_from=5)
+
+
 def test_events_and_sensor_faults_act_alike_in_both_loops():
     def run(loop):
         robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))

@@ -94,7 +94,8 @@ def test_save_run_writes_the_run_folder_and_report(studio, tmp_path):
     summary = json.loads((folder / "run" / "summary.json").read_text())
     assert (folder / "run" / "trace.parquet").stat().st_size > 0 and (folder / "report.md").exists()
     assert summary["metrics"]["max_torque_rate_nm_per_s"] > 0 and summary["run"]["loop"] == "live"
-    assert "studio" in (folder / "report.html").read_text()
+    page_text = (folder / "report.html").read_text()
+    assert "studio" in page_text and "studio.png" in page_text and (folder / "run" / "studio.png").stat().st_size
 
 
 def arm_pixels(png) -> int:

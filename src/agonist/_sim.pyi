@@ -50,12 +50,12 @@ class Loop:
         ticks control ticks at rate [Hz], the torque held over steps_per_tick mj_step calls, every record_every-th tick recorded.
         """
 
-    def schedule_frame(self, task: agonist._core.FrameTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], angular_velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')]) -> None:
+    def schedule_frame(self, task: agonist._core.FrameTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], rotation: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], angular_velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], repeat_from: int = 0, first_tick: int = 0) -> None:
         """
-        Row k of each part is set before tick k (k mod the rows when periodic; one row: every tick; no rows: left alone).
+        Row k - first_tick of each part is set before tick k (periodic: past the last row, the rows from repeat_from again; one row: every tick; no rows: left alone).
         """
 
-    def schedule_joints(self, task: agonist._core.JointTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')]) -> None: ...
+    def schedule_joints(self, task: agonist._core.JointTask, periodic: bool, position: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], repeat_from: int = 0, first_tick: int = 0) -> None: ...
 
     def set_sensors(self, start: int, delay: int, position_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], velocity_noise: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C')], force_noise: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], held: Sequence[int]) -> None:
         """

@@ -111,21 +111,23 @@ NB_MODULE(_sim, m) {
       .def(
           "schedule_frame",
           [](Loop& loop, std::shared_ptr<agonist::FrameTask> task, bool periodic, Rows position, Rows rotation,
-             Rows velocity, Rows angular_velocity) {
-            loop.schedule(agonist::sim::FrameTargets{std::move(task), periodic, std::move(position),
-                                                     std::move(rotation), std::move(velocity),
+             Rows velocity, Rows angular_velocity, Eigen::Index repeat_from, Eigen::Index first_tick) {
+            loop.schedule(agonist::sim::FrameTargets{std::move(task), periodic, repeat_from, first_tick,
+                                                     std::move(position), std::move(rotation), std::move(velocity),
                                                      std::move(angular_velocity)});
           },
-          "task"_a, "periodic"_a, "position"_a, "rotation"_a, "velocity"_a, "angular_velocity"_a,
-          "Row k of each part is set before tick k (k mod the rows when periodic; one row: every tick; no rows: "
-          "left alone).")
+          "task"_a, "periodic"_a, "position"_a, "rotation"_a, "velocity"_a, "angular_velocity"_a, "repeat_from"_a = 0,
+          "first_tick"_a = 0,
+          "Row k - first_tick of each part is set before tick k (periodic: past the last row, the rows from "
+          "repeat_from again; one row: every tick; no rows: left alone).")
       .def(
           "schedule_joints",
-          [](Loop& loop, std::shared_ptr<agonist::JointTask> task, bool periodic, Rows position, Rows velocity) {
-            loop.schedule(
-                agonist::sim::JointTargets{std::move(task), periodic, std::move(position), std::move(velocity)});
+          [](Loop& loop, std::shared_ptr<agonist::JointTask> task, bool periodic, Rows position, Rows velocity,
+             Eigen::Index repeat_from, Eigen::Index first_tick) {
+            loop.schedule(agonist::sim::JointTargets{std::move(task), periodic, repeat_from, first_tick,
+                                                     std::move(position), std::move(velocity)});
           },
-          "task"_a, "periodic"_a, "position"_a, "velocity"_a)
+          "task"_a, "periodic"_a, "position"_a, "velocity"_a, "repeat_from"_a = 0, "first_tick"_a = 0)
       .def(
           "set_sensors",
           [](Loop& loop, Eigen::Index start, Eigen::Index delay, Rows position_noise, Rows velocity_noise,

@@ -13,10 +13,18 @@ namespace {
 
 using RowMajor3d = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
-/// The row of a schedule for tick k: its only row when it has one, else row k (k mod the rows
-/// when periodic).
-Eigen::Map<const Eigen::VectorXd> scheduled(const Rows& rows, bool periodic, Eigen::Index k) {
-  const Eigen::Index row = rows.rows() == 1 ? 0 : periodic ? k % rows.rows() : k;
+/// The row of a schedule for tick k: its only row when it has one; else row i = k - first_tick
+/// (row 0 before first_tick), and past the last row of a periodic one the rows from repeat_from
+/// again, in turn.
+template <class Targets>
+Eigen::Map<const Eigen::VectorXd> scheduled(const Rows& rows, const Targets& targets, Eigen::Index k) {
+  const Eigen::Index count = rows.rows(), i = std::max<Eigen::Index>(0, k - targets.first_tick);
+  Eigen::Index row = i;
+  if (count == 1) {
+    row = 0;
+  } else if (targets.periodic && i >= count) {
+    row = targets.repeat_from + (i - targets.repeat_from) % (count - targets.repeat_from);
+  }
   return {rows.data() + row * rows.cols(), rows.cols()};
 }
 
@@ -63,10 +71,12 @@ Loop::Loop(const mjModel* model, mjData* data, Controller& controller, double ra
   velocity_before_.resize(nv);
 }
 
-void Loop::check_rows(const Rows& rows, Eigen::Index width, bool periodic, const char* owner,
+void Loop::check_rows(const Rows& rows, Eigen::Index width, bool periodic, Eigen::Index repeat_from, const char* owner,
                       const char* field) const {
   if (rows.size() == 0) return;
   if (rows.cols() != width) detail::throw_size_error(owner, std::string(field) + " columns", width, rows.cols());
+  if (rows.rows() > 1 && (repeat_from < 0 || repeat_from >= rows.rows()))
+    detail::throw_config_error(owner, "repeat_from", "a row of the schedule", static_cast<double>(repeat_from));
   if (!periodic && rows.rows() != 1 && rows.rows() < ticks_)
     detail::throw_size_error(owner, std::string(field) + " rows (1 or one per tick)", ticks_, rows.rows());
 }
@@ -74,18 +84,23 @@ void Loop::check_rows(const Rows& rows, Eigen::Index width, bool periodic, const
 void Loop::schedule(FrameTargets targets) {
   if (!targets.task) throw ConfigError("sim.Loop.schedule: task must not be null");
   const char* owner = "sim.Loop.schedule";
-  check_rows(targets.position, 3, targets.periodic, owner, "position");
-  check_rows(targets.rotation, 9, targets.periodic, owner, "rotation");
-  check_rows(targets.velocity, 3, targets.periodic, owner, "velocity");
-  check_rows(targets.angular_velocity, 3, targets.periodic, owner, "angular_velocity");
+  if (targets.first_tick < 0)
+    detail::throw_config_error(owner, "first_tick", ">= 0", static_cast<double>(targets.first_tick));
+  const Eigen::Index from = targets.repeat_from;
+  check_rows(targets.position, 3, targets.periodic, from, owner, "position");
+  check_rows(targets.rotation, 9, targets.periodic, from, owner, "rotation");
+  check_rows(targets.velocity, 3, targets.periodic, from, owner, "velocity");
+  check_rows(targets.angular_velocity, 3, targets.periodic, from, owner, "angular_velocity");
   frame_targets_.push_back(std::move(targets));
 }
 
 void Loop::schedule(JointTargets targets) {
   if (!targets.task) throw ConfigError("sim.Loop.schedule: task must not be null");
   const Eigen::Index joints = targets.task->rows();
-  check_rows(targets.position, joints, targets.periodic, "sim.Loop.schedule", "position");
-  check_rows(targets.velocity, joints, targets.periodic, "sim.Loop.schedule", "velocity");
+  if (targets.first_tick < 0)
+    detail::throw_config_error("sim.Loop.schedule", "first_tick", ">= 0", static_cast<double>(targets.first_tick));
+  check_rows(targets.position, joints, targets.periodic, targets.repeat_from, "sim.Loop.schedule", "position");
+  check_rows(targets.velocity, joints, targets.periodic, targets.repeat_from, "sim.Loop.schedule", "velocity");
   joint_targets_.push_back(std::move(targets));
 }
 
@@ -200,24 +215,23 @@ void Loop::read_sensors(Eigen::Index k) {
 void Loop::set_targets(Eigen::Index k) {
   for (FrameTargets& targets : frame_targets_) {
     FrameTask& task = *targets.task;
-    const bool periodic = targets.periodic;
-    if (targets.position.size() > 0) task.set_target_position(scheduled(targets.position, periodic, k));
+    if (targets.position.size() > 0) task.set_target_position(scheduled(targets.position, targets, k));
     if (targets.rotation.size() > 0)
-      task.set_target_rotation(Eigen::Map<const RowMajor3d>(scheduled(targets.rotation, periodic, k).data()));
+      task.set_target_rotation(Eigen::Map<const RowMajor3d>(scheduled(targets.rotation, targets, k).data()));
     if (targets.velocity.size() > 0 || targets.angular_velocity.size() > 0) {
       const Eigen::Vector3d linear = targets.velocity.size() > 0
-                                         ? Eigen::Vector3d(scheduled(targets.velocity, periodic, k))
+                                         ? Eigen::Vector3d(scheduled(targets.velocity, targets, k))
                                          : Eigen::Vector3d(task.target_twist().head<3>());
       const Eigen::Vector3d angular = targets.angular_velocity.size() > 0
-                                          ? Eigen::Vector3d(scheduled(targets.angular_velocity, periodic, k))
+                                          ? Eigen::Vector3d(scheduled(targets.angular_velocity, targets, k))
                                           : Eigen::Vector3d(task.target_twist().tail<3>());
       task.set_target_velocity(linear, angular);
     }
   }
   for (JointTargets& targets : joint_targets_) {
-    if (targets.position.size() > 0) targets.task->set_target(scheduled(targets.position, targets.periodic, k));
+    if (targets.position.size() > 0) targets.task->set_target(scheduled(targets.position, targets, k));
     if (targets.velocity.size() > 0)
-      targets.task->set_target_velocity(scheduled(targets.velocity, targets.periodic, k));
+      targets.task->set_target_velocity(scheduled(targets.velocity, targets, k));
   }
 }
 

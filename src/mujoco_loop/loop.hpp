@@ -31,6 +31,8 @@ using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMaj
 struct FrameTargets {
   std::shared_ptr<FrameTask> task;
   bool periodic = false;
+  Eigen::Index repeat_from = 0;  ///< periodic: past the last row, the rows from this one repeat (a lead-in, a cycle)
+  Eigen::Index first_tick = 0;   ///< the tick that takes row 0 (the ticks before it take row 0 too)
   Rows position;          ///< p_d [m], 3 columns
   Rows rotation;          ///< R_d, 9 columns (row-major 3 x 3)
   Rows velocity;          ///< v_d [m/s], 3 columns
@@ -41,6 +43,8 @@ struct FrameTargets {
 struct JointTargets {
   std::shared_ptr<JointTask> task;
   bool periodic = false;
+  Eigen::Index repeat_from = 0;  ///< as FrameTargets::repeat_from
+  Eigen::Index first_tick = 0;   ///< as FrameTargets::first_tick
   Rows position;  ///< q_0 [rad], one column per controlled joint
   Rows velocity;  ///< dq_0 [rad/s]
 };
@@ -125,7 +129,8 @@ class Loop {
   Eigen::Vector3d apply_pushes();
   void record_first_step(Eigen::Index row, const Eigen::Vector3d& push_total);
   Eigen::Map<Eigen::VectorXd> row(ColumnId column, Eigen::Index row);
-  void check_rows(const Rows& rows, Eigen::Index width, bool periodic, const char* owner, const char* field) const;
+  void check_rows(const Rows& rows, Eigen::Index width, bool periodic, Eigen::Index repeat_from, const char* owner,
+                  const char* field) const;
 
   const mjModel* model_;
   mjData* data_;

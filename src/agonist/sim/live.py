@@ -183,7 +183,7 @@ class LiveLoop:
         for schedule in targets:
             if schedule.rows() < np.iinfo(np.int64).max:
                 raise ConfigError("LiveLoop: a target schedule must be periodic or of one row (the run has no end)")
-            _shifted(schedule, start).bind(self._loop)
+            schedule.bind(self._loop, first_tick=start)
 
     def _copy_trace(self) -> Trace:
         columns = {name: np.array(values[:, 0] if name in _SCALAR_COLUMNS else values)
@@ -256,12 +256,3 @@ def _settle(future: Future, call: Callable[[], object]) -> None:
         future.set_result(call())
     except Exception as error:  # handed to whoever waits on the future
         future.set_exception(error)
-
-
-def _shifted(schedule: TargetSchedule, start: int) -> TargetSchedule:
-    """``schedule`` with its periodic rows rolled so that tick ``start`` takes its first row."""
-    if not schedule.periodic:
-        return schedule
-    parts = {name: part if len(part) == 1 else np.roll(part, start % len(part), axis=0)
-             for name, part in schedule.parts().items()}
-    return TargetSchedule(schedule.task, periodic=True, **parts)

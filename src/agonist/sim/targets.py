@@ -14,7 +14,7 @@ import numpy as np
 
 from agonist._core import FrameTask, JointTask
 from agonist.errors import ConfigError
-from agonist.validation import rotations
+from agonist.validation import rotations, whole
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,9 @@ class TargetSchedule:
         velocity: the target's velocity per tick, N x 3 [m/s] or N x joints [rad/s].
         angular_velocity: N x 3 [rad/s] (frame task only).
         periodic: repeat the rows: tick k takes row k mod N (a cyclic trajectory planned once).
+        repeat_from: periodic: past the last row the rows from this one repeat (a lead-in, such
+            as a start-up ramp, then the cycle): tick k >= N takes row
+            repeat_from + (k - repeat_from) mod (N - repeat_from).
     A part left None keeps the task's own value (as ``set_target`` does).
     """
 
@@ -38,9 +41,11 @@ class TargetSchedule:
     velocity: Optional[np.ndarray] = None
     angular_velocity: Optional[np.ndarray] = None
     periodic: bool = False
+    repeat_from: int = 0
 
     def __post_init__(self):
         owner = f"TargetSchedule({type(self.task).__name__})"
+        object.__setattr__(self, "repeat_from", whole(owner, "repeat_from", self.repeat_from, 0, "rows"))
         frame = isinstance(self.task, FrameTask)
         if not frame and not isinstance(self.task, JointTask):
             raise ConfigError(f"{owner}: task must be a FrameTask or a JointTask, got {type(self.task).__name__}")
@@ -56,6 +61,10 @@ class TargetSchedule:
                 object.__setattr__(self, name, _rows(value, columns, owner, name))
         if self.rotation is not None:
             rotations(owner, "rotation", self.rotation.reshape(-1, 3, 3))
+        longest = max((len(part) for part in self.parts().values()), default=1)
+        if self.repeat_from and (not self.periodic or self.repeat_from >= longest):
+            raise ConfigError(f"{owner}: repeat_from = {self.repeat_from} must be a row of a periodic schedule "
+                              f"(0 .. {longest - 1})")
 
     def rows(self) -> int:
         """The ticks the schedule covers (a part of one row, or a periodic one, covers any number)."""
@@ -66,7 +75,11 @@ class TargetSchedule:
         """Sets the targets of tick ``k``, straight through the task's compiled setters: the rows
         were checked when the schedule was made (a 1 kHz loop in Python sets them every tick)."""
         def row(part: np.ndarray) -> np.ndarray:
-            return part[k % len(part) if self.periodic else 0 if len(part) == 1 else k]
+            if len(part) == 1:
+                return part[0]
+            if self.periodic and k >= len(part):
+                return part[self.repeat_from + (k - self.repeat_from) % (len(part) - self.repeat_from)]
+            return part[k]
 
         task = self.task
         if self.position is not None:
@@ -82,17 +95,18 @@ class TargetSchedule:
             task.set_target_velocity(twist[:3] if self.velocity is None else row(self.velocity),
                                      twist[3:] if self.angular_velocity is None else row(self.angular_velocity))
 
-    def bind(self, loop) -> None:
-        """Hands the arrays to a compiled loop (agonist._sim.Loop)."""
+    def bind(self, loop, first_tick: int = 0) -> None:
+        """Hands the arrays to a compiled loop (agonist._sim.Loop); its tick ``first_tick`` takes
+        row 0 (a schedule started during a run)."""
         parts = self.parts()
         if isinstance(self.task, FrameTask):
             loop.schedule_frame(self.task, self.periodic, *(parts.get(name, np.zeros((0, width))) for name, width in
                                              (("position", 3), ("rotation", 9), ("velocity", 3),
-                                              ("angular_velocity", 3))))
+                                              ("angular_velocity", 3))), self.repeat_from, first_tick)
         else:
             width = self.task.rows
             loop.schedule_joints(self.task, self.periodic, parts.get("position", np.zeros((0, width))),
-                                 parts.get("velocity", np.zeros((0, width))))
+                                 parts.get("velocity", np.zeros((0, width))), self.repeat_from, first_tick)
 
     def parts(self) -> dict:
         """The parts given, by name (position, rotation, velocity, angular_velocity), as checked rows."""

@@ -417,3 +417,37 @@ def teach_figure(path: Path, series: dict, release: float) -> Path:
     _save(figure, path, dpi=110)
     plt.close(figure)
     return Path(path)
+
+
+def studio_figure(path: Path, trace, events: list) -> Path:
+    """A saved studio run: the end-effector error per axis, the largest joint torque rate against
+    the 1000 N m/s libfranka refuses, and the controller's storage with the external work, each
+    with a line at every event (a push, a gain change, a fault, the stop button) and its name."""
+    from agonist.app.analysis.metrics import torque_rates
+
+    plt = _pyplot()
+    time = trace["time"]
+    figure, (error_ax, rate_ax, energy_ax) = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
+    error = 1e3 * trace["task.end_effector.error"][:, :3]
+    for axis in range(3):
+        error_ax.plot(time, error[:, axis], lw=0.8, label="xyz"[axis])
+    error_ax.set_ylabel("end-effector error [mm]"), error_ax.legend(loc="upper right", fontsize=8)
+    rates = torque_rates(trace["torque_command"], trace.meta["rate_hz"]).max(axis=1)
+    rate_ax.semilogy(time[1:len(rates) + 1], np.maximum(rates, 1e-3), lw=0.6, color="black")
+    rate_ax.axhline(1000.0, color="red", ls="--", lw=1, label="1000 N m/s")
+    rate_ax.set_ylabel("max |dtau/dt| [N m/s]"), rate_ax.legend(loc="upper right", fontsize=8)
+    energy_ax.plot(time, trace["energy_controller"], lw=0.8, label="stored (controller)")
+    energy_ax.plot(time, trace["work_external"] - trace["work_external"][0], lw=0.8, label="external work")
+    energy_ax.set_ylabel("energy [J]"), energy_ax.set_xlabel("t [s]"), energy_ax.legend(loc="upper right", fontsize=8)
+    for event in events:
+        if time[0] <= event.time <= time[-1]:
+            for ax in (error_ax, rate_ax, energy_ax):
+                ax.axvline(event.time, color="grey", lw=0.6, ls=":")
+            error_ax.annotate(event.what.split(":")[0], (event.time, 1.0), xycoords=("data", "axes fraction"),
+                              rotation=90, fontsize=7, va="top", ha="right")
+    figure.suptitle("agonist studio: the saved run")
+    figure.tight_layout()
+    path = Path(path)
+    _save(figure, path, dpi=110)
+    plt.close(figure)
+    return path

@@ -18,6 +18,7 @@ from agonist.app.analysis import torque_rate_summary
 from agonist.app.harness import arm_on_path
 from agonist.app.harness.plant_law import output_stage_from, plant_from
 from agonist.app.outputs import write_text
+from agonist.app.reports import figures
 from agonist.app.reports.html_report import write_report
 from agonist.app.runs import write_run
 from agonist.arm.robot import Robot
@@ -114,7 +115,7 @@ class Session:
         self.config, self.plan, self.setup = config, plan_, setup
         self.controller = Controller(setup.controller, output_stage=stage)
         self.tasks, self.world, self.initial_q = setup.tasks, setup.world, setup.initial_q
-        self.path_targets = [_periodic_after_ramp(schedule, plan_, config) for schedule in setup.targets]
+        self.path_targets = [_cycle_after_ramp(schedule, plan_, config) for schedule in setup.targets]
         self.live = LiveLoop(setup.world, self.controller, plan_.rate, setup.initial_q, sensors=setup.sensors,
                              targets=[_first_row(schedule) for schedule in setup.targets],
                              history=self.settings.history, paced=self.settings.paced)
@@ -260,7 +261,9 @@ class Session:
         self._log(f"path: {path}")
 
     def stop(self) -> None:
-        """The stop button (docs/guide/stop-and-hold.md): the output stage holds the arm, then settles."""
+        """The stop button (docs/guide/stop-and-hold.md): the output stage holds the arm, then
+        settles; a running path stops, so that the tasks' errors stay the arm's from where it held."""
+        self.follow("hold")
         self.live.submit(self.controller.stop).result(timeout=5.0)
         self._log("stop button")
 
@@ -277,8 +280,8 @@ class Session:
 
     def save(self, out) -> Path:
         """Writes the recorded run (the last ``history`` seconds) as ``agonist reproduce`` writes a
-        run: trace.parquet and summary.json in ``out/run``, report.md and report.html in ``out``;
-        returns report.html's path."""
+        run: trace.parquet, summary.json and a figure (error, torque rate, energy, with the
+        events) in ``out/run``, report.md and report.html in ``out``; returns report.html's path."""
         out = Path(out)
         started = time.monotonic()
         trace = self.live.trace().result(timeout=30.0)
@@ -287,11 +290,12 @@ class Session:
                    **{f"rms_error_{name}_mm": _rms_mm(trace[f"task.{name}.error"][:, :3])
                       for name in ("end_effector", "elbow") if f"task.{name}.error" in trace},
                    **self.status(), "events": [event.__dict__ for event in self.events]}
-        write_run(out / "run", trace, self.config, metrics)
+        files = [write_run(out / "run", trace, self.config, metrics),
+                 figures.studio_figure(out / "run" / "studio.png", trace, self.events)]
         report = _report(self, trace, metrics)
         write_text(out / "report.md", report)
-        return write_report(out, "studio", report, [out / "run" / "summary.json"], self.config,
-                            command="agonist studio", elapsed_s=time.monotonic() - started)
+        return write_report(out, "studio", report, files, self.config, command="agonist studio",
+                            elapsed_s=time.monotonic() - started)
 
     @staticmethod
     def _profile_table(config: dict, task: str, kind: str) -> dict:
@@ -345,11 +349,11 @@ def _first_row(schedule: TargetSchedule) -> TargetSchedule:
     return TargetSchedule(schedule.task, **parts)
 
 
-def _periodic_after_ramp(schedule: TargetSchedule, plan_, config: dict) -> TargetSchedule:
-    """The schedule's rows after the start-up ramp, repeated (whole periods of the path)."""
-    start = int(round(config["run"]["ramp_s"] * plan_.rate))
-    parts = {name: part if len(part) == 1 else part[start:] for name, part in schedule.parts().items()}
-    return TargetSchedule(schedule.task, periodic=True, **parts)
+def _cycle_after_ramp(schedule: TargetSchedule, plan_, config: dict) -> TargetSchedule:
+    """The schedule's rows from the start at rest through the start-up ramp, then its periods over
+    and over (the path starts where the arm holds, and turns no corner at its wrap)."""
+    ramp = int(round(config["run"]["ramp_s"] * plan_.rate))
+    return TargetSchedule(schedule.task, periodic=True, repeat_from=ramp, **schedule.parts())
 
 
 def _rms_mm(error: np.ndarray) -> float:
