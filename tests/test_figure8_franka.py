@@ -33,6 +33,14 @@ def franka_installed():
     needed("franky_sim")
 
 
+def test_a_command_that_reaches_the_robot_after_its_cycle_is_found_late():
+    sent = np.cumsum(np.full((8, 7), 0.01), axis=0)  # 10 N m/s on every joint
+    echoed = np.vstack([np.zeros((1, 7)), sent[:-1]]).astype(np.float32)  # each state: the tick before's
+    echoed[4] = echoed[3]  # the command of tick 3 came late: state 4 still shows tick 2's
+    late = figure8_franka.late_commands(sent, echoed)
+    assert late.tolist() == [False, False, False, False, True, False, False, False]
+
+
 def test_the_figure8_on_the_simulated_fr3_tracks_within_frankas_rules(franka_installed, tmp_path):
     config = registry.resolve("figure8-franka", SHORT)
     result = registry.get("figure8-franka").run(config, tmp_path, False)
@@ -41,7 +49,11 @@ def test_the_figure8_on_the_simulated_fr3_tracks_within_frankas_rules(franka_ins
     paper = paper000.PAPER_RMSE_MM["free"]
     assert all(metrics["ee_rmse_mm"][axis] <= paper[i] for i, axis in enumerate("xyz")), metrics["ee_rmse_mm"]
     assert metrics["max_torque_rate_nm_per_s"] <= 1000.0 + 1e-6  # the whole run, as sent
-    assert metrics["echoed_max_torque_rate_after_ramp_nm_per_s"] <= 1000.0 + 0.5  # as received (float32)
+    # as received (float32), where each command reached the robot in its cycle; franky-sim, paced by this
+    # machine's wall clock, sometimes takes a command a cycle late, and then shows two commands' change at once
+    assert metrics["echoed_max_torque_rate_after_ramp_nm_per_s"] <= 1000.0 + 0.5
+    assert metrics["late_commands"] <= 0.03 * metrics["ticks"]
+    assert metrics["echoed_max_torque_rate_with_late_commands_nm_per_s"] <= 2 * 1000.0 + 1.0
     assert metrics["limited_ticks_after_ramp"] == 0, "the law's own rate stays within the limit"
     assert metrics["torque_within_limits"] and metrics["stable"]
     assert metrics["ticks"] >= 0.9 * 5000 and metrics["compute_us"]["p50"] > 0

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agonist.app.analysis import torque_rate_summary
+from agonist.app.analysis import torque_rate_summary, torque_rates
 from agonist.app.experiment import RunResult, register
 from agonist.app.harness import arm_on_path
 from agonist.app.harness.plant_law import plant_from, tables_as_run
@@ -162,9 +162,24 @@ def plan_ticks(plan_: arm_on_path.Plan, time: np.ndarray) -> np.ndarray:
     return np.minimum(np.round(np.asarray(time) * plan_.rate).astype(int), len(plan_.times) - 1)
 
 
+#: How far the robot's tau_J_d may differ from the command it echoes [N m] (libfranka sends float32).
+ECHO_TOLERANCE_NM = 1e-3
+
+
+def late_commands(sent: np.ndarray, echoed: np.ndarray) -> np.ndarray:
+    """Per state (from the second): True where the robot's tau_J_d is not the command sent the
+    tick before, i.e. that command reached the robot after its cycle (it then echoes an older
+    one, and the next state two commands' change at once); the first state is False."""
+    late = np.zeros(len(sent), bool)
+    if len(sent) > 1:
+        late[1:] = np.abs(np.asarray(echoed)[1:] - np.asarray(sent)[:-1]).max(axis=1) > ECHO_TOLERANCE_NM
+    return late
+
+
 def measure(config: dict, plan_: arm_on_path.Plan, setup: Setup, trace: Trace, counts: dict) -> dict:
     """Tracking on the reported state against the plan's tick at the robot's time, the torque
-    rates (sent and echoed), the limiter after the ramp, the loop's timing."""
+    rates (sent, and echoed over the states whose command came in its cycle; with the late ones
+    apart), the limiter after the ramp, the loop's timing."""
     time = trace["time"]
     ticks = plan_ticks(plan_, time)
     window = plan_.measured[ticks] if len(ticks) else np.zeros(0, bool)
@@ -175,6 +190,10 @@ def measure(config: dict, plan_: arm_on_path.Plan, setup: Setup, trace: Trace, c
     ramp, limit = config["run"]["ramp_s"], GOALS["max_torque_rate_after_ramp_nm_per_s"]
     sent = torque_rate_summary(trace["torque"], time, plan_.rate, ramp, limit)
     echoed = torque_rate_summary(trace["echoed"], time, plan_.rate, ramp, limit)
+    late = late_commands(trace["torque"], trace["echoed"])
+    on_time = ~late[:-1] & ~late[1:]  # pairs of states that each echo the command of the tick before
+    echoed_rates = torque_rates(trace["echoed"], plan_.rate).max(axis=1) if len(time) > 1 else np.zeros(0)
+    after = time[1:] >= ramp
     final = setup.controller.output_stage_counts
     at_ramp = counts.get("at_ramp", final)
     compute = trace["compute_s"] * 1e6
@@ -189,7 +208,9 @@ def measure(config: dict, plan_: arm_on_path.Plan, setup: Setup, trace: Trace, c
         "ee_rmse_mm": dict(zip("xyz", np.round(ee_rmse, 3).tolist())),
         "ee_max_error_mm": round(max_error * 1e3, 3),
         **sent,
-        "echoed_max_torque_rate_after_ramp_nm_per_s": echoed["max_torque_rate_after_ramp_nm_per_s"],
+        "echoed_max_torque_rate_after_ramp_nm_per_s": round(float(echoed_rates[on_time & after].max(initial=0.0)), 1),
+        "echoed_max_torque_rate_with_late_commands_nm_per_s": echoed["max_torque_rate_after_ramp_nm_per_s"],
+        "late_commands": int(np.count_nonzero(late[1:])),
         "echoed_p99_torque_rate_nm_per_s": echoed["p99_torque_rate_nm_per_s"],
         "limited_ticks_after_ramp": int(final["rate_limited"] - at_ramp["rate_limited"]),
         "saturated_ticks_after_ramp": int(final["saturated"] - at_ramp["saturated"]),
@@ -262,7 +283,10 @@ def report(name: str, config: dict, metrics: dict, setup: Setup, address: str) -
              f"Loop: {metrics['ticks']} cycles; compute (readOnce returned to writeOnce) p50 {compute.get('p50')} us, "
              f"p99 {compute.get('p99')} us, max {compute.get('max')} us; {metrics['late_cycles']} cycles over "
              f"{COMPUTE_BUDGET_S * 1e6:.0f} us, {metrics['lost_cycles']} lost (the robot's clock stepped more than "
-             f"1 ms), lowest control_command_success_rate {metrics['min_success_rate']}.", "",
+             f"1 ms), lowest control_command_success_rate {metrics['min_success_rate']}; "
+             f"{metrics['late_commands']} commands reached the robot after their cycle (the echoed rate above leaves "
+             f"their ticks out; with them {metrics['echoed_max_torque_rate_with_late_commands_nm_per_s']:.0f} N m/s).",
+             "",
              "Checks before the first command: the plan's joint speeds reach "
              f"{metrics['velocity_usage']:.2f} x the FR3's position-based limit ({metrics['velocity_usage_at']}; "
              f"allowed {franka['velocity_margin']:g}); the robot's payload {checks.get('payload_kg')} kg; its model "

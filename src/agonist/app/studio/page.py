@@ -29,6 +29,8 @@ FRAME_RATE = 20.0
 PLOT_SECONDS = 8.0
 #: The points each plot's series holds at most: every so many snapshots (the torque rate: their largest).
 PLOT_POINTS = 200
+#: The width of the plots' panel, docked on the page's left [px].
+PLOTS_WIDTH_PX = 430
 #: How long a thread holds Python's lock before the loop's thread may take it [s] (Python's default: 5 ms).
 SWITCH_INTERVAL_S = 2e-4
 #: The interface's torque-rate limit drawn on the rate plot [N m/s] (libfranka's).
@@ -248,12 +250,15 @@ class Page:
                 gui.add_button("target step").on_click(lambda _: self._act(session_call(self, "step_target")))
         self._message = gui.add_markdown("")
         empty = np.zeros(2)
-        with gui.add_folder("Plots"):
+        plots = gui.add_panel()  # docked on the left: the plots beside the arm, the controls on the right
+        with plots.add_tab("live"):
             self._plots = {name: gui.add_uplot((empty,) * (1 + len(PLOTS[name][1])),
                                                ({"label": "t [s]"}, *({"label": label, "stroke": colour}
                                                                       for label, colour in PLOTS[name][1])),
-                                               title=PLOTS[name][0], aspect=2.0)
+                                               title=PLOTS[name][0], aspect=2.2)
                            for name in session.plots}
+        plots.dock_left()
+        plots.set_width(PLOTS_WIDTH_PX)
 
     def _act(self, call) -> None:
         """Runs a control; a refusal is shown on the page with its reason."""
