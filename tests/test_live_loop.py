@@ -101,3 +101,24 @@ def test_bad_input_is_refused_with_the_field():
         live.push("link4", [1.0, 2.0], 0.1)
     with pytest.raises(ConfigError, match="duration"):
         live.push("link4", [1.0, 2.0, 3.0], 0.0)
+
+
+def test_the_snapshots_energy_balance_is_the_traces():
+    from agonist.app.analysis import energy_balance
+
+    world, controller, schedules = circle_run()
+    with LiveLoop(world, controller, RATE, Q0, targets=[schedules[1], periodic(schedules[0])], history=2.0,
+                  paced=False) as live:
+        run_until(live, 1500)
+        live.submit(lambda: None).result(timeout=10)
+        trace = live.trace().result(timeout=10)
+        snapshots = list(live.snapshots)
+    balance = energy_balance(trace, gravity_compensated=True)
+    excess = balance.total - balance.bound  # what the loop injected, from the trace's first tick
+    row_of = {round(t * RATE): row for row, t in enumerate(trace["time"])}
+    shown = [(row_of[s.tick - 1], s.energy_balance) for s in snapshots if s.tick - 1 in row_of]
+    rows, values = np.array([row for row, _ in shown]), np.array([value for _, value in shown])
+    assert len(rows) > 50 and np.ptp(trace["energy_controller"]) > 1e-3  # the circle moves the storage
+    # the injection the analysis finds on the trace, up to a constant (the balance's start)
+    difference = values - excess[rows]
+    assert np.ptp(difference) < 1e-9 + 1e-6 * np.abs(excess).max()

@@ -48,6 +48,10 @@ class Snapshot:
     energy_potential: float  #: [J]
     energy_controller: float  #: the controller's storage [J]
     work_external: float  #: the work of pushes and contacts since the start [J]
+    work_reference: float  #: the work the moving targets did on the tasks' storage since the start [J]
+    #: kinetic + storage (+ gravity's potential on an arm without its own compensation) less both
+    #: works, less the same at the start: the energy the loop injected [J] (docs/theory.md, "Energy")
+    energy_balance: float
     telemetry: dict  #: the controller's telemetry blocks of that tick (agonist.telemetry.split_telemetry)
     lateness: float  #: how far the loop was behind the wall clock after the chunk [s] (paced runs)
 
@@ -101,6 +105,10 @@ class LiveLoop:
         #: Seconds of compute per chunk (the loop's own work, without the pacing's sleep).
         self.chunk_seconds: deque = deque(maxlen=4096)
         self._last_torque: Optional[np.ndarray] = None
+        self._power_slots = [offset for name, offset, _size, _boolean, _scalar in self.layout
+                             if name.endswith(".reference_power")]
+        self._reference_work = 0.0
+        self._initial_balance: Optional[float] = None
         self._stopping = threading.Event()
         self._thread: Optional[threading.Thread] = None
         #: The exception that ended the loop, if one did.
@@ -239,13 +247,21 @@ class LiveLoop:
         self._last_torque = torque[-1].copy()
         last = index[-1]
         push = columns["push_force"][index]
+        power = columns[_PACKED_TELEMETRY][index][:, self._power_slots].sum(axis=1)
+        work_reference = self._reference_work + float(power[:-1].sum()) / self.rate  # up to the last tick
+        self._reference_work += float(power.sum()) / self.rate
+        kinetic, potential = float(columns["energy_kinetic"][last, 0]), float(columns["energy_potential"][last, 0])
+        stored, external = float(columns["energy_controller"][last, 0]), float(columns["work_external"][last, 0])
+        balance = (kinetic + stored + (0.0 if self.world.robot_gravity_compensation else potential)
+                   - external - work_reference)
+        if self._initial_balance is None:
+            self._initial_balance = balance
         return Snapshot(tick=done, time=float(columns["time"][last, 0]), q=columns["q"][last].copy(),
                         torque=self._last_torque, max_torque_rate=float(rates.max()) if rates.size else 0.0,
                         push_force=push[int(np.argmax(np.linalg.norm(push, axis=1)))].copy(),
-                        energy_kinetic=float(columns["energy_kinetic"][last, 0]),
-                        energy_potential=float(columns["energy_potential"][last, 0]),
-                        energy_controller=float(columns["energy_controller"][last, 0]),
-                        work_external=float(columns["work_external"][last, 0]),
+                        energy_kinetic=kinetic, energy_potential=potential, energy_controller=stored,
+                        work_external=external, work_reference=work_reference,
+                        energy_balance=balance - self._initial_balance,
                         telemetry=split_telemetry(columns[_PACKED_TELEMETRY][last], self.layout), lateness=lateness)
 
 

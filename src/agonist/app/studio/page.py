@@ -43,8 +43,8 @@ def _last(groups: list, read) -> np.ndarray:
 
 def _energy(groups: list) -> tuple:
     stored = _last(groups, lambda s: s.energy_kinetic + s.energy_controller)
-    work = _last(groups, lambda s: s.work_external)
-    return stored, work, stored - work - (stored[0] - work[0])
+    work = _last(groups, lambda s: s.work_external + s.work_reference)
+    return stored, work, _last(groups, lambda s: s.energy_balance)
 
 
 #: The plots the page can draw: name -> (title, (series label, colour) per series, the series
@@ -55,8 +55,8 @@ PLOTS = {
     "rate": ("joint torque rate [N m/s]", (("max |dtau/dt|", "black"), ("limit", "red")),
              lambda groups: (np.array([max(s.max_torque_rate for s in group) for group in groups]),
                              np.full(len(groups), RATE_LIMIT_LINE))),
-    "energy": ("energy balance [J]", (("kinetic + stored", "black"), ("external work", "blue"), ("excess", "red")),
-               _energy),
+    "energy": ("energy balance [J]", (("kinetic + stored", "black"), ("external + targets' work", "blue"),
+                                      ("injected", "red")), _energy),
     "phase": ("FIC phase (diverging: axis + 0.8)",
               tuple(zip(("x", "y", "z", "rx", "ry", "rz"), ("red", "green", "blue", "orange", "teal", "purple"))),
               lambda groups: tuple(axis + 0.8 * phase for axis, phase in enumerate(
@@ -255,7 +255,8 @@ class Page:
             self._plots = {name: gui.add_uplot((empty,) * (1 + len(PLOTS[name][1])),
                                                ({"label": "t [s]"}, *({"label": label, "stroke": colour}
                                                                       for label, colour in PLOTS[name][1])),
-                                               title=PLOTS[name][0], aspect=2.2)
+                                               title=PLOTS[name][0], aspect=2.2,
+                                               scales={"x": {"time": False}})
                            for name in session.plots}
         plots.dock_left()
         plots.set_width(PLOTS_WIDTH_PX)
