@@ -82,7 +82,9 @@ class LiveLoop:
         tick = getattr(controller, "compiled_tick", lambda: None)()
         if tick is None:
             raise ConfigError("LiveLoop: the controller must run compiled (every task a C++ one)")
-        if any(environment.compiled is None for environment in world.environments):
+        environments = [(environment.compiled, environment.has_reading) for environment in world.environments
+                        if environment.compiled is not None]
+        if len(environments) < len(world.environments):
             raise ConfigError("LiveLoop: every environment of the world must be a compiled one")
         self.world, self.controller, self.rate, self.chunk, self.paced = world, controller, rate, int(chunk), paced
         self.sensors = sensors if sensors is not None else SensorModel()
@@ -94,10 +96,8 @@ class LiveLoop:
         self._loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps,
                                max(2, int(round(history * rate))), 1)
         self._loop.continuous()
-        for environment in world.environments:
-            compiled = environment.compiled
-            assert compiled is not None  # checked above
-            self._loop.add_environment(compiled, environment.has_reading)
+        for compiled, reads_force in environments:
+            self._loop.add_environment(compiled, reads_force)
         self._loop.set_obstacle_geoms(world.obstacle_geoms)
         self._bind(targets)
         self._commands: deque = deque()
