@@ -32,7 +32,7 @@ PLOT_POINTS = 200
 #: The width of the plots' panel, docked on the page's left [px].
 PLOTS_WIDTH_PX = 430
 #: How long a thread holds Python's lock before the loop's thread may take it [s] (Python's default: 5 ms).
-SWITCH_INTERVAL_S = 2e-4
+SWITCH_INTERVAL_S = 5e-5
 #: The interface's torque-rate limit drawn on the rate plot [N m/s] (libfranka's).
 RATE_LIMIT_LINE = 1000.0
 
