@@ -217,3 +217,12 @@ def test_a_reset_builds_the_run_again_and_a_refused_one_leaves_it_running():
         assert session.settings.law == "papers" and until(lambda: session.live.ticks > ticks + 500)
     finally:
         session.close()
+
+
+def test_the_studio_refuses_commands_for_a_franka_it_was_not_given(capsys):
+    from agonist.app.cli import main
+
+    assert main(["studio", "--allow-commands"]) == 2
+    assert "--allow-commands is for a Franka (--robot-ip IP)" in capsys.readouterr().err
+    assert main(["studio", "--law", "stiff"]) == 2
+    assert "invalid choice: 'stiff'" in capsys.readouterr().err

@@ -234,14 +234,18 @@ def _studio(args) -> int:
     if missing:
         return _fail(f"agonist studio needs {', '.join(missing)}: pip install \"agonist[studio]\"")
     from agonist.app.studio import page, session
+    from agonist.errors import RobotError
 
+    if args.allow_commands and args.robot_ip is None:
+        return _fail("agonist studio: --allow-commands is for a Franka (--robot-ip IP); the simulated arm always "
+                     "takes the page's commands")
     try:
         if args.robot_ip is not None:
             return _studio_on_a_franka(args)
         settings = session.StudioSettings(robot=args.robot or "kuka_lwr4", gains=args.gains, plant=args.plant,
                                           law=args.law, trajectory=args.trajectory)
         page.serve(session.Session(settings), args.host, args.port, args.out)
-    except (ValueError, OSError) as error:  # ConfigError is a ValueError; OSError: the port is taken
+    except (ValueError, OSError, RobotError) as error:  # ConfigError is a ValueError; OSError: the port is taken
         return _fail(error)
     return 0
 
