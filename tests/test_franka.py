@@ -239,6 +239,9 @@ def test_a_before_tick_that_returns_true_stops_as_ctrl_c_does_and_keep_bounds_th
     assert len(record.time) == 100 and len(seen) > 500, "the record keeps the last 100 ticks of every one"
     assert [length for length, _ in seen[:3]] == [1, 2, 3] and seen[-1][1] == record.time[-1]
     assert np.all(np.diff(np.asarray(record.time)) > 0)
+    held.loop.close()
+    with pytest.raises(RobotError, match="the connection was closed"):
+        held.loop.state()
 
 
 def test_a_guided_task_reads_the_robots_own_force_estimate_every_tick(server):

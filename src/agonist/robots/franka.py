@@ -175,8 +175,13 @@ class FrankaLoop:
         """Drops libfranka's connection: the robot then accepts another (it takes one at a time)."""
         self.robot = None
 
+    def _connected(self) -> None:
+        if self.robot is None:
+            raise RobotError("FrankaLoop: the connection was closed (close()); connect again with a new FrankaLoop")
+
     def state(self):
         """The robot's current RobotState (outside a run)."""
+        self._connected()
         with _libfranka("reading the state"):
             return self.robot.read_once()
 
@@ -251,6 +256,7 @@ class FrankaLoop:
         controller = self.controller if controller is None else controller
         if controller.output_stage is None:
             raise ConfigError("FrankaLoop.run: the controller needs an output stage with Franka's rules")
+        self._connected()
         record = FrankaRun(telemetry_layout=controller.telemetry_layout)
         if keep is not None:
             if int(keep) != keep or keep < 1:
