@@ -15,6 +15,16 @@ def _save(figure, path, **options) -> None:
         figure.savefig(temporary, format="png", **options)
 
 
+def _finish(plt, figure, path, title: str) -> Path:
+    """A figure titled, laid out, saved as PNG at ``path`` (110 dpi) and closed; returns the path."""
+    figure.suptitle(title)
+    figure.tight_layout()
+    path = Path(path)
+    _save(figure, path, dpi=110)
+    plt.close(figure)
+    return path
+
+
 def _pyplot():
     import matplotlib
 
@@ -145,12 +155,7 @@ def max_gain_curve(path: Path, results: dict) -> Path:
         ax.set_xscale("log"), ax.axvline(1000, color="k", lw=0.6, ls="--")
         ax.set_xlabel(f"torque rate after the ramp, {title} [N m/s]")
     axes[0].set_ylabel("end-effector z RMSE [mm]"), axes[0].legend(fontsize=8)
-    figure.suptitle("sampled-data law: the a_max sweep (labels: a_max)")
-    figure.tight_layout()
-    path = Path(path)
-    _save(figure, path, dpi=110)
-    plt.close(figure)
-    return path
+    return _finish(plt, figure, path, "sampled-data law: the a_max sweep (labels: a_max)")
 
 
 def rotary_figures(directory: Path, results: list, switches: list, traces: dict) -> list:
@@ -445,9 +450,4 @@ def studio_figure(path: Path, trace, events: list) -> Path:
                 ax.axvline(event.time, color="grey", lw=0.6, ls=":")
             error_ax.annotate(event.what.split(":")[0], (event.time, 1.0), xycoords=("data", "axes fraction"),
                               rotation=90, fontsize=7, va="top", ha="right")
-    figure.suptitle("agonist studio: the saved run")
-    figure.tight_layout()
-    path = Path(path)
-    _save(figure, path, dpi=110)
-    plt.close(figure)
-    return path
+    return _finish(plt, figure, path, "agonist studio: the saved run")
