@@ -101,3 +101,14 @@ def test_the_controller_s_storage_holds_the_admittance_s(taught):
              + trace["task.posture.energy"])
     np.testing.assert_allclose(trace["energy_controller"], total, rtol=1e-12, atol=1e-12)
     assert trace["task.end_effector.admittance_work"][-1] > 0.0
+
+
+def test_a_first_admittance_after_a_controller_laid_out_the_telemetry_is_refused_by_name():
+    robot = ag.Robot.from_mjcf(ag.models.path("kuka_lwr4"))
+    ee = ag.FrameTask(robot, "flange", ag.FractalImpedance.position(ag.Sigmoid(1000, 0.02, 0.022, 30)), name="ee")
+    robot.update(np.zeros(7))
+    ee.set_target(robot.frame_position("flange"))
+    controller = ag.Controller(ag.Superposition([ee]))
+    with pytest.raises(ag.ConfigError, match="FrameTask 'ee': set the admittance before the Controller"):
+        ee.set_admittance(ag.Admittance(period=1e-3))
+    assert np.all(np.isfinite(controller.torque(np.zeros(7), np.zeros(7), sequence=1)))

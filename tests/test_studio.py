@@ -226,3 +226,20 @@ def test_the_studio_refuses_commands_for_a_franka_it_was_not_given(capsys):
     assert "--allow-commands is for a Franka (--robot-ip IP)" in capsys.readouterr().err
     assert main(["studio", "--law", "stiff"]) == 2
     assert "invalid choice: 'stiff'" in capsys.readouterr().err
+
+
+def test_hand_guiding_on_the_page_moves_the_target_with_a_push_on_the_flange_and_the_arm_stays():
+    session = Session(StudioSettings(paced=False, hand_guiding=True, history=10.0)).start()
+    try:
+        assert until(lambda: session.time > 1.0)  # the observer's bias learnt, the soft start done
+        before = session.snapshot().telemetry
+        session.push("link7", [0.0, 20.0, 0.0], duration=0.5)
+        assert until(lambda: session.time > 4.0)
+        after = session.snapshot().telemetry
+    finally:
+        session.close()
+    offset = after["task.end_effector.admittance_offset"] - before["task.end_effector.admittance_offset"]
+    moved = after["task.end_effector.position"] - before["task.end_effector.position"]
+    assert offset[1] > 0.02 and abs(offset[0]) < 0.2 * offset[1] and abs(offset[2]) < 0.2 * offset[1]
+    assert moved[1] > 0.5 * offset[1], "the arm followed its moved target"
+    assert not after["task.end_effector.admittance_engaged"] and session.status()["fault"] == "none"

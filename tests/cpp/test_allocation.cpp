@@ -253,6 +253,8 @@ TEST(Allocation, TheOutputStageDoesNotAllocate) {
   agonist::OutputStageOptions options;
   options.period = 1e-3;
   options.torque_limits = Eigen::VectorXd::Constant(7, 50.0);
+  f.elbow->set_admittance(agonist::AdmittanceOptions{});  // hand guiding on the observer's estimate, set before the
+                                                          // controllers lay out the elbow's telemetry
   auto superposition = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, f.elbow, f.joints}, true);
   auto barrier = std::make_shared<agonist::JointLimitBarrier>(*f.model, 0.1, Eigen::VectorXd::Constant(7, 100.0));
   agonist::Zone box;  // a keep-out box against the elbow's capsule, within the margin at q0
@@ -267,7 +269,6 @@ TEST(Allocation, TheOutputStageDoesNotAllocate) {
       std::vector<agonist::Zone>{box, cell});
   auto with_barrier = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.ee, barrier, zones}, false);
   agonist::Controller controller(f.model, superposition, options), barrier_controller(f.model, with_barrier, options);
-  f.elbow->set_admittance(agonist::AdmittanceOptions{});  // hand guiding on the observer's estimate
   auto guided = std::make_shared<agonist::Superposition>(std::vector<NodePtr>{f.elbow}, false);
   agonist::Controller guided_controller(f.model, guided, options);
   guided_controller.set_force_observer(f.elbow);

@@ -183,4 +183,20 @@ TEST(HandGuiding, TheFrameTaskAddsTheOffsetAndItsStorage) {
   agonist_test::expect_config_error([&] { controller.set_force_observer(rotation_only.elbow); }, "admittance");
 }
 
+TEST(HandGuiding, AFirstAdmittanceAfterTheControllerLaidOutTheTelemetryIsRefused) {
+  agonist::testing::TreeFixture f;
+  agonist::Controller controller(f.model, f.ee);
+  const auto size = controller.telemetry().size();
+  agonist_test::expect_config_error([&] { f.ee->set_admittance(AdmittanceOptions{}); }, "before the Controller");
+  EXPECT_EQ(f.ee->admittance(), nullptr);
+  agonist::testing::TreeFixture g;
+  g.ee->set_admittance(AdmittanceOptions{});
+  agonist::Controller guided(g.model, g.ee);
+  AdmittanceOptions softer;
+  softer.damping = 120.0;
+  g.ee->set_admittance(softer);  // the same telemetry blocks: a new admittance may replace the old
+  EXPECT_EQ(g.ee->admittance()->options().damping, 120.0);
+  EXPECT_GT(guided.telemetry().size(), size) << "the admittance's blocks are in the controller's telemetry";
+}
+
 }  // namespace

@@ -83,6 +83,7 @@ class Controller {
         offset += field.size;
       }
       writers_.push_back({node, offset - slot_size(node)});
+      node->mark_laid_out();
     }
     telemetry_ = Eigen::VectorXd::Zero(offset);
   }

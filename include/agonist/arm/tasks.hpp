@@ -68,11 +68,18 @@ class Node {
   const std::string& name() const noexcept { return name_; }
   Eigen::Index joints() const noexcept { return torque_.size(); }
   const Eigen::VectorXd& torque() const noexcept { return torque_; }
+  /// Called by a Controller that laid out this node's telemetry: from then on its telemetry
+  /// blocks are fixed (the controller's vector holds their sizes).
+  void mark_laid_out() const noexcept { laid_out_ = true; }
+  bool laid_out() const noexcept { return laid_out_; }
 
  protected:
   Node(std::string name, Eigen::Index joints) : name_(std::move(name)), torque_(Eigen::VectorXd::Zero(joints)) {}
   std::string name_;
   Eigen::VectorXd torque_;
+
+ private:
+  mutable bool laid_out_ = false;
 };
 
 /// A node with a Jacobian: its torque is J^T h for a task-space force h, and it can be the
@@ -339,11 +346,14 @@ class FrameTask : public detail::LawTask {
   /// (set_interaction_force) moves the target position through an Admittance, whose offset and
   /// velocity are added after the zones' projection and before the governor (the order of what
   /// moves a target). Its storage joins stored_energy(), and its telemetry (interaction_force,
-  /// admittance_offset, admittance_engaged, admittance_energy, admittance_work) the controller's
-  /// when it is set before the controller is built. Throws ConfigError for a task that controls
-  /// no position or for bad options.
+  /// admittance_offset, admittance_engaged, admittance_energy, admittance_work) the controller's.
+  /// Throws ConfigError for a task that controls no position, for bad options, and for a first
+  /// admittance on a task whose telemetry a Controller has laid out already (set it before).
   void set_admittance(const AdmittanceOptions& options) {
     if (!controls_position_) throw ConfigError("FrameTask '" + name() + "': hand guiding needs a position axis");
+    if (!admitting_ && laid_out())  // its five telemetry blocks would not fit the controller's vector
+      throw ConfigError("FrameTask '" + name() + "': set the admittance before the Controller (or composition "
+                        "run by one) that holds this task is built; a new admittance may replace it after");
     admittance_ = Admittance(options);
     admitting_ = true;
     admitted_position_ = projected_target();  // until the next tick moves it

@@ -224,6 +224,10 @@ class Page:
                 self._path_choice.on_update(lambda _: self._act(lambda: session.follow(self._path_choice.value)))
             if "reset" in controls:
                 gui.add_button("reset").on_click(lambda _: self._reset())
+                self._hand = gui.add_checkbox("hand guiding", initial_value=session.settings.hand_guiding,
+                                              hint="the end-effector yields to a push on the flange and stays "
+                                                   "(the run restarts)")
+                self._hand.on_update(lambda _: self._reset(hand_guiding=self._hand.value))
             gui.add_button("stop", color="red").on_click(lambda _: self._act(session_call(self, "stop")))
             if "save" in controls:
                 gui.add_button("save run").on_click(lambda _: self._act(self._save))

@@ -62,6 +62,7 @@ class StudioSettings:
     rule: Optional[str] = None  #: the convergence rule (default: the law's, DEFAULT_RULES)
     trajectory: str = "figure8"  #: the path the tasks follow on "path": "figure8" or "line" (paper 000's)
     obstacle: bool = False  #: the fault suite's box under the forearm
+    hand_guiding: bool = False  #: the end-effector's admittance on the force observer's estimate
     history: float = 30.0  #: seconds of the run kept for "Save run" [s]
     paced: bool = True  #: at the wall clock's speed
     overrides: dict = field(default_factory=dict)  #: dotted configuration fields set on top
@@ -81,7 +82,8 @@ def studio_config(settings: StudioSettings) -> dict:
     """The fault suite's configuration with the settings' law, rule, arm, gains and plant (checked)."""
     rule = settings.rule or DEFAULT_RULES[settings.law]
     overrides = {**LAWS[settings.law], "run.rules": [rule], "plant.preset": settings.plant,
-                 "gains.design": settings.gains, "trajectory.kind": settings.trajectory}
+                 "gains.design": settings.gains, "trajectory.kind": settings.trajectory,
+                 "hand_guiding.enabled": settings.hand_guiding}
     if settings.robot != "kuka_lwr4":
         overrides.update({"run.robot": settings.robot, "end_effector.frame": "auto", "elbow.frame": "auto"})
     return registry.resolve("faults", {**overrides, **settings.overrides})
@@ -115,6 +117,8 @@ class Session:
         self.config, self.plan, self.setup = config, plan_, setup
         self.controller = Controller(setup.controller, output_stage=stage)
         self.tasks, self.world, self.initial_q = setup.tasks, setup.world, setup.initial_q
+        if self.settings.hand_guiding:
+            self._guide_by_hand()
         self.path_targets = [_cycle_after_ramp(schedule, plan_, config) for schedule in setup.targets]
         self.live = LiveLoop(setup.world, self.controller, plan_.rate, setup.initial_q, sensors=setup.sensors,
                              targets=[_first_row(schedule) for schedule in setup.targets],
@@ -122,12 +126,23 @@ class Session:
         self.path = "hold"
         self._log(f"built: {self.describe()}")
 
+    def _guide_by_hand(self) -> None:
+        """Hand guiding (docs/guide/hand-guiding.md) as ``agonist reproduce teach`` runs it: the
+        configuration's ``[hand_guiding]`` admittance on the end-effector (set as the controller
+        was built) reads the force the controller's momentum observer estimates, its bias learnt
+        over the first ``bias_s`` with the arm left alone. A push on the flange then moves the
+        target, and the arm stays where it was put."""
+        table = self.config["hand_guiding"]
+        self.controller.set_force_observer(self.tasks["end_effector"], gain=table["observer_gain_per_s"],
+                                           bias_time=table["bias_s"])
+
     def describe(self) -> str:
-        """The run in one line: arm, plant, law, rule, obstacle."""
+        """The run in one line: arm, plant, law, rule, obstacle, hand guiding."""
         config = self.config
         return (f"{config['run']['robot']} on the {config['plant']['preset']} plant, the {self.settings.law} law "
                 f"({config['law']['kind']}), rule {config['run']['rules'][0]}, gains {config['gains']['design']}"
-                + (", an obstacle under the forearm" if self.settings.obstacle else ""))
+                + (", an obstacle under the forearm" if self.settings.obstacle else "")
+                + (", guided by hand" if self.settings.hand_guiding else ""))
 
     def start(self) -> Session:
         self.live.start()
@@ -159,7 +174,7 @@ class Session:
 
     def reset(self, **changes) -> None:
         """Rebuilds the run from the start with ``changes`` to the settings (law, rule, robot,
-        gains, plant, trajectory, obstacle, overrides); the events log starts again. A change
+        gains, plant, trajectory, obstacle, hand_guiding, overrides); the events log starts again. A change
         that fails to build raises, and the previous settings run again from the start."""
         settings, previous = replace(self.settings, **changes), self.settings
         config = studio_config(settings)  # a refused change leaves the running session as it was
