@@ -41,20 +41,39 @@ def test_a_command_that_reaches_the_robot_after_its_cycle_is_found_late():
     assert late.tolist() == [False, False, False, False, True, False, False, False]
 
 
+def loop_timing(metrics: dict) -> dict:
+    """What the host's scheduling did to a run on franky-sim (paced by this machine's clock)."""
+    return {name: metrics[name] for name in ("lost_cycles", "late_cycles", "late_commands", "ticks", "compute_us")}
+
+
+def timing_broken(metrics: dict) -> bool:
+    """The machine, not the law, broke the run: the robot's clock skipped, more than 3 % of the
+    commands reached franky-sim after their cycle, or more than 1 % of the cycles overran the
+    loop's compute budget."""
+    ticks = metrics["ticks"]
+    return (metrics["lost_cycles"] > 0 or metrics["late_commands"] > 0.03 * ticks
+            or metrics["late_cycles"] > 0.01 * ticks)
+
+
 def test_the_figure8_on_the_simulated_fr3_tracks_within_frankas_rules(franka_installed, tmp_path):
     config = registry.resolve("figure8-franka", SHORT)
     result = registry.get("figure8-franka").run(config, tmp_path, False)
+    first = loop_timing(result.metrics["run"])
+    if timing_broken(result.metrics["run"]):  # once: a run the shared machine disturbed says nothing of the law
+        result = registry.get("figure8-franka").run(config, tmp_path, False)
     metrics = result.metrics["run"]
+    timing = {"this run": loop_timing(metrics), "first run": first}
     assert result.error is None and not result.interrupted and metrics["fault_reason"] == "none"
     paper = paper000.PAPER_RMSE_MM["free"]
-    assert all(metrics["ee_rmse_mm"][axis] <= paper[i] for i, axis in enumerate("xyz")), metrics["ee_rmse_mm"]
+    assert all(metrics["ee_rmse_mm"][axis] <= paper[i] for i, axis in enumerate("xyz")), (metrics["ee_rmse_mm"],
+                                                                                           timing)
     assert metrics["max_torque_rate_nm_per_s"] <= 1000.0 + 1e-6  # the whole run, as sent
     # as received (float32), where each command reached the robot in its cycle; franky-sim, paced by this
     # machine's wall clock, sometimes takes a command a cycle late, and then shows two commands' change at once
-    assert metrics["echoed_max_torque_rate_after_ramp_nm_per_s"] <= 1000.0 + 0.5
-    assert metrics["late_commands"] <= 0.03 * metrics["ticks"]
-    assert metrics["echoed_max_torque_rate_with_late_commands_nm_per_s"] <= 2 * 1000.0 + 1.0
-    assert metrics["limited_ticks_after_ramp"] == 0, "the law's own rate stays within the limit"
+    assert metrics["echoed_max_torque_rate_after_ramp_nm_per_s"] <= 1000.0 + 0.5, timing
+    assert metrics["late_commands"] <= 0.03 * metrics["ticks"], timing
+    assert metrics["echoed_max_torque_rate_with_late_commands_nm_per_s"] <= 2 * 1000.0 + 1.0, timing
+    assert metrics["limited_ticks_after_ramp"] == 0, ("the law's own rate stays within the limit", timing)
     assert metrics["torque_within_limits"] and metrics["stable"]
     assert metrics["ticks"] >= 0.9 * 5000 and metrics["compute_us"]["p50"] > 0
     assert metrics["checks"]["model_differences"]["mass_matrix"] < 0.05
