@@ -10,7 +10,9 @@ hand the lock to the loop's between two chunks soon. Run: python bench/bench_stu
 (--smoke: 2 s per phase, one round)"""
 
 import json
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import tempfile
@@ -69,17 +71,18 @@ def main():
             measured.setdefault("scripted client", []).append(phase(session, SECONDS / ROUNDS))
             frames += client.messages_received()
         if browser is not None:
-            with tempfile.TemporaryDirectory() as profile:
-                chrome = subprocess.Popen([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
-                                           "--enable-unsafe-swiftshader", f"--user-data-dir={profile}",
-                                           "--remote-debugging-port=0", page.url],
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                try:
-                    time.sleep(3.0)
-                    measured.setdefault("headless chromium", []).append(phase(session, SECONDS / ROUNDS))
-                finally:
-                    chrome.terminate()
-                    chrome.wait(10)
+            profile = tempfile.mkdtemp(prefix="agonist-bench-chromium-")
+            chrome = subprocess.Popen([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                                       "--enable-unsafe-swiftshader", f"--user-data-dir={profile}",
+                                       "--remote-debugging-port=0", page.url],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            try:
+                time.sleep(3.0)
+                measured.setdefault("headless chromium", []).append(phase(session, SECONDS / ROUNDS))
+            finally:  # chromium and its renderers, one process group
+                os.killpg(chrome.pid, signal.SIGTERM)
+                chrome.wait(10)
+                shutil.rmtree(profile, ignore_errors=True)
     phases = {name: pooled(results) for name, results in measured.items()}
     page.close()
     session.close()

@@ -7,6 +7,8 @@ depend on that."""
 import base64
 import itertools
 import json
+import os
+import signal
 import subprocess
 import time
 import urllib.request
@@ -24,7 +26,8 @@ class Browser:
         self.process = subprocess.Popen([binary, "--headless", "--no-sandbox", "--use-angle=swiftshader",
                                          "--enable-unsafe-swiftshader", f"--remote-debugging-port={self.port}",
                                          f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
-                                         "about:blank"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                         "about:blank"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                        start_new_session=True)
         self.errors: list = []  #: what the page's console reported as errors, and its uncaught exceptions
         self.warnings: list = []  #: its warnings (a library's deprecation notices among them)
         self._ids = itertools.count(1)
@@ -85,8 +88,8 @@ class Browser:
     def close(self) -> None:
         try:
             self.socket.close()
-        finally:
-            self.process.terminate()
+        finally:  # chromium and its renderers, one process group
+            os.killpg(self.process.pid, signal.SIGTERM)
             self.process.wait(10)
 
     def __enter__(self):
