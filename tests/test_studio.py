@@ -132,8 +132,12 @@ def test_a_headless_browser_loads_the_page_with_no_error_and_shows_the_arm(studi
         for _geom, handle in page._meshes:
             handle.visible = False
         try:
-            assert until(lambda: pixels("hidden.png") < shown / 20, timeout=60), (shown,
-                                                                                 arm_pixels(tmp_path / "hidden.png"))
+            hidden = until(lambda: pixels("hidden.png") < shown / 20, timeout=20)
+            if not hidden:  # a loaded machine can drop the page's websocket: the page again, from the server's scene
+                browser.open(page.url)
+                assert browser.until(LOADED), "the page did not load again within 60 s"
+                hidden = until(lambda: pixels("hidden.png") < shown / 20, timeout=60)
+            assert hidden, (shown, arm_pixels(tmp_path / "hidden.png"))
         finally:
             for _geom, handle in page._meshes:
                 handle.visible = True

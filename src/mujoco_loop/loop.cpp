@@ -161,7 +161,7 @@ void Loop::continuous() {
   for (const JointTargets& targets : joint_targets_)
     if (bounded(targets.position, targets.periodic) || bounded(targets.velocity, targets.periodic))
       throw ConfigError("sim.Loop.continuous: a joint schedule of many rows must be periodic");
-  continuous_ = true;
+  ring_rows_ = columns_[time].values.rows();
   ticks_ = std::numeric_limits<Eigen::Index>::max();
 }
 
@@ -172,7 +172,7 @@ void Loop::clear_targets() noexcept {
 
 Eigen::Index Loop::recorded() const noexcept {
   const Eigen::Index rows = (completed_ + record_every_ - 1) / record_every_;
-  return continuous_ ? std::min(rows, columns_[time].values.rows()) : rows;
+  return ring_rows_ > 0 ? std::min(rows, ring_rows_) : rows;
 }
 
 Eigen::Index Loop::run(Eigen::Index count) {
@@ -276,7 +276,7 @@ void Loop::record_first_step(Eigen::Index r, const Eigen::Vector3d& push_total) 
 void Loop::tick(Eigen::Index k) {
   const Eigen::Index nv = model_->nv;
   const bool recorded = k % record_every_ == 0;
-  const Eigen::Index r = continuous_ ? (k / record_every_) % columns_[time].values.rows() : k / record_every_;
+  const Eigen::Index r = ring_rows_ > 0 ? (k / record_every_) % ring_rows_ : k / record_every_;
   if (recorded) {
     row(time, r)[0] = static_cast<double>(k) / rate_;
     row(q, r) = Eigen::Map<const Eigen::VectorXd>(data_->qpos, model_->nq);

@@ -112,7 +112,7 @@ class Loop {
   Eigen::Index completed() const noexcept { return completed_; }
   /// The rows recorded so far.
   Eigen::Index recorded() const noexcept;
-  bool is_continuous() const noexcept { return continuous_; }
+  bool is_continuous() const noexcept { return ring_rows_ > 0; }
   Eigen::Index ticks() const noexcept { return ticks_; }
   const std::vector<Column>& columns() const noexcept { return columns_; }
 
@@ -156,7 +156,7 @@ class Loop {
   double external_work_ = 0.0;
   /// The interface's brakes: engaged from the tick the output stage released the arm, they hold
   /// the joints at locked_q_ after every physics step.
-  bool continuous_ = false;
+  Eigen::Index ring_rows_ = 0;  ///< continuous(): the recorded rows the ring wraps at; 0 for a run with an end
   bool braked_ = false;
   Eigen::VectorXd locked_q_;
 };

@@ -20,9 +20,15 @@ from typing import Callable, Optional
 import mujoco
 import numpy as np
 
-from agonist import _sim
 from agonist.errors import ConfigError
-from agonist.sim.loop import _PACKED_TELEMETRY, _SCALAR_COLUMNS, physics_steps_per_tick
+from agonist.sim.loop import (
+    _PACKED_TELEMETRY,
+    compiled_environments,
+    compiled_loop,
+    draw_sensors,
+    physics_steps_per_tick,
+    trace_columns,
+)
 from agonist.sim.sensors import SensorModel
 from agonist.sim.targets import TargetSchedule
 from agonist.sim.trace import Trace
@@ -82,9 +88,8 @@ class LiveLoop:
         tick = getattr(controller, "compiled_tick", lambda: None)()
         if tick is None:
             raise ConfigError("LiveLoop: the controller must run compiled (every task a C++ one)")
-        environments = [(environment.compiled, environment.has_reading) for environment in world.environments
-                        if environment.compiled is not None]
-        if len(environments) < len(world.environments):
+        environments = compiled_environments(world)
+        if environments is None:
             raise ConfigError("LiveLoop: every environment of the world must be a compiled one")
         self.world, self.controller, self.rate, self.chunk, self.paced = world, controller, rate, int(chunk), paced
         self.sensors = sensors if sensors is not None else SensorModel()
@@ -93,12 +98,8 @@ class LiveLoop:
         steps = physics_steps_per_tick(rate, world.timestep)
         world.reset(initial_q, initial_dq)
         world.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
-        self._loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps,
-                               max(2, int(round(history * rate))), 1)
+        self._loop = compiled_loop(world, tick, rate, steps, max(2, int(round(history * rate))), 1, environments)
         self._loop.continuous()
-        for compiled, reads_force in environments:
-            self._loop.add_environment(compiled, reads_force)
-        self._loop.set_obstacle_geoms(world.obstacle_geoms)
         self._bind(targets)
         self._commands: deque = deque()
         self.snapshots: deque = deque(maxlen=SNAPSHOTS)
@@ -194,11 +195,9 @@ class LiveLoop:
             schedule.bind(self._loop, first_tick=start)
 
     def _copy_trace(self) -> Trace:
-        columns = {name: np.array(values[:, 0] if name in _SCALAR_COLUMNS else values)
-                   for name, values in self._loop.columns().items()}
-        order = np.argsort(columns["time"], kind="stable")
-        columns = {name: values[order] for name, values in columns.items()}
-        columns.update(split_telemetry(columns.pop(_PACKED_TELEMETRY), self.layout))
+        recorded = self._loop.columns()
+        order = np.argsort(recorded["time"][:, 0], kind="stable")  # the ring's rows in time order (copies)
+        columns = trace_columns({name: values[order] for name, values in recorded.items()}, self.layout)
         meta = {"rate_hz": self.rate, "duration_s": len(order) / self.rate, "physics_timestep_s": self.world.timestep,
                 "robot_gravity_compensation": self.world.robot_gravity_compensation, "ticks": len(order),
                 "ticks_completed": len(order), "first_tick": int(self.ticks - len(order)), "interrupted": False,
@@ -214,10 +213,8 @@ class LiveLoop:
                 while self._commands:
                     _settle(*self._commands.popleft())
                 start = int(loop.completed)
-                drawn = sensors.schedule(start, self.chunk, *sizes)
                 began = time.perf_counter()
-                loop.set_sensors(drawn.start, drawn.delay, drawn.position_noise, drawn.velocity_noise,
-                                 drawn.force_noise, drawn.held.astype(int).tolist())
+                draw_sensors(loop, sensors, start, self.chunk, sizes)
                 done = int(loop.run(self.chunk))
                 self.controller.raise_configuration_fault()
                 wall += (done - start) / self.rate

@@ -149,13 +149,12 @@ def simulate(world: World, controller, rate: float, duration: float, initial_q, 
     world.reset(initial_q, initial_dq)
     world.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     tick = None
-    environments = [(environment.compiled, environment.has_reading) for environment in world.environments
-                    if environment.compiled is not None]
-    if before_tick is None and len(environments) == len(world.environments):
+    environments = compiled_environments(world)
+    if before_tick is None and environments is not None:
         tick = getattr(controller, "compiled_tick", lambda: None)()
     if tick is not None:
         run: _CompiledRun | _PythonRun = _CompiledRun(world, controller, tick, rate, steps, ticks, record_every,
-                                                      sensors, push_schedule, due, targets, environments)
+                                                      sensors, push_schedule, due, targets, environments or [])
     else:
         calls = targets + ([before_tick] if before_tick is not None else [])
         run = _PythonRun(world, controller, rate, steps, ticks, record_every, sensors, push_schedule, due, calls)
@@ -182,6 +181,41 @@ def _due_events(events: Sequence[tuple], rate: float, ticks: int) -> dict:
     return {tick: calls for tick, calls in due.items() if tick < ticks}
 
 
+def compiled_environments(world: World) -> Optional[list]:
+    """(compiled environment, whether it is the force sensor) of each of the world's
+    environments; None when one is written in Python (the compiled loop cannot run it)."""
+    environments = [(environment.compiled, environment.has_reading) for environment in world.environments
+                    if environment.compiled is not None]
+    return environments if len(environments) == len(world.environments) else None
+
+
+def compiled_loop(world: World, tick, rate: float, steps: int, rows: int, record_every: int,
+                  environments: list) -> _sim.Loop:
+    """An agonist._sim.Loop over the world's mjModel and mjData (the caller keeps the world
+    alive) with ``rows`` recorded rows, the world's compiled environments and obstacle geoms."""
+    loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, rows, record_every)
+    for environment, reads_force in environments:
+        loop.add_environment(environment, reads_force)
+    loop.set_obstacle_geoms(world.obstacle_geoms)
+    return loop
+
+
+def draw_sensors(loop: _sim.Loop, sensors: SensorModel, start: int, count: int, sizes: tuple) -> None:
+    """Hands the compiled loop the sensors' draws of ticks [start, start + count); ``sizes`` is
+    (nq, nv, whether the world has a force sensor)."""
+    drawn = sensors.schedule(start, count, *sizes)
+    loop.set_sensors(drawn.start, drawn.delay, drawn.position_noise, drawn.velocity_noise, drawn.force_noise,
+                     drawn.held.astype(int).tolist())
+
+
+def trace_columns(columns: dict, layout: list) -> dict:
+    """The compiled loop's columns (rows x width each) as a trace's: the scalar ones one number
+    per row, the packed telemetry split into its named blocks."""
+    columns = {name: values[:, 0] if name in _SCALAR_COLUMNS else values for name, values in columns.items()}
+    columns.update(split_telemetry(columns.pop(_PACKED_TELEMETRY), layout))
+    return columns
+
+
 class _CompiledRun:
     """The loop in C++ (agonist._sim.Loop): the same steps as _PythonRun, with no Python per tick."""
 
@@ -191,16 +225,13 @@ class _CompiledRun:
                  sensors: SensorModel, pushes: PushSchedule, events: dict, targets: list, environments: list):
         self.controller, self.completed, self.ticks, self.events = controller, 0, ticks, events
         self.layout = [tuple(slot) for slot in tick.telemetry_layout]
-        self.loop = _sim.Loop(world.model._address, world.data._address, tick, rate, steps, ticks, record_every)
+        self.loop = compiled_loop(world, tick, rate, steps, ticks, record_every, environments)
         self.world = world  # the loop steps its mjModel and mjData: keep them alive
         for schedule in targets:
             schedule.bind(self.loop)
         self.sensors = None if sensors.ideal else sensors
         self.sizes = (world.model.nq, world.model.nv, world.has_force_sensor)
         pushes.bind(self.loop)
-        for environment, reads_force in environments:
-            self.loop.add_environment(environment, reads_force)
-        self.loop.set_obstacle_geoms(world.obstacle_geoms)
 
     def run(self, progress: Optional[Callable[[int, int], None]]) -> None:
         pending = sorted(self.events)
@@ -210,20 +241,14 @@ class _CompiledRun:
             pending = [tick for tick in pending if tick > self.completed]
             count = min(_COMPILED_CHUNK, (pending[0] if pending else self.ticks) - self.completed)
             if self.sensors is not None:  # the next chunk's draws: memory stays one chunk's
-                drawn = self.sensors.schedule(self.completed, count, *self.sizes)
-                self.loop.set_sensors(drawn.start, drawn.delay, drawn.position_noise, drawn.velocity_noise,
-                                      drawn.force_noise, drawn.held.astype(int).tolist())
+                draw_sensors(self.loop, self.sensors, self.completed, count, self.sizes)
             self.completed = self.loop.run(count)
             self.controller.raise_configuration_fault()
             if progress is not None:
                 progress(self.completed, self.ticks)
 
     def trace(self, meta: dict) -> Trace:
-        columns = {}
-        for name, values in self.loop.columns().items():
-            columns[name] = values[:, 0] if name in _SCALAR_COLUMNS else values
-        columns.update(split_telemetry(columns.pop(_PACKED_TELEMETRY), self.layout))
-        return Trace(columns, meta)
+        return Trace(trace_columns(self.loop.columns(), self.layout), meta)
 
 
 class _PythonRun:

@@ -22,7 +22,7 @@ import numpy as np
 
 from agonist.app import registry
 from agonist.app.harness import arm_on_path
-from agonist.app.studio.session import Event, checked_gains, retune
+from agonist.app.studio.session import Event, checked_gains, gains_of, retune
 from agonist.robots import FrankaLoop
 from agonist.sim import World
 from agonist.telemetry import split_telemetry
@@ -137,7 +137,7 @@ class FrankaSession:
         self._log("stop button")
 
     def gains(self, task: str, kind: str) -> dict:
-        return dict(self.config[task][kind])
+        return gains_of(self.config, task, kind)
 
     def set_gains(self, task: str, kind: str, **fields) -> str:
         """As :meth:`Session.set_gains`: checked as a configuration, then sized by the law."""

@@ -276,7 +276,7 @@ class Page:
 
     def _reset(self, **changes) -> None:
         changes.setdefault("law", self._law.value)
-        changes.setdefault("rule", self._rule.value if "rule" not in changes else changes["rule"])
+        changes.setdefault("rule", self._rule.value)
 
         def reset() -> None:
             self.session.reset(**changes)

@@ -199,7 +199,7 @@ class Session:
     def gains(self, task: str, kind: str) -> dict:
         """The configuration's profile of ``task`` ("end_effector", "elbow") for ``kind``
         ("translation", "rotation"): the fields before the sampled-data law sizes them."""
-        return dict(self._profile_table(self.config, task, kind))
+        return gains_of(self.config, task, kind)
 
     def set_gains(self, task: str, kind: str, **fields) -> str:
         """Retunes every axis of ``kind`` of ``task``: fields of GAIN_FIELDS (stiffness K_0 [N/m
@@ -312,13 +312,15 @@ class Session:
         return write_report(out, "studio", report, files, self.config, command="agonist studio",
                             elapsed_s=time.monotonic() - started)
 
-    @staticmethod
-    def _profile_table(config: dict, task: str, kind: str) -> dict:
-        table = config.get(task, {}).get(kind) if task in ("end_effector", "elbow") else None
-        if not isinstance(table, dict):
-            raise ConfigError(f"studio: no {kind} profile on task '{task}' (end_effector: translation, rotation; "
-                              f"elbow: translation)")
-        return table
+
+def gains_of(config: dict, task: str, kind: str) -> dict:
+    """A copy of the configuration's profile of ``task`` ("end_effector", "elbow") for ``kind``
+    ("translation", "rotation"): the fields before the sampled-data law sizes them."""
+    table = config.get(task, {}).get(kind) if task in ("end_effector", "elbow") else None
+    if not isinstance(table, dict):
+        raise ConfigError(f"studio: no {kind} profile on task '{task}' (end_effector: translation, rotation; "
+                          f"elbow: translation)")
+    return dict(table)
 
 
 def checked_gains(config: dict, plan_, experiment: str, task: str, kind: str, fields: dict) -> tuple:
@@ -329,7 +331,7 @@ def checked_gains(config: dict, plan_, experiment: str, task: str, kind: str, fi
     unknown = sorted(set(fields) - set(GAIN_FIELDS))
     if unknown:
         raise ConfigError(f"studio: unknown gain field(s) {', '.join(unknown)}; use {', '.join(GAIN_FIELDS)}")
-    Session._profile_table(config, task, kind)
+    gains_of(config, task, kind)
     overrides = {f"{task}.{kind}.{name}": float(value) for name, value in fields.items()}
     candidate = registry.merge_overrides({**config, "gains": {**config["gains"], "design": "table"}}, overrides,
                                          source="studio", experiment=registry.get(experiment))
